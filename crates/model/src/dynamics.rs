@@ -1,0 +1,249 @@
+//! Rigid-body dynamics of the tree: inverse dynamics (RNEA), the joint-space mass matrix
+//! (CRBA), gravity and Coriolis/centrifugal torques.
+//!
+//! Conventions: `τ = M(q) q̈ + C(q, q̇) q̇ + g(q)`, where `g` is the torque that holds the
+//! robot still against gravity. Rigid bodies only: no friction, damping or rotor inertia.
+
+use nalgebra::{DMatrix, DVector, Vector3};
+
+use crate::kinematics::{Data, joint_transform};
+use crate::model::{Body, Joint, JointKind, Model};
+use crate::spatial::{Force, Motion};
+
+/// The joint's motion subspace (unit velocity) in the child frame.
+#[inline]
+fn subspace(joint: &Joint) -> Motion {
+    let axis = joint.axis.into_inner();
+    match joint.kind {
+        JointKind::Prismatic => Motion {
+            angular: Vector3::zeros(),
+            linear: axis,
+        },
+        _ => Motion {
+            angular: axis,
+            linear: Vector3::zeros(),
+        },
+    }
+}
+
+/// `Sᵀ f` for the joint's subspace.
+#[inline]
+fn project(joint: &Joint, f: &Force) -> f64 {
+    let axis = joint.axis.into_inner();
+    match joint.kind {
+        JointKind::Prismatic => axis.dot(&f.force),
+        _ => axis.dot(&f.moment),
+    }
+}
+
+#[inline]
+fn parts(body: &Body) -> (&Joint, usize) {
+    (
+        body.joint.as_ref().expect("non-base bodies have joints"),
+        body.parent.expect("non-base bodies have parents").0,
+    )
+}
+
+#[inline]
+fn scaled(m: &Motion, s: f64) -> Motion {
+    Motion {
+        angular: m.angular * s,
+        linear: m.linear * s,
+    }
+}
+
+#[inline]
+fn add(a: &Motion, b: &Motion) -> Motion {
+    Motion {
+        angular: a.angular + b.angular,
+        linear: a.linear + b.linear,
+    }
+}
+
+impl Model {
+    fn check_vector(&self, what: &str, v: &DVector<f64>) {
+        assert_eq!(
+            v.len(),
+            self.dof(),
+            "{what} has {} entries but the model has {} joints",
+            v.len(),
+            self.dof()
+        );
+    }
+
+    fn update_local_transforms(&self, data: &mut Data, q: &DVector<f64>) {
+        self.check_vector("q", q);
+        for (i, body) in self.bodies.iter().enumerate().skip(1) {
+            let (joint, _) = parts(body);
+            data.local[i] = joint_transform(&body.joint_origin, joint, q[i - 1]);
+        }
+    }
+
+    /// Recursive Newton–Euler inverse dynamics: `τ = M q̈ + C q̇ + g`. `None` velocities or
+    /// accelerations count as zero; `with_gravity = false` drops the gravity term.
+    fn newton_euler(
+        &self,
+        data: &mut Data,
+        q: &DVector<f64>,
+        qd: Option<&DVector<f64>>,
+        qdd: Option<&DVector<f64>>,
+        with_gravity: bool,
+        tau: &mut DVector<f64>,
+    ) {
+        self.update_local_transforms(data, q);
+        self.check_vector("tau", tau);
+        if let Some(qd) = qd {
+            self.check_vector("qd", qd);
+        }
+        if let Some(qdd) = qdd {
+            self.check_vector("qdd", qdd);
+        }
+        // Gravity enters as an upward acceleration of the fixed base (Featherstone's trick).
+        let gravity_base = self.base_pose.rotation.inverse() * self.gravity;
+        data.velocity[0] = Motion::zero();
+        data.acceleration[0] = Motion {
+            angular: Vector3::zeros(),
+            linear: if with_gravity {
+                -gravity_base
+            } else {
+                Vector3::zeros()
+            },
+        };
+        for (i, body) in self.bodies.iter().enumerate().skip(1) {
+            let (joint, parent) = parts(body);
+            let local = &data.local[i];
+            let s = subspace(joint);
+            let rate = qd.map_or(0.0, |v| v[i - 1]);
+            let accel = qdd.map_or(0.0, |v| v[i - 1]);
+            let joint_velocity = scaled(&s, rate);
+            let v = add(&data.velocity[parent].to_child(local), &joint_velocity);
+            let a = add(
+                &add(&data.acceleration[parent].to_child(local), &scaled(&s, accel)),
+                &v.cross_motion(&joint_velocity),
+            );
+            let inertia = &self.spatial_inertia[i];
+            let mut f = inertia.apply(&a);
+            f += v.cross_force(&inertia.apply(&v));
+            data.velocity[i] = v;
+            data.acceleration[i] = a;
+            data.force[i] = f;
+        }
+        for (i, body) in self.bodies.iter().enumerate().skip(1).rev() {
+            let (joint, parent) = parts(body);
+            tau[i - 1] = project(joint, &data.force[i]);
+            if parent != 0 {
+                let transmitted = data.force[i].to_parent(&data.local[i]);
+                data.force[parent] += transmitted;
+            }
+        }
+    }
+
+    /// Inverse dynamics by the recursive Newton–Euler algorithm: the joint torques
+    /// `τ = M(q) q̈ + C(q, q̇) q̇ + g(q)` that produce accelerations `qdd`.
+    pub fn inverse_dynamics(
+        &self,
+        data: &mut Data,
+        q: &DVector<f64>,
+        qd: &DVector<f64>,
+        qdd: &DVector<f64>,
+        tau: &mut DVector<f64>,
+    ) {
+        self.newton_euler(data, q, Some(qd), Some(qdd), true, tau);
+    }
+
+    /// Coriolis and centrifugal torques `C(q, q̇) q̇` (no gravity).
+    pub fn coriolis_torques(
+        &self,
+        data: &mut Data,
+        q: &DVector<f64>,
+        qd: &DVector<f64>,
+        tau: &mut DVector<f64>,
+    ) {
+        self.newton_euler(data, q, Some(qd), None, false, tau);
+    }
+
+    /// Nonlinear effects `C(q, q̇) q̇ + g(q)`.
+    pub fn nonlinear_effects(
+        &self,
+        data: &mut Data,
+        q: &DVector<f64>,
+        qd: &DVector<f64>,
+        tau: &mut DVector<f64>,
+    ) {
+        self.newton_euler(data, q, Some(qd), None, true, tau);
+    }
+
+    /// Gravity torques `g(q)`: the joint torques that hold the robot still at `q`.
+    ///
+    /// Computed from the world-frame centre of mass of each subtree: the torque at a joint
+    /// balances the moment of the subtree's weight about the joint axis. Also updates the
+    /// body poses in `data`, as [`Model::forward_kinematics`] does.
+    pub fn gravity_torques(&self, data: &mut Data, q: &DVector<f64>, tau: &mut DVector<f64>) {
+        self.check_vector("tau", tau);
+        self.forward_kinematics(data, q);
+        for (i, body) in self.bodies.iter().enumerate() {
+            let m = body.inertia.mass;
+            data.subtree_mass[i] = m;
+            data.subtree_moment[i] = (data.world[i] * body.inertia.com).coords * m;
+        }
+        for (i, body) in self.bodies.iter().enumerate().skip(1).rev() {
+            let (joint, parent) = parts(body);
+            let pose = &data.world[i];
+            let axis = pose.rotation * joint.axis.into_inner();
+            let mass = data.subtree_mass[i];
+            let moment = data.subtree_moment[i];
+            tau[i - 1] = match joint.kind {
+                JointKind::Prismatic => -axis.dot(&(self.gravity * mass)),
+                _ => {
+                    let lever = moment - pose.translation.vector * mass;
+                    -axis.dot(&lever.cross(&self.gravity))
+                }
+            };
+            if parent != 0 {
+                data.subtree_mass[parent] += mass;
+                data.subtree_moment[parent] += moment;
+            }
+        }
+    }
+
+    /// The joint-space mass matrix `M(q)` by the composite-rigid-body algorithm. Writes
+    /// the full symmetric matrix.
+    pub fn mass_matrix(&self, data: &mut Data, q: &DVector<f64>, mass: &mut DMatrix<f64>) {
+        let n = self.dof();
+        assert!(
+            mass.nrows() == n && mass.ncols() == n,
+            "the mass matrix is {}x{} but the model has {n} joints",
+            mass.nrows(),
+            mass.ncols()
+        );
+        self.update_local_transforms(data, q);
+        // Entries of joints on different branches of a tree stay zero.
+        mass.fill(0.0);
+        data.composite.copy_from_slice(&self.spatial_inertia);
+        for (i, body) in self.bodies.iter().enumerate().skip(1).rev() {
+            let (_, parent) = parts(body);
+            if parent != 0 {
+                let moved = data.composite[i].to_parent(&data.local[i]);
+                data.composite[parent] += moved;
+            }
+        }
+        for (i, body) in self.bodies.iter().enumerate().skip(1) {
+            let (joint, _) = parts(body);
+            let mut f = data.composite[i].apply(&subspace(joint));
+            mass[(i - 1, i - 1)] = project(joint, &f);
+            let mut j = i;
+            loop {
+                let (_, parent) = parts(&self.bodies[j]);
+                if parent == 0 {
+                    break;
+                }
+                f = f.to_parent(&data.local[j]);
+                j = parent;
+                let (ancestor_joint, _) = parts(&self.bodies[j]);
+                let value = project(ancestor_joint, &f);
+                mass[(i - 1, j - 1)] = value;
+                mass[(j - 1, i - 1)] = value;
+            }
+        }
+    }
+}

@@ -1,0 +1,75 @@
+//! workcell-model: robot models from URDF and the rigid-body algorithms every other
+//! workcell crate builds on.
+//!
+//! * [`Model`]: the immutable kinematic tree (bodies, joints, inertias, limits, frames,
+//!   collision capsules), built from URDF by [`Model::from_urdf_file`]. Fixed joints are merged
+//!   into their parent body; every URDF link stays addressable as a [`Frame`].
+//! * [`Data`]: everything that changes with the state (link poses, work buffers). The
+//!   algorithms take `q`, `q̇`, `q̈` explicitly and write into caller-owned outputs; they do
+//!   not allocate.
+//! * Kinematics: [`Model::forward_kinematics`], [`Model::point_jacobian`] (world-aligned,
+//!   linear rows first), [`Model::point_jdot_qdot`].
+//! * Dynamics: [`Model::inverse_dynamics`] (RNEA), [`Model::mass_matrix`] (CRBA),
+//!   [`Model::gravity_torques`], [`Model::coriolis_torques`].
+//! * [`linalg`]: damped pseudo-inverse, null-space projectors, task-space inertia.
+//!
+//! ```
+//! use nalgebra::{DMatrix, DVector, Matrix6xX};
+//! use workcell_model::{Data, Model};
+//!
+//! let model = Model::from_robot_name("iiwa14").unwrap();
+//! let mut data = Data::new(&model);
+//! let q = DVector::from_vec(vec![0.0, 0.5, 0.0, -1.0, 0.0, 0.8, 0.0]);
+//! model.forward_kinematics(&mut data, &q);
+//! let ee = model.ee_pose(&data);
+//! let mut jacobian = Matrix6xX::zeros(model.dof());
+//! model.ee_jacobian(&data, &mut jacobian);
+//! let mut mass = DMatrix::zeros(7, 7);
+//! model.mass_matrix(&mut data, &q, &mut mass);
+//! assert!(ee.translation.vector.z > 0.5 && mass[(0, 0)] > 0.0);
+//! ```
+
+mod dynamics;
+mod error;
+mod kinematics;
+pub mod linalg;
+mod model;
+pub mod robots;
+mod spatial;
+mod urdf;
+
+use std::path::Path;
+
+pub use error::{Location, ModelError};
+pub use kinematics::Data;
+pub use model::{
+    Body, BodyId, Capsule, Frame, FrameId, Joint, JointKind, Model, Pose, PosedCapsule,
+    RigidInertia, Visual, VisualShape,
+};
+
+impl Model {
+    /// Loads a URDF file.
+    pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Model, ModelError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
+            location: Location {
+                source: path.to_path_buf(),
+                line: None,
+                column: None,
+            },
+            message: e.to_string(),
+        })?;
+        urdf::load(&text, path)
+    }
+
+    /// Builds a model from URDF text; `source` names it in error messages.
+    pub fn from_urdf_str(text: &str, source: impl AsRef<Path>) -> Result<Model, ModelError> {
+        urdf::load(text, source.as_ref())
+    }
+
+    /// Loads one of the robots in `assets/robots/` by name (`iiwa14`, `planar3`, …) or a
+    /// URDF file by path; see [`robots::resolve`].
+    pub fn from_robot_name(name_or_path: &str) -> Result<Model, ModelError> {
+        Model::from_urdf_file(robots::resolve(name_or_path)?)
+    }
+}

@@ -1,0 +1,345 @@
+//! The immutable robot model: kinematic tree, inertias, limits and geometry.
+
+use nalgebra::{IsometryMatrix3, Matrix3, Point3, Unit, Vector3};
+
+/// A rigid transform with a rotation matrix (cheap to apply to vectors).
+pub type Pose = IsometryMatrix3<f64>;
+
+/// Index of a body (a rigid group of URDF links) in a [`Model`]. Body 0 is the fixed base.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct BodyId(pub usize);
+
+/// Index of a named frame (one per URDF link) in a [`Model`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct FrameId(pub usize);
+
+/// The kind of a movable joint. Fixed URDF joints are merged away when the model is built.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// Rotation about the axis, within position limits.
+    Revolute,
+    /// Rotation about the axis without position limits.
+    Continuous,
+    /// Translation along the axis, within position limits.
+    Prismatic,
+}
+
+impl JointKind {
+    /// True for revolute and continuous joints.
+    pub fn is_rotational(self) -> bool {
+        !matches!(self, JointKind::Prismatic)
+    }
+
+    /// The URDF spelling of the kind.
+    pub fn urdf_name(self) -> &'static str {
+        match self {
+            JointKind::Revolute => "revolute",
+            JointKind::Continuous => "continuous",
+            JointKind::Prismatic => "prismatic",
+        }
+    }
+}
+
+/// The joint axis in the child body frame. The common coordinate axes get a fast path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum AxisKind {
+    X,
+    Y,
+    Z,
+    General,
+}
+
+/// One degree of freedom: the joint that connects a body to its parent.
+#[derive(Debug, Clone)]
+pub struct Joint {
+    /// The URDF joint name.
+    pub name: String,
+    pub kind: JointKind,
+    /// Unit axis in the child body frame (which is also the joint frame).
+    pub axis: Unit<Vector3<f64>>,
+    pub(crate) axis_kind: AxisKind,
+    /// Lower position limit (rad or m); `-inf` for continuous joints.
+    pub lower: f64,
+    /// Upper position limit (rad or m); `+inf` for continuous joints.
+    pub upper: f64,
+    /// Largest speed (rad/s or m/s); `+inf` when the URDF gives none.
+    pub velocity_limit: f64,
+    /// Largest torque or force (N·m or N); `+inf` when the URDF gives none.
+    pub effort_limit: f64,
+}
+
+/// Mass properties of a body in its own frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RigidInertia {
+    /// Mass in kg.
+    pub mass: f64,
+    /// Centre of mass in the body frame.
+    pub com: Point3<f64>,
+    /// Rotational inertia about the centre of mass, in body axes.
+    pub inertia_com: Matrix3<f64>,
+}
+
+impl RigidInertia {
+    /// No mass at all.
+    pub fn zero() -> Self {
+        RigidInertia {
+            mass: 0.0,
+            com: Point3::origin(),
+            inertia_com: Matrix3::zeros(),
+        }
+    }
+
+    /// Rotational inertia about the frame origin (parallel-axis theorem).
+    pub fn inertia_origin(&self) -> Matrix3<f64> {
+        let c = self.com.coords;
+        self.inertia_com + (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * self.mass
+    }
+
+    /// These mass properties seen from a frame in which this body frame sits at `pose`.
+    pub fn transformed(&self, pose: &Pose) -> Self {
+        let r = pose.rotation.matrix();
+        RigidInertia {
+            mass: self.mass,
+            com: pose * self.com,
+            inertia_com: r * self.inertia_com * r.transpose(),
+        }
+    }
+
+    /// The combined mass properties of two bodies expressed in the same frame.
+    pub fn combined(&self, other: &Self) -> Self {
+        let mass = self.mass + other.mass;
+        if mass <= 0.0 {
+            return RigidInertia {
+                mass: 0.0,
+                com: Point3::origin(),
+                inertia_com: self.inertia_com + other.inertia_com,
+            };
+        }
+        let com = Point3::from((self.com.coords * self.mass + other.com.coords * other.mass) / mass);
+        let shift = |part: &RigidInertia| {
+            let d = part.com - com;
+            (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * part.mass
+        };
+        RigidInertia {
+            mass,
+            com,
+            inertia_com: self.inertia_com + shift(self) + other.inertia_com + shift(other),
+        }
+    }
+}
+
+/// A rigid body of the tree: one or more URDF links welded together by fixed joints.
+#[derive(Debug, Clone)]
+pub struct Body {
+    /// The URDF link whose frame is the body frame.
+    pub name: String,
+    /// The parent body; `None` only for the base (body 0).
+    pub parent: Option<BodyId>,
+    /// The joint moving this body relative to its parent; `None` only for the base.
+    pub joint: Option<Joint>,
+    /// Pose of the joint frame (= this body's frame at q = 0) in the parent body frame.
+    pub joint_origin: Pose,
+    /// Mass properties of all links merged into this body, in the body frame.
+    pub inertia: RigidInertia,
+    /// Index of this body's coordinate in q (body i moves coordinate i - 1).
+    pub dof: Option<usize>,
+}
+
+/// A named frame: one per URDF link, attached to the body the link was merged into.
+#[derive(Debug, Clone)]
+pub struct Frame {
+    /// The URDF link name.
+    pub name: String,
+    pub body: BodyId,
+    /// Pose of the frame in the body frame.
+    pub offset: Pose,
+}
+
+/// A capsule (sphere-swept segment) fixed to a body, used as collision geometry.
+///
+/// A URDF `<sphere>` becomes a capsule whose two end points coincide.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Capsule {
+    pub body: BodyId,
+    /// The URDF link the geometry was declared on.
+    pub link: String,
+    /// First end point of the core segment, in the body frame.
+    pub a: Point3<f64>,
+    /// Second end point of the core segment, in the body frame.
+    pub b: Point3<f64>,
+    pub radius: f64,
+}
+
+/// A capsule posed in world coordinates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PosedCapsule {
+    pub body: BodyId,
+    pub a: Point3<f64>,
+    pub b: Point3<f64>,
+    pub radius: f64,
+}
+
+/// Visual geometry primitives (for recordings).
+#[derive(Debug, Clone, PartialEq)]
+pub enum VisualShape {
+    Box { half_extents: Vector3<f64> },
+    Cylinder { radius: f64, length: f64 },
+    Capsule { radius: f64, length: f64 },
+    Sphere { radius: f64 },
+    Mesh { filename: String, scale: Vector3<f64> },
+}
+
+/// A piece of visual geometry fixed to a body. Cylinders and capsules lie along the local z.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Visual {
+    pub body: BodyId,
+    pub link: String,
+    /// Pose of the shape in the body frame.
+    pub offset: Pose,
+    pub shape: VisualShape,
+    /// Colour as RGBA in 0..1, when the URDF gives one.
+    pub rgba: Option<[f64; 4]>,
+}
+
+/// An immutable robot model. Build it with [`Model::from_urdf_file`] or
+/// [`Model::from_urdf_str`]; keep changing quantities in a [`crate::Data`].
+#[derive(Debug, Clone)]
+pub struct Model {
+    /// The URDF robot name.
+    pub name: String,
+    /// Where the description came from (file path or `<string>`).
+    pub source: std::path::PathBuf,
+    pub(crate) bodies: Vec<Body>,
+    pub(crate) frames: Vec<Frame>,
+    pub(crate) capsules: Vec<Capsule>,
+    pub(crate) visuals: Vec<Visual>,
+    pub(crate) ee_frame: FrameId,
+    /// Body inertias as spatial inertias about the body origins (derived from `bodies`).
+    pub(crate) spatial_inertia: Vec<crate::spatial::SpatialInertia>,
+    /// Pose of the base body in the world.
+    pub base_pose: Pose,
+    /// Gravity in world coordinates (m/s²).
+    pub gravity: Vector3<f64>,
+}
+
+impl Model {
+    /// Number of joint coordinates (movable joints).
+    pub fn dof(&self) -> usize {
+        self.bodies.len() - 1
+    }
+
+    /// Number of bodies, the fixed base included.
+    pub fn body_count(&self) -> usize {
+        self.bodies.len()
+    }
+
+    /// All bodies; index 0 is the base, the others follow in depth-first order.
+    pub fn bodies(&self) -> &[Body] {
+        &self.bodies
+    }
+
+    /// One body.
+    pub fn body(&self, id: BodyId) -> &Body {
+        &self.bodies[id.0]
+    }
+
+    /// The joints in coordinate order (q\[i\] belongs to `joints()[i]`).
+    pub fn joints(&self) -> impl ExactSizeIterator<Item = &Joint> + '_ {
+        self.bodies[1..]
+            .iter()
+            .map(|b| b.joint.as_ref().expect("every non-base body has a joint"))
+    }
+
+    /// The joint of coordinate `i`.
+    pub fn joint(&self, i: usize) -> &Joint {
+        self.bodies[i + 1]
+            .joint
+            .as_ref()
+            .expect("every non-base body has a joint")
+    }
+
+    /// Index of a joint coordinate by joint name.
+    pub fn joint_index(&self, name: &str) -> Option<usize> {
+        self.joints().position(|j| j.name == name)
+    }
+
+    /// The body moved by joint coordinate `i`.
+    pub fn joint_body(&self, i: usize) -> BodyId {
+        BodyId(i + 1)
+    }
+
+    /// All named frames (one per URDF link).
+    pub fn frames(&self) -> &[Frame] {
+        &self.frames
+    }
+
+    /// One frame.
+    pub fn frame(&self, id: FrameId) -> &Frame {
+        &self.frames[id.0]
+    }
+
+    /// A frame by URDF link name.
+    pub fn frame_id(&self, name: &str) -> Option<FrameId> {
+        self.frames.iter().position(|f| f.name == name).map(FrameId)
+    }
+
+    /// A body by the name of any URDF link merged into it.
+    pub fn body_of_link(&self, link: &str) -> Option<BodyId> {
+        self.frame_id(link).map(|f| self.frames[f.0].body)
+    }
+
+    /// The end-effector frame: a link named `*_ee` if there is one, else the last link of
+    /// the longest chain.
+    pub fn ee_frame(&self) -> FrameId {
+        self.ee_frame
+    }
+
+    /// Collision capsules in body coordinates.
+    pub fn capsules(&self) -> &[Capsule] {
+        &self.capsules
+    }
+
+    /// Visual geometry in body coordinates.
+    pub fn visuals(&self) -> &[Visual] {
+        &self.visuals
+    }
+
+    /// Total mass of all bodies, the fixed base included.
+    pub fn total_mass(&self) -> f64 {
+        self.bodies.iter().map(|b| b.inertia.mass).sum()
+    }
+
+    /// Mass of the bodies that move (everything but the base).
+    pub fn moving_mass(&self) -> f64 {
+        self.bodies[1..].iter().map(|b| b.inertia.mass).sum()
+    }
+
+    /// Position limits as (lower, upper) per coordinate.
+    pub fn position_limits(&self) -> impl ExactSizeIterator<Item = (f64, f64)> + '_ {
+        self.joints().map(|j| (j.lower, j.upper))
+    }
+
+    /// The same model mounted at another base pose in the world.
+    pub fn with_base_pose(mut self, base_pose: Pose) -> Self {
+        self.base_pose = base_pose;
+        self
+    }
+
+    /// The same model under another gravity vector (world coordinates).
+    pub fn with_gravity(mut self, gravity: Vector3<f64>) -> Self {
+        self.gravity = gravity;
+        self
+    }
+
+    /// True if body `ancestor` is `body` or lies on its path to the base.
+    pub fn is_ancestor(&self, ancestor: BodyId, body: BodyId) -> bool {
+        let mut current = Some(body);
+        while let Some(b) = current {
+            if b == ancestor {
+                return true;
+            }
+            current = self.bodies[b.0].parent;
+        }
+        false
+    }
+}

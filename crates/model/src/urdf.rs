@@ -1,0 +1,758 @@
+//! URDF → [`Model`]: parsing (urdf-rs), validation with located messages, and the
+//! construction of the kinematic tree (fixed joints merged into their parent body).
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Matrix3, Point3, Rotation3, Translation3, Unit, Vector3};
+use quick_xml::events::Event;
+
+use crate::error::{Location, ModelError};
+use crate::spatial::SpatialInertia;
+use crate::model::{
+    AxisKind, Body, BodyId, Capsule, Frame, FrameId, Joint, JointKind, Model, Pose, RigidInertia,
+    Visual, VisualShape,
+};
+
+/// Relative tolerance for the inertia checks (positive definiteness, triangle inequality).
+const INERTIA_TOLERANCE: f64 = 1e-9;
+
+/// Where each `<link>` and `<joint>` starts in the document, and what urdf-rs does not keep.
+struct XmlIndex {
+    links: HashMap<String, (usize, usize)>,
+    joints: HashMap<String, JointEntry>,
+}
+
+struct JointEntry {
+    line: usize,
+    column: usize,
+    has_limit: bool,
+}
+
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(text.len());
+    let before = &text[..offset];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rfind('\n').map_or(offset, |nl| offset - nl - 1) + 1;
+    (line, column)
+}
+
+struct Loader<'a> {
+    text: &'a str,
+    source: PathBuf,
+}
+
+impl<'a> Loader<'a> {
+    fn at(&self, position: Option<(usize, usize)>) -> Location {
+        Location {
+            source: self.source.clone(),
+            line: position.map(|p| p.0),
+            column: position.map(|p| p.1),
+        }
+    }
+
+    fn malformed(&self, offset: Option<usize>, message: impl Into<String>) -> ModelError {
+        ModelError::Malformed {
+            location: self.at(offset.map(|o| line_column(self.text, o))),
+            message: message.into(),
+        }
+    }
+
+    /// Reads the document once with quick-xml: well-formedness, element positions, joint
+    /// types and the presence of `<limit>`, which urdf-rs fills with defaults.
+    fn index(&self) -> Result<XmlIndex, ModelError> {
+        let mut reader = quick_xml::Reader::from_str(self.text);
+        let mut depth = 0usize;
+        let mut saw_root = false;
+        let mut links = HashMap::new();
+        let mut joints: HashMap<String, JointEntry> = HashMap::new();
+        let mut open_joint: Option<String> = None;
+        loop {
+            let start = reader.buffer_position() as usize;
+            let event = reader.read_event().map_err(|e| {
+                self.malformed(Some(reader.error_position() as usize), e.to_string())
+            })?;
+            let (element, is_empty) = match &event {
+                Event::Start(e) => (Some(e), false),
+                Event::Empty(e) => (Some(e), true),
+                Event::End(_) => {
+                    depth = depth.saturating_sub(1);
+                    if depth == 1 {
+                        open_joint = None;
+                    }
+                    continue;
+                }
+                Event::Eof => break,
+                _ => continue,
+            };
+            let Some(element) = element else { continue };
+            let tag = String::from_utf8_lossy(element.name().as_ref()).into_owned();
+            let offset = start + self.text[start..].find('<').unwrap_or(0);
+            let position = line_column(self.text, offset);
+            let attribute = |key: &str| -> Result<Option<String>, ModelError> {
+                match element.try_get_attribute(key) {
+                    Ok(Some(a)) => a
+                        .unescape_value()
+                        .map(|v| Some(v.into_owned()))
+                        .map_err(|e| self.malformed(Some(offset), e.to_string())),
+                    Ok(None) => Ok(None),
+                    Err(e) => Err(self.malformed(Some(offset), e.to_string())),
+                }
+            };
+            if depth == 0 {
+                if saw_root {
+                    return Err(self.malformed(Some(offset), "more than one top-level element"));
+                }
+                saw_root = true;
+                if tag != "robot" {
+                    return Err(self.malformed(
+                        Some(offset),
+                        format!("the top-level element is <{tag}>, a URDF needs <robot>"),
+                    ));
+                }
+            } else if depth == 1 && (tag == "link" || tag == "joint") {
+                let Some(name) = attribute("name")? else {
+                    return Err(ModelError::Invalid {
+                        location: self.at(Some(position)),
+                        element: format!("<{tag}>"),
+                        message: "missing the name attribute".into(),
+                    });
+                };
+                if tag == "link" {
+                    if links.insert(name.clone(), position).is_some() {
+                        return Err(self.invalid(
+                            Some(position),
+                            format!("link \"{name}\""),
+                            "a second link with this name",
+                        ));
+                    }
+                } else {
+                    let element_name = format!("joint \"{name}\"");
+                    match attribute("type")?.as_deref() {
+                        None => {
+                            return Err(self.invalid(
+                                Some(position),
+                                element_name,
+                                "missing the type attribute",
+                            ));
+                        }
+                        Some("revolute" | "continuous" | "prismatic" | "fixed") => {}
+                        Some(other @ ("floating" | "planar" | "spherical")) => {
+                            return Err(self.invalid(
+                                Some(position),
+                                element_name,
+                                format!(
+                                    "unsupported joint type \"{other}\" (workcell models revolute, \
+                                     continuous, prismatic and fixed joints)"
+                                ),
+                            ));
+                        }
+                        Some(other) => {
+                            return Err(self.invalid(
+                                Some(position),
+                                element_name,
+                                format!(
+                                    "unknown joint type \"{other}\" (expected revolute, \
+                                     continuous, prismatic or fixed)"
+                                ),
+                            ));
+                        }
+                    }
+                    let entry = JointEntry {
+                        line: position.0,
+                        column: position.1,
+                        has_limit: false,
+                    };
+                    if joints.insert(name.clone(), entry).is_some() {
+                        return Err(self.invalid(
+                            Some(position),
+                            element_name,
+                            "a second joint with this name",
+                        ));
+                    }
+                    if !is_empty {
+                        open_joint = Some(name);
+                    }
+                }
+            } else if depth == 2 && tag == "limit" {
+                if let Some(entry) = open_joint.as_ref().and_then(|j| joints.get_mut(j)) {
+                    entry.has_limit = true;
+                }
+            }
+            if !is_empty {
+                depth += 1;
+            }
+        }
+        if !saw_root {
+            return Err(self.malformed(None, "the document has no <robot> element"));
+        }
+        Ok(XmlIndex { links, joints })
+    }
+
+    fn invalid(
+        &self,
+        position: Option<(usize, usize)>,
+        element: impl Into<String>,
+        message: impl Into<String>,
+    ) -> ModelError {
+        ModelError::Invalid {
+            location: self.at(position),
+            element: element.into(),
+            message: message.into(),
+        }
+    }
+}
+
+fn pose_from_urdf(p: &urdf_rs::Pose) -> Pose {
+    Pose::from_parts(
+        Translation3::new(p.xyz[0], p.xyz[1], p.xyz[2]),
+        Rotation3::from_euler_angles(p.rpy[0], p.rpy[1], p.rpy[2]),
+    )
+}
+
+fn finite_pose(p: &urdf_rs::Pose) -> bool {
+    p.xyz.iter().chain(p.rpy.iter()).all(|v| v.is_finite())
+}
+
+fn eigenvalues_symmetric(m: &Matrix3<f64>) -> [f64; 3] {
+    let eig = m.symmetric_eigenvalues();
+    [eig[0], eig[1], eig[2]]
+}
+
+/// Checks one link's `<inertial>`; returns its mass properties in the link frame.
+fn validate_inertial(inertial: &urdf_rs::Inertial) -> Result<RigidInertia, String> {
+    let mass = inertial.mass.value;
+    if !mass.is_finite() {
+        return Err(format!("<inertial> mass must be a finite number (got {mass})"));
+    }
+    if mass < 0.0 {
+        return Err(format!("<inertial> mass must be >= 0 (got {mass})"));
+    }
+    if !finite_pose(&inertial.origin) {
+        return Err("<inertial> origin has a non-finite value".into());
+    }
+    let i = &inertial.inertia;
+    let values = [i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz];
+    if values.iter().any(|v| !v.is_finite()) {
+        return Err("<inertia> has a non-finite value".into());
+    }
+    let tensor = Matrix3::new(
+        i.ixx, i.ixy, i.ixz, //
+        i.ixy, i.iyy, i.iyz, //
+        i.ixz, i.iyz, i.izz,
+    );
+    let scale = values.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let eig = eigenvalues_symmetric(&tensor);
+    let smallest = eig.iter().copied().fold(f64::INFINITY, f64::min);
+    let describe = || {
+        format!(
+            "ixx={} ixy={} ixz={} iyy={} iyz={} izz={}",
+            i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz
+        )
+    };
+    if mass > 0.0 {
+        if smallest <= INERTIA_TOLERANCE * scale || scale == 0.0 {
+            return Err(format!(
+                "<inertia> is not positive definite (principal moments {:.6e}, {:.6e}, {:.6e}; {})",
+                eig[0],
+                eig[1],
+                eig[2],
+                describe()
+            ));
+        }
+        // A rigid body's principal moments satisfy the triangle inequality.
+        let [a, b, c] = eig;
+        let slack = INERTIA_TOLERANCE * scale.max(1e-12) * 10.0;
+        if a + b < c - slack || b + c < a - slack || a + c < b - slack {
+            return Err(format!(
+                "<inertia> is not physically possible: principal moments {a:.6e}, {b:.6e}, {c:.6e} \
+                 violate the triangle inequality ({})",
+                describe()
+            ));
+        }
+    } else if smallest < -INERTIA_TOLERANCE * scale {
+        return Err(format!(
+            "<inertia> of a massless link must be zero or positive semi-definite ({})",
+            describe()
+        ));
+    }
+    let origin = pose_from_urdf(&inertial.origin);
+    let local = RigidInertia {
+        mass,
+        com: Point3::origin(),
+        inertia_com: tensor,
+    };
+    Ok(local.transformed(&origin))
+}
+
+fn positive(name: &str, value: f64) -> Result<f64, String> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(format!("{name} must be > 0 (got {value})"))
+    }
+}
+
+/// Collision geometry in the link frame as a capsule (a, b, radius).
+fn collision_capsule(
+    collision: &urdf_rs::Collision,
+) -> Result<(Point3<f64>, Point3<f64>, f64), String> {
+    if !finite_pose(&collision.origin) {
+        return Err("<collision> origin has a non-finite value".into());
+    }
+    let origin = pose_from_urdf(&collision.origin);
+    match &collision.geometry {
+        urdf_rs::Geometry::Capsule { radius, length } => {
+            let radius = positive("<capsule> radius", *radius)?;
+            if !length.is_finite() || *length < 0.0 {
+                return Err(format!("<capsule> length must be >= 0 (got {length})"));
+            }
+            let half = Vector3::new(0.0, 0.0, length / 2.0);
+            Ok((
+                origin * Point3::from(-half),
+                origin * Point3::from(half),
+                radius,
+            ))
+        }
+        urdf_rs::Geometry::Sphere { radius } => {
+            let radius = positive("<sphere> radius", *radius)?;
+            let centre = origin * Point3::origin();
+            Ok((centre, centre, radius))
+        }
+        other => {
+            let kind = match other {
+                urdf_rs::Geometry::Box { .. } => "box",
+                urdf_rs::Geometry::Cylinder { .. } => "cylinder",
+                urdf_rs::Geometry::Mesh { .. } => "mesh",
+                _ => "this",
+            };
+            Err(format!(
+                "<collision> geometry <{kind}> is not supported: workcell describes robot \
+                 collision volumes with <capsule> and <sphere> (cover the link with capsules)"
+            ))
+        }
+    }
+}
+
+fn visual_shape(visual: &urdf_rs::Visual) -> Result<VisualShape, String> {
+    if !finite_pose(&visual.origin) {
+        return Err("<visual> origin has a non-finite value".into());
+    }
+    Ok(match &visual.geometry {
+        urdf_rs::Geometry::Box { size } => VisualShape::Box {
+            half_extents: Vector3::new(
+                positive("<box> size x", size[0])? / 2.0,
+                positive("<box> size y", size[1])? / 2.0,
+                positive("<box> size z", size[2])? / 2.0,
+            ),
+        },
+        urdf_rs::Geometry::Cylinder { radius, length } => VisualShape::Cylinder {
+            radius: positive("<cylinder> radius", *radius)?,
+            length: positive("<cylinder> length", *length)?,
+        },
+        urdf_rs::Geometry::Capsule { radius, length } => VisualShape::Capsule {
+            radius: positive("<capsule> radius", *radius)?,
+            length: *length,
+        },
+        urdf_rs::Geometry::Sphere { radius } => VisualShape::Sphere {
+            radius: positive("<sphere> radius", *radius)?,
+        },
+        urdf_rs::Geometry::Mesh { filename, scale } => VisualShape::Mesh {
+            filename: filename.clone(),
+            scale: scale.map_or(Vector3::repeat(1.0), |s| Vector3::new(s[0], s[1], s[2])),
+        },
+    })
+}
+
+fn axis_kind(axis: &Vector3<f64>) -> AxisKind {
+    if *axis == Vector3::x() {
+        AxisKind::X
+    } else if *axis == Vector3::y() {
+        AxisKind::Y
+    } else if *axis == Vector3::z() {
+        AxisKind::Z
+    } else {
+        AxisKind::General
+    }
+}
+
+/// Builds a model from URDF text. `source` names the document in error messages.
+pub(crate) fn load(text: &str, source: &Path) -> Result<Model, ModelError> {
+    let loader = Loader {
+        text,
+        source: source.to_path_buf(),
+    };
+    let index = loader.index()?;
+    let robot =
+        urdf_rs::read_from_string(text).map_err(|e| loader.malformed(None, e.to_string()))?;
+    let link_at = |name: &str| index.links.get(name).copied();
+    let joint_at = |name: &str| index.joints.get(name).map(|e| (e.line, e.column));
+
+    // Links: check mass properties and geometry first, so errors name the link.
+    let mut link_index: HashMap<&str, usize> = HashMap::new();
+    let mut link_inertia = Vec::with_capacity(robot.links.len());
+    for (i, link) in robot.links.iter().enumerate() {
+        link_index.insert(link.name.as_str(), i);
+        let element = format!("link \"{}\"", link.name);
+        let inertia = validate_inertial(&link.inertial)
+            .map_err(|m| loader.invalid(link_at(&link.name), &element, m))?;
+        link_inertia.push(inertia);
+    }
+    if robot.links.is_empty() {
+        return Err(ModelError::Topology {
+            location: loader.at(None),
+            message: "the robot has no <link>".into(),
+        });
+    }
+
+    // Joints: endpoints, axes, limits.
+    struct JointSpec<'r> {
+        urdf: &'r urdf_rs::Joint,
+        parent: usize,
+        child: usize,
+        kind: Option<JointKind>,
+    }
+    let mut specs = Vec::with_capacity(robot.joints.len());
+    let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
+    for joint in &robot.joints {
+        let at = joint_at(&joint.name);
+        let element = format!("joint \"{}\"", joint.name);
+        let endpoint = |role: &str, link: &str| {
+            link_index.get(link).copied().ok_or_else(|| {
+                loader.invalid(
+                    at,
+                    &element,
+                    format!("{role} link \"{link}\" is not declared in this robot"),
+                )
+            })
+        };
+        let parent = endpoint("parent", &joint.parent.link)?;
+        let child = endpoint("child", &joint.child.link)?;
+        if parent == child {
+            return Err(ModelError::Topology {
+                location: loader.at(at),
+                message: format!(
+                    "{element}: links form a cycle: \"{}\" is its own parent",
+                    joint.child.link
+                ),
+            });
+        }
+        if let Some(other) = parent_joint[child] {
+            return Err(ModelError::Topology {
+                location: loader.at(at),
+                message: format!(
+                    "{element}: link \"{}\" already has the parent joint \"{}\"; a link can have \
+                     only one parent (closed chains are not supported)",
+                    joint.child.link, robot.joints[other].name
+                ),
+            });
+        }
+        parent_joint[child] = Some(specs.len());
+        if !finite_pose(&joint.origin) {
+            return Err(loader.invalid(at, &element, "<origin> has a non-finite value"));
+        }
+        let kind = match joint.joint_type {
+            urdf_rs::JointType::Revolute => Some(JointKind::Revolute),
+            urdf_rs::JointType::Continuous => Some(JointKind::Continuous),
+            urdf_rs::JointType::Prismatic => Some(JointKind::Prismatic),
+            urdf_rs::JointType::Fixed => None,
+            // Rejected by the index pass with the element's position.
+            _ => {
+                return Err(loader.invalid(at, &element, "unsupported joint type"));
+            }
+        };
+        if kind.is_some() {
+            let a = joint.axis.xyz;
+            let axis = Vector3::new(a[0], a[1], a[2]);
+            if !axis.iter().all(|v| v.is_finite()) {
+                return Err(loader.invalid(at, &element, "<axis> has a non-finite value"));
+            }
+            if axis.norm() < 1e-9 {
+                return Err(loader.invalid(
+                    at,
+                    &element,
+                    format!(
+                        "<axis xyz=\"{} {} {}\"> has zero length; a joint axis needs a direction",
+                        a[0], a[1], a[2]
+                    ),
+                ));
+            }
+        }
+        let has_limit = index.joints.get(&joint.name).is_some_and(|e| e.has_limit);
+        if matches!(kind, Some(JointKind::Revolute | JointKind::Prismatic)) {
+            if !has_limit {
+                return Err(loader.invalid(
+                    at,
+                    &element,
+                    format!(
+                        "a {} joint needs <limit lower=.. upper=.. effort=.. velocity=..>",
+                        kind.unwrap().urdf_name()
+                    ),
+                ));
+            }
+            let l = &joint.limit;
+            if !(l.lower.is_finite() && l.upper.is_finite()) {
+                return Err(loader.invalid(
+                    at,
+                    &element,
+                    format!(
+                        "<limit> lower and upper must be finite (got {} and {})",
+                        l.lower, l.upper
+                    ),
+                ));
+            }
+            if l.lower > l.upper {
+                return Err(loader.invalid(
+                    at,
+                    &element,
+                    format!(
+                        "<limit> lower ({}) is above upper ({})",
+                        l.lower, l.upper
+                    ),
+                ));
+            }
+        }
+        if kind.is_some() && has_limit {
+            for (name, value) in [("effort", joint.limit.effort), ("velocity", joint.limit.velocity)]
+            {
+                if value.is_nan() || value < 0.0 {
+                    return Err(loader.invalid(
+                        at,
+                        &element,
+                        format!("<limit> {name} must be >= 0 (got {value})"),
+                    ));
+                }
+            }
+        }
+        specs.push(JointSpec {
+            urdf: joint,
+            parent,
+            child,
+            kind,
+        });
+    }
+
+    // Topology: exactly one root, everything reachable from it.
+    let roots: Vec<usize> = (0..robot.links.len())
+        .filter(|&l| parent_joint[l].is_none())
+        .collect();
+    let root = match roots.as_slice() {
+        [root] => *root,
+        [] => {
+            let first = &specs[0].urdf.name;
+            return Err(ModelError::Topology {
+                location: loader.at(joint_at(first)),
+                message: "links form a cycle: every link is the child of a joint, so there is \
+                          no root link"
+                    .into(),
+            });
+        }
+        [first, second, ..] => {
+            let names: Vec<&str> = roots
+                .iter()
+                .map(|&l| robot.links[l].name.as_str())
+                .collect();
+            return Err(ModelError::Topology {
+                location: loader.at(link_at(&robot.links[*second].name)),
+                message: format!(
+                    "the robot has {} root links ({}); links \"{}\" and \"{}\" are not connected \
+                     by any joint chain — a robot is one tree",
+                    roots.len(),
+                    names.join(", "),
+                    robot.links[*first].name,
+                    robot.links[*second].name
+                ),
+            });
+        }
+    };
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); robot.links.len()];
+    for (j, spec) in specs.iter().enumerate() {
+        children[spec.parent].push(j);
+    }
+
+    // Depth-first walk from the root: movable joints open new bodies, fixed ones merge.
+    let mut bodies = vec![Body {
+        name: robot.links[root].name.clone(),
+        parent: None,
+        joint: None,
+        joint_origin: Pose::identity(),
+        inertia: RigidInertia::zero(),
+        dof: None,
+    }];
+    // (body, pose of the link in the body frame) per link, once visited.
+    let mut placement: Vec<Option<(BodyId, Pose)>> = vec![None; robot.links.len()];
+    let mut order = Vec::with_capacity(robot.links.len());
+    placement[root] = Some((BodyId(0), Pose::identity()));
+    let mut stack = vec![root];
+    while let Some(link) = stack.pop() {
+        order.push(link);
+        let (body, link_pose) = placement[link].expect("placed before being pushed");
+        // Push in reverse so children are visited in declaration order.
+        for &j in children[link].iter().rev() {
+            let spec = &specs[j];
+            let origin = link_pose * pose_from_urdf(&spec.urdf.origin);
+            let placed = match spec.kind {
+                None => (body, origin),
+                Some(kind) => {
+                    let a = spec.urdf.axis.xyz;
+                    let axis = Unit::new_normalize(Vector3::new(a[0], a[1], a[2]));
+                    let limit = &spec.urdf.limit;
+                    let has_limit = index
+                        .joints
+                        .get(&spec.urdf.name)
+                        .is_some_and(|e| e.has_limit);
+                    let (lower, upper) = match kind {
+                        JointKind::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
+                        _ => (limit.lower, limit.upper),
+                    };
+                    let (velocity_limit, effort_limit) = if has_limit {
+                        (limit.velocity, limit.effort)
+                    } else {
+                        (f64::INFINITY, f64::INFINITY)
+                    };
+                    bodies.push(Body {
+                        name: robot.links[spec.child].name.clone(),
+                        parent: Some(body),
+                        joint: Some(Joint {
+                            name: spec.urdf.name.clone(),
+                            kind,
+                            axis,
+                            axis_kind: axis_kind(&axis),
+                            lower,
+                            upper,
+                            velocity_limit,
+                            effort_limit,
+                        }),
+                        joint_origin: origin,
+                        inertia: RigidInertia::zero(),
+                        dof: None,
+                    });
+                    (BodyId(bodies.len() - 1), Pose::identity())
+                }
+            };
+            placement[spec.child] = Some(placed);
+            stack.push(spec.child);
+        }
+    }
+    if order.len() != robot.links.len() {
+        let stranded: Vec<&str> = (0..robot.links.len())
+            .filter(|&l| placement[l].is_none())
+            .map(|l| robot.links[l].name.as_str())
+            .collect();
+        let first_joint = parent_joint[link_index[stranded[0]]].map(|j| &specs[j].urdf.name);
+        return Err(ModelError::Topology {
+            location: loader.at(first_joint.and_then(|n| joint_at(n))),
+            message: format!(
+                "links form a cycle: {} cannot be reached from the root link \"{}\"",
+                stranded
+                    .iter()
+                    .map(|n| format!("\"{n}\""))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                robot.links[root].name
+            ),
+        });
+    }
+
+    // Bodies were numbered in visiting order, which is depth-first, so parents come first.
+    for (i, body) in bodies.iter_mut().enumerate().skip(1) {
+        body.dof = Some(i - 1);
+    }
+
+    // Frames, inertias and geometry, in the depth-first order of links.
+    let materials: HashMap<&str, [f64; 4]> = robot
+        .materials
+        .iter()
+        .filter_map(|m| m.color.as_ref().map(|c| (m.name.as_str(), c.rgba.0)))
+        .collect();
+    let mut frames = Vec::with_capacity(robot.links.len());
+    let mut capsules = Vec::new();
+    let mut visuals = Vec::new();
+    for &l in &order {
+        let link = &robot.links[l];
+        let (body, link_pose) = placement[l].expect("all links placed");
+        frames.push(Frame {
+            name: link.name.clone(),
+            body,
+            offset: link_pose,
+        });
+        let inertia = link_inertia[l].transformed(&link_pose);
+        bodies[body.0].inertia = bodies[body.0].inertia.combined(&inertia);
+        let element = format!("link \"{}\"", link.name);
+        for collision in &link.collision {
+            let (a, b, radius) = collision_capsule(collision)
+                .map_err(|m| loader.invalid(link_at(&link.name), &element, m))?;
+            capsules.push(Capsule {
+                body,
+                link: link.name.clone(),
+                a: link_pose * a,
+                b: link_pose * b,
+                radius,
+            });
+        }
+        for visual in &link.visual {
+            let shape =
+                visual_shape(visual).map_err(|m| loader.invalid(link_at(&link.name), &element, m))?;
+            let rgba = visual.material.as_ref().and_then(|m| {
+                m.color
+                    .as_ref()
+                    .map(|c| c.rgba.0)
+                    .or_else(|| materials.get(m.name.as_str()).copied())
+            });
+            visuals.push(Visual {
+                body,
+                link: link.name.clone(),
+                offset: link_pose * pose_from_urdf(&visual.origin),
+                shape,
+                rgba,
+            });
+        }
+    }
+
+    let ee_frame = choose_ee_frame(&frames, &bodies);
+    let spatial_inertia = bodies
+        .iter()
+        .map(|b| SpatialInertia::from_rigid(&b.inertia))
+        .collect();
+    Ok(Model {
+        spatial_inertia,
+        name: robot.name.clone(),
+        source: source.to_path_buf(),
+        bodies,
+        frames,
+        capsules,
+        visuals,
+        ee_frame,
+        base_pose: Pose::identity(),
+        gravity: Vector3::new(0.0, 0.0, -9.81),
+    })
+}
+
+/// A frame named `*_ee` if any; otherwise the last frame of the deepest chain.
+fn choose_ee_frame(frames: &[Frame], bodies: &[Body]) -> FrameId {
+    if let Some(i) = frames.iter().position(|f| f.name.ends_with("_ee")) {
+        return FrameId(i);
+    }
+    let depth = |body: BodyId| {
+        let mut d = 0;
+        let mut current = bodies[body.0].parent;
+        while let Some(p) = current {
+            d += 1;
+            current = bodies[p.0].parent;
+        }
+        d
+    };
+    // Frames come in depth-first order, so among frames on the deepest body the last one
+    // is the tip of its chain (fixed children follow their parent link).
+    let mut best = 0;
+    let mut best_depth = 0;
+    for (i, frame) in frames.iter().enumerate() {
+        let d = depth(frame.body);
+        let continues_chain = i > 0 && frames[best].body == frame.body;
+        if d > best_depth || (d == best_depth && continues_chain) {
+            best = i;
+            best_depth = d;
+        }
+    }
+    FrameId(best)
+}

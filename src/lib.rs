@@ -1,0 +1,6 @@
+//! workcell: a simulator for collaborative-robot safety.
+//!
+//! This umbrella crate re-exports the workspace crates so that scenario tests in `tests/`
+//! and downstream users can depend on one package.
+
+pub use workcell_model as model;
