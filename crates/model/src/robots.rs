@@ -10,9 +10,18 @@ pub const BUILTIN: [&str; 4] = ["iiwa14", "baxter_right_arm", "anthro7", "planar
 /// The robot asset directory: `$WORKCELL_ASSETS/robots` if that variable is set, else the
 /// `assets/robots` folder of the workspace this crate was built in.
 pub fn asset_dir() -> PathBuf {
-    match std::env::var_os("WORKCELL_ASSETS") {
+    let dir = match std::env::var_os("WORKCELL_ASSETS") {
         Some(dir) => PathBuf::from(dir).join("robots"),
         None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/robots"),
+    };
+    let dir = dir.canonicalize().unwrap_or(dir);
+    // Shown relative to the working directory when it lies below it.
+    match std::env::current_dir() {
+        Ok(cwd) => dir
+            .strip_prefix(&cwd)
+            .map(Path::to_path_buf)
+            .unwrap_or(dir),
+        Err(_) => dir,
     }
 }
 

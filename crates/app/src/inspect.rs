@@ -1,0 +1,214 @@
+//! `workcell inspect`: a robot model at a glance, as a table or as JSON for other tools.
+
+use std::fmt::Write as _;
+
+use clap::Args;
+use nalgebra::{DMatrix, DVector, Matrix6xX};
+use serde_json::json;
+use workcell_model::{Data, Model};
+
+#[derive(Debug, Args)]
+pub struct InspectArgs {
+    /// A robot in assets/robots/ (iiwa14, baxter_right_arm, anthro7, planar3) or a path to
+    /// a URDF file.
+    pub robot: String,
+    /// Joint positions, comma-separated, one per joint (rad or m); default all zero.
+    #[arg(long, value_name = "q1,q2,...", allow_hyphen_values = true)]
+    pub q: Option<String>,
+    /// Print one JSON object (joints, ee_frame, T_world_ee, J_ee, M, g) instead of tables.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Parses `--q`; the error names the bad entry.
+fn parse_q(text: &str, model: &Model) -> Result<DVector<f64>, String> {
+    let values: Vec<f64> = text
+        .split(',')
+        .enumerate()
+        .map(|(i, s)| {
+            let s = s.trim();
+            s.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| format!("--q: entry {} ({s:?}) is not a finite number", i + 1))
+        })
+        .collect::<Result<_, _>>()?;
+    if values.len() != model.dof() {
+        let names: Vec<&str> = model.joints().map(|j| j.name.as_str()).collect();
+        return Err(format!(
+            "--q: {} values given, but {} has {} joints ({})",
+            values.len(),
+            model.name,
+            model.dof(),
+            names.join(", ")
+        ));
+    }
+    Ok(DVector::from_vec(values))
+}
+
+/// What `inspect` computes at one configuration.
+struct Report {
+    q: DVector<f64>,
+    ee_pose: nalgebra::Matrix4<f64>,
+    jacobian: Matrix6xX<f64>,
+    mass: DMatrix<f64>,
+    gravity: DVector<f64>,
+}
+
+fn evaluate(model: &Model, q: DVector<f64>) -> Report {
+    let n = model.dof();
+    let mut data = Data::new(model);
+    model.forward_kinematics(&mut data, &q);
+    let ee_pose = model.ee_pose(&data).to_homogeneous();
+    let mut jacobian = Matrix6xX::zeros(n);
+    model.ee_jacobian(&data, &mut jacobian);
+    let mut mass = DMatrix::zeros(n, n);
+    model.mass_matrix(&mut data, &q, &mut mass);
+    let mut gravity = DVector::zeros(n);
+    model.gravity_torques(&mut data, &q, &mut gravity);
+    Report {
+        q,
+        ee_pose,
+        jacobian,
+        mass,
+        gravity,
+    }
+}
+
+fn rows<R: nalgebra::Dim, C: nalgebra::Dim, S: nalgebra::Storage<f64, R, C>>(
+    m: &nalgebra::Matrix<f64, R, C, S>,
+) -> Vec<Vec<f64>> {
+    (0..m.nrows())
+        .map(|r| (0..m.ncols()).map(|c| m[(r, c)]).collect())
+        .collect()
+}
+
+fn to_json(model: &Model, report: &Report) -> serde_json::Value {
+    let joints: Vec<&str> = model.joints().map(|j| j.name.as_str()).collect();
+    json!({
+        "robot": model.name,
+        "source": model.source.display().to_string(),
+        "joints": joints,
+        "q": report.q.as_slice(),
+        "ee_frame": model.frame(model.ee_frame()).name,
+        "T_world_ee": rows(&report.ee_pose),
+        "J_ee": rows(&report.jacobian),
+        "M": rows(&report.mass),
+        "g": report.gravity.as_slice(),
+    })
+}
+
+/// A number with at most four decimals and no trailing zeros; `-` for no limit.
+fn limit(v: f64) -> String {
+    if v.is_infinite() {
+        return "-".to_string();
+    }
+    let text = format!("{v:.4}");
+    text.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+fn write_matrix<R: nalgebra::Dim, C: nalgebra::Dim, S: nalgebra::Storage<f64, R, C>>(
+    out: &mut String,
+    title: &str,
+    m: &nalgebra::Matrix<f64, R, C, S>,
+) {
+    let _ = writeln!(out, "{title}");
+    for r in 0..m.nrows() {
+        let _ = write!(out, "  ");
+        for c in 0..m.ncols() {
+            // Round-off below the printed precision shows as 0, not -0.
+            let v = m[(r, c)];
+            let v = if v.abs() < 5e-6 { 0.0 } else { v };
+            let _ = write!(out, "{v:>11.5}");
+        }
+        let _ = writeln!(out);
+    }
+}
+
+fn to_text(model: &Model, report: &Report) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "robot {} ({}): {} joints, {} bodies, end effector \"{}\"",
+        model.name,
+        model.source.display(),
+        model.dof(),
+        model.body_count(),
+        model.frame(model.ee_frame()).name
+    );
+    let _ = writeln!(out, "\njoints");
+    let _ = writeln!(
+        out,
+        "  {:>2}  {:<24} {:<10} {:>9} {:>9} {:>9} {:>9}",
+        "#", "name", "type", "lower", "upper", "max vel", "max eff"
+    );
+    for (i, j) in model.joints().enumerate() {
+        let _ = writeln!(
+            out,
+            "  {:>2}  {:<24} {:<10} {:>9} {:>9} {:>9} {:>9}",
+            i,
+            j.name,
+            j.kind.urdf_name(),
+            limit(j.lower),
+            limit(j.upper),
+            limit(j.velocity_limit),
+            limit(j.effort_limit)
+        );
+    }
+    let _ = writeln!(out, "\nbodies (links merged by fixed joints)");
+    for body in model.bodies() {
+        let links: Vec<&str> = model
+            .frames()
+            .iter()
+            .filter(|f| model.body(f.body).name == body.name)
+            .map(|f| f.name.as_str())
+            .collect();
+        let _ = writeln!(
+            out,
+            "  {:<24} {:>8.3} kg   links: {}",
+            body.name,
+            body.inertia.mass,
+            links.join(", ")
+        );
+    }
+    let _ = writeln!(
+        out,
+        "  total mass {:.3} kg, moving mass {:.3} kg",
+        model.total_mass(),
+        model.moving_mass()
+    );
+    let q: Vec<String> = report.q.iter().map(|v| format!("{v:.4}")).collect();
+    let _ = writeln!(out, "\nat q = [{}]", q.join(", "));
+    write_matrix(&mut out, "T_world_ee", &report.ee_pose);
+    write_matrix(&mut out, "J_ee (rows vx vy vz wx wy wz)", &report.jacobian);
+    write_matrix(&mut out, "M (kg m^2)", &report.mass);
+    write_matrix(&mut out, "g (N m, holding torque)", &report.gravity.transpose());
+    out
+}
+
+pub fn run(args: &InspectArgs) -> Result<(), String> {
+    let model = Model::from_robot_name(&args.robot).map_err(|e| e.to_string())?;
+    let q = match &args.q {
+        Some(text) => parse_q(text, &model)?,
+        None => DVector::zeros(model.dof()),
+    };
+    for (i, j) in model.joints().enumerate() {
+        if q[i] < j.lower || q[i] > j.upper {
+            eprintln!(
+                "warning: q[{}] = {} is outside the limits of {} [{}, {}]",
+                i + 1,
+                q[i],
+                j.name,
+                j.lower,
+                j.upper
+            );
+        }
+    }
+    let report = evaluate(&model, q);
+    if args.json {
+        println!("{}", to_json(&model, &report));
+    } else {
+        print!("{}", to_text(&model, &report));
+    }
+    Ok(())
+}
