@@ -99,6 +99,7 @@ impl<'a> Loader<'a> {
                     Err(e) => Err(self.malformed(Some(offset), e.to_string())),
                 }
             };
+            self.check_numbers(&tag, element, offset)?;
             if depth == 0 {
                 if saw_root {
                     return Err(self.malformed(Some(offset), "more than one top-level element"));
@@ -187,6 +188,54 @@ impl<'a> Loader<'a> {
             return Err(self.malformed(None, "the document has no <robot> element"));
         }
         Ok(XmlIndex { links, joints })
+    }
+
+    /// Numeric attributes must hold numbers (and the right count of them); urdf-rs would
+    /// otherwise reject them without saying where.
+    fn check_numbers(
+        &self,
+        tag: &str,
+        element: &quick_xml::events::BytesStart<'_>,
+        offset: usize,
+    ) -> Result<(), ModelError> {
+        let expected: &[(&str, usize)] = match tag {
+            "mass" => &[("value", 1)],
+            "inertia" => &[("ixx", 1), ("ixy", 1), ("ixz", 1), ("iyy", 1), ("iyz", 1), ("izz", 1)],
+            "origin" => &[("xyz", 3), ("rpy", 3)],
+            "axis" => &[("xyz", 3)],
+            "capsule" | "cylinder" => &[("radius", 1), ("length", 1)],
+            "sphere" => &[("radius", 1)],
+            "box" => &[("size", 3)],
+            "limit" => &[("lower", 1), ("upper", 1), ("effort", 1), ("velocity", 1)],
+            "mesh" => &[("scale", 3)],
+            "color" => &[("rgba", 4)],
+            _ => return Ok(()),
+        };
+        for (key, count) in expected {
+            let Ok(Some(attribute)) = element.try_get_attribute(key) else {
+                continue;
+            };
+            let value = attribute
+                .unescape_value()
+                .map_err(|e| self.malformed(Some(offset), e.to_string()))?;
+            let numbers: Vec<Option<f64>> = value
+                .split_whitespace()
+                .map(|t| t.parse::<f64>().ok())
+                .collect();
+            if numbers.len() != *count || numbers.iter().any(Option::is_none) {
+                let what = if *count == 1 {
+                    "a number".to_string()
+                } else {
+                    format!("{count} numbers")
+                };
+                return Err(self.invalid(
+                    Some(line_column(self.text, offset)),
+                    format!("<{tag}>"),
+                    format!("{key}=\"{value}\" must be {what}"),
+                ));
+            }
+        }
+        Ok(())
     }
 
     fn invalid(

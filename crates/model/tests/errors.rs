@@ -253,5 +253,12 @@ fn duplicate_names_and_bad_geometry() {
 #[test]
 fn values_that_are_not_numbers() {
     let text = GOOD.replace("<mass value=\"1.0\"/>", "<mass value=\"heavy\"/>");
-    assert_message(&error_of(&text), "cell/two_link.urdf", &["malformed URDF"]);
+    let line = line_of(&text, "value=\"heavy\"");
+    assert_message(
+        &error_of(&text),
+        &format!("cell/two_link.urdf:{line}:7: <mass>"),
+        &["value=\"heavy\" must be a number"],
+    );
+    let text = GOOD.replacen("<origin xyz=\"0 0 0.1\"/>", "<origin xyz=\"0 0.1\"/>", 1);
+    assert_message(&error_of(&text), "cell/two_link.urdf:", &["<origin>", "xyz=\"0 0.1\" must be 3 numbers"]);
 }
