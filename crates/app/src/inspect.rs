@@ -182,7 +182,11 @@ fn to_text(model: &Model, report: &Report) -> String {
     write_matrix(&mut out, "T_world_ee", &report.ee_pose);
     write_matrix(&mut out, "J_ee (rows vx vy vz wx wy wz)", &report.jacobian);
     write_matrix(&mut out, "M (kg m^2)", &report.mass);
-    write_matrix(&mut out, "g (N m, holding torque)", &report.gravity.transpose());
+    write_matrix(
+        &mut out,
+        "g (N m, holding torque)",
+        &report.gravity.transpose(),
+    );
     out
 }
 

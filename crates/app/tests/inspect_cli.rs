@@ -18,7 +18,10 @@ fn workcell(args: &[&str]) -> (i32, String, String) {
 }
 
 fn oracle_sample() -> Value {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../model/tests/data/iiwa14_oracle.json");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../model/tests/data/iiwa14_oracle.json"
+    );
     let oracle: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
     oracle["samples"][3].clone()
 }
@@ -34,7 +37,10 @@ fn flatten(v: &Value) -> Vec<f64> {
 #[test]
 fn json_output_matches_the_oracle() {
     let sample = oracle_sample();
-    let q: Vec<String> = flatten(&sample["q"]).iter().map(|v| format!("{v:.17}")).collect();
+    let q: Vec<String> = flatten(&sample["q"])
+        .iter()
+        .map(|v| format!("{v:.17}"))
+        .collect();
     let q = q.join(",");
     let (code, stdout, stderr) = workcell(&["inspect", "iiwa14", "--q", &q, "--json"]);
     assert_eq!(code, 0, "{stderr}");
@@ -42,7 +48,12 @@ fn json_output_matches_the_oracle() {
     assert_eq!(report["ee_frame"], "iiwa_link_ee");
     assert_eq!(report["joints"].as_array().unwrap().len(), 7);
     assert_eq!(report["joints"][0], "iiwa_joint_1");
-    for (ours, theirs) in [("T_world_ee", "T_world_ee"), ("J_ee", "J_ee_lwa"), ("M", "M"), ("g", "g")] {
+    for (ours, theirs) in [
+        ("T_world_ee", "T_world_ee"),
+        ("J_ee", "J_ee_lwa"),
+        ("M", "M"),
+        ("g", "g"),
+    ] {
         let a = flatten(&report[ours]);
         let b = flatten(&sample[theirs]);
         assert_eq!(a.len(), b.len(), "{ours}");
@@ -56,7 +67,15 @@ fn json_output_matches_the_oracle() {
 fn text_output_has_the_tables() {
     let (code, stdout, _) = workcell(&["inspect", "baxter_right_arm"]);
     assert_eq!(code, 0);
-    for part in ["right_s0", "revolute", "total mass", "T_world_ee", "J_ee", "M (kg m^2)", "g (N m"] {
+    for part in [
+        "right_s0",
+        "revolute",
+        "total mass",
+        "T_world_ee",
+        "J_ee",
+        "M (kg m^2)",
+        "g (N m",
+    ] {
         assert!(stdout.contains(part), "missing {part:?} in\n{stdout}");
     }
 }
@@ -76,15 +95,24 @@ fn negative_joint_values_are_accepted() {
 fn bad_input_is_reported_with_exit_code_2() {
     let (code, _, stderr) = workcell(&["inspect", "iiwa14", "--q", "1,2"]);
     assert_eq!(code, 2);
-    assert!(stderr.contains("--q: 2 values given, but iiwa14 has 7 joints"), "{stderr}");
+    assert!(
+        stderr.contains("--q: 2 values given, but iiwa14 has 7 joints"),
+        "{stderr}"
+    );
 
     let (code, _, stderr) = workcell(&["inspect", "iiwa14", "--q", "0,0,0,zero,0,0,0"]);
     assert_eq!(code, 2);
-    assert!(stderr.contains("entry 4 (\"zero\") is not a finite number"), "{stderr}");
+    assert!(
+        stderr.contains("entry 4 (\"zero\") is not a finite number"),
+        "{stderr}"
+    );
 
     let (code, _, stderr) = workcell(&["inspect", "iiwa15"]);
     assert_eq!(code, 2);
-    assert!(stderr.contains("no robot named \"iiwa15\"") && stderr.contains("iiwa14"), "{stderr}");
+    assert!(
+        stderr.contains("no robot named \"iiwa15\"") && stderr.contains("iiwa14"),
+        "{stderr}"
+    );
 
     let dir = std::env::temp_dir().join(format!("workcell-inspect-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -92,7 +120,10 @@ fn bad_input_is_reported_with_exit_code_2() {
     std::fs::write(&bad, "<robot name=\"b\">\n  <link name=\"a\">\n</robot>\n").unwrap();
     let (code, _, stderr) = workcell(&["inspect", bad.to_str().unwrap()]);
     assert_eq!(code, 2);
-    assert!(stderr.contains("broken.urdf:3:") && stderr.contains("malformed URDF"), "{stderr}");
+    assert!(
+        stderr.contains("broken.urdf:3:") && stderr.contains("malformed URDF"),
+        "{stderr}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 
     let (code, _, stderr) = workcell(&["inspect"]);

@@ -45,7 +45,13 @@ fn benches(c: &mut Criterion) {
     });
     c.bench_function("iiwa14/rnea", |b| {
         b.iter(|| {
-            model.inverse_dynamics(&mut data, black_box(&q), black_box(&qd), black_box(&qdd), &mut tau)
+            model.inverse_dynamics(
+                &mut data,
+                black_box(&q),
+                black_box(&qd),
+                black_box(&qdd),
+                &mut tau,
+            )
         })
     });
     c.bench_function("iiwa14/crba", |b| {

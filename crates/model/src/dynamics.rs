@@ -7,8 +7,8 @@
 use nalgebra::{DMatrix, DVector, Vector3};
 
 use crate::kinematics::{Data, joint_transform};
-use crate::model::{Body, Joint, JointKind, Model};
-use crate::spatial::{Force, Motion};
+use crate::model::{AxisKind, Body, Joint, JointKind, Model};
+use crate::spatial::{Force, Motion, SpatialInertia, dot3};
 
 /// The joint's motion subspace (unit velocity) in the child frame.
 #[inline]
@@ -31,8 +31,8 @@ fn subspace(joint: &Joint) -> Motion {
 fn project(joint: &Joint, f: &Force) -> f64 {
     let axis = joint.axis.into_inner();
     match joint.kind {
-        JointKind::Prismatic => axis.dot(&f.force),
-        _ => axis.dot(&f.moment),
+        JointKind::Prismatic => dot3(&axis, &f.force),
+        _ => dot3(&axis, &f.moment),
     }
 }
 
@@ -116,9 +116,15 @@ impl Model {
             let rate = qd.map_or(0.0, |v| v[i - 1]);
             let accel = qdd.map_or(0.0, |v| v[i - 1]);
             let joint_velocity = scaled(&s, rate);
-            let v = add(&data.velocity[parent].to_child(local), &joint_velocity);
+            let v = add(
+                &data.velocity[parent].in_child_frame(local),
+                &joint_velocity,
+            );
             let a = add(
-                &add(&data.acceleration[parent].to_child(local), &scaled(&s, accel)),
+                &add(
+                    &data.acceleration[parent].in_child_frame(local),
+                    &scaled(&s, accel),
+                ),
                 &v.cross_motion(&joint_velocity),
             );
             let inertia = &self.spatial_inertia[i];
@@ -132,7 +138,7 @@ impl Model {
             let (joint, parent) = parts(body);
             tau[i - 1] = project(joint, &data.force[i]);
             if parent != 0 {
-                let transmitted = data.force[i].to_parent(&data.local[i]);
+                let transmitted = data.force[i].in_parent_frame(&data.local[i]);
                 data.force[parent] += transmitted;
             }
         }
@@ -207,7 +213,11 @@ impl Model {
     }
 
     /// The joint-space mass matrix `M(q)` by the composite-rigid-body algorithm. Writes
-    /// the full symmetric matrix.
+    /// the full symmetric matrix; also updates the body poses in `data`, as
+    /// [`Model::forward_kinematics`] does.
+    ///
+    /// Works in world coordinates: composite inertias about the world origin are plain sums,
+    /// and `M_ij = S_jᵀ I_i^c S_i` with each joint's world motion subspace `S`.
     pub fn mass_matrix(&self, data: &mut Data, q: &DVector<f64>, mass: &mut DMatrix<f64>) {
         let n = self.dof();
         assert!(
@@ -216,31 +226,48 @@ impl Model {
             mass.nrows(),
             mass.ncols()
         );
-        self.update_local_transforms(data, q);
+        self.forward_kinematics(data, q);
         // Entries of joints on different branches of a tree stay zero.
         mass.fill(0.0);
-        data.composite.copy_from_slice(&self.spatial_inertia);
+        for i in 1..self.bodies.len() {
+            let body = &self.bodies[i];
+            let pose = &data.world[i];
+            data.composite[i] = SpatialInertia::of_posed_body(&body.inertia, pose);
+            let (joint, _) = parts(body);
+            let axis = match joint.axis_kind {
+                AxisKind::Z => pose.rotation.matrix().column(2).into_owned(),
+                _ => pose.rotation * joint.axis.into_inner(),
+            };
+            data.velocity[i] = match joint.kind {
+                JointKind::Prismatic => Motion {
+                    angular: Vector3::zeros(),
+                    linear: axis,
+                },
+                _ => Motion {
+                    angular: axis,
+                    linear: pose.translation.vector.cross(&axis),
+                },
+            };
+        }
         for (i, body) in self.bodies.iter().enumerate().skip(1).rev() {
             let (_, parent) = parts(body);
             if parent != 0 {
-                let moved = data.composite[i].to_parent(&data.local[i]);
-                data.composite[parent] += moved;
+                let child = data.composite[i];
+                data.composite[parent] += child;
             }
         }
-        for (i, body) in self.bodies.iter().enumerate().skip(1) {
-            let (joint, _) = parts(body);
-            let mut f = data.composite[i].apply(&subspace(joint));
-            mass[(i - 1, i - 1)] = project(joint, &f);
+        let power = |s: &Motion, f: &Force| dot3(&s.angular, &f.moment) + dot3(&s.linear, &f.force);
+        for i in 1..self.bodies.len() {
+            let subspace_i = data.velocity[i];
+            let f = data.composite[i].apply(&subspace_i);
+            mass[(i - 1, i - 1)] = power(&subspace_i, &f);
             let mut j = i;
-            loop {
-                let (_, parent) = parts(&self.bodies[j]);
-                if parent == 0 {
+            while let Some(parent) = self.bodies[j].parent {
+                j = parent.0;
+                if j == 0 {
                     break;
                 }
-                f = f.to_parent(&data.local[j]);
-                j = parent;
-                let (ancestor_joint, _) = parts(&self.bodies[j]);
-                let value = project(ancestor_joint, &f);
+                let value = power(&data.velocity[j], &f);
                 mass[(i - 1, j - 1)] = value;
                 mass[(j - 1, i - 1)] = value;
             }

@@ -6,8 +6,10 @@
 
 use nalgebra::{DVector, Matrix3, Matrix6xX, Point3, Rotation3, Translation3, Vector3, Vector6};
 
-use crate::model::{AxisKind, BodyId, FrameId, Joint, JointKind, Model, Pose, PosedCapsule};
-use crate::spatial::{Force, Motion, SpatialInertia};
+use crate::model::{
+    AxisKind, BodyId, FrameId, Joint, JointKind, Model, OriginRotation, Pose, PosedCapsule,
+};
+use crate::spatial::{Force, Motion, SpatialInertia, mat_vec};
 
 /// Everything that changes with the robot's state, for one [`Model`]: link poses at the
 /// last `q` given to [`Model::forward_kinematics`] and the work buffers of the dynamics
@@ -102,6 +104,50 @@ pub(crate) fn joint_transform(origin: &Pose, joint: &Joint, q: f64) -> Pose {
     }
 }
 
+/// World pose of `body` from its parent's world pose and its joint position.
+#[inline]
+fn child_world_pose(parent: &Pose, body: &crate::model::Body, q: f64) -> Pose {
+    let joint = body.joint.as_ref().expect("non-base bodies have joints");
+    let rp = parent.rotation.matrix();
+    let origin = &body.joint_origin;
+    // Columns of R_parent · R_origin; a signed permutation only shuffles them.
+    let a = match body.origin_rotation {
+        OriginRotation::SignedPermutation { axis, sign } => [
+            rp.column(axis[0]) * sign[0],
+            rp.column(axis[1]) * sign[1],
+            rp.column(axis[2]) * sign[2],
+        ],
+        OriginRotation::General => {
+            let ro = origin.rotation.matrix();
+            let (c0, c1, c2) = (ro.column(0), ro.column(1), ro.column(2));
+            [
+                mat_vec(rp, &c0.into_owned()),
+                mat_vec(rp, &c1.into_owned()),
+                mat_vec(rp, &c2.into_owned()),
+            ]
+        }
+    };
+    let t = parent.translation.vector + mat_vec(rp, &origin.translation.vector);
+    let (rotation, translation) = match (joint.kind, joint.axis_kind) {
+        (JointKind::Prismatic, _) => (
+            Matrix3::from_columns(&a),
+            t + Matrix3::from_columns(&a) * joint.axis.into_inner() * q,
+        ),
+        (_, AxisKind::Z) => {
+            let (s, c) = q.sin_cos();
+            (
+                Matrix3::from_columns(&[a[0] * c + a[1] * s, a[1] * c - a[0] * s, a[2]]),
+                t,
+            )
+        }
+        _ => (Matrix3::from_columns(&a) * axis_rotation(joint, q), t),
+    };
+    Pose::from_parts(
+        Translation3::from(translation),
+        Rotation3::from_matrix_unchecked(rotation),
+    )
+}
+
 impl Model {
     fn check_len(&self, what: &str, len: usize) {
         assert_eq!(
@@ -116,11 +162,10 @@ impl Model {
     pub fn forward_kinematics(&self, data: &mut Data, q: &DVector<f64>) {
         self.check_len("q", q.len());
         data.world[0] = self.base_pose;
-        for (i, body) in self.bodies.iter().enumerate().skip(1) {
-            let joint = body.joint.as_ref().expect("non-base bodies have joints");
+        for (i, (body, &qi)) in self.bodies[1..].iter().zip(q.iter()).enumerate() {
             let parent = body.parent.expect("non-base bodies have parents").0;
-            data.local[i] = joint_transform(&body.joint_origin, joint, q[i - 1]);
-            data.world[i] = data.world[parent] * data.local[i];
+            let pose = child_world_pose(&data.world[parent], body, qi);
+            data.world[i + 1] = pose;
         }
     }
 
@@ -166,7 +211,9 @@ impl Model {
             if joint.kind.is_rotational() {
                 let lever = point.coords - pose.translation.vector;
                 let linear = axis.cross(&lever);
-                jacobian.fixed_view_mut::<3, 1>(0, column).copy_from(&linear);
+                jacobian
+                    .fixed_view_mut::<3, 1>(0, column)
+                    .copy_from(&linear);
                 jacobian.fixed_view_mut::<3, 1>(3, column).copy_from(&axis);
             } else {
                 jacobian.fixed_view_mut::<3, 1>(0, column).copy_from(&axis);
@@ -229,7 +276,12 @@ impl Model {
     }
 
     /// J̇q̇ of a named frame's origin (see [`Model::point_jdot_qdot`]).
-    pub fn frame_jdot_qdot(&self, data: &mut Data, qd: &DVector<f64>, frame: FrameId) -> Vector6<f64> {
+    pub fn frame_jdot_qdot(
+        &self,
+        data: &mut Data,
+        qd: &DVector<f64>,
+        frame: FrameId,
+    ) -> Vector6<f64> {
         let pose = self.frame_pose(data, frame);
         let point = Point3::from(pose.translation.vector);
         self.point_jdot_qdot(data, qd, self.frames[frame.0].body, &point)

@@ -89,7 +89,11 @@ pub fn damped_pseudo_inverse<R: Dim, C: Dim, S: Storage<f64, R, C>>(
     let svd = a.svd(true, true);
     let u = svd.u.as_ref().expect("requested U");
     let v_t = svd.v_t.as_ref().expect("requested Vᵀ");
-    let sigma_min = svd.singular_values.iter().copied().fold(f64::INFINITY, f64::min);
+    let sigma_min = svd
+        .singular_values
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
     let lambda2 = damping.lambda_squared(sigma_min);
     let mut pinv = DMatrix::zeros(n, m);
     for (k, &s) in svd.singular_values.iter().enumerate() {

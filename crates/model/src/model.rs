@@ -49,6 +49,43 @@ pub(crate) enum AxisKind {
     General,
 }
 
+/// The rotation of a joint origin, classified for a fast path: most robot descriptions turn
+/// frames by multiples of 90°, whose rotation matrices only permute and negate columns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum OriginRotation {
+    /// Column k of the rotation is `sign[k]` times the unit vector `axis[k]`.
+    SignedPermutation {
+        axis: [usize; 3],
+        sign: [f64; 3],
+    },
+    General,
+}
+
+impl OriginRotation {
+    /// Classifies `r`; rotations within 1e-12 of a signed permutation are snapped to it.
+    pub(crate) fn classify(r: &Matrix3<f64>) -> (OriginRotation, Matrix3<f64>) {
+        let mut axis = [0usize; 3];
+        let mut sign = [0.0; 3];
+        for k in 0..3 {
+            let column = r.column(k);
+            let big: Vec<usize> = (0..3).filter(|&i| column[i].abs() > 0.5).collect();
+            let exact = big.len() == 1
+                && (column[big[0]].abs() - 1.0).abs() < 1e-12
+                && (0..3).all(|i| i == big[0] || column[i].abs() < 1e-12);
+            if !exact {
+                return (OriginRotation::General, *r);
+            }
+            axis[k] = big[0];
+            sign[k] = column[big[0]].signum();
+        }
+        let mut snapped = Matrix3::zeros();
+        for k in 0..3 {
+            snapped[(axis[k], k)] = sign[k];
+        }
+        (OriginRotation::SignedPermutation { axis, sign }, snapped)
+    }
+}
+
 /// One degree of freedom: the joint that connects a body to its parent.
 #[derive(Debug, Clone)]
 pub struct Joint {
@@ -115,7 +152,8 @@ impl RigidInertia {
                 inertia_com: self.inertia_com + other.inertia_com,
             };
         }
-        let com = Point3::from((self.com.coords * self.mass + other.com.coords * other.mass) / mass);
+        let com =
+            Point3::from((self.com.coords * self.mass + other.com.coords * other.mass) / mass);
         let shift = |part: &RigidInertia| {
             let d = part.com - com;
             (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * part.mass
@@ -143,6 +181,8 @@ pub struct Body {
     pub inertia: RigidInertia,
     /// Index of this body's coordinate in q (body i moves coordinate i - 1).
     pub dof: Option<usize>,
+    /// Fast-path class of `joint_origin`'s rotation.
+    pub(crate) origin_rotation: OriginRotation,
 }
 
 /// A named frame: one per URDF link, attached to the body the link was merged into.
@@ -182,11 +222,24 @@ pub struct PosedCapsule {
 /// Visual geometry primitives (for recordings).
 #[derive(Debug, Clone, PartialEq)]
 pub enum VisualShape {
-    Box { half_extents: Vector3<f64> },
-    Cylinder { radius: f64, length: f64 },
-    Capsule { radius: f64, length: f64 },
-    Sphere { radius: f64 },
-    Mesh { filename: String, scale: Vector3<f64> },
+    Box {
+        half_extents: Vector3<f64>,
+    },
+    Cylinder {
+        radius: f64,
+        length: f64,
+    },
+    Capsule {
+        radius: f64,
+        length: f64,
+    },
+    Sphere {
+        radius: f64,
+    },
+    Mesh {
+        filename: String,
+        scale: Vector3<f64>,
+    },
 }
 
 /// A piece of visual geometry fixed to a body. Cylinders and capsules lie along the local z.

@@ -17,10 +17,7 @@ pub fn asset_dir() -> PathBuf {
     let dir = dir.canonicalize().unwrap_or(dir);
     // Shown relative to the working directory when it lies below it.
     match std::env::current_dir() {
-        Ok(cwd) => dir
-            .strip_prefix(&cwd)
-            .map(Path::to_path_buf)
-            .unwrap_or(dir),
+        Ok(cwd) => dir.strip_prefix(&cwd).map(Path::to_path_buf).unwrap_or(dir),
         Err(_) => dir,
     }
 }

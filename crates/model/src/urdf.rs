@@ -8,11 +8,11 @@ use nalgebra::{Matrix3, Point3, Rotation3, Translation3, Unit, Vector3};
 use quick_xml::events::Event;
 
 use crate::error::{Location, ModelError};
-use crate::spatial::SpatialInertia;
 use crate::model::{
-    AxisKind, Body, BodyId, Capsule, Frame, FrameId, Joint, JointKind, Model, Pose, RigidInertia,
-    Visual, VisualShape,
+    AxisKind, Body, BodyId, Capsule, Frame, FrameId, Joint, JointKind, Model, OriginRotation, Pose,
+    RigidInertia, Visual, VisualShape,
 };
+use crate::spatial::SpatialInertia;
 
 /// Relative tolerance for the inertia checks (positive definiteness, triangle inequality).
 const INERTIA_TOLERANCE: f64 = 1e-9;
@@ -175,10 +175,11 @@ impl<'a> Loader<'a> {
                         open_joint = Some(name);
                     }
                 }
-            } else if depth == 2 && tag == "limit" {
-                if let Some(entry) = open_joint.as_ref().and_then(|j| joints.get_mut(j)) {
-                    entry.has_limit = true;
-                }
+            } else if depth == 2
+                && tag == "limit"
+                && let Some(entry) = open_joint.as_ref().and_then(|j| joints.get_mut(j))
+            {
+                entry.has_limit = true;
             }
             if !is_empty {
                 depth += 1;
@@ -200,7 +201,14 @@ impl<'a> Loader<'a> {
     ) -> Result<(), ModelError> {
         let expected: &[(&str, usize)] = match tag {
             "mass" => &[("value", 1)],
-            "inertia" => &[("ixx", 1), ("ixy", 1), ("ixz", 1), ("iyy", 1), ("iyz", 1), ("izz", 1)],
+            "inertia" => &[
+                ("ixx", 1),
+                ("ixy", 1),
+                ("ixz", 1),
+                ("iyy", 1),
+                ("iyz", 1),
+                ("izz", 1),
+            ],
             "origin" => &[("xyz", 3), ("rpy", 3)],
             "axis" => &[("xyz", 3)],
             "capsule" | "cylinder" => &[("radius", 1), ("length", 1)],
@@ -272,7 +280,9 @@ fn eigenvalues_symmetric(m: &Matrix3<f64>) -> [f64; 3] {
 fn validate_inertial(inertial: &urdf_rs::Inertial) -> Result<RigidInertia, String> {
     let mass = inertial.mass.value;
     if !mass.is_finite() {
-        return Err(format!("<inertial> mass must be a finite number (got {mass})"));
+        return Err(format!(
+            "<inertial> mass must be a finite number (got {mass})"
+        ));
     }
     if mass < 0.0 {
         return Err(format!("<inertial> mass must be >= 0 (got {mass})"));
@@ -554,16 +564,15 @@ pub(crate) fn load(text: &str, source: &Path) -> Result<Model, ModelError> {
                 return Err(loader.invalid(
                     at,
                     &element,
-                    format!(
-                        "<limit> lower ({}) is above upper ({})",
-                        l.lower, l.upper
-                    ),
+                    format!("<limit> lower ({}) is above upper ({})", l.lower, l.upper),
                 ));
             }
         }
         if kind.is_some() && has_limit {
-            for (name, value) in [("effort", joint.limit.effort), ("velocity", joint.limit.velocity)]
-            {
+            for (name, value) in [
+                ("effort", joint.limit.effort),
+                ("velocity", joint.limit.velocity),
+            ] {
                 if value.is_nan() || value < 0.0 {
                     return Err(loader.invalid(
                         at,
@@ -627,6 +636,7 @@ pub(crate) fn load(text: &str, source: &Path) -> Result<Model, ModelError> {
         joint_origin: Pose::identity(),
         inertia: RigidInertia::zero(),
         dof: None,
+        origin_rotation: OriginRotation::General,
     }];
     // (body, pose of the link in the body frame) per link, once visited.
     let mut placement: Vec<Option<(BodyId, Pose)>> = vec![None; robot.links.len()];
@@ -645,6 +655,12 @@ pub(crate) fn load(text: &str, source: &Path) -> Result<Model, ModelError> {
                 Some(kind) => {
                     let a = spec.urdf.axis.xyz;
                     let axis = Unit::new_normalize(Vector3::new(a[0], a[1], a[2]));
+                    let (origin_rotation, rotation) =
+                        OriginRotation::classify(origin.rotation.matrix());
+                    let snapped_origin = Pose::from_parts(
+                        origin.translation,
+                        Rotation3::from_matrix_unchecked(rotation),
+                    );
                     let limit = &spec.urdf.limit;
                     let has_limit = index
                         .joints
@@ -672,9 +688,10 @@ pub(crate) fn load(text: &str, source: &Path) -> Result<Model, ModelError> {
                             velocity_limit,
                             effort_limit,
                         }),
-                        joint_origin: origin,
+                        joint_origin: snapped_origin,
                         inertia: RigidInertia::zero(),
                         dof: None,
+                        origin_rotation,
                     });
                     (BodyId(bodies.len() - 1), Pose::identity())
                 }
@@ -740,8 +757,8 @@ pub(crate) fn load(text: &str, source: &Path) -> Result<Model, ModelError> {
             });
         }
         for visual in &link.visual {
-            let shape =
-                visual_shape(visual).map_err(|m| loader.invalid(link_at(&link.name), &element, m))?;
+            let shape = visual_shape(visual)
+                .map_err(|m| loader.invalid(link_at(&link.name), &element, m))?;
             let rgba = visual.material.as_ref().and_then(|m| {
                 m.color
                     .as_ref()

@@ -55,11 +55,17 @@ fn error_of(text: &str) -> String {
 
 /// Line (1-based) of the first line of `text` containing `needle`.
 fn line_of(text: &str, needle: &str) -> usize {
-    text.lines().position(|l| l.contains(needle)).expect("needle") + 1
+    text.lines()
+        .position(|l| l.contains(needle))
+        .expect("needle")
+        + 1
 }
 
 fn assert_message(message: &str, prefix: &str, parts: &[&str]) {
-    assert!(message.starts_with(prefix), "{message:?} does not start with {prefix:?}");
+    assert!(
+        message.starts_with(prefix),
+        "{message:?} does not start with {prefix:?}"
+    );
     for part in parts {
         assert!(message.contains(part), "{message:?} lacks {part:?}");
     }
@@ -74,14 +80,24 @@ fn the_template_is_valid() {
 
 #[test]
 fn missing_file() {
-    let message = Model::from_urdf_file("no/such/robot.urdf").unwrap_err().to_string();
-    assert_message(&message, "no/such/robot.urdf: cannot read robot description", &[]);
+    let message = Model::from_urdf_file("no/such/robot.urdf")
+        .unwrap_err()
+        .to_string();
+    assert_message(
+        &message,
+        "no/such/robot.urdf: cannot read robot description",
+        &[],
+    );
 }
 
 #[test]
 fn unknown_robot_name_lists_the_known_ones() {
     let message = Model::from_robot_name("iiwa15").unwrap_err().to_string();
-    assert_message(&message, "", &["no robot named \"iiwa15\"", "iiwa14", "planar3"]);
+    assert_message(
+        &message,
+        "",
+        &["no robot named \"iiwa15\"", "iiwa14", "planar3"],
+    );
 }
 
 #[test]
@@ -97,7 +113,11 @@ fn malformed_xml() {
     assert_message(&message, "cell/two_link.urdf:1:", &["malformed URDF"]);
 
     let message = error_of("<?xml version=\"1.0\"?>\n<model name=\"x\"/>\n");
-    assert_message(&message, "cell/two_link.urdf:2:1: malformed URDF", &["<model>", "<robot>"]);
+    assert_message(
+        &message,
+        "cell/two_link.urdf:2:1: malformed URDF",
+        &["<model>", "<robot>"],
+    );
 }
 
 #[test]
@@ -139,7 +159,11 @@ fn cycles() {
   <joint name="ab" type="fixed"><parent link="a"/><child link="b"/></joint>
   <joint name="ba" type="fixed"><parent link="b"/><child link="a"/></joint>
 </robot>"#;
-    assert_message(&error_of(text), "cell/two_link.urdf:4:3:", &["cycle", "no root"]);
+    assert_message(
+        &error_of(text),
+        "cell/two_link.urdf:4:3:",
+        &["cycle", "no root"],
+    );
     // A loop beside a valid tree: unreachable from the root.
     let loop_links = r#"  <link name="p"/>
   <link name="r"/>
@@ -147,15 +171,26 @@ fn cycles() {
   <joint name="rp" type="fixed"><parent link="r"/><child link="p"/></joint>
 </robot>"#;
     let text = GOOD.replace("</robot>", loop_links);
-    assert_message(&error_of(&text), "cell/two_link.urdf:", &["cycle", "\"p\", \"r\"", "root link \"base\""]);
+    assert_message(
+        &error_of(&text),
+        "cell/two_link.urdf:",
+        &["cycle", "\"p\", \"r\"", "root link \"base\""],
+    );
     // A link that is its own parent.
     let text = GOOD.replace("<parent link=\"upper\"/>", "<parent link=\"lower\"/>");
-    assert_message(&error_of(&text), "cell/two_link.urdf:", &["cycle", "its own parent"]);
+    assert_message(
+        &error_of(&text),
+        "cell/two_link.urdf:",
+        &["cycle", "its own parent"],
+    );
 }
 
 #[test]
 fn two_roots() {
-    let text = GOOD.replace("<link name=\"base\"/>", "<link name=\"base\"/>\n  <link name=\"tool\"/>");
+    let text = GOOD.replace(
+        "<link name=\"base\"/>",
+        "<link name=\"base\"/>\n  <link name=\"tool\"/>",
+    );
     let line = line_of(&text, "<link name=\"tool\"");
     assert_message(
         &error_of(&text),
@@ -166,14 +201,23 @@ fn two_roots() {
 
 #[test]
 fn unsupported_and_unknown_joint_types() {
-    let text = GOOD.replace("name=\"elbow\" type=\"revolute\"", "name=\"elbow\" type=\"floating\"");
+    let text = GOOD.replace(
+        "name=\"elbow\" type=\"revolute\"",
+        "name=\"elbow\" type=\"floating\"",
+    );
     let line = line_of(&text, "<joint name=\"elbow\"");
     assert_message(
         &error_of(&text),
         &format!("cell/two_link.urdf:{line}:3: joint \"elbow\""),
-        &["unsupported joint type \"floating\"", "revolute, continuous, prismatic and fixed"],
+        &[
+            "unsupported joint type \"floating\"",
+            "revolute, continuous, prismatic and fixed",
+        ],
     );
-    let text = GOOD.replace("name=\"elbow\" type=\"revolute\"", "name=\"elbow\" type=\"ball\"");
+    let text = GOOD.replace(
+        "name=\"elbow\" type=\"revolute\"",
+        "name=\"elbow\" type=\"ball\"",
+    );
     assert_message(
         &error_of(&text),
         &format!("cell/two_link.urdf:{line}:3: joint \"elbow\""),
@@ -194,7 +238,10 @@ fn negative_mass() {
 
 #[test]
 fn inertia_that_is_not_positive_definite() {
-    let text = GOOD.replace("iyy=\"0.02\" iyz=\"0\" izz=\"0.002\"", "iyy=\"-0.02\" iyz=\"0\" izz=\"0.002\"");
+    let text = GOOD.replace(
+        "iyy=\"0.02\" iyz=\"0\" izz=\"0.002\"",
+        "iyy=\"-0.02\" iyz=\"0\" izz=\"0.002\"",
+    );
     let line = line_of(&text, "<link name=\"upper\"");
     assert_message(
         &error_of(&text),
@@ -202,8 +249,15 @@ fn inertia_that_is_not_positive_definite() {
         &["not positive definite", "iyy=-0.02"],
     );
     // Positive moments that no rigid body can have.
-    let text = GOOD.replace("ixx=\"0.02\" ixy=\"0\" ixz=\"0\" iyy=\"0.02\" iyz=\"0\" izz=\"0.002\"", "ixx=\"0.001\" ixy=\"0\" ixz=\"0\" iyy=\"0.001\" iyz=\"0\" izz=\"0.01\"");
-    assert_message(&error_of(&text), &format!("cell/two_link.urdf:{line}:3: link \"upper\""), &["triangle inequality"]);
+    let text = GOOD.replace(
+        "ixx=\"0.02\" ixy=\"0\" ixz=\"0\" iyy=\"0.02\" iyz=\"0\" izz=\"0.002\"",
+        "ixx=\"0.001\" ixy=\"0\" ixz=\"0\" iyy=\"0.001\" iyz=\"0\" izz=\"0.01\"",
+    );
+    assert_message(
+        &error_of(&text),
+        &format!("cell/two_link.urdf:{line}:3: link \"upper\""),
+        &["triangle inequality"],
+    );
 }
 
 #[test]
@@ -219,26 +273,55 @@ fn zero_length_axis() {
 
 #[test]
 fn limits() {
-    let text = GOOD.replacen("<limit lower=\"-2\" upper=\"2\" effort=\"50\" velocity=\"2\"/>", "", 1);
-    assert_message(&error_of(&text), "cell/two_link.urdf:", &["joint \"shoulder\"", "needs <limit"]);
-    let text = GOOD.replacen("lower=\"-2\" upper=\"2\" effort=\"50\"", "lower=\"2\" upper=\"-2\" effort=\"50\"", 1);
-    assert_message(&error_of(&text), "cell/two_link.urdf:", &["joint \"shoulder\"", "lower (2) is above upper (-2)"]);
-    let text = GOOD.replacen("effort=\"50\"", "effort=\"-5\"", 1);
-    assert_message(&error_of(&text), "cell/two_link.urdf:", &["joint \"shoulder\"", "effort must be >= 0 (got -5)"]);
-    // Continuous joints need no limit; their range is unbounded.
-    let text = GOOD.replacen("type=\"revolute\"", "type=\"continuous\"", 1).replacen(
+    let text = GOOD.replacen(
         "<limit lower=\"-2\" upper=\"2\" effort=\"50\" velocity=\"2\"/>",
         "",
         1,
     );
+    assert_message(
+        &error_of(&text),
+        "cell/two_link.urdf:",
+        &["joint \"shoulder\"", "needs <limit"],
+    );
+    let text = GOOD.replacen(
+        "lower=\"-2\" upper=\"2\" effort=\"50\"",
+        "lower=\"2\" upper=\"-2\" effort=\"50\"",
+        1,
+    );
+    assert_message(
+        &error_of(&text),
+        "cell/two_link.urdf:",
+        &["joint \"shoulder\"", "lower (2) is above upper (-2)"],
+    );
+    let text = GOOD.replacen("effort=\"50\"", "effort=\"-5\"", 1);
+    assert_message(
+        &error_of(&text),
+        "cell/two_link.urdf:",
+        &["joint \"shoulder\"", "effort must be >= 0 (got -5)"],
+    );
+    // Continuous joints need no limit; their range is unbounded.
+    let text = GOOD
+        .replacen("type=\"revolute\"", "type=\"continuous\"", 1)
+        .replacen(
+            "<limit lower=\"-2\" upper=\"2\" effort=\"50\" velocity=\"2\"/>",
+            "",
+            1,
+        );
     let model = load(&text).unwrap();
     assert!(model.joint(0).upper.is_infinite() && model.joint(0).effort_limit.is_infinite());
 }
 
 #[test]
 fn duplicate_names_and_bad_geometry() {
-    let text = GOOD.replace("<link name=\"base\"/>", "<link name=\"base\"/>\n  <link name=\"base\"/>");
-    assert_message(&error_of(&text), "cell/two_link.urdf:4:3: link \"base\"", &["a second link with this name"]);
+    let text = GOOD.replace(
+        "<link name=\"base\"/>",
+        "<link name=\"base\"/>\n  <link name=\"base\"/>",
+    );
+    assert_message(
+        &error_of(&text),
+        "cell/two_link.urdf:4:3: link \"base\"",
+        &["a second link with this name"],
+    );
     let text = GOOD.replace("<capsule radius=\"0.04\"", "<capsule radius=\"-0.04\"");
     let line = line_of(&text, "<link name=\"lower\"");
     assert_message(
@@ -246,8 +329,15 @@ fn duplicate_names_and_bad_geometry() {
         &format!("cell/two_link.urdf:{line}:3: link \"lower\""),
         &["<capsule> radius must be > 0 (got -0.04)"],
     );
-    let text = GOOD.replace("<capsule radius=\"0.04\" length=\"0.3\"/>", "<mesh filename=\"lower.stl\"/>");
-    assert_message(&error_of(&text), &format!("cell/two_link.urdf:{line}:3: link \"lower\""), &["<mesh> is not supported"]);
+    let text = GOOD.replace(
+        "<capsule radius=\"0.04\" length=\"0.3\"/>",
+        "<mesh filename=\"lower.stl\"/>",
+    );
+    assert_message(
+        &error_of(&text),
+        &format!("cell/two_link.urdf:{line}:3: link \"lower\""),
+        &["<mesh> is not supported"],
+    );
 }
 
 #[test]
@@ -260,5 +350,9 @@ fn values_that_are_not_numbers() {
         &["value=\"heavy\" must be a number"],
     );
     let text = GOOD.replacen("<origin xyz=\"0 0 0.1\"/>", "<origin xyz=\"0 0.1\"/>", 1);
-    assert_message(&error_of(&text), "cell/two_link.urdf:", &["<origin>", "xyz=\"0 0.1\" must be 3 numbers"]);
+    assert_message(
+        &error_of(&text),
+        "cell/two_link.urdf:",
+        &["<origin>", "xyz=\"0 0.1\" must be 3 numbers"],
+    );
 }

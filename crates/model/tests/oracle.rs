@@ -136,7 +136,11 @@ fn iiwa14_heights_and_mass_match_the_data_sheet() {
         ("iiwa_link_6", 1.180),
         ("iiwa_link_ee", 1.306),
     ] {
-        assert!((height(link) - z).abs() < 1e-12, "{link} at {}", height(link));
+        assert!(
+            (height(link) - z).abs() < 1e-12,
+            "{link} at {}",
+            height(link)
+        );
     }
     assert!((model.moving_mass() - 25.61).abs() < 1e-12);
 }

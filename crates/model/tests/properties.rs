@@ -31,7 +31,11 @@ fn random_vector(n: usize, scale: f64, rng: &mut ChaCha8Rng) -> DVector<f64> {
 /// Angular displacement taking rotation `a` to `b` (small), as a world-frame vector.
 fn rotation_delta(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Vector3<f64> {
     let d = b * a.transpose();
-    Vector3::new(d[(2, 1)] - d[(1, 2)], d[(0, 2)] - d[(2, 0)], d[(1, 0)] - d[(0, 1)]) * 0.5
+    Vector3::new(
+        d[(2, 1)] - d[(1, 2)],
+        d[(0, 2)] - d[(2, 0)],
+        d[(1, 0)] - d[(0, 1)],
+    ) * 0.5
 }
 
 /// A point fixed to `body`: the body origin shifted by `local` in body coordinates.
@@ -106,7 +110,7 @@ fn jdot_qdot_matches_finite_differences_for_all_robots() {
             model.frame_jacobian(&data, ee, &mut jm);
             let fd = (&jp - &jm) / (2.0 * h) * &qd;
             assert!(
-                (analytic - &fd).amax() < 1e-6,
+                (analytic - fd).amax() < 1e-6,
                 "{name}: J̇q̇ {analytic:?} vs fd {fd:?}"
             );
             // A point off the frame origin, on every body.
@@ -127,7 +131,7 @@ fn jdot_qdot_matches_finite_differences_for_all_robots() {
                 column_rate(-1.0, &mut jm);
                 let fd = (&jp - &jm) / (2.0 * h) * &qd;
                 assert!(
-                    (analytic - &fd).amax() < 1e-6,
+                    (analytic - fd).amax() < 1e-6,
                     "{name} body {b}: J̇q̇ {analytic:?} vs fd {fd:?}"
                 );
             }
@@ -156,17 +160,32 @@ fn equations_of_motion_are_consistent_for_all_robots() {
             model.inverse_dynamics(&mut data, &q, &qd, &qdd, &mut tau);
 
             // M is symmetric positive definite.
-            assert!((&mass - mass.transpose()).amax() < 1e-12, "{name}: M not symmetric");
+            assert!(
+                (&mass - mass.transpose()).amax() < 1e-12,
+                "{name}: M not symmetric"
+            );
             let eig = mass.clone().symmetric_eigen();
-            assert!(eig.eigenvalues.min() > 0.0, "{name}: M not positive definite");
+            assert!(
+                eig.eigenvalues.min() > 0.0,
+                "{name}: M not positive definite"
+            );
 
             // RNEA(q, q̇, q̈) = M q̈ + C q̇ + g.
             let sum = &mass * &qdd + &coriolis + &gravity;
             assert!((&tau - &sum).amax() < 1e-10, "{name}: {tau} vs {sum}");
 
             // The subtree gravity algorithm agrees with RNEA at rest.
-            model.inverse_dynamics(&mut data, &q, &DVector::zeros(n), &DVector::zeros(n), &mut tau);
-            assert!((&tau - &gravity).amax() < 1e-10, "{name}: gravity {tau} vs {gravity}");
+            model.inverse_dynamics(
+                &mut data,
+                &q,
+                &DVector::zeros(n),
+                &DVector::zeros(n),
+                &mut tau,
+            );
+            assert!(
+                (&tau - &gravity).amax() < 1e-10,
+                "{name}: gravity {tau} vs {gravity}"
+            );
 
             // CRBA columns agree with RNEA: M e_i = RNEA(q, 0, e_i) − g.
             for i in 0..n {
@@ -174,7 +193,10 @@ fn equations_of_motion_are_consistent_for_all_robots() {
                 e[i] = 1.0;
                 model.inverse_dynamics(&mut data, &q, &DVector::zeros(n), &e, &mut tau);
                 let column = &tau - &gravity;
-                assert!((mass.column(i) - column).amax() < 1e-10, "{name}: M column {i}");
+                assert!(
+                    (mass.column(i) - column).amax() < 1e-10,
+                    "{name}: M column {i}"
+                );
             }
 
             // Power balance: q̇ᵀ Ṁ q̇ = 2 q̇ᵀ C q̇ (Ṁ − 2C is skew-symmetric).
@@ -186,7 +208,10 @@ fn equations_of_motion_are_consistent_for_all_robots() {
             let mdot = (mp - mm) / (2.0 * h);
             let lhs = qd.dot(&(&mdot * &qd));
             let rhs = 2.0 * qd.dot(&coriolis);
-            assert!((lhs - rhs).abs() < 1e-6 * (1.0 + lhs.abs()), "{name}: {lhs} vs {rhs}");
+            assert!(
+                (lhs - rhs).abs() < 1e-6 * (1.0 + lhs.abs()),
+                "{name}: {lhs} vs {rhs}"
+            );
 
             // The gravity torque is the gradient of potential energy (FD of Σ m g·c).
             let potential = |q: &DVector<f64>| {
@@ -208,7 +233,11 @@ fn equations_of_motion_are_consistent_for_all_robots() {
                 let mut qm = q.clone();
                 qm[i] -= h;
                 let grad = (potential(&qp) - potential(&qm)) / (2.0 * h);
-                assert!((grad - gravity[i]).abs() < 1e-6, "{name}: dV/dq{i} {grad} vs {}", gravity[i]);
+                assert!(
+                    (grad - gravity[i]).abs() < 1e-6,
+                    "{name}: dV/dq{i} {grad} vs {}",
+                    gravity[i]
+                );
             }
         }
     }
@@ -300,13 +329,12 @@ fn planar3_in_a_vertical_plane_carries_its_weight() {
     model.gravity_torques(&mut data, &DVector::zeros(3), &mut gravity);
     // Stretched horizontally: τ_k = g Σ_{i≥k} m_i (x_ci − x_k).
     let g = 9.81;
-    let expected = [
-        g * (0.15 + 0.45 + 0.75),
-        g * (0.15 + 0.45),
-        g * 0.15,
-    ];
+    let expected = [g * (0.15 + 0.45 + 0.75), g * (0.15 + 0.45), g * 0.15];
     for k in 0..3 {
-        assert!((gravity[k] - expected[k]).abs() < 1e-12, "{gravity} vs {expected:?}");
+        assert!(
+            (gravity[k] - expected[k]).abs() < 1e-12,
+            "{gravity} vs {expected:?}"
+        );
     }
     // The tip is 0.9 m along world x at the base height.
     model.forward_kinematics(&mut data, &DVector::zeros(3));
@@ -319,10 +347,22 @@ fn dh(theta: f64, d: f64, a: f64, alpha: f64) -> Matrix4<f64> {
     let (st, ct) = theta.sin_cos();
     let (sa, ca) = alpha.sin_cos();
     Matrix4::new(
-        ct, -st * ca, st * sa, a * ct, //
-        st, ct * ca, -ct * sa, a * st, //
-        0.0, sa, ca, d, //
-        0.0, 0.0, 0.0, 1.0,
+        ct,
+        -st * ca,
+        st * sa,
+        a * ct, //
+        st,
+        ct * ca,
+        -ct * sa,
+        a * st, //
+        0.0,
+        sa,
+        ca,
+        d, //
+        0.0,
+        0.0,
+        0.0,
+        1.0,
     )
 }
 
@@ -418,7 +458,10 @@ fn base_pose_moves_every_frame_rigidly() {
 fn posed_capsules_follow_their_links() {
     for name in ROBOTS {
         let model = load(name);
-        assert!(!model.capsules().is_empty(), "{name} has collision capsules");
+        assert!(
+            !model.capsules().is_empty(),
+            "{name} has collision capsules"
+        );
         let mut data = Data::new(&model);
         let mut rng = ChaCha8Rng::seed_from_u64(19);
         let q = random_q(&model, &mut rng);
@@ -470,7 +513,11 @@ fn damped_pseudo_inverse_and_null_space() {
     model.ee_jacobian(&data, &mut jacobian);
     let pinv = linalg::damped_pseudo_inverse(&jacobian, Damping::default()).unwrap();
     assert!(pinv.min_singular_value < 1e-9);
-    assert!((pinv.damping - 0.05).abs() < 1e-6, "damping {}", pinv.damping);
+    assert!(
+        (pinv.damping - 0.05).abs() < 1e-6,
+        "damping {}",
+        pinv.damping
+    );
     assert!(pinv.matrix.iter().all(|v| v.is_finite()));
 
     // A NaN is reported, not propagated.
