@@ -22,6 +22,9 @@ pub struct InspectArgs {
 
 /// Parses `--q`; the error names the bad entry.
 fn parse_q(text: &str, model: &Model) -> Result<DVector<f64>, String> {
+    if text.trim().is_empty() && model.dof() == 0 {
+        return Ok(DVector::zeros(0));
+    }
     let values: Vec<f64> = text
         .split(',')
         .enumerate()
@@ -30,7 +33,7 @@ fn parse_q(text: &str, model: &Model) -> Result<DVector<f64>, String> {
             s.parse::<f64>()
                 .ok()
                 .filter(|v| v.is_finite())
-                .ok_or_else(|| format!("--q: entry {} ({s:?}) is not a finite number", i + 1))
+                .ok_or_else(|| format!("--q: value {} ({s:?}) is not a finite number", i + 1))
         })
         .collect::<Result<_, _>>()?;
     if values.len() != model.dof() {
@@ -146,7 +149,7 @@ fn to_text(model: &Model, report: &Report) -> String {
         let _ = writeln!(
             out,
             "  {:>2}  {:<24} {:<10} {:>9} {:>9} {:>9} {:>9}",
-            i,
+            i + 1,
             j.name,
             j.kind.urdf_name(),
             limit(j.lower),
@@ -199,10 +202,10 @@ pub fn run(args: &InspectArgs) -> Result<(), String> {
     for (i, j) in model.joints().enumerate() {
         if q[i] < j.lower || q[i] > j.upper {
             eprintln!(
-                "warning: q[{}] = {} is outside the limits of {} [{}, {}]",
+                "warning: joint {} ({}) at {} is outside its limits [{}, {}]",
                 i + 1,
-                q[i],
                 j.name,
+                q[i],
                 j.lower,
                 j.upper
             );

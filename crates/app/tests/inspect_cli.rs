@@ -103,7 +103,7 @@ fn bad_input_is_reported_with_exit_code_2() {
     let (code, _, stderr) = workcell(&["inspect", "iiwa14", "--q", "0,0,0,zero,0,0,0"]);
     assert_eq!(code, 2);
     assert!(
-        stderr.contains("entry 4 (\"zero\") is not a finite number"),
+        stderr.contains("value 4 (\"zero\") is not a finite number"),
         "{stderr}"
     );
 

@@ -26,8 +26,24 @@ struct XmlIndex {
 struct JointEntry {
     line: usize,
     column: usize,
+    kind: String,
     has_limit: bool,
+    /// Which of lower, upper, effort, velocity the `<limit>` gives.
+    limit_attributes: [bool; 4],
+    limit_position: (usize, usize),
+    has_parent: bool,
+    has_child: bool,
+    mimic_position: Option<(usize, usize)>,
 }
+
+/// What an `<inertial>` element holds.
+struct InertialEntry {
+    position: (usize, usize),
+    has_mass: bool,
+    has_inertia: bool,
+}
+
+const LIMIT_ATTRIBUTES: [&str; 4] = ["lower", "upper", "effort", "velocity"];
 
 fn line_column(text: &str, offset: usize) -> (usize, usize) {
     let offset = offset.min(text.len());
@@ -67,6 +83,9 @@ impl<'a> Loader<'a> {
         let mut links = HashMap::new();
         let mut joints: HashMap<String, JointEntry> = HashMap::new();
         let mut open_joint: Option<String> = None;
+        let mut open_link: Option<String> = None;
+        let mut open_inertial: Option<InertialEntry> = None;
+        let mut inertials: Vec<(String, Option<InertialEntry>)> = Vec::new();
         loop {
             let start = reader.buffer_position() as usize;
             let event = reader.read_event().map_err(|e| {
@@ -79,6 +98,11 @@ impl<'a> Loader<'a> {
                     depth = depth.saturating_sub(1);
                     if depth == 1 {
                         open_joint = None;
+                        open_link = None;
+                    }
+                    if depth == 2 && open_inertial.is_some() {
+                        inertials
+                            .push((open_link.clone().unwrap_or_default(), open_inertial.take()));
                     }
                     continue;
                 }
@@ -120,6 +144,9 @@ impl<'a> Loader<'a> {
                     });
                 };
                 if tag == "link" {
+                    if !is_empty {
+                        open_link = Some(name.clone());
+                    }
                     if links.insert(name.clone(), position).is_some() {
                         return Err(self.invalid(
                             Some(position),
@@ -162,7 +189,13 @@ impl<'a> Loader<'a> {
                     let entry = JointEntry {
                         line: position.0,
                         column: position.1,
+                        kind: attribute("type")?.unwrap_or_default(),
                         has_limit: false,
+                        limit_attributes: [false; 4],
+                        limit_position: position,
+                        has_parent: false,
+                        has_child: false,
+                        mimic_position: None,
                     };
                     if joints.insert(name.clone(), entry).is_some() {
                         return Err(self.invalid(
@@ -176,10 +209,38 @@ impl<'a> Loader<'a> {
                     }
                 }
             } else if depth == 2
-                && tag == "limit"
                 && let Some(entry) = open_joint.as_ref().and_then(|j| joints.get_mut(j))
             {
-                entry.has_limit = true;
+                match tag.as_str() {
+                    "limit" => {
+                        entry.has_limit = true;
+                        entry.limit_position = position;
+                        for (i, key) in LIMIT_ATTRIBUTES.iter().enumerate() {
+                            entry.limit_attributes[i] = attribute(key)?.is_some();
+                        }
+                    }
+                    "parent" => entry.has_parent = true,
+                    "child" => entry.has_child = true,
+                    "mimic" => entry.mimic_position = Some(position),
+                    _ => {}
+                }
+            } else if depth == 2 && tag == "inertial" && open_link.is_some() {
+                open_inertial = Some(InertialEntry {
+                    position,
+                    has_mass: false,
+                    has_inertia: false,
+                });
+                if is_empty {
+                    inertials.push((open_link.clone().unwrap_or_default(), open_inertial.take()));
+                }
+            } else if depth == 3
+                && let Some(inertial) = open_inertial.as_mut()
+            {
+                match tag.as_str() {
+                    "mass" => inertial.has_mass = true,
+                    "inertia" => inertial.has_inertia = true,
+                    _ => {}
+                }
             }
             if !is_empty {
                 depth += 1;
@@ -188,7 +249,83 @@ impl<'a> Loader<'a> {
         if !saw_root {
             return Err(self.malformed(None, "the document has no <robot> element"));
         }
+        self.check_required_elements(&joints, &inertials)?;
         Ok(XmlIndex { links, joints })
+    }
+
+    /// Elements and attributes urdf-rs requires (or silently defaults), checked where their
+    /// positions are known.
+    fn check_required_elements(
+        &self,
+        joints: &HashMap<String, JointEntry>,
+        inertials: &[(String, Option<InertialEntry>)],
+    ) -> Result<(), ModelError> {
+        let mut sorted: Vec<(&String, &JointEntry)> = joints.iter().collect();
+        sorted.sort_by_key(|(_, e)| (e.line, e.column));
+        for (name, entry) in sorted {
+            let at = Some((entry.line, entry.column));
+            let element = format!("joint \"{name}\"");
+            if !entry.has_parent || !entry.has_child {
+                let missing = if entry.has_parent {
+                    "<child link=..>"
+                } else {
+                    "<parent link=..>"
+                };
+                return Err(self.invalid(at, element, format!("missing {missing}")));
+            }
+            if let Some(position) = entry.mimic_position {
+                return Err(self.invalid(
+                    Some(position),
+                    element,
+                    "<mimic> joints are not supported: model the coupling in the controller or \
+                     make the joint fixed",
+                ));
+            }
+            let movable_with_range = entry.kind == "revolute" || entry.kind == "prismatic";
+            if entry.has_limit {
+                let required: &[usize] = if movable_with_range {
+                    &[0, 1, 2, 3]
+                } else {
+                    &[2, 3]
+                };
+                let missing: Vec<&str> = required
+                    .iter()
+                    .filter(|&&i| !entry.limit_attributes[i])
+                    .map(|&i| LIMIT_ATTRIBUTES[i])
+                    .collect();
+                if !missing.is_empty() && entry.kind != "fixed" {
+                    return Err(self.invalid(
+                        Some(entry.limit_position),
+                        element,
+                        format!(
+                            "<limit> needs {} (missing {})",
+                            required
+                                .iter()
+                                .map(|&i| LIMIT_ATTRIBUTES[i])
+                                .collect::<Vec<_>>()
+                                .join(", "),
+                            missing.join(", ")
+                        ),
+                    ));
+                }
+            }
+        }
+        for (link, inertial) in inertials {
+            let Some(inertial) = inertial else { continue };
+            if !inertial.has_mass || !inertial.has_inertia {
+                let missing = if inertial.has_mass {
+                    "<inertia ixx=.. ixy=.. ixz=.. iyy=.. iyz=.. izz=..>"
+                } else {
+                    "<mass value=..>"
+                };
+                return Err(self.invalid(
+                    Some(inertial.position),
+                    format!("link \"{link}\""),
+                    format!("<inertial> is missing {missing}"),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Numeric attributes must hold numbers (and the right count of them); urdf-rs would
@@ -594,15 +731,29 @@ pub(crate) fn load(text: &str, source: &Path) -> Result<Model, ModelError> {
     let roots: Vec<usize> = (0..robot.links.len())
         .filter(|&l| parent_joint[l].is_none())
         .collect();
+    // The joint that closes the cycle reached by walking up from `start`.
+    let closing_joint = |start: usize| -> Option<&str> {
+        let mut visited = vec![false; robot.links.len()];
+        let mut current = start;
+        loop {
+            let j = parent_joint[current]?;
+            if visited[current] {
+                return Some(specs[j].urdf.name.as_str());
+            }
+            visited[current] = true;
+            current = specs[j].parent;
+        }
+    };
     let root = match roots.as_slice() {
         [root] => *root,
         [] => {
-            let first = &specs[0].urdf.name;
+            let closing = closing_joint(0).unwrap_or(specs[0].urdf.name.as_str());
             return Err(ModelError::Topology {
-                location: loader.at(joint_at(first)),
-                message: "links form a cycle: every link is the child of a joint, so there is \
-                          no root link"
-                    .into(),
+                location: loader.at(joint_at(closing)),
+                message: format!(
+                    "links form a cycle closed by joint \"{closing}\": every link is the child \
+                     of a joint, so there is no root link"
+                ),
             });
         }
         [first, second, ..] => {
@@ -642,62 +793,33 @@ pub(crate) fn load(text: &str, source: &Path) -> Result<Model, ModelError> {
     let mut placement: Vec<Option<(BodyId, Pose)>> = vec![None; robot.links.len()];
     let mut order = Vec::with_capacity(robot.links.len());
     placement[root] = Some((BodyId(0), Pose::identity()));
-    let mut stack = vec![root];
-    while let Some(link) = stack.pop() {
-        order.push(link);
-        let (body, link_pose) = placement[link].expect("placed before being pushed");
-        // Push in reverse so children are visited in declaration order.
-        for &j in children[link].iter().rev() {
+    // Links are visited depth-first in declaration order; a body is created when its link
+    // is visited, so bodies (and joint coordinates) come in depth-first pre-order.
+    let mut stack: Vec<(usize, Option<usize>)> = vec![(root, None)];
+    while let Some((link, via)) = stack.pop() {
+        if let Some(j) = via {
             let spec = &specs[j];
-            let origin = link_pose * pose_from_urdf(&spec.urdf.origin);
-            let placed = match spec.kind {
-                None => (body, origin),
+            let (parent_body, parent_pose) = placement[spec.parent].expect("parent visited first");
+            let origin = parent_pose * pose_from_urdf(&spec.urdf.origin);
+            placement[link] = Some(match spec.kind {
+                None => (parent_body, origin),
                 Some(kind) => {
-                    let a = spec.urdf.axis.xyz;
-                    let axis = Unit::new_normalize(Vector3::new(a[0], a[1], a[2]));
-                    let (origin_rotation, rotation) =
-                        OriginRotation::classify(origin.rotation.matrix());
-                    let snapped_origin = Pose::from_parts(
-                        origin.translation,
-                        Rotation3::from_matrix_unchecked(rotation),
-                    );
-                    let limit = &spec.urdf.limit;
-                    let has_limit = index
-                        .joints
-                        .get(&spec.urdf.name)
-                        .is_some_and(|e| e.has_limit);
-                    let (lower, upper) = match kind {
-                        JointKind::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
-                        _ => (limit.lower, limit.upper),
-                    };
-                    let (velocity_limit, effort_limit) = if has_limit {
-                        (limit.velocity, limit.effort)
-                    } else {
-                        (f64::INFINITY, f64::INFINITY)
-                    };
-                    bodies.push(Body {
-                        name: robot.links[spec.child].name.clone(),
-                        parent: Some(body),
-                        joint: Some(Joint {
-                            name: spec.urdf.name.clone(),
-                            kind,
-                            axis,
-                            axis_kind: axis_kind(&axis),
-                            lower,
-                            upper,
-                            velocity_limit,
-                            effort_limit,
-                        }),
-                        joint_origin: snapped_origin,
-                        inertia: RigidInertia::zero(),
-                        dof: None,
-                        origin_rotation,
-                    });
+                    bodies.push(movable_body(
+                        spec.urdf,
+                        kind,
+                        &robot.links[link].name,
+                        parent_body,
+                        origin,
+                        &index,
+                    ));
                     (BodyId(bodies.len() - 1), Pose::identity())
                 }
-            };
-            placement[spec.child] = Some(placed);
-            stack.push(spec.child);
+            });
+        }
+        order.push(link);
+        // Push in reverse so children are visited in declaration order.
+        for &j in children[link].iter().rev() {
+            stack.push((specs[j].child, Some(j)));
         }
     }
     if order.len() != robot.links.len() {
@@ -705,9 +827,9 @@ pub(crate) fn load(text: &str, source: &Path) -> Result<Model, ModelError> {
             .filter(|&l| placement[l].is_none())
             .map(|l| robot.links[l].name.as_str())
             .collect();
-        let first_joint = parent_joint[link_index[stranded[0]]].map(|j| &specs[j].urdf.name);
+        let closing = closing_joint(link_index[stranded[0]]);
         return Err(ModelError::Topology {
-            location: loader.at(first_joint.and_then(|n| joint_at(n))),
+            location: loader.at(closing.and_then(joint_at)),
             message: format!(
                 "links form a cycle: {} cannot be reached from the root link \"{}\"",
                 stranded
@@ -780,7 +902,7 @@ pub(crate) fn load(text: &str, source: &Path) -> Result<Model, ModelError> {
         .iter()
         .map(|b| SpatialInertia::from_rigid(&b.inertia))
         .collect();
-    Ok(Model {
+    let model = Model {
         spatial_inertia,
         name: robot.name.clone(),
         source: source.to_path_buf(),
@@ -791,7 +913,76 @@ pub(crate) fn load(text: &str, source: &Path) -> Result<Model, ModelError> {
         ee_frame,
         base_pose: Pose::identity(),
         gravity: Vector3::new(0.0, 0.0, -9.81),
-    })
+    };
+    // A joint that moves no mass and no inertia makes M singular: refuse it here rather
+    // than as a failed factorisation in a controller.
+    let n = model.dof();
+    let mut data = crate::Data::new(&model);
+    let mut mass = nalgebra::DMatrix::zeros(n, n);
+    model.mass_matrix(&mut data, &nalgebra::DVector::zeros(n), &mut mass);
+    for i in 0..n {
+        if mass[(i, i)] <= 1e-12 {
+            let name = &model.joint(i).name;
+            return Err(loader.invalid(
+                joint_at(name),
+                format!("joint \"{name}\""),
+                "moves no mass or inertia (the links it carries have no <inertial>), so the \
+                 mass matrix would be singular",
+            ));
+        }
+    }
+    Ok(model)
+}
+
+/// The body opened by a movable joint.
+fn movable_body(
+    joint: &urdf_rs::Joint,
+    kind: JointKind,
+    child_name: &str,
+    parent: BodyId,
+    origin: Pose,
+    index: &XmlIndex,
+) -> Body {
+    let a = joint.axis.xyz;
+    let axis = Unit::new_normalize(Vector3::new(a[0], a[1], a[2]));
+    let (origin_rotation, rotation) = OriginRotation::classify(origin.rotation.matrix());
+    let joint_origin = Pose::from_parts(
+        origin.translation,
+        Rotation3::from_matrix_unchecked(rotation),
+    );
+    let limit = &joint.limit;
+    let entry = index.joints.get(&joint.name);
+    let given = |i: usize| entry.is_some_and(|e| e.has_limit && e.limit_attributes[i]);
+    let (lower, upper) = match kind {
+        JointKind::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
+        _ => (limit.lower, limit.upper),
+    };
+    Body {
+        name: child_name.to_string(),
+        parent: Some(parent),
+        joint: Some(Joint {
+            name: joint.name.clone(),
+            kind,
+            axis,
+            axis_kind: axis_kind(&axis),
+            lower,
+            upper,
+            velocity_limit: if given(3) {
+                limit.velocity
+            } else {
+                f64::INFINITY
+            },
+            effort_limit: if given(2) {
+                limit.effort
+            } else {
+                f64::INFINITY
+            },
+        }),
+        joint_origin,
+        inertia: RigidInertia::zero(),
+        dof: None,
+        origin_rotation,
+    }
 }
 
 /// A frame named `*_ee` if any; otherwise the last frame of the deepest chain.

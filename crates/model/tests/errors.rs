@@ -161,8 +161,8 @@ fn cycles() {
 </robot>"#;
     assert_message(
         &error_of(text),
-        "cell/two_link.urdf:4:3:",
-        &["cycle", "no root"],
+        "cell/two_link.urdf:5:3:",
+        &["cycle closed by joint \"ba\"", "no root"],
     );
     // A loop beside a valid tree: unreachable from the root.
     let loop_links = r#"  <link name="p"/>
@@ -355,4 +355,98 @@ fn values_that_are_not_numbers() {
         "cell/two_link.urdf:",
         &["<origin>", "xyz=\"0 0.1\" must be 3 numbers"],
     );
+}
+
+#[test]
+fn required_elements_and_unsupported_features() {
+    // <limit> without velocity (urdf-rs would fail without saying where).
+    let text = GOOD.replacen("effort=\"50\" velocity=\"2\"", "effort=\"50\"", 1);
+    let line = line_of(&text, "effort=\"50\"");
+    assert_message(
+        &error_of(&text),
+        &format!("cell/two_link.urdf:{line}:5: joint \"shoulder\""),
+        &["<limit> needs lower, upper, effort, velocity (missing velocity)"],
+    );
+    // A revolute joint without lower/upper would be locked at 0.
+    let text = GOOD.replacen("lower=\"-2\" upper=\"2\" ", "", 1);
+    assert_message(
+        &error_of(&text),
+        "cell/two_link.urdf:",
+        &["joint \"shoulder\"", "missing lower, upper"],
+    );
+    // A joint without <parent>.
+    let text = GOOD.replacen("<parent link=\"base\"/>", "", 1);
+    let line = line_of(&text, "<joint name=\"shoulder\"");
+    assert_message(
+        &error_of(&text),
+        &format!("cell/two_link.urdf:{line}:3: joint \"shoulder\""),
+        &["missing <parent link=..>"],
+    );
+    // <inertial> without <mass>.
+    let text = GOOD.replacen("<mass value=\"2.0\"/>", "", 1);
+    let line = line_of(&text, "<inertial>");
+    assert_message(
+        &error_of(&text),
+        &format!("cell/two_link.urdf:{line}:5: link \"upper\""),
+        &["<inertial> is missing <mass"],
+    );
+    // Mimic joints are refused where they stand.
+    let text = GOOD.replacen("<axis xyz=\"0 1 0\"/>\n    <limit lower=\"-2\" upper=\"2\" effort=\"30\"", "<axis xyz=\"0 1 0\"/>\n    <mimic joint=\"shoulder\"/>\n    <limit lower=\"-2\" upper=\"2\" effort=\"30\"", 1);
+    let line = line_of(&text, "<mimic");
+    assert_message(
+        &error_of(&text),
+        &format!("cell/two_link.urdf:{line}:5: joint \"elbow\""),
+        &["<mimic> joints are not supported"],
+    );
+}
+
+#[test]
+fn a_joint_that_moves_no_mass_is_refused() {
+    let extra = r#"  <link name="tool"/>
+  <joint name="spin" type="continuous">
+    <parent link="lower"/>
+    <child link="tool"/>
+    <axis xyz="0 0 1"/>
+  </joint>
+</robot>"#;
+    let text = GOOD.replace("</robot>", extra);
+    let line = line_of(&text, "<joint name=\"spin\"");
+    assert_message(
+        &error_of(&text),
+        &format!("cell/two_link.urdf:{line}:3: joint \"spin\""),
+        &["moves no mass", "singular"],
+    );
+}
+
+#[test]
+fn joints_of_a_tree_are_numbered_depth_first_in_declaration_order() {
+    // torso with a left arm declared before a right arm, each two joints long.
+    let link = |name: &str| {
+        format!(
+            r#"  <link name="{name}"><inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+"#
+        )
+    };
+    let joint = |name: &str, parent: &str, child: &str| {
+        format!(
+            r#"  <joint name="{name}" type="revolute"><parent link="{parent}"/><child link="{child}"/><origin xyz="0 0.1 0"/><axis xyz="1 0 0"/><limit lower="-1" upper="1" effort="10" velocity="1"/></joint>
+"#
+        )
+    };
+    let mut text = String::from("<robot name=\"twin\">\n  <link name=\"torso\"/>\n");
+    for l in ["l1", "l2", "r1", "r2"] {
+        text += &link(l);
+    }
+    text += &joint("left_1", "torso", "l1");
+    text += &joint("right_1", "torso", "r1");
+    text += &joint("right_2", "r1", "r2");
+    text += &joint("left_2", "l1", "l2");
+    text += "</robot>\n";
+    let model = load(&text).unwrap();
+    let names: Vec<&str> = model.joints().map(|j| j.name.as_str()).collect();
+    assert_eq!(names, ["left_1", "left_2", "right_1", "right_2"]);
+    // Parents come before children.
+    for (i, body) in model.bodies().iter().enumerate().skip(1) {
+        assert!(body.parent.unwrap().0 < i);
+    }
 }

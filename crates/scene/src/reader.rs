@@ -1,0 +1,478 @@
+//! A typed reader over a spanned TOML tree that collects every error with its position.
+//!
+//! serde stops at the first problem and forgets where keys were; scene authors want all
+//! problems at once, each as `file:line:column: context: message`. The reader walks
+//! `toml::de::DeTable` (which keeps spans), converts values, records errors, and reports
+//! keys nobody asked for as unknown.
+
+use std::cell::RefCell;
+use std::fmt;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use nalgebra::Vector3;
+use toml::de::{DeTable, DeValue};
+
+/// One problem in a scene file.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SceneError {
+    pub source: PathBuf,
+    /// 1-based line.
+    pub line: usize,
+    /// 1-based column (in characters).
+    pub column: usize,
+    /// What the problem belongs to, e.g. `obstacle "box"` or `[robot]`; may be empty.
+    pub context: String,
+    pub message: String,
+}
+
+impl fmt::Display for SceneError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}:{}:{}: ", self.source.display(), self.line, self.column)?;
+        if !self.context.is_empty() {
+            write!(f, "{}: ", self.context)?;
+        }
+        write!(f, "{}", self.message)
+    }
+}
+
+/// Every problem found in a scene file, in file order.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SceneErrors(pub Vec<SceneError>);
+
+impl fmt::Display for SceneErrors {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (i, e) in self.0.iter().enumerate() {
+            if i > 0 {
+                writeln!(f)?;
+            }
+            write!(f, "{e}")?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for SceneErrors {}
+
+/// Converts byte offsets into lines and columns and collects errors.
+pub(crate) struct Reader<'t> {
+    source: PathBuf,
+    text: &'t str,
+    errors: RefCell<Vec<SceneError>>,
+}
+
+impl<'t> Reader<'t> {
+    pub fn new(text: &'t str, source: &Path) -> Self {
+        Reader {
+            source: source.to_path_buf(),
+            text,
+            errors: RefCell::new(Vec::new()),
+        }
+    }
+
+    fn position(&self, offset: usize) -> (usize, usize) {
+        let offset = offset.min(self.text.len());
+        let before = &self.text[..offset];
+        let line = before.matches('\n').count() + 1;
+        let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+        (line, before[line_start..].chars().count() + 1)
+    }
+
+    pub fn error(&self, span: &Range<usize>, context: &str, message: impl Into<String>) {
+        let (line, column) = self.position(span.start);
+        self.errors.borrow_mut().push(SceneError {
+            source: self.source.clone(),
+            line,
+            column,
+            context: context.to_string(),
+            message: message.into(),
+        });
+    }
+
+    pub fn has_errors(&self) -> bool {
+        !self.errors.borrow().is_empty()
+    }
+
+    pub fn into_errors(self) -> Vec<SceneError> {
+        let mut errors = self.errors.into_inner();
+        errors.sort_by_key(|e| (e.line, e.column));
+        errors.dedup();
+        errors
+    }
+}
+
+/// The TOML type name of a value, for messages.
+fn type_name(value: &DeValue<'_>) -> &'static str {
+    match value {
+        DeValue::String(_) => "a string",
+        DeValue::Integer(_) => "an integer",
+        DeValue::Float(_) => "a float",
+        DeValue::Boolean(_) => "a boolean",
+        DeValue::Datetime(_) => "a date-time",
+        DeValue::Array(_) => "an array",
+        DeValue::Table(_) => "a table",
+    }
+}
+
+/// A number from an integer or float value (TOML integers count as numbers).
+fn number(value: &DeValue<'_>) -> Option<f64> {
+    match value {
+        DeValue::Integer(i) => {
+            let digits = i.as_str().replace('_', "");
+            i64::from_str_radix(&digits, i.radix()).ok().map(|v| v as f64)
+        }
+        DeValue::Float(f) => f.as_str().replace('_', "").parse::<f64>().ok(),
+        _ => None,
+    }
+}
+
+/// A view of one TOML table that remembers which keys were read.
+pub(crate) struct Table<'r, 'i> {
+    pub reader: &'r Reader<'r>,
+    table: &'r DeTable<'i>,
+    span: Range<usize>,
+    /// Names the table in messages, e.g. `obstacle "box"`.
+    pub context: String,
+    seen: RefCell<Vec<String>>,
+}
+
+impl<'r, 'i> Table<'r, 'i> {
+    pub fn new(
+        reader: &'r Reader<'r>,
+        table: &'r DeTable<'i>,
+        span: Range<usize>,
+        context: impl Into<String>,
+    ) -> Self {
+        Table {
+            reader,
+            table,
+            span,
+            context: context.into(),
+            seen: RefCell::new(Vec::new()),
+        }
+    }
+
+    /// The table's own position (for errors about missing keys).
+    pub fn span(&self) -> Range<usize> {
+        self.span.clone()
+    }
+
+    pub fn error(&self, span: &Range<usize>, message: impl Into<String>) {
+        self.reader.error(span, &self.context, message);
+    }
+
+    /// Renames the table in later messages (once its name is known).
+    pub fn set_context(&mut self, context: impl Into<String>) {
+        self.context = context.into();
+    }
+
+    /// The raw value of `key`, marking it as read.
+    pub fn raw(&self, key: &str) -> Option<(&'r DeValue<'i>, Range<usize>)> {
+        self.seen.borrow_mut().push(key.to_string());
+        self.table
+            .get(key)
+            .map(|v| (v.get_ref(), v.span()))
+    }
+
+    pub fn contains(&self, key: &str) -> bool {
+        self.table.contains_key(key)
+    }
+
+    fn missing(&self, key: &str, what: &str) {
+        self.error(&self.span, format!("missing required key `{key}` ({what})"));
+    }
+
+    fn wrong_type(&self, key: &str, span: &Range<usize>, want: &str, got: &DeValue<'_>) {
+        self.error(span, format!("`{key}` must be {want}, not {}", type_name(got)));
+    }
+
+    /// An optional number; a value of another type is an error.
+    pub fn opt_f64(&self, key: &str) -> Option<(f64, Range<usize>)> {
+        let (value, span) = self.raw(key)?;
+        match number(value) {
+            Some(v) if v.is_finite() => Some((v, span)),
+            Some(v) => {
+                self.error(&span, format!("`{key}` must be a finite number (got {v})"));
+                None
+            }
+            None => {
+                self.wrong_type(key, &span, "a number", value);
+                None
+            }
+        }
+    }
+
+    /// A required number.
+    pub fn f64(&self, key: &str, what: &str) -> Option<f64> {
+        if !self.contains(key) {
+            self.raw(key);
+            self.missing(key, what);
+            return None;
+        }
+        self.opt_f64(key).map(|(v, _)| v)
+    }
+
+    /// A number with a default.
+    pub fn f64_or(&self, key: &str, default: f64) -> f64 {
+        self.opt_f64(key).map_or(default, |(v, _)| v)
+    }
+
+    /// A number that must satisfy `ok`, else the error `requirement` (e.g. "must be > 0").
+    pub fn checked_f64(
+        &self,
+        key: &str,
+        default: Option<f64>,
+        ok: impl Fn(f64) -> bool,
+        requirement: &str,
+    ) -> Option<f64> {
+        let value = match (self.contains(key), default) {
+            (false, Some(d)) => {
+                self.raw(key);
+                return Some(d);
+            }
+            (false, None) => {
+                self.raw(key);
+                self.missing(key, requirement);
+                return None;
+            }
+            _ => self.opt_f64(key)?,
+        };
+        if ok(value.0) {
+            Some(value.0)
+        } else {
+            self.error(
+                &value.1,
+                format!("{key} {requirement} (got {})", value.0),
+            );
+            None
+        }
+    }
+
+    /// A positive number.
+    pub fn positive(&self, key: &str, default: Option<f64>) -> Option<f64> {
+        self.checked_f64(key, default, |v| v > 0.0, "must be > 0")
+    }
+
+    /// A number in `[lo, hi]`.
+    pub fn in_range(&self, key: &str, default: Option<f64>, lo: f64, hi: f64) -> Option<f64> {
+        self.checked_f64(
+            key,
+            default,
+            |v| (lo..=hi).contains(&v),
+            &format!("must be between {lo} and {hi}"),
+        )
+    }
+
+    /// An optional non-negative integer.
+    pub fn opt_u64(&self, key: &str) -> Option<(u64, Range<usize>)> {
+        let (value, span) = self.raw(key)?;
+        match value {
+            DeValue::Integer(i) => {
+                let digits = i.as_str().replace('_', "");
+                match u64::from_str_radix(&digits, i.radix()) {
+                    Ok(v) => Some((v, span)),
+                    Err(_) => {
+                        self.error(&span, format!("`{key}` must be a non-negative integer"));
+                        None
+                    }
+                }
+            }
+            other => {
+                self.wrong_type(key, &span, "a non-negative integer", other);
+                None
+            }
+        }
+    }
+
+    /// An optional string.
+    pub fn opt_str(&self, key: &str) -> Option<(&'r str, Range<usize>)> {
+        let (value, span) = self.raw(key)?;
+        match value {
+            DeValue::String(s) => Some((s.as_ref(), span)),
+            other => {
+                self.wrong_type(key, &span, "a string", other);
+                None
+            }
+        }
+    }
+
+    /// A required string.
+    pub fn str(&self, key: &str, what: &str) -> Option<&'r str> {
+        if !self.contains(key) {
+            self.raw(key);
+            self.missing(key, what);
+            return None;
+        }
+        self.opt_str(key).map(|(s, _)| s)
+    }
+
+    /// A string from a fixed set of choices.
+    pub fn choice<T: Copy>(
+        &self,
+        key: &str,
+        default: Option<T>,
+        choices: &[(&str, T)],
+    ) -> Option<T> {
+        let names: Vec<&str> = choices.iter().map(|c| c.0).collect();
+        let Some((text, span)) = self.opt_str(key) else {
+            if default.is_none() && !self.contains(key) {
+                self.missing(key, &format!("one of {}", names.join(", ")));
+            }
+            return if self.contains(key) { None } else { default };
+        };
+        match choices.iter().find(|c| c.0 == text) {
+            Some(c) => Some(c.1),
+            None => {
+                self.error(
+                    &span,
+                    format!("`{key}` = \"{text}\" is not one of: {}", names.join(", ")),
+                );
+                None
+            }
+        }
+    }
+
+    /// A boolean with a default.
+    pub fn bool_or(&self, key: &str, default: bool) -> bool {
+        match self.raw(key) {
+            None => default,
+            Some((DeValue::Boolean(b), _)) => *b,
+            Some((other, span)) => {
+                self.wrong_type(key, &span, "true or false", other);
+                default
+            }
+        }
+    }
+
+    /// An optional array of numbers, any length.
+    pub fn opt_numbers(&self, key: &str) -> Option<(Vec<f64>, Range<usize>)> {
+        let (value, span) = self.raw(key)?;
+        let DeValue::Array(items) = value else {
+            self.wrong_type(key, &span, "an array of numbers", value);
+            return None;
+        };
+        let mut out = Vec::with_capacity(items.len());
+        for item in items.iter() {
+            match number(item.get_ref()) {
+                Some(v) if v.is_finite() => out.push(v),
+                _ => {
+                    self.error(
+                        &item.span(),
+                        format!("`{key}` must hold numbers only, not {}", type_name(item.get_ref())),
+                    );
+                    return None;
+                }
+            }
+        }
+        Some((out, span))
+    }
+
+    /// An optional array of exactly `n` numbers.
+    pub fn opt_fixed(&self, key: &str, n: usize) -> Option<(Vec<f64>, Range<usize>)> {
+        let (values, span) = self.opt_numbers(key)?;
+        if values.len() != n {
+            self.error(
+                &span,
+                format!("`{key}` must have {n} numbers (got {})", values.len()),
+            );
+            return None;
+        }
+        Some((values, span))
+    }
+
+    /// An optional 3-vector.
+    pub fn opt_vec3(&self, key: &str) -> Option<(Vector3<f64>, Range<usize>)> {
+        self.opt_fixed(key, 3)
+            .map(|(v, s)| (Vector3::new(v[0], v[1], v[2]), s))
+    }
+
+    /// A required 3-vector.
+    pub fn vec3(&self, key: &str, what: &str) -> Option<Vector3<f64>> {
+        if !self.contains(key) {
+            self.raw(key);
+            self.missing(key, what);
+            return None;
+        }
+        self.opt_vec3(key).map(|(v, _)| v)
+    }
+
+    /// An optional sub-table.
+    pub fn opt_table(&self, key: &str, context: impl Into<String>) -> Option<Table<'r, 'i>> {
+        let (value, span) = self.raw(key)?;
+        match value {
+            DeValue::Table(t) => Some(Table::new(self.reader, t, span, context)),
+            other => {
+                self.wrong_type(key, &span, "a table", other);
+                None
+            }
+        }
+    }
+
+    /// An optional array of tables (`[[key]]` or `key = [{..}, ..]`), each with its index.
+    pub fn tables(&self, key: &str, context: &str) -> Vec<Table<'r, 'i>> {
+        let Some((value, span)) = self.raw(key) else {
+            return Vec::new();
+        };
+        let DeValue::Array(items) = value else {
+            self.wrong_type(key, &span, "an array of tables", value);
+            return Vec::new();
+        };
+        let mut out = Vec::new();
+        for (i, item) in items.iter().enumerate() {
+            match item.get_ref() {
+                DeValue::Table(t) => {
+                    out.push(Table::new(self.reader, t, item.span(), format!("{context} #{}", i + 1)))
+                }
+                other => self.error(
+                    &item.span(),
+                    format!("`{key}` entries must be tables, not {}", type_name(other)),
+                ),
+            }
+        }
+        out
+    }
+
+    /// Raw array items of `key`, for arrays of arrays.
+    pub fn opt_array(&self, key: &str) -> Option<(Vec<(&'r DeValue<'i>, Range<usize>)>, Range<usize>)> {
+        let (value, span) = self.raw(key)?;
+        let DeValue::Array(items) = value else {
+            self.wrong_type(key, &span, "an array", value);
+            return None;
+        };
+        Some((items.iter().map(|i| (i.get_ref(), i.span())).collect(), span))
+    }
+
+    /// Reports keys that were never read as unknown; call after reading everything.
+    pub fn finish(&self) {
+        let seen = self.seen.borrow();
+        let mut expected: Vec<&str> = seen.iter().map(String::as_str).collect();
+        expected.sort_unstable();
+        expected.dedup();
+        for (key, _) in self.table.iter() {
+            if !seen.iter().any(|s| s == key.get_ref().as_ref()) {
+                self.error(
+                    &key.span(),
+                    format!(
+                        "unknown key `{}` (expected one of: {})",
+                        key.get_ref(),
+                        expected.join(", ")
+                    ),
+                );
+            }
+        }
+    }
+}
+
+/// A number out of a raw value (for arrays of arrays).
+pub(crate) fn raw_number(value: &DeValue<'_>) -> Option<f64> {
+    number(value).filter(|v| v.is_finite())
+}
+
+/// An array of `n` numbers out of a raw value.
+pub(crate) fn raw_fixed(value: &DeValue<'_>, n: usize) -> Option<Vec<f64>> {
+    let DeValue::Array(items) = value else {
+        return None;
+    };
+    let values: Option<Vec<f64>> = items.iter().map(|i| raw_number(i.get_ref())).collect();
+    values.filter(|v| v.len() == n)
+}
