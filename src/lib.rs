@@ -4,3 +4,4 @@
 //! and downstream users can depend on one package.
 
 pub use workcell_model as model;
+pub use workcell_scene as scene;

@@ -83,9 +83,9 @@ impl MotionScript {
 
     /// True if the script never moves.
     pub fn is_static(&self) -> bool {
-        self.waypoints.windows(2).all(|w| {
-            w[0].position == w[1].position && w[0].orientation == w[1].orientation
-        })
+        self.waypoints
+            .windows(2)
+            .all(|w| w[0].position == w[1].position && w[0].orientation == w[1].orientation)
     }
 
     /// The script time that `t` maps to and d(script time)/dt (−1 while running backwards).
@@ -142,7 +142,10 @@ impl MotionScript {
     /// The pose at time `t` (seconds).
     pub fn pose_at(&self, t: f64) -> Pose {
         let (position, orientation) = self.position_orientation(t);
-        Pose::from_parts(Translation3::from(position), orientation.to_rotation_matrix())
+        Pose::from_parts(
+            Translation3::from(position),
+            orientation.to_rotation_matrix(),
+        )
     }
 
     /// The pose at `t` as an isometry with a unit quaternion.

@@ -179,7 +179,9 @@ impl Person {
     fn right_shoulder(&self, t: f64) -> Point3<f64> {
         let d = self.dimensions();
         let (rotation, ground) = self.body_frame(t);
-        Point3::from(ground + rotation * Vector3::new(0.0, -d.shoulder_half_width(), d.shoulder_z()))
+        Point3::from(
+            ground + rotation * Vector3::new(0.0, -d.shoulder_half_width(), d.shoulder_z()),
+        )
     }
 
     /// Palm centre of the right arm hanging at rest, at `t`.
@@ -238,7 +240,8 @@ impl Person {
         let s = d.scale;
         let h = d.h;
         let (rotation, ground) = self.body_frame(t);
-        let world = |x: f64, y: f64, z: f64| Point3::from(ground + rotation * Vector3::new(x, y, z));
+        let world =
+            |x: f64, y: f64, z: f64| Point3::from(ground + rotation * Vector3::new(x, y, z));
         let (hip, knee, shoulder) = (0.530 * h, 0.285 * h, d.shoulder_z());
         let (hw, sw) = (d.hip_half_width(), d.shoulder_half_width());
         let (r_shank, r_thigh, r_torso) = (0.060 * s, 0.088 * s, 0.16 * s);
@@ -250,10 +253,30 @@ impl Person {
         let left_elbow_z = shoulder - d.upper_arm();
         let left_wrist_z = left_elbow_z - d.forearm();
         [
-            part("left_shank", world(0.0, hw, r_shank), world(0.0, hw, knee), r_shank),
-            part("right_shank", world(0.0, -hw, r_shank), world(0.0, -hw, knee), r_shank),
-            part("left_thigh", world(0.0, hw, knee), world(0.0, hw, hip), r_thigh),
-            part("right_thigh", world(0.0, -hw, knee), world(0.0, -hw, hip), r_thigh),
+            part(
+                "left_shank",
+                world(0.0, hw, r_shank),
+                world(0.0, hw, knee),
+                r_shank,
+            ),
+            part(
+                "right_shank",
+                world(0.0, -hw, r_shank),
+                world(0.0, -hw, knee),
+                r_shank,
+            ),
+            part(
+                "left_thigh",
+                world(0.0, hw, knee),
+                world(0.0, hw, hip),
+                r_thigh,
+            ),
+            part(
+                "right_thigh",
+                world(0.0, -hw, knee),
+                world(0.0, -hw, hip),
+                r_thigh,
+            ),
             part(
                 "torso",
                 world(0.0, 0.0, hip + 0.04 * h),
@@ -266,9 +289,24 @@ impl Person {
                 world(0.0, 0.0, h - 2.0 * r_head),
                 r_neck,
             ),
-            part("head", world(0.0, 0.0, h - r_head), world(0.0, 0.0, h - r_head), r_head),
-            part("left_upper_arm", world(0.0, sw, shoulder), world(0.0, sw, left_elbow_z), r_upper),
-            part("left_forearm", world(0.0, sw, left_elbow_z), world(0.0, sw, left_wrist_z), r_fore),
+            part(
+                "head",
+                world(0.0, 0.0, h - r_head),
+                world(0.0, 0.0, h - r_head),
+                r_head,
+            ),
+            part(
+                "left_upper_arm",
+                world(0.0, sw, shoulder),
+                world(0.0, sw, left_elbow_z),
+                r_upper,
+            ),
+            part(
+                "left_forearm",
+                world(0.0, sw, left_elbow_z),
+                world(0.0, sw, left_wrist_z),
+                r_fore,
+            ),
             part(
                 "left_hand",
                 world(0.0, sw, left_wrist_z),

@@ -28,7 +28,13 @@ pub struct SceneError {
 
 impl fmt::Display for SceneError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}:{}:{}: ", self.source.display(), self.line, self.column)?;
+        write!(
+            f,
+            "{}:{}:{}: ",
+            self.source.display(),
+            self.line,
+            self.column
+        )?;
         if !self.context.is_empty() {
             write!(f, "{}: ", self.context)?;
         }
@@ -119,7 +125,9 @@ fn number(value: &DeValue<'_>) -> Option<f64> {
     match value {
         DeValue::Integer(i) => {
             let digits = i.as_str().replace('_', "");
-            i64::from_str_radix(&digits, i.radix()).ok().map(|v| v as f64)
+            i64::from_str_radix(&digits, i.radix())
+                .ok()
+                .map(|v| v as f64)
         }
         DeValue::Float(f) => f.as_str().replace('_', "").parse::<f64>().ok(),
         _ => None,
@@ -169,9 +177,7 @@ impl<'r, 'i> Table<'r, 'i> {
     /// The raw value of `key`, marking it as read.
     pub fn raw(&self, key: &str) -> Option<(&'r DeValue<'i>, Range<usize>)> {
         self.seen.borrow_mut().push(key.to_string());
-        self.table
-            .get(key)
-            .map(|v| (v.get_ref(), v.span()))
+        self.table.get(key).map(|v| (v.get_ref(), v.span()))
     }
 
     pub fn contains(&self, key: &str) -> bool {
@@ -183,7 +189,10 @@ impl<'r, 'i> Table<'r, 'i> {
     }
 
     fn wrong_type(&self, key: &str, span: &Range<usize>, want: &str, got: &DeValue<'_>) {
-        self.error(span, format!("`{key}` must be {want}, not {}", type_name(got)));
+        self.error(
+            span,
+            format!("`{key}` must be {want}, not {}", type_name(got)),
+        );
     }
 
     /// An optional number; a value of another type is an error.
@@ -240,10 +249,7 @@ impl<'r, 'i> Table<'r, 'i> {
         if ok(value.0) {
             Some(value.0)
         } else {
-            self.error(
-                &value.1,
-                format!("{key} {requirement} (got {})", value.0),
-            );
+            self.error(&value.1, format!("{key} {requirement} (got {})", value.0));
             None
         }
     }
@@ -358,7 +364,10 @@ impl<'r, 'i> Table<'r, 'i> {
                 _ => {
                     self.error(
                         &item.span(),
-                        format!("`{key}` must hold numbers only, not {}", type_name(item.get_ref())),
+                        format!(
+                            "`{key}` must hold numbers only, not {}",
+                            type_name(item.get_ref())
+                        ),
                     );
                     return None;
                 }
@@ -420,9 +429,12 @@ impl<'r, 'i> Table<'r, 'i> {
         let mut out = Vec::new();
         for (i, item) in items.iter().enumerate() {
             match item.get_ref() {
-                DeValue::Table(t) => {
-                    out.push(Table::new(self.reader, t, item.span(), format!("{context} #{}", i + 1)))
-                }
+                DeValue::Table(t) => out.push(Table::new(
+                    self.reader,
+                    t,
+                    item.span(),
+                    format!("{context} #{}", i + 1),
+                )),
                 other => self.error(
                     &item.span(),
                     format!("`{key}` entries must be tables, not {}", type_name(other)),
@@ -433,13 +445,19 @@ impl<'r, 'i> Table<'r, 'i> {
     }
 
     /// Raw array items of `key`, for arrays of arrays.
-    pub fn opt_array(&self, key: &str) -> Option<(Vec<(&'r DeValue<'i>, Range<usize>)>, Range<usize>)> {
+    pub fn opt_array(
+        &self,
+        key: &str,
+    ) -> Option<(Vec<(&'r DeValue<'i>, Range<usize>)>, Range<usize>)> {
         let (value, span) = self.raw(key)?;
         let DeValue::Array(items) = value else {
             self.wrong_type(key, &span, "an array", value);
             return None;
         };
-        Some((items.iter().map(|i| (i.get_ref(), i.span())).collect(), span))
+        Some((
+            items.iter().map(|i| (i.get_ref(), i.span())).collect(),
+            span,
+        ))
     }
 
     /// Reports keys that were never read as unknown; call after reading everything.

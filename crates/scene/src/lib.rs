@@ -1,0 +1,18 @@
+//! workcell-scene: scene files (TOML) → a validated, typed [`Scene`].
+//!
+//! The format is documented in `docs/scenes.md`. [`load_scene`] reports every problem in a
+//! file at once, each as `file:line:column: context: message`. The crate also evaluates
+//! what scenes script: [`MotionScript`] (timed waypoints, linear or minimum-jerk, held,
+//! looped or back-and-forth) and [`Person`] (capsule figures that walk and reach).
+
+mod load;
+pub mod motion;
+pub mod person;
+mod reader;
+mod types;
+
+pub use load::{load_scene, parse_scene};
+pub use motion::{AfterEnd, Interpolation, MotionScript, Velocity, Waypoint};
+pub use person::{BodyPart, HandGoal, PART_NAMES, Person, Reach};
+pub use reader::{SceneError, SceneErrors};
+pub use types::*;

@@ -1,0 +1,1080 @@
+//! TOML → [`Scene`], with every problem reported at its position.
+
+use std::collections::HashSet;
+use std::ops::Range;
+use std::path::Path;
+
+use nalgebra::{DVector, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use toml::de::{DeTable, DeValue};
+use workcell_model::{Model, Pose};
+
+use crate::motion::{AfterEnd, Interpolation, MotionScript, Waypoint};
+use crate::person::{HandGoal, Person, Reach};
+use crate::reader::{Reader, SceneError, SceneErrors, Table, raw_fixed};
+use crate::types::*;
+
+const INTERPOLATIONS: [(&str, Interpolation); 2] = [
+    ("linear", Interpolation::Linear),
+    ("minimum_jerk", Interpolation::MinimumJerk),
+];
+const AFTER: [(&str, AfterEnd); 3] = [
+    ("hold", AfterEnd::Hold),
+    ("loop", AfterEnd::Loop),
+    ("back_and_forth", AfterEnd::BackAndForth),
+];
+
+/// Reads and validates a scene file.
+pub fn load_scene(path: impl AsRef<Path>) -> Result<Scene, SceneErrors> {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        SceneErrors(vec![SceneError {
+            source: path.to_path_buf(),
+            line: 1,
+            column: 1,
+            context: String::new(),
+            message: format!("cannot read scene file: {e}"),
+        }])
+    })?;
+    parse_scene(&text, path)
+}
+
+/// Validates scene text; `source` names it in messages and anchors relative robot paths.
+pub fn parse_scene(text: &str, source: &Path) -> Result<Scene, SceneErrors> {
+    let reader = Reader::new(text, source);
+    let (document, syntax_errors) = DeTable::parse_recoverable(text);
+    if !syntax_errors.is_empty() {
+        for e in &syntax_errors {
+            let span = e.span().unwrap_or(0..0);
+            reader.error(&span, "", format!("invalid TOML: {}", e.message().trim()));
+        }
+        return Err(SceneErrors(reader.into_errors()));
+    }
+    let root = Table::new(&reader, document.get_ref(), 0..0, "");
+    let scene = build(&root, source);
+    root.finish();
+    if reader.has_errors() {
+        return Err(SceneErrors(reader.into_errors()));
+    }
+    Ok(scene.expect("a scene without errors is complete"))
+}
+
+fn rotation_from_rpy_deg(rpy: &Vector3<f64>) -> Rotation3<f64> {
+    Rotation3::from_euler_angles(rpy.x.to_radians(), rpy.y.to_radians(), rpy.z.to_radians())
+}
+
+/// `position` and `rpy_deg` of a table as a pose (both optional).
+fn pose_keys(t: &Table<'_, '_>) -> Pose {
+    let position = t.opt_vec3("position").map_or(Vector3::zeros(), |v| v.0);
+    let rpy = t.opt_vec3("rpy_deg").map_or(Vector3::zeros(), |v| v.0);
+    Pose::from_parts(Translation3::from(position), rotation_from_rpy_deg(&rpy))
+}
+
+fn colour(t: &Table<'_, '_>, default: [f64; 3]) -> [f64; 3] {
+    match t.opt_fixed("colour", 3) {
+        Some((c, span)) => {
+            if c.iter().any(|v| !(0.0..=1.0).contains(v)) {
+                t.error(
+                    &span,
+                    format!("colour components must be between 0 and 1 (got {c:?})"),
+                );
+            }
+            [c[0], c[1], c[2]]
+        }
+        None => default,
+    }
+}
+
+fn build(root: &Table<'_, '_>, source: &Path) -> Option<Scene> {
+    let scene = root.opt_table("scene", "[scene]");
+    let (name, step, ticks, seed) = match &scene {
+        Some(s) => {
+            let name = s.opt_str("name").map(|v| v.0.to_string());
+            let duration = s.positive("duration", None);
+            let step = s.positive("step", Some(0.001));
+            let seed = s.opt_u64("seed").map_or(0, |v| v.0);
+            let ticks = match (duration, step) {
+                (Some(d), Some(h)) => {
+                    let ticks = (d / h).round();
+                    if (ticks * h - d).abs() > 1e-9 * d.max(1.0) {
+                        let span = s.raw("duration").map_or(s.span(), |v| v.1);
+                        s.error(
+                            &span,
+                            format!("duration {d} s is not a whole number of {h} s steps"),
+                        );
+                    }
+                    Some(ticks as u64)
+                }
+                _ => None,
+            };
+            s.finish();
+            (name, step, ticks, seed)
+        }
+        None => {
+            root.error(
+                &(0..0),
+                "missing required table [scene] (name, duration, step, seed)",
+            );
+            (None, None, None, 0)
+        }
+    };
+    let name = name.unwrap_or_else(|| {
+        source
+            .file_stem()
+            .map_or("scene".into(), |s| s.to_string_lossy().into_owned())
+    });
+
+    let robot = match root.opt_table("robot", "[robot]") {
+        Some(t) => {
+            let r = robot(&t, source);
+            t.finish();
+            r
+        }
+        None => {
+            root.error(
+                &(0..0),
+                "missing required table [robot] (model, base, initial joint positions)",
+            );
+            None
+        }
+    };
+
+    let mut names: HashSet<String> = HashSet::new();
+    let mut unique = |t: &Table<'_, '_>, kind: &str, name: &str, span: Range<usize>| {
+        if !names.insert(name.to_string()) {
+            t.error(&span, format!("another object is already named \"{name}\" ({kind} names must be unique among obstacles and people)"));
+        }
+    };
+
+    let mut cameras = Vec::new();
+    let mut camera_names = HashSet::new();
+    for mut t in root.tables("camera", "camera") {
+        if let Some((n, span)) = t.opt_str("name") {
+            t.set_context(format!("camera \"{n}\""));
+            if !camera_names.insert(n.to_string()) {
+                t.error(&span, format!("another camera is already named \"{n}\""));
+            }
+        }
+        if let Some(c) = camera(&t, cameras.len()) {
+            cameras.push(c);
+        }
+        t.finish();
+    }
+
+    let mut obstacles = Vec::new();
+    for mut t in root.tables("obstacle", "obstacle") {
+        let name = t.str("name", "a unique name");
+        if let Some(n) = name {
+            t.set_context(format!("obstacle \"{n}\""));
+            unique(&t, "obstacle", n, t.raw("name").map_or(t.span(), |v| v.1));
+        }
+        let o = obstacle(&t, name.unwrap_or(""));
+        t.finish();
+        if let Some(o) = o {
+            obstacles.push(o);
+        }
+    }
+
+    let mut people = Vec::new();
+    for mut t in root.tables("person", "person") {
+        let name = t.str("name", "a unique name");
+        if let Some(n) = name {
+            t.set_context(format!("person \"{n}\""));
+            unique(&t, "person", n, t.raw("name").map_or(t.span(), |v| v.1));
+        }
+        let p = person(&t, name.unwrap_or(""));
+        t.finish();
+        if let Some(p) = p {
+            people.push(p);
+        }
+    }
+
+    let dof = robot.as_ref().map(|r| r.model.dof());
+    let controller = match root.opt_table("controller", "[controller]") {
+        Some(t) => {
+            let c = controller(&t, dof);
+            t.finish();
+            c
+        }
+        None => Some(ControllerSettings::GravityCompensation),
+    };
+
+    let record = match root.opt_table("record", "[record]") {
+        Some(t) => {
+            let r = RecordSettings {
+                rate_hz: t.positive("rate_hz", Some(30.0)).unwrap_or(30.0),
+                depth_rate_hz: t
+                    .checked_f64("depth_rate_hz", Some(5.0), |v| v >= 0.0, "must be >= 0")
+                    .unwrap_or(5.0),
+                point_cloud: t.bool_or("point_cloud", false),
+            };
+            t.finish();
+            r
+        }
+        None => RecordSettings::default(),
+    };
+
+    let object_names: Vec<String> = obstacles
+        .iter()
+        .map(|o| o.name.clone())
+        .chain(people.iter().map(|p| p.name.clone()))
+        .collect();
+    let mut expectations = Vec::new();
+    let mut expectation_names = HashSet::new();
+    for mut t in root.tables("expect", "expect") {
+        let name = t.str("name", "a name for the check");
+        if let Some(n) = name {
+            t.set_context(format!("expect \"{n}\""));
+            if !expectation_names.insert(n.to_string()) {
+                let span = t.raw("name").map_or(t.span(), |v| v.1);
+                t.error(&span, format!("another check is already named \"{n}\""));
+            }
+        }
+        let check = expectation(&t, robot.as_ref().map(|r| &r.model), &object_names);
+        t.finish();
+        if let (Some(name), Some(check)) = (name, check) {
+            expectations.push(Expectation {
+                name: name.to_string(),
+                check,
+            });
+        }
+    }
+
+    Some(Scene {
+        source: source.to_path_buf(),
+        name,
+        step: step?,
+        ticks: ticks?,
+        seed,
+        robot: robot?,
+        cameras,
+        obstacles,
+        people,
+        controller: controller?,
+        record,
+        expectations,
+    })
+}
+
+fn robot(t: &Table<'_, '_>, scene_path: &Path) -> Option<RobotSetup> {
+    let model_ref = t.str(
+        "model",
+        "a robot name such as iiwa14, or a path to a .urdf file",
+    );
+    let base_position = t
+        .opt_vec3("base_position")
+        .map_or(Vector3::zeros(), |v| v.0);
+    let base_rpy = t.opt_vec3("base_rpy_deg").map_or(Vector3::zeros(), |v| v.0);
+    let q = t.opt_numbers("q");
+    let qd = t.opt_numbers("qd");
+    let noise = t
+        .opt_table("encoder_noise", "[robot.encoder_noise]")
+        .map(|n| {
+            let e = EncoderNoise {
+                position_std: n
+                    .checked_f64("position_std", Some(0.0), |v| v >= 0.0, "must be >= 0")
+                    .unwrap_or(0.0),
+                velocity_std: n
+                    .checked_f64("velocity_std", Some(0.0), |v| v >= 0.0, "must be >= 0")
+                    .unwrap_or(0.0),
+            };
+            n.finish();
+            e
+        });
+    let model_ref = model_ref?;
+    let model_span = t.raw("model").map_or(t.span(), |v| v.1);
+    // A path is relative to the scene file; a name is looked up in assets/robots.
+    let is_path = model_ref.ends_with(".urdf") || model_ref.contains('/');
+    let resolved = if is_path && Path::new(model_ref).is_relative() {
+        let base = scene_path.parent().unwrap_or(Path::new("."));
+        base.join(model_ref).to_string_lossy().into_owned()
+    } else {
+        model_ref.to_string()
+    };
+    let model = match Model::from_robot_name(&resolved) {
+        Ok(m) => m,
+        Err(e) => {
+            t.error(&model_span, format!("robot model \"{model_ref}\": {e}"));
+            return None;
+        }
+    };
+    let base = Pose::from_parts(
+        Translation3::from(base_position),
+        rotation_from_rpy_deg(&base_rpy),
+    );
+    let model = model.with_base_pose(base);
+    let n = model.dof();
+    let mut ok = true;
+    let mut vector = |values: Option<(Vec<f64>, Range<usize>)>, key: &str| -> DVector<f64> {
+        match values {
+            None => DVector::zeros(n),
+            Some((v, span)) if v.len() != n => {
+                t.error(
+                    &span,
+                    format!(
+                        "`{key}` has {} values but {} has {n} joints",
+                        v.len(),
+                        model.name
+                    ),
+                );
+                ok = false;
+                DVector::zeros(n)
+            }
+            Some((v, _)) => DVector::from_vec(v),
+        }
+    };
+    let initial_q = vector(q.clone(), "q");
+    let initial_qd = vector(qd, "qd");
+    if let Some((_, span)) = &q {
+        for (i, joint) in model.joints().enumerate() {
+            if initial_q[i] < joint.lower || initial_q[i] > joint.upper {
+                t.error(
+                    span,
+                    format!(
+                        "q[{}] = {} is outside the limits of {} [{}, {}]",
+                        i + 1,
+                        initial_q[i],
+                        joint.name,
+                        joint.lower,
+                        joint.upper
+                    ),
+                );
+                ok = false;
+            }
+        }
+    }
+    ok.then(|| RobotSetup {
+        model_ref: model_ref.to_string(),
+        model,
+        initial_q,
+        initial_qd,
+        encoder_noise: noise.unwrap_or_default(),
+    })
+}
+
+fn camera(t: &Table<'_, '_>, index: usize) -> Option<Camera> {
+    let name = t
+        .opt_str("name")
+        .map_or_else(|| format!("camera{}", index + 1), |v| v.0.to_string());
+    let mut intrinsics = Intrinsics::KINECT_V2;
+    match t.choice(
+        "preset",
+        Some("kinect_v2"),
+        &[("kinect_v2", "kinect_v2"), ("custom", "custom")],
+    ) {
+        Some("custom") => {
+            let width = t.opt_u64("width");
+            let height = t.opt_u64("height");
+            let (fx, fy) = (t.positive("fx", None), t.positive("fy", None));
+            let (cx, cy) = (
+                t.f64("cx", "principal point x (pixels)"),
+                t.f64("cy", "principal point y (pixels)"),
+            );
+            if width.is_none() || height.is_none() {
+                t.error(
+                    &t.span(),
+                    "a custom camera needs `width` and `height` (pixels)",
+                );
+            }
+            intrinsics = Intrinsics {
+                width: width.map_or(0, |v| v.0 as u32),
+                height: height.map_or(0, |v| v.0 as u32),
+                fx: fx.unwrap_or(1.0),
+                fy: fy.unwrap_or(1.0),
+                cx: cx.unwrap_or(0.0),
+                cy: cy.unwrap_or(0.0),
+                distortion: [0.0; 3],
+            };
+        }
+        _ => {
+            // A preset may still have its focal length or centre overridden.
+            for (key, slot) in [("fx", &mut intrinsics.fx), ("fy", &mut intrinsics.fy)] {
+                if let Some(v) = t.positive(key, Some(*slot)) {
+                    *slot = v;
+                }
+            }
+            for (key, slot) in [("cx", &mut intrinsics.cx), ("cy", &mut intrinsics.cy)] {
+                *slot = t.f64_or(key, *slot);
+            }
+        }
+    }
+    if let Some((k, _)) = t.opt_fixed("distortion", 3) {
+        intrinsics.distortion = [k[0], k[1], k[2]];
+    }
+    let position = t.vec3("position", "camera position in the world (m)");
+    let look_at = t.opt_vec3("look_at");
+    let rpy = t.opt_vec3("rpy_deg");
+    let up = t.opt_vec3("up").map_or(Vector3::z(), |v| v.0);
+    let pose = match (position, look_at, rpy) {
+        (Some(p), Some((target, span)), None) => {
+            let forward = target - p;
+            let right = forward.cross(&up);
+            if forward.norm() < 1e-9 || right.norm() < 1e-9 * forward.norm() {
+                t.error(
+                    &span,
+                    "`look_at` must differ from `position` and not lie along `up`",
+                );
+                None
+            } else {
+                let z = forward.normalize();
+                let x = right.normalize();
+                let y = z.cross(&x);
+                let rotation =
+                    Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[x, y, z]));
+                Some(Pose::from_parts(Translation3::from(p), rotation))
+            }
+        }
+        (Some(p), None, Some((rpy, _))) => Some(Pose::from_parts(
+            Translation3::from(p),
+            rotation_from_rpy_deg(&rpy),
+        )),
+        (Some(_), Some(_), Some((_, span))) => {
+            t.error(
+                &span,
+                "give either `look_at` (with optional `up`) or `rpy_deg`, not both",
+            );
+            None
+        }
+        (Some(_), None, None) => {
+            t.error(
+                &t.span(),
+                "missing the camera orientation: `look_at = [x, y, z]` or `rpy_deg = [r, p, y]`",
+            );
+            None
+        }
+        (None, ..) => None,
+    };
+    let rate_hz = t.positive("rate_hz", Some(30.0));
+    let latency_ticks = t.opt_u64("latency_ticks").map_or(0, |v| v.0);
+    let range_min = t.positive("range_min", Some(0.5));
+    let range_max = t.positive("range_max", Some(4.5));
+    if let (Some(lo), Some(hi)) = (range_min, range_max)
+        && lo >= hi
+    {
+        let span = t.raw("range_max").map_or(t.span(), |v| v.1);
+        t.error(
+            &span,
+            format!("range_max ({hi}) must be above range_min ({lo})"),
+        );
+    }
+    // Calibration error: what perception believes differs from the true pose.
+    let believed = t
+        .opt_table("calibration_error", "camera calibration_error")
+        .map(|c| {
+            let offset = c.opt_vec3("position").map_or(Vector3::zeros(), |v| v.0);
+            let rpy = c.opt_vec3("rpy_deg").map_or(Vector3::zeros(), |v| v.0);
+            c.finish();
+            Pose::from_parts(Translation3::from(offset), rotation_from_rpy_deg(&rpy))
+        });
+    let noise = match t.opt_table("noise", format!("camera \"{name}\" noise")) {
+        Some(n) => {
+            let d = NoiseSettings::default();
+            let settings = NoiseSettings {
+                axial: n.bool_or("axial", d.axial),
+                lateral_mm: n
+                    .checked_f64(
+                        "lateral_mm",
+                        Some(d.lateral_mm),
+                        |v| v >= 0.0,
+                        "must be >= 0",
+                    )
+                    .unwrap_or(d.lateral_mm),
+                flying_pixels: n.bool_or("flying_pixels", d.flying_pixels),
+                edge_filter: n.bool_or("edge_filter", d.edge_filter),
+                edge_threshold_m: n
+                    .positive("edge_threshold_m", Some(d.edge_threshold_m))
+                    .unwrap_or(d.edge_threshold_m),
+                offset_m: n.f64_or("offset_m", d.offset_m),
+                pixel_dropout: n
+                    .in_range("pixel_dropout", Some(0.0), 0.0, 1.0)
+                    .unwrap_or(0.0),
+                frame_drop: n.in_range("frame_drop", Some(0.0), 0.0, 1.0).unwrap_or(0.0),
+                grazing_limit_deg: n
+                    .in_range("grazing_limit_deg", Some(d.grazing_limit_deg), 0.0, 90.0)
+                    .unwrap_or(d.grazing_limit_deg),
+                min_reflectivity: n
+                    .in_range("min_reflectivity", Some(d.min_reflectivity), 0.0, 1.0)
+                    .unwrap_or(d.min_reflectivity),
+                quantize: n.bool_or("quantize", d.quantize),
+            };
+            n.finish();
+            settings
+        }
+        None => NoiseSettings::default(),
+    };
+    let pose = pose?;
+    Some(Camera {
+        name,
+        intrinsics,
+        pose,
+        believed_pose: believed.map_or(pose, |e| pose * e),
+        rate_hz: rate_hz?,
+        latency_ticks,
+        range: (range_min?, range_max?),
+        noise,
+    })
+}
+
+/// The shape keys of a table (`shape` plus its dimensions) as obstacle parts.
+fn shape_parts(t: &Table<'_, '_>) -> Option<(String, Vec<ShapePart>)> {
+    let kinds = [
+        "box",
+        "sphere",
+        "capsule",
+        "stick",
+        "cylinder",
+        "container",
+        "compound",
+    ];
+    let choices: Vec<(&str, &str)> = kinds.iter().map(|k| (*k, *k)).collect();
+    let kind = t.choice("shape", None, &choices)?;
+    let identity = Pose::identity();
+    let single = |shape: Option<Shape>| {
+        shape.map(|s| {
+            vec![ShapePart {
+                offset: identity,
+                shape: s,
+            }]
+        })
+    };
+    let axis_capsule = |default_radius: Option<f64>| -> Option<Shape> {
+        let radius = t.positive("radius", default_radius);
+        let from = t.opt_vec3("from");
+        let to = t.opt_vec3("to");
+        let (a, b) = match (from, to) {
+            (Some((a, _)), Some((b, _))) => (Point3::from(a), Point3::from(b)),
+            (None, None) => {
+                let half = t.positive("length", None)? / 2.0;
+                (Point3::new(0.0, 0.0, -half), Point3::new(0.0, 0.0, half))
+            }
+            _ => {
+                t.error(
+                    &t.span(),
+                    "give both `from` and `to`, or `length` along the local z axis",
+                );
+                return None;
+            }
+        };
+        Some(Shape::Capsule {
+            a,
+            b,
+            radius: radius?,
+        })
+    };
+    let parts = match kind {
+        "box" => {
+            let half = t.opt_vec3("half_extents");
+            match half {
+                Some((h, span)) if h.iter().any(|v| *v <= 0.0) => {
+                    t.error(
+                        &span,
+                        format!(
+                            "half_extents must all be > 0 (got [{}, {}, {}])",
+                            h.x, h.y, h.z
+                        ),
+                    );
+                    None
+                }
+                Some((h, _)) => single(Some(Shape::Box { half_extents: h })),
+                None => {
+                    t.error(
+                        &t.span(),
+                        "missing required key `half_extents` (three half sizes in m)",
+                    );
+                    None
+                }
+            }
+        }
+        "sphere" => single(
+            t.positive("radius", None)
+                .map(|radius| Shape::Sphere { radius }),
+        ),
+        "capsule" => single(axis_capsule(None)),
+        "stick" => single(axis_capsule(Some(0.015))),
+        "cylinder" => {
+            let radius = t.positive("radius", None);
+            let length = t.positive("length", None);
+            single(radius.zip(length).map(|(radius, l)| Shape::Cylinder {
+                radius,
+                half_length: l / 2.0,
+            }))
+        }
+        "container" => {
+            // An open box: floor and four walls around an inner space, open at +z. The
+            // frame origin is the centre of the outer bottom face.
+            let inner = t.opt_vec3("inner_size");
+            let wall = t.positive("wall", Some(0.01));
+            match (inner, wall) {
+                (Some((s, span)), _) if s.iter().any(|v| *v <= 0.0) => {
+                    t.error(&span, "inner_size must all be > 0");
+                    None
+                }
+                (Some((s, _)), Some(w)) => {
+                    let part = |x: f64, y: f64, z: f64, hx: f64, hy: f64, hz: f64| ShapePart {
+                        offset: Pose::translation(x, y, z),
+                        shape: Shape::Box {
+                            half_extents: Vector3::new(hx, hy, hz),
+                        },
+                    };
+                    let (hx, hy, h) = (s.x / 2.0, s.y / 2.0, s.z);
+                    let wall_z = w + h / 2.0;
+                    Some(vec![
+                        part(0.0, 0.0, w / 2.0, hx + w, hy + w, w / 2.0),
+                        part(hx + w / 2.0, 0.0, wall_z, w / 2.0, hy + w, h / 2.0),
+                        part(-hx - w / 2.0, 0.0, wall_z, w / 2.0, hy + w, h / 2.0),
+                        part(0.0, hy + w / 2.0, wall_z, hx, w / 2.0, h / 2.0),
+                        part(0.0, -hy - w / 2.0, wall_z, hx, w / 2.0, h / 2.0),
+                    ])
+                }
+                (None, _) => {
+                    t.error(
+                        &t.span(),
+                        "missing required key `inner_size` (inner x, y, z in m)",
+                    );
+                    None
+                }
+                _ => None,
+            }
+        }
+        "compound" => {
+            let mut parts = Vec::new();
+            let tables = t.tables("parts", &format!("{} part", t.context));
+            if tables.is_empty() {
+                t.error(
+                    &t.span(),
+                    "a compound shape needs `parts = [{ shape = .., position = .. }, ..]`",
+                );
+            }
+            let mut complete = true;
+            for p in tables {
+                let offset = pose_keys(&p);
+                match shape_parts(&p) {
+                    Some((k, sub)) if k != "compound" && k != "container" => {
+                        parts.extend(sub.into_iter().map(|s| ShapePart {
+                            offset: offset * s.offset,
+                            shape: s.shape,
+                        }))
+                    }
+                    Some(_) => {
+                        p.error(
+                            &p.span(),
+                            "a compound part must be a box, sphere, capsule, stick or cylinder",
+                        );
+                        complete = false;
+                    }
+                    None => complete = false,
+                }
+                p.finish();
+            }
+            complete.then_some(parts)
+        }
+        _ => None,
+    }?;
+    Some((kind.to_string(), parts))
+}
+
+fn waypoint_list(
+    t: &Table<'_, '_>,
+    start: Option<(Vector3<f64>, UnitQuaternion<f64>)>,
+) -> Option<MotionScript> {
+    let interpolation = t.choice(
+        "interpolation",
+        Some(Interpolation::Linear),
+        &INTERPOLATIONS,
+    );
+    let after = t.choice("after", Some(AfterEnd::Hold), &AFTER);
+    let tables = t.tables("waypoints", &format!("{} waypoint", t.context));
+    if tables.is_empty() {
+        t.error(
+            &t.span(),
+            "a motion needs `waypoints = [{ t = 0.0, position = [x, y, z] }, ..]`",
+        );
+        return None;
+    }
+    let mut waypoints: Vec<Waypoint> = Vec::new();
+    let mut complete = true;
+    let mut orientation = start.map_or(UnitQuaternion::identity(), |s| s.1);
+    for (i, w) in tables.iter().enumerate() {
+        let time = w.checked_f64("t", None, |v| v >= 0.0, "must be >= 0");
+        let position = w.vec3("position", "waypoint position (m)");
+        if let Some((rpy, _)) = w.opt_vec3("rpy_deg") {
+            orientation = UnitQuaternion::from_rotation_matrix(&rotation_from_rpy_deg(&rpy));
+        }
+        w.finish();
+        match (time, position) {
+            (Some(time), Some(position)) => {
+                if let Some(previous) = waypoints.last()
+                    && time <= previous.time
+                {
+                    let span = w.raw("t").map_or(w.span(), |v| v.1);
+                    w.error(
+                        &span,
+                        format!(
+                            "waypoint {}: t = {time} must be after the previous waypoint's t = {}",
+                            i + 1,
+                            previous.time
+                        ),
+                    );
+                    complete = false;
+                }
+                waypoints.push(Waypoint {
+                    time,
+                    position,
+                    orientation,
+                });
+            }
+            _ => complete = false,
+        }
+    }
+    (complete && interpolation.is_some() && after.is_some())
+        .then(|| MotionScript::new(waypoints, interpolation.unwrap(), after.unwrap()))
+}
+
+fn obstacle(t: &Table<'_, '_>, name: &str) -> Option<Obstacle> {
+    let shape = shape_parts(t);
+    let colour = colour(t, [0.6, 0.6, 0.6]);
+    let reflectivity = t.in_range("reflectivity", Some(0.5), 0.0, 1.0);
+    let has_pose = t.contains("position") || t.contains("rpy_deg");
+    let pose = pose_keys(t);
+    let motion = match t.opt_table("motion", format!("obstacle \"{name}\" motion")) {
+        Some(m) => {
+            if has_pose {
+                m.error(&m.span(), "an obstacle with a `motion` takes its pose from the waypoints: remove `position`/`rpy_deg`");
+            }
+            let script = waypoint_list(&m, None);
+            m.finish();
+            script
+        }
+        None => Some(MotionScript::fixed(
+            pose.translation.vector,
+            UnitQuaternion::from_rotation_matrix(&pose.rotation),
+        )),
+    };
+    let (kind, parts) = shape?;
+    Some(Obstacle {
+        name: name.to_string(),
+        kind,
+        parts,
+        colour,
+        reflectivity: reflectivity?,
+        motion: motion?,
+    })
+}
+
+fn person(t: &Table<'_, '_>, name: &str) -> Option<Person> {
+    let stature = t.in_range("stature", Some(1.75), 1.0, 2.3);
+    let colour = colour(t, [0.85, 0.65, 0.5]);
+    let reflectivity = t.in_range("reflectivity", Some(0.6), 0.0, 1.0);
+    let start = match t.opt_fixed("position", 2) {
+        Some((p, _)) => Some(Vector3::new(p[0], p[1], 0.0)),
+        None => {
+            t.raw("position");
+            t.error(
+                &t.span(),
+                "missing required key `position` ([x, y] of the spot under the pelvis)",
+            );
+            None
+        }
+    };
+    let heading = t.f64_or("heading_deg", 0.0).to_radians();
+    let walk = match t.opt_table("walk", format!("person \"{name}\" walk")) {
+        Some(w) => {
+            let speed = w.positive("speed", Some(1.6));
+            let begin = w.checked_f64("start", Some(0.0), |v| v >= 0.0, "must be >= 0");
+            let after = w.choice("after", Some(AfterEnd::Hold), &AFTER);
+            let points = w.opt_array("waypoints");
+            let mut script = None;
+            if let (Some(start), Some(speed), Some(begin), Some(after)) =
+                (start, speed, begin, after)
+            {
+                let mut waypoints = vec![Waypoint {
+                    time: begin,
+                    position: start,
+                    orientation: UnitQuaternion::identity(),
+                }];
+                let mut complete = true;
+                match points {
+                    Some((items, _)) if !items.is_empty() => {
+                        for (i, (item, span)) in items.iter().enumerate() {
+                            let Some(p) = raw_fixed(item, 2) else {
+                                w.error(span, format!("walk waypoint {} must be [x, y]", i + 1));
+                                complete = false;
+                                continue;
+                            };
+                            let position = Vector3::new(p[0], p[1], 0.0);
+                            let last = waypoints.last().expect("starts with the start point");
+                            let distance = (position - last.position).norm();
+                            if distance < 1e-9 {
+                                w.error(
+                                    span,
+                                    format!("walk waypoint {} repeats the previous point", i + 1),
+                                );
+                                complete = false;
+                                continue;
+                            }
+                            waypoints.push(Waypoint {
+                                time: last.time + distance / speed,
+                                position,
+                                orientation: UnitQuaternion::identity(),
+                            });
+                        }
+                    }
+                    Some((_, span)) => {
+                        w.error(&span, "`waypoints` needs at least one [x, y] point");
+                        complete = false;
+                    }
+                    None => {
+                        w.error(
+                            &w.span(),
+                            "missing required key `waypoints` ([[x, y], ..] to walk through)",
+                        );
+                        complete = false;
+                    }
+                }
+                if complete {
+                    script = Some(MotionScript::new(waypoints, Interpolation::Linear, after));
+                }
+            }
+            w.finish();
+            script
+        }
+        None => start.map(|s| MotionScript::fixed(s, UnitQuaternion::identity())),
+    };
+    let mut reaches: Vec<Reach> = Vec::new();
+    let mut complete = true;
+    for r in t.tables("reach", &format!("person \"{name}\" reach")) {
+        let arrive = r.positive("t", None);
+        let duration = r.positive("duration", Some(1.0));
+        let goal = match r.raw("point") {
+            Some((DeValue::String(s), span)) => {
+                if s.as_ref() == "rest" {
+                    Some(HandGoal::Rest)
+                } else {
+                    r.error(
+                        &span,
+                        format!("`point` must be [x, y, z] or \"rest\" (got \"{s}\")"),
+                    );
+                    None
+                }
+            }
+            Some((value, span)) => match raw_fixed(value, 3) {
+                Some(p) => Some(HandGoal::Point(Vector3::new(p[0], p[1], p[2]))),
+                None => {
+                    r.error(&span, "`point` must be [x, y, z] or \"rest\"");
+                    None
+                }
+            },
+            None => {
+                r.error(
+                    &r.span(),
+                    "missing required key `point` ([x, y, z] for the right palm, or \"rest\")",
+                );
+                None
+            }
+        };
+        match (arrive, duration, goal) {
+            (Some(arrive), Some(duration), Some(goal)) => {
+                let previous = reaches.last().map_or(0.0, |p| p.arrive);
+                if arrive <= previous {
+                    let span = r.raw("t").map_or(r.span(), |v| v.1);
+                    r.error(&span, format!("reach at t = {arrive} must come after the previous reach (t = {previous})"));
+                    complete = false;
+                }
+                reaches.push(Reach {
+                    start: (arrive - duration).max(previous),
+                    arrive,
+                    goal,
+                });
+            }
+            _ => complete = false,
+        }
+        r.finish();
+    }
+    Some(Person {
+        name: name.to_string(),
+        stature: stature?,
+        colour,
+        reflectivity: reflectivity?,
+        walk: walk?,
+        heading,
+        reaches: if complete { reaches } else { return None },
+    })
+}
+
+/// A number or a per-joint list of numbers.
+fn per_joint(t: &Table<'_, '_>, key: &str, dof: Option<usize>) -> Option<Option<Vec<f64>>> {
+    let Some((value, span)) = t.raw(key) else {
+        return Some(None);
+    };
+    let values = match value {
+        DeValue::Array(_) => t.opt_numbers(key).map(|v| v.0),
+        _ => t.opt_f64(key).map(|v| vec![v.0; dof.unwrap_or(1)]),
+    }?;
+    if values.iter().any(|v| *v < 0.0) {
+        t.error(&span, format!("`{key}` must be >= 0"));
+        return None;
+    }
+    if let Some(n) = dof
+        && values.len() != n
+    {
+        t.error(
+            &span,
+            format!(
+                "`{key}` has {} values but the robot has {n} joints",
+                values.len()
+            ),
+        );
+        return None;
+    }
+    Some(Some(values))
+}
+
+fn controller(t: &Table<'_, '_>, dof: Option<usize>) -> Option<ControllerSettings> {
+    #[derive(Clone, Copy)]
+    enum Kind {
+        None,
+        Gravity,
+        JointImpedance,
+    }
+    let kind = t.choice(
+        "kind",
+        None,
+        &[
+            ("none", Kind::None),
+            ("gravity_compensation", Kind::Gravity),
+            ("joint_impedance", Kind::JointImpedance),
+        ],
+    )?;
+    Some(match kind {
+        Kind::None => ControllerSettings::None,
+        Kind::Gravity => ControllerSettings::GravityCompensation,
+        Kind::JointImpedance => {
+            let stiffness = per_joint(t, "stiffness", dof)?;
+            let damping = per_joint(t, "damping", dof)?;
+            let target = match t.opt_numbers("target") {
+                Some((v, span)) => match dof {
+                    Some(n) if v.len() != n => {
+                        t.error(
+                            &span,
+                            format!(
+                                "`target` has {} values but the robot has {n} joints",
+                                v.len()
+                            ),
+                        );
+                        return None;
+                    }
+                    _ => Some(v),
+                },
+                None => None,
+            };
+            let Some(stiffness) = stiffness else {
+                t.error(
+                    &t.span(),
+                    "missing required key `stiffness` (N·m/rad, one number or one per joint)",
+                );
+                return None;
+            };
+            ControllerSettings::JointImpedance {
+                stiffness,
+                damping,
+                target,
+            }
+        }
+    })
+}
+
+fn robot_part(t: &Table<'_, '_>, model: Option<&Model>) -> Option<RobotPart> {
+    let Some((text, span)) = t.opt_str("part") else {
+        return (!t.contains("part")).then_some(RobotPart::Robot);
+    };
+    match text {
+        "robot" => Some(RobotPart::Robot),
+        "ee" => Some(RobotPart::EndEffector),
+        link => match model {
+            Some(m) if m.frame_id(link).is_none() => {
+                let links: Vec<&str> = m.frames().iter().map(|f| f.name.as_str()).collect();
+                t.error(
+                    &span,
+                    format!(
+                        "`part` = \"{link}\" is not \"robot\", \"ee\" or a link of {} ({})",
+                        m.name,
+                        links.join(", ")
+                    ),
+                );
+                None
+            }
+            _ => Some(RobotPart::Link(link.to_string())),
+        },
+    }
+}
+
+fn object_ref(t: &Table<'_, '_>, objects: &[String]) -> Option<ObjectRef> {
+    let Some((text, span)) = t.opt_str("object") else {
+        return (!t.contains("object")).then_some(ObjectRef::Any);
+    };
+    if text == "any" {
+        return Some(ObjectRef::Any);
+    }
+    if objects.iter().any(|o| o == text) {
+        Some(ObjectRef::Named(text.to_string()))
+    } else {
+        t.error(
+            &span,
+            format!(
+                "`object` = \"{text}\" is not \"any\" or an obstacle or person of this scene ({})",
+                objects.join(", ")
+            ),
+        );
+        None
+    }
+}
+
+fn expectation(t: &Table<'_, '_>, model: Option<&Model>, objects: &[String]) -> Option<Check> {
+    #[derive(Clone, Copy)]
+    enum Kind {
+        MinDistance,
+        NoContact,
+        FinalEeError,
+        MaxTorqueRatio,
+    }
+    let kind = t.choice(
+        "kind",
+        None,
+        &[
+            ("min_distance", Kind::MinDistance),
+            ("no_contact", Kind::NoContact),
+            ("final_ee_error", Kind::FinalEeError),
+            ("max_torque_ratio", Kind::MaxTorqueRatio),
+        ],
+    )?;
+    match kind {
+        Kind::MinDistance => {
+            let part = robot_part(t, model);
+            let object = object_ref(t, objects);
+            let at_least = t.opt_f64("at_least").map(|v| v.0);
+            let at_most = t.opt_f64("at_most").map(|v| v.0);
+            if at_least.is_none() && at_most.is_none() {
+                t.error(
+                    &t.span(),
+                    "a min_distance check needs `at_least` or `at_most` (m)",
+                );
+                return None;
+            }
+            Some(Check::MinDistance {
+                part: part?,
+                object: object?,
+                at_least,
+                at_most,
+            })
+        }
+        Kind::NoContact => Some(Check::NoContact {
+            part: robot_part(t, model)?,
+            object: object_ref(t, objects)?,
+        }),
+        Kind::FinalEeError => Some(Check::FinalEeError {
+            at_most: t.positive("at_most", None)?,
+        }),
+        Kind::MaxTorqueRatio => Some(Check::MaxTorqueRatio {
+            at_most: t.positive("at_most", None)?,
+        }),
+    }
+}

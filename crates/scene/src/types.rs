@@ -1,0 +1,273 @@
+//! The validated, typed scene.
+
+use std::path::PathBuf;
+
+use nalgebra::{DVector, Point3, Vector3};
+use workcell_model::{Model, Pose};
+
+use crate::motion::MotionScript;
+use crate::person::Person;
+
+/// A complete scene: what runs, for how long, with what robot, sensors, obstacles, people,
+/// controller, recording and outcome checks.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// The file the scene was read from.
+    pub source: PathBuf,
+    pub name: String,
+    /// Physics and control step in seconds (default 1 ms).
+    pub step: f64,
+    /// Run length in steps; `ticks · step` is the duration in seconds.
+    pub ticks: u64,
+    /// Seed of every random stream of the run.
+    pub seed: u64,
+    pub robot: RobotSetup,
+    pub cameras: Vec<Camera>,
+    pub obstacles: Vec<Obstacle>,
+    pub people: Vec<Person>,
+    pub controller: ControllerSettings,
+    pub record: RecordSettings,
+    pub expectations: Vec<Expectation>,
+}
+
+impl Scene {
+    /// Duration in seconds.
+    pub fn duration(&self) -> f64 {
+        self.ticks as f64 * self.step
+    }
+
+    /// Simulated time of tick `tick`, computed from the integer count.
+    pub fn time_of(&self, tick: u64) -> f64 {
+        tick as f64 * self.step
+    }
+}
+
+/// The robot: its model mounted at the base pose, initial state and encoder noise.
+#[derive(Debug, Clone)]
+pub struct RobotSetup {
+    /// The `model` key as written (a robot name or a path).
+    pub model_ref: String,
+    /// The loaded model, mounted at the scene's base pose.
+    pub model: Model,
+    pub initial_q: DVector<f64>,
+    pub initial_qd: DVector<f64>,
+    pub encoder_noise: EncoderNoise,
+}
+
+/// Gaussian noise on the measured joint state (standard deviations; 0 = exact).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EncoderNoise {
+    pub position_std: f64,
+    pub velocity_std: f64,
+}
+
+/// Pinhole intrinsics and optional radial distortion k₁, k₂, k₃.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Intrinsics {
+    pub width: u32,
+    pub height: u32,
+    pub fx: f64,
+    pub fy: f64,
+    pub cx: f64,
+    pub cy: f64,
+    pub distortion: [f64; 3],
+}
+
+impl Intrinsics {
+    /// The Kinect V2 depth camera: 512 × 424, f = 365.456, c = (254.878, 205.395).
+    pub const KINECT_V2: Intrinsics = Intrinsics {
+        width: 512,
+        height: 424,
+        fx: 365.456,
+        fy: 365.456,
+        cx: 254.878,
+        cy: 205.395,
+        distortion: [0.0; 3],
+    };
+}
+
+/// Which sensor effects a camera simulates, and their parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NoiseSettings {
+    /// Axial (depth) Gaussian noise σ_z(z, θ).
+    pub axial: bool,
+    /// Lateral jitter of the ray, standard deviation in mm.
+    pub lateral_mm: f64,
+    /// Mixed depths at discontinuities.
+    pub flying_pixels: bool,
+    /// Drop pixels whose 3×3 neighbourhood jumps by more than `edge_threshold_m`.
+    pub edge_filter: bool,
+    pub edge_threshold_m: f64,
+    /// Constant depth offset in metres.
+    pub offset_m: f64,
+    /// Probability that a pixel has no reading.
+    pub pixel_dropout: f64,
+    /// Probability that a whole frame is lost.
+    pub frame_drop: f64,
+    /// No reading beyond this incidence angle (degrees).
+    pub grazing_limit_deg: f64,
+    /// No reading on surfaces less reflective than this.
+    pub min_reflectivity: f64,
+    /// Round depths to whole millimetres.
+    pub quantize: bool,
+}
+
+impl Default for NoiseSettings {
+    fn default() -> Self {
+        NoiseSettings {
+            axial: true,
+            lateral_mm: 1.6,
+            flying_pixels: true,
+            edge_filter: false,
+            edge_threshold_m: 0.05,
+            offset_m: 0.0,
+            pixel_dropout: 0.0,
+            frame_drop: 0.0,
+            grazing_limit_deg: 80.0,
+            min_reflectivity: 0.05,
+            quantize: true,
+        }
+    }
+}
+
+/// A depth camera in the cell.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Camera {
+    pub name: String,
+    pub intrinsics: Intrinsics,
+    /// Pose of the optical frame (x right, y down, z forward) in the world.
+    pub pose: Pose,
+    /// Pose the perception believes (differs from `pose` by the calibration error).
+    pub believed_pose: Pose,
+    pub rate_hz: f64,
+    /// Delay between exposure and delivery, in ticks.
+    pub latency_ticks: u64,
+    /// Valid depth range (m).
+    pub range: (f64, f64),
+    pub noise: NoiseSettings,
+}
+
+/// A primitive shape in its own frame. Capsules and cylinders are given by their axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Shape {
+    Box {
+        half_extents: Vector3<f64>,
+    },
+    Sphere {
+        radius: f64,
+    },
+    /// A sphere-swept segment from `a` to `b`.
+    Capsule {
+        a: Point3<f64>,
+        b: Point3<f64>,
+        radius: f64,
+    },
+    /// A cylinder along the local z axis, centred on the origin.
+    Cylinder {
+        radius: f64,
+        half_length: f64,
+    },
+}
+
+/// One part of an obstacle, posed in the obstacle's frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShapePart {
+    pub offset: Pose,
+    pub shape: Shape,
+}
+
+/// A rigid object that moves as scripted (or stands still).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Obstacle {
+    pub name: String,
+    /// What the `shape` key said (`box`, `container`, …), for reports.
+    pub kind: String,
+    pub parts: Vec<ShapePart>,
+    pub colour: [f64; 3],
+    /// Fraction of infrared light returned, 0..1 (low values give no depth reading).
+    pub reflectivity: f64,
+    pub motion: MotionScript,
+}
+
+/// Controller settings by kind. Later kinds add variants.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ControllerSettings {
+    /// No torque at all: the arm falls under gravity.
+    None,
+    /// Torques that cancel gravity and nothing else.
+    GravityCompensation,
+    /// Joint-space impedance around a target posture with gravity compensation.
+    JointImpedance {
+        /// N·m/rad per joint.
+        stiffness: Vec<f64>,
+        /// N·m·s/rad per joint; `None` means critically damped from the mass matrix.
+        damping: Option<Vec<f64>>,
+        /// Target posture; `None` means the initial posture.
+        target: Option<Vec<f64>>,
+    },
+}
+
+/// What the recorder logs and how often.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RecordSettings {
+    /// Geometry and scalar plots, per second of simulated time.
+    pub rate_hz: f64,
+    /// Depth images, per second of simulated time (0 = none).
+    pub depth_rate_hz: f64,
+    /// Log the labelled point cloud too (large).
+    pub point_cloud: bool,
+}
+
+impl Default for RecordSettings {
+    fn default() -> Self {
+        RecordSettings {
+            rate_hz: 30.0,
+            depth_rate_hz: 5.0,
+            point_cloud: false,
+        }
+    }
+}
+
+/// A part of the robot that a check looks at.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum RobotPart {
+    /// Every link.
+    Robot,
+    /// The end-effector link.
+    EndEffector,
+    /// One link by URDF name.
+    Link(String),
+}
+
+/// An object that a check looks at.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ObjectRef {
+    Any,
+    /// An obstacle or person by name.
+    Named(String),
+}
+
+/// An outcome check evaluated at the end of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Check {
+    /// The smallest distance between `part` and `object` over the run is within bounds.
+    MinDistance {
+        part: RobotPart,
+        object: ObjectRef,
+        at_least: Option<f64>,
+        at_most: Option<f64>,
+    },
+    /// `part` never touches `object`.
+    NoContact { part: RobotPart, object: ObjectRef },
+    /// The end-effector position error at the end of the run is at most this (m).
+    FinalEeError { at_most: f64 },
+    /// The largest |τ| / effort limit over the run is at most this.
+    MaxTorqueRatio { at_most: f64 },
+}
+
+/// A named outcome check.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Expectation {
+    pub name: String,
+    pub check: Check,
+}
