@@ -526,7 +526,10 @@ fn shape_parts(t: &Table<'_, '_>) -> Option<(String, Vec<ShapePart>)> {
         "compound",
     ];
     let choices: Vec<(&str, &str)> = kinds.iter().map(|k| (*k, *k)).collect();
-    let kind = t.choice("shape", None, &choices)?;
+    let Some(kind) = t.choice("shape", None, &choices) else {
+        t.skip_unknown_keys();
+        return None;
+    };
     let identity = Pose::identity();
     let single = |shape: Option<Shape>| {
         shape.map(|s| {
@@ -575,6 +578,7 @@ fn shape_parts(t: &Table<'_, '_>) -> Option<(String, Vec<ShapePart>)> {
                     None
                 }
                 Some((h, _)) => single(Some(Shape::Box { half_extents: h })),
+                None if t.contains("half_extents") => None,
                 None => {
                     t.error(
                         &t.span(),
@@ -625,6 +629,7 @@ fn shape_parts(t: &Table<'_, '_>) -> Option<(String, Vec<ShapePart>)> {
                         part(0.0, -hy - w / 2.0, wall_z, hx, w / 2.0, h / 2.0),
                     ])
                 }
+                (None, _) if t.contains("inner_size") => None,
                 (None, _) => {
                     t.error(
                         &t.span(),
@@ -766,6 +771,7 @@ fn person(t: &Table<'_, '_>, name: &str) -> Option<Person> {
     let reflectivity = t.in_range("reflectivity", Some(0.6), 0.0, 1.0);
     let start = match t.opt_fixed("position", 2) {
         Some((p, _)) => Some(Vector3::new(p[0], p[1], 0.0)),
+        None if t.contains("position") => None,
         None => {
             t.raw("position");
             t.error(
@@ -935,15 +941,20 @@ fn controller(t: &Table<'_, '_>, dof: Option<usize>) -> Option<ControllerSetting
         Gravity,
         JointImpedance,
     }
-    let kind = t.choice(
-        "kind",
-        None,
-        &[
-            ("none", Kind::None),
-            ("gravity_compensation", Kind::Gravity),
-            ("joint_impedance", Kind::JointImpedance),
-        ],
-    )?;
+    let kind = t
+        .choice(
+            "kind",
+            None,
+            &[
+                ("none", Kind::None),
+                ("gravity_compensation", Kind::Gravity),
+                ("joint_impedance", Kind::JointImpedance),
+            ],
+        )
+        .or_else(|| {
+            t.skip_unknown_keys();
+            None
+        })?;
     Some(match kind {
         Kind::None => ControllerSettings::None,
         Kind::Gravity => ControllerSettings::GravityCompensation,
@@ -1036,16 +1047,21 @@ fn expectation(t: &Table<'_, '_>, model: Option<&Model>, objects: &[String]) -> 
         FinalEeError,
         MaxTorqueRatio,
     }
-    let kind = t.choice(
-        "kind",
-        None,
-        &[
-            ("min_distance", Kind::MinDistance),
-            ("no_contact", Kind::NoContact),
-            ("final_ee_error", Kind::FinalEeError),
-            ("max_torque_ratio", Kind::MaxTorqueRatio),
-        ],
-    )?;
+    let kind = t
+        .choice(
+            "kind",
+            None,
+            &[
+                ("min_distance", Kind::MinDistance),
+                ("no_contact", Kind::NoContact),
+                ("final_ee_error", Kind::FinalEeError),
+                ("max_torque_ratio", Kind::MaxTorqueRatio),
+            ],
+        )
+        .or_else(|| {
+            t.skip_unknown_keys();
+            None
+        })?;
     match kind {
         Kind::MinDistance => {
             let part = robot_part(t, model);

@@ -134,6 +134,9 @@ fn number(value: &DeValue<'_>) -> Option<f64> {
     }
 }
 
+/// A raw value with its position.
+pub(crate) type SpannedValue<'r, 'i> = (&'r DeValue<'i>, Range<usize>);
+
 /// A view of one TOML table that remembers which keys were read.
 pub(crate) struct Table<'r, 'i> {
     pub reader: &'r Reader<'r>,
@@ -142,9 +145,16 @@ pub(crate) struct Table<'r, 'i> {
     /// Names the table in messages, e.g. `obstacle "box"`.
     pub context: String,
     seen: RefCell<Vec<String>>,
+    /// Set when the table's keys cannot be judged (e.g. an unknown `shape`).
+    skip_unknown: std::cell::Cell<bool>,
 }
 
 impl<'r, 'i> Table<'r, 'i> {
+    /// Do not report unknown keys: the table's kind is itself in error.
+    pub fn skip_unknown_keys(&self) {
+        self.skip_unknown.set(true);
+    }
+
     pub fn new(
         reader: &'r Reader<'r>,
         table: &'r DeTable<'i>,
@@ -157,6 +167,7 @@ impl<'r, 'i> Table<'r, 'i> {
             span,
             context: context.into(),
             seen: RefCell::new(Vec::new()),
+            skip_unknown: std::cell::Cell::new(false),
         }
     }
 
@@ -445,10 +456,7 @@ impl<'r, 'i> Table<'r, 'i> {
     }
 
     /// Raw array items of `key`, for arrays of arrays.
-    pub fn opt_array(
-        &self,
-        key: &str,
-    ) -> Option<(Vec<(&'r DeValue<'i>, Range<usize>)>, Range<usize>)> {
+    pub fn opt_array(&self, key: &str) -> Option<(Vec<SpannedValue<'r, 'i>>, Range<usize>)> {
         let (value, span) = self.raw(key)?;
         let DeValue::Array(items) = value else {
             self.wrong_type(key, &span, "an array", value);
@@ -462,6 +470,9 @@ impl<'r, 'i> Table<'r, 'i> {
 
     /// Reports keys that were never read as unknown; call after reading everything.
     pub fn finish(&self) {
+        if self.skip_unknown.get() {
+            return;
+        }
         let seen = self.seen.borrow();
         let mut expected: Vec<&str> = seen.iter().map(String::as_str).collect();
         expected.sort_unstable();

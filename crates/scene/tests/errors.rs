@@ -1,0 +1,281 @@
+//! Every validation error names the file, line, column and key; many errors come together.
+
+use std::path::Path;
+
+use workcell_scene::parse_scene;
+
+const VALID: &str = r#"[scene]
+name = "t"
+duration = 2.0
+
+[robot]
+model = "iiwa14"
+
+[[obstacle]]
+name = "box"
+shape = "box"
+half_extents = [0.1, 0.1, 0.1]
+position = [0.5, 0.0, 0.5]
+"#;
+
+fn errors(text: &str) -> Vec<String> {
+    match parse_scene(text, Path::new("scenes/x.toml")) {
+        Ok(_) => panic!("expected errors for:\n{text}"),
+        Err(e) => e.0.iter().map(|e| e.to_string()).collect(),
+    }
+}
+
+/// Line and column (1-based) of the first occurrence of `needle`.
+fn at(text: &str, needle: &str) -> String {
+    let offset = text.find(needle).expect("needle");
+    let line = text[..offset].matches('\n').count() + 1;
+    let column = offset - text[..offset].rfind('\n').map_or(0, |i| i + 1) + 1;
+    format!("scenes/x.toml:{line}:{column}:")
+}
+
+fn assert_one(text: &str, location_of: &str, parts: &[&str]) {
+    let all = errors(text);
+    assert_eq!(all.len(), 1, "{all:#?}");
+    let message = &all[0];
+    assert!(
+        message.starts_with(&at(text, location_of)),
+        "{message} does not start at {}",
+        at(text, location_of)
+    );
+    for part in parts {
+        assert!(message.contains(part), "{message:?} lacks {part:?}");
+    }
+}
+
+#[test]
+fn the_valid_scene_loads() {
+    let scene = parse_scene(VALID, Path::new("scenes/x.toml")).unwrap();
+    assert_eq!(scene.ticks, 2000);
+}
+
+#[test]
+fn negative_radius_names_the_obstacle_and_key() {
+    let text = VALID.replace(
+        "shape = \"box\"\nhalf_extents = [0.1, 0.1, 0.1]",
+        "shape = \"sphere\"\nradius = -0.1",
+    );
+    assert_one(
+        &text,
+        "-0.1",
+        &["obstacle \"box\": radius must be > 0 (got -0.1)"],
+    );
+}
+
+#[test]
+fn zero_duration() {
+    let text = VALID.replace("duration = 2.0", "duration = 0");
+    assert_one(&text, "0\n", &["[scene]: duration must be > 0 (got 0)"]);
+}
+
+#[test]
+fn unknown_keys_are_named_with_the_valid_ones() {
+    let text = VALID.replace("half_extents", "half_extent");
+    let all = errors(&text);
+    let unknown = all
+        .iter()
+        .find(|m| m.contains("unknown key"))
+        .expect("an unknown-key error");
+    assert!(unknown.starts_with(&at(&text, "half_extent")), "{unknown}");
+    assert!(
+        unknown.contains("obstacle \"box\": unknown key `half_extent`"),
+        "{unknown}"
+    );
+    assert!(unknown.contains("expected one of"), "{unknown}");
+    // ... together with the key the box now lacks.
+    assert!(
+        all.iter()
+            .any(|m| m.contains("missing required key `half_extents`")),
+        "{all:#?}"
+    );
+    let text = VALID.replace("[robot]", "[robot]\nmodle = 3");
+    assert_one(&text, "modle", &["[robot]: unknown key `modle`"]);
+    let text = VALID.replace("[robot]", "[robots]\nx = 1\n[robot]");
+    assert_one(&text, "robots", &["unknown key `robots`"]);
+}
+
+#[test]
+fn wrong_types() {
+    let text = VALID.replace("duration = 2.0", "duration = \"2 s\"");
+    assert_one(
+        &text,
+        "\"2 s\"",
+        &["[scene]: `duration` must be a number, not a string"],
+    );
+    let text = VALID.replace(
+        "half_extents = [0.1, 0.1, 0.1]",
+        "half_extents = [0.1, \"x\", 0.1]",
+    );
+    assert_one(
+        &text,
+        "\"x\"",
+        &["obstacle \"box\": `half_extents` must hold numbers only"],
+    );
+    let text = VALID.replace(
+        "half_extents = [0.1, 0.1, 0.1]",
+        "half_extents = [0.1, 0.1]",
+    );
+    assert_one(
+        &text,
+        "[0.1, 0.1]",
+        &["`half_extents` must have 3 numbers (got 2)"],
+    );
+}
+
+#[test]
+fn missing_required_keys() {
+    let text = VALID.replace("model = \"iiwa14\"\n", "");
+    assert_one(&text, "[robot]", &["[robot]: missing required key `model`"]);
+    let text = VALID.replace("name = \"box\"\n", "");
+    assert_one(
+        &text,
+        "[[obstacle]]",
+        &["obstacle #1: missing required key `name`"],
+    );
+    let text = VALID.replace("[scene]\nname = \"t\"\nduration = 2.0\n", "");
+    let all = errors(&text);
+    assert_eq!(all.len(), 1, "{all:#?}");
+    assert!(
+        all[0].starts_with("scenes/x.toml:1:1: missing required table [scene]"),
+        "{all:#?}"
+    );
+}
+
+#[test]
+fn unknown_robot() {
+    let text = VALID.replace("\"iiwa14\"", "\"iiwa15\"");
+    assert_one(
+        &text,
+        "\"iiwa15\"",
+        &[
+            "[robot]: robot model \"iiwa15\"",
+            "no robot named \"iiwa15\"",
+            "iiwa14",
+        ],
+    );
+    let text = VALID.replace("\"iiwa14\"", "\"robots/missing.urdf\"");
+    assert_one(
+        &text,
+        "\"robots/missing.urdf\"",
+        &["cannot read robot description"],
+    );
+}
+
+#[test]
+fn waypoint_times_must_increase() {
+    let text = VALID.replace(
+        "position = [0.5, 0.0, 0.5]\n",
+        "[obstacle.motion]\nwaypoints = [\n  { t = 0.0, position = [0, 0, 0] },\n  { t = 1.5, position = [1, 0, 0] },\n  { t = 1.0, position = [2, 0, 0] },\n]\n",
+    );
+    assert_one(
+        &text,
+        "1.0, position = [2",
+        &["waypoint 3: t = 1 must be after the previous waypoint's t = 1.5"],
+    );
+}
+
+#[test]
+fn values_out_of_range_and_bad_choices() {
+    let text = VALID.replace(
+        "position = [0.5, 0.0, 0.5]",
+        "position = [0.5, 0.0, 0.5]\nreflectivity = 1.5",
+    );
+    assert_one(
+        &text,
+        "1.5",
+        &["reflectivity must be between 0 and 1 (got 1.5)"],
+    );
+    let text = VALID.replace("shape = \"box\"", "shape = \"cube\"");
+    assert_one(
+        &text,
+        "\"cube\"",
+        &["`shape` = \"cube\" is not one of: box, sphere, capsule"],
+    );
+    let text = VALID.replace(
+        "[robot]\nmodel = \"iiwa14\"",
+        "[robot]\nmodel = \"iiwa14\"\nq = [0, 3.0, 0, 0, 0, 0, 0]",
+    );
+    assert_one(
+        &text,
+        "[0, 3.0",
+        &["q[2] = 3 is outside the limits of iiwa_joint_2"],
+    );
+    let text = VALID.replace(
+        "[robot]\nmodel = \"iiwa14\"",
+        "[robot]\nmodel = \"iiwa14\"\nq = [0, 0]",
+    );
+    assert_one(
+        &text,
+        "[0, 0]",
+        &["`q` has 2 values but iiwa14 has 7 joints"],
+    );
+    let text = VALID.replace("duration = 2.0", "duration = 2.0005");
+    assert_one(&text, "2.0005", &["not a whole number of 0.001 s steps"]);
+}
+
+#[test]
+fn references_in_checks_are_validated() {
+    let text = format!(
+        "{VALID}\n[[expect]]\nname = \"clear\"\nkind = \"min_distance\"\npart = \"iiwa_link_9\"\nobject = \"boxx\"\nat_least = 0.1\n"
+    );
+    let all = errors(&text);
+    assert_eq!(all.len(), 2, "{all:#?}");
+    assert!(
+        all[0].starts_with(&at(&text, "\"iiwa_link_9\""))
+            && all[0].contains("expect \"clear\": `part` = \"iiwa_link_9\""),
+        "{}",
+        all[0]
+    );
+    assert!(
+        all[1].starts_with(&at(&text, "\"boxx\""))
+            && all[1].contains("not \"any\" or an obstacle or person of this scene (box)"),
+        "{}",
+        all[1]
+    );
+}
+
+#[test]
+fn duplicate_names() {
+    let text = format!("{VALID}\n[[person]]\nname = \"box\"\nposition = [1, 1]\n");
+    let all = errors(&text);
+    assert_eq!(all.len(), 1, "{all:#?}");
+    assert!(
+        all[0].contains("person \"box\": another object is already named \"box\""),
+        "{}",
+        all[0]
+    );
+}
+
+#[test]
+fn many_errors_are_reported_together_in_file_order() {
+    let text = VALID
+        .replace("duration = 2.0", "duration = -1")
+        .replace("model = \"iiwa14\"", "model = 7")
+        .replace(
+            "half_extents = [0.1, 0.1, 0.1]",
+            "half_extents = [0.1, -0.1, 0.1]\ncolor = [1, 0, 0]",
+        );
+    let all = errors(&text);
+    assert_eq!(all.len(), 4, "{all:#?}");
+    assert!(all[0].contains("duration must be > 0"));
+    assert!(all[1].contains("`model` must be a string, not an integer"));
+    assert!(all[2].contains("half_extents must all be > 0"));
+    assert!(all[3].contains("unknown key `color`"));
+    let lines: Vec<usize> = all
+        .iter()
+        .map(|m| m.split(':').nth(1).unwrap().parse().unwrap())
+        .collect();
+    assert!(lines.windows(2).all(|w| w[0] <= w[1]), "{lines:?}");
+}
+
+#[test]
+fn invalid_toml_syntax() {
+    let text = VALID.replace("name = \"t\"", "name = \"t");
+    let all = errors(&text);
+    assert!(all[0].starts_with("scenes/x.toml:2:"), "{all:#?}");
+    assert!(all[0].contains("invalid TOML"), "{all:#?}");
+}
