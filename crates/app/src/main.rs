@@ -1,5 +1,6 @@
 //! `workcell`: the command-line program.
 
+mod check;
 mod inspect;
 
 use std::process::ExitCode;
@@ -19,6 +20,8 @@ enum Command {
     /// Print a robot's joints, masses and, at a configuration, its EE pose, Jacobian,
     /// mass matrix and gravity torques.
     Inspect(inspect::InspectArgs),
+    /// Validate a scene file: print a summary, or every error with file:line:column.
+    Check(check::CheckArgs),
 }
 
 /// Exit code for bad input (files, arguments), as for clap's own usage errors.
@@ -28,11 +31,14 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Inspect(args) => inspect::run(&args),
+        Command::Check(args) => check::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(message) => {
-            eprintln!("error: {message}");
+            for line in message.lines() {
+                eprintln!("error: {line}");
+            }
             ExitCode::from(EXIT_BAD_INPUT)
         }
     }

@@ -59,3 +59,16 @@ fn the_example_scene_loads_as_documented() {
         }
     );
 }
+
+#[test]
+fn the_documented_example_is_the_example_file() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let doc = std::fs::read_to_string(format!("{root}/docs/scenes.md")).unwrap();
+    let file = std::fs::read_to_string(format!("{root}/scenes/example.toml")).unwrap();
+    let block = doc
+        .split("```toml\n")
+        .nth(1)
+        .and_then(|rest| rest.split("```").next())
+        .expect("a toml block in docs/scenes.md");
+    assert_eq!(block, file, "docs/scenes.md and scenes/example.toml differ");
+}

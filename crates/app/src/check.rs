@@ -1,0 +1,86 @@
+//! `workcell check`: validate a scene file and summarise it.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use workcell_scene::{Scene, load_scene};
+
+#[derive(Debug, Args)]
+pub struct CheckArgs {
+    /// The scene file (TOML).
+    pub scene: PathBuf,
+}
+
+fn summary(scene: &Scene) -> String {
+    let robot = &scene.robot;
+    let base = robot.model.base_pose.translation.vector;
+    let mut lines = vec![
+        format!(
+            "scene \"{}\" ({}): {} s in {} steps of {} ms, seed {}",
+            scene.name,
+            scene.source.display(),
+            scene.duration(),
+            scene.ticks,
+            scene.step * 1e3,
+            scene.seed
+        ),
+        format!(
+            "  robot {} ({} joints) at [{:.3}, {:.3}, {:.3}]",
+            robot.model.name,
+            robot.model.dof(),
+            base.x,
+            base.y,
+            base.z
+        ),
+    ];
+    for c in &scene.cameras {
+        lines.push(format!(
+            "  camera {}: {}x{} at {} Hz, latency {} steps",
+            c.name, c.intrinsics.width, c.intrinsics.height, c.rate_hz, c.latency_ticks
+        ));
+    }
+    for o in &scene.obstacles {
+        let motion = if o.motion.is_static() {
+            "static"
+        } else {
+            "scripted"
+        };
+        lines.push(format!(
+            "  obstacle {}: {} ({} parts, {motion})",
+            o.name,
+            o.kind,
+            o.parts.len()
+        ));
+    }
+    for p in &scene.people {
+        lines.push(format!(
+            "  person {}: {} m, {} reaches",
+            p.name,
+            p.stature,
+            p.reaches.len()
+        ));
+    }
+    lines.push(format!("  controller: {:?}", scene.controller).replace('\n', " "));
+    for e in &scene.expectations {
+        lines.push(format!("  expect \"{}\": {:?}", e.name, e.check));
+    }
+    lines.join("\n")
+}
+
+pub fn run(args: &CheckArgs) -> Result<(), String> {
+    match load_scene(&args.scene) {
+        Ok(scene) => {
+            println!("{}", summary(&scene));
+            println!("ok");
+            Ok(())
+        }
+        Err(errors) => {
+            let count = errors.0.len();
+            Err(format!(
+                "{errors}\n{count} error{} in {}",
+                if count == 1 { "" } else { "s" },
+                args.scene.display()
+            ))
+        }
+    }
+}
