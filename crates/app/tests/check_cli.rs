@@ -1,18 +1,7 @@
 //! `workcell check` on the example scene and on a broken one.
 
-use std::process::Command;
-
-fn workcell(args: &[&str]) -> (i32, String, String) {
-    let output = Command::new(env!("CARGO_BIN_EXE_workcell"))
-        .args(args)
-        .output()
-        .expect("run workcell");
-    (
-        output.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&output.stdout).into_owned(),
-        String::from_utf8_lossy(&output.stderr).into_owned(),
-    )
-}
+mod common;
+use common::workcell;
 
 #[test]
 fn the_example_scene_checks_out() {

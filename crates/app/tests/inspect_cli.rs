@@ -1,21 +1,10 @@
 //! `workcell inspect` as a user runs it: JSON that matches the independent iiwa14 oracle,
 //! and bad input that ends with a clear message and exit code 2.
 
-use std::process::Command;
+mod common;
+use common::workcell;
 
 use serde_json::Value;
-
-fn workcell(args: &[&str]) -> (i32, String, String) {
-    let output = Command::new(env!("CARGO_BIN_EXE_workcell"))
-        .args(args)
-        .output()
-        .expect("run workcell");
-    (
-        output.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&output.stdout).into_owned(),
-        String::from_utf8_lossy(&output.stderr).into_owned(),
-    )
-}
 
 fn oracle_sample() -> Value {
     let path = concat!(
