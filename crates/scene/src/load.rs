@@ -95,7 +95,13 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Scene> {
             let ticks = match (duration, step) {
                 (Some(d), Some(h)) => {
                     let ticks = (d / h).round();
-                    if (ticks * h - d).abs() > 1e-9 * d.max(1.0) {
+                    if !(1.0..=1e12).contains(&ticks) {
+                        let span = s.raw("duration").map_or(s.span(), |v| v.1);
+                        s.error(
+                            &span,
+                            format!("duration {d} s is {ticks} steps of {h} s; a run needs 1 to 10^12 steps"),
+                        );
+                    } else if (ticks * h - d).abs() > 1e-9 * d.max(h) {
                         let span = s.raw("duration").map_or(s.span(), |v| v.1);
                         s.error(
                             &span,
@@ -324,7 +330,9 @@ fn robot(t: &Table<'_, '_>, scene_path: &Path) -> Option<RobotSetup> {
     };
     let initial_q = vector(q.clone(), "q");
     let initial_qd = vector(qd, "qd");
-    if let Some((_, span)) = &q {
+    if let Some((values, span)) = &q
+        && values.len() == n
+    {
         for (i, joint) in model.joints().enumerate() {
             if initial_q[i] < joint.lower || initial_q[i] > joint.upper {
                 t.error(
@@ -369,6 +377,16 @@ fn camera(t: &Table<'_, '_>, index: usize) -> Option<Camera> {
                 t.f64("cx", "principal point x (pixels)"),
                 t.f64("cy", "principal point y (pixels)"),
             );
+            for (key, value) in [("width", &width), ("height", &height)] {
+                if let Some((v, span)) = value
+                    && !(1..=65535).contains(v)
+                {
+                    t.error(
+                        span,
+                        format!("{key} must be between 1 and 65535 pixels (got {v})"),
+                    );
+                }
+            }
             if width.is_none() || height.is_none() {
                 t.error(
                     &t.span(),
@@ -817,8 +835,22 @@ fn person(t: &Table<'_, '_>, name: &str) -> Option<Person> {
                                 complete = false;
                                 continue;
                             }
+                            let time = last.time + distance / speed;
+                            if !time.is_finite() || time <= last.time {
+                                w.error(
+                                    span,
+                                    format!(
+                                        "walk waypoint {}: arrival time {time} s is not after {} s \
+                                         (check `start`, `speed` and the distances)",
+                                        i + 1,
+                                        last.time
+                                    ),
+                                );
+                                complete = false;
+                                continue;
+                            }
                             waypoints.push(Waypoint {
-                                time: last.time + distance / speed,
+                                time,
                                 position,
                                 orientation: UnitQuaternion::identity(),
                             });
@@ -944,7 +976,7 @@ fn controller(t: &Table<'_, '_>, dof: Option<usize>) -> Option<ControllerSetting
     let kind = t
         .choice(
             "kind",
-            None,
+            Some(Kind::Gravity),
             &[
                 ("none", Kind::None),
                 ("gravity_compensation", Kind::Gravity),
@@ -959,8 +991,9 @@ fn controller(t: &Table<'_, '_>, dof: Option<usize>) -> Option<ControllerSetting
         Kind::None => ControllerSettings::None,
         Kind::Gravity => ControllerSettings::GravityCompensation,
         Kind::JointImpedance => {
-            let stiffness = per_joint(t, "stiffness", dof)?;
-            let damping = per_joint(t, "damping", dof)?;
+            // Read every key before giving up, so each problem is reported once.
+            let stiffness = per_joint(t, "stiffness", dof);
+            let damping = per_joint(t, "damping", dof);
             let target = match t.opt_numbers("target") {
                 Some((v, span)) => match dof {
                     Some(n) if v.len() != n => {
@@ -971,12 +1004,13 @@ fn controller(t: &Table<'_, '_>, dof: Option<usize>) -> Option<ControllerSetting
                                 v.len()
                             ),
                         );
-                        return None;
+                        None
                     }
-                    _ => Some(v),
+                    _ => Some(Some(v)),
                 },
-                None => None,
+                None => Some(None),
             };
+            let (stiffness, damping, target) = (stiffness?, damping?, target?);
             let Some(stiffness) = stiffness else {
                 t.error(
                     &t.span(),

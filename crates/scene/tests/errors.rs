@@ -279,3 +279,41 @@ fn invalid_toml_syntax() {
     assert!(all[0].starts_with("scenes/x.toml:2:"), "{all:#?}");
     assert!(all[0].contains("invalid TOML"), "{all:#?}");
 }
+
+#[test]
+fn walks_and_cameras_that_cannot_work() {
+    let text = format!(
+        "{VALID}\n[[person]]\nname = \"p\"\nposition = [0.0, 0.0]\n[person.walk]\nstart = 1e17\nwaypoints = [[1.0, 0.0]]\n"
+    );
+    let all = errors(&text);
+    assert_eq!(all.len(), 1, "{all:#?}");
+    assert!(
+        all[0].contains("walk waypoint 1: arrival time"),
+        "{}",
+        all[0]
+    );
+    let text = format!(
+        "{VALID}\n[[camera]]\npreset = \"custom\"\nwidth = 0\nheight = 424\nfx = 300\nfy = 300\ncx = 1\ncy = 1\nposition = [1, 1, 1]\nlook_at = [0, 0, 0]\n"
+    );
+    assert_one(
+        &text,
+        "0\nheight",
+        &["width must be between 1 and 65535 pixels (got 0)"],
+    );
+    let text = VALID.replace("duration = 2.0", "duration = 1e-10");
+    assert_one(&text, "1e-10", &["a run needs 1 to 10^12 steps"]);
+}
+
+#[test]
+fn controller_settings_report_each_problem_once() {
+    let text =
+        format!("{VALID}\n[controller]\nkind = \"joint_impedance\"\nstiffness = -1\ndamping = 5\n");
+    assert_one(&text, "-1", &["[controller]: `stiffness` must be >= 0"]);
+    // Without `kind` the controller compensates gravity, as documented.
+    let text = format!("{VALID}\n[controller]\n");
+    let scene = parse_scene(&text, Path::new("scenes/x.toml")).unwrap();
+    assert_eq!(
+        scene.controller,
+        workcell_scene::ControllerSettings::GravityCompensation
+    );
+}
