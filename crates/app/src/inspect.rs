@@ -159,11 +159,11 @@ fn to_text(model: &Model, report: &Report) -> String {
         );
     }
     let _ = writeln!(out, "\nbodies (links merged by fixed joints)");
-    for body in model.bodies() {
+    for (index, body) in model.bodies().iter().enumerate() {
         let links: Vec<&str> = model
             .frames()
             .iter()
-            .filter(|f| model.body(f.body).name == body.name)
+            .filter(|f| f.body.0 == index)
             .map(|f| f.name.as_str())
             .collect();
         let _ = writeln!(

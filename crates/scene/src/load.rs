@@ -145,11 +145,6 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Scene> {
     };
 
     let mut names: HashSet<String> = HashSet::new();
-    let mut unique = |t: &Table<'_, '_>, kind: &str, name: &str, span: Range<usize>| {
-        if !names.insert(name.to_string()) {
-            t.error(&span, format!("another object is already named \"{name}\" ({kind} names must be unique among obstacles and people)"));
-        }
-    };
 
     let mut cameras = Vec::new();
     let mut camera_names = HashSet::new();
@@ -166,33 +161,8 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Scene> {
         t.finish();
     }
 
-    let mut obstacles = Vec::new();
-    for mut t in root.tables("obstacle", "obstacle") {
-        let name = t.str("name", "a unique name");
-        if let Some(n) = name {
-            t.set_context(format!("obstacle \"{n}\""));
-            unique(&t, "obstacle", n, t.raw("name").map_or(t.span(), |v| v.1));
-        }
-        let o = obstacle(&t, name.unwrap_or(""));
-        t.finish();
-        if let Some(o) = o {
-            obstacles.push(o);
-        }
-    }
-
-    let mut people = Vec::new();
-    for mut t in root.tables("person", "person") {
-        let name = t.str("name", "a unique name");
-        if let Some(n) = name {
-            t.set_context(format!("person \"{n}\""));
-            unique(&t, "person", n, t.raw("name").map_or(t.span(), |v| v.1));
-        }
-        let p = person(&t, name.unwrap_or(""));
-        t.finish();
-        if let Some(p) = p {
-            people.push(p);
-        }
-    }
+    let obstacles = named_entries(root, "obstacle", &mut names, obstacle);
+    let people = named_entries(root, "person", &mut names, person);
 
     let dof = robot.as_ref().map(|r| r.model.dof());
     let controller = match root.opt_table("controller", "[controller]") {
@@ -259,6 +229,37 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Scene> {
         record,
         expectations,
     })
+}
+
+/// Reads every `[[kind]]` table: a required, unique `name` (shared between obstacles and
+/// people), then the entry itself.
+fn named_entries<'r, 'i, T>(
+    root: &Table<'r, 'i>,
+    kind: &str,
+    names: &mut HashSet<String>,
+    build: impl Fn(&Table<'r, 'i>, &str) -> Option<T>,
+) -> Vec<T> {
+    let mut entries = Vec::new();
+    for mut t in root.tables(kind, kind) {
+        let name = t.str("name", "a unique name");
+        if let Some(n) = name {
+            t.set_context(format!("{kind} \"{n}\""));
+            if !names.insert(n.to_string()) {
+                let span = t.raw("name").map_or(t.span(), |v| v.1);
+                t.error(
+                    &span,
+                    format!(
+                        "another object is already named \"{n}\" ({kind} names must be unique \
+                         among obstacles and people)"
+                    ),
+                );
+            }
+        }
+        let entry = build(&t, name.unwrap_or(""));
+        t.finish();
+        entries.extend(entry);
+    }
+    entries
 }
 
 fn robot(t: &Table<'_, '_>, scene_path: &Path) -> Option<RobotSetup> {
