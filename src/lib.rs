@@ -5,3 +5,4 @@
 
 pub use workcell_model as model;
 pub use workcell_scene as scene;
+pub use workcell_sim as sim;

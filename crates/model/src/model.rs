@@ -103,6 +103,10 @@ pub struct Joint {
     pub velocity_limit: f64,
     /// Largest torque or force (N·m or N); `+inf` when the URDF gives none.
     pub effort_limit: f64,
+    /// Viscous damping from `<dynamics damping>` (N·m·s/rad or N·s/m; 0 when not given).
+    pub damping: f64,
+    /// Coulomb friction from `<dynamics friction>` (N·m or N; 0 when not given).
+    pub friction: f64,
 }
 
 /// Mass properties of a body in its own frame.

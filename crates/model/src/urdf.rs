@@ -352,6 +352,7 @@ impl<'a> Loader<'a> {
             "sphere" => &[("radius", 1)],
             "box" => &[("size", 3)],
             "limit" => &[("lower", 1), ("upper", 1), ("effort", 1), ("velocity", 1)],
+            "dynamics" => &[("damping", 1), ("friction", 1)],
             "mesh" => &[("scale", 3)],
             "color" => &[("rgba", 4)],
             _ => return Ok(()),
@@ -719,6 +720,17 @@ pub(crate) fn load(text: &str, source: &Path) -> Result<Model, ModelError> {
                 }
             }
         }
+        if let Some(d) = &joint.dynamics {
+            for (name, value) in [("damping", d.damping), ("friction", d.friction)] {
+                if !value.is_finite() || value < 0.0 {
+                    return Err(loader.invalid(
+                        at,
+                        &element,
+                        format!("<dynamics> {name} must be >= 0 (got {value})"),
+                    ));
+                }
+            }
+        }
         specs.push(JointSpec {
             urdf: joint,
             parent,
@@ -977,6 +989,8 @@ fn movable_body(
             } else {
                 f64::INFINITY
             },
+            damping: joint.dynamics.as_ref().map_or(0.0, |d| d.damping),
+            friction: joint.dynamics.as_ref().map_or(0.0, |d| d.friction),
         }),
         joint_origin,
         inertia: RigidInertia::zero(),

@@ -312,6 +312,35 @@ fn limits() {
 }
 
 #[test]
+fn joint_dynamics() {
+    let limit = "<limit lower=\"-2\" upper=\"2\" effort=\"30\" velocity=\"2\"/>";
+    let text = GOOD.replacen(
+        limit,
+        &format!("{limit}<dynamics damping=\"0.7\" friction=\"0.2\"/>"),
+        1,
+    );
+    let model = load(&text).unwrap();
+    assert_eq!(
+        (model.joint(1).damping, model.joint(1).friction),
+        (0.7, 0.2)
+    );
+    assert_eq!(
+        (model.joint(0).damping, model.joint(0).friction),
+        (0.0, 0.0)
+    );
+    let text = GOOD.replacen(limit, &format!("{limit}<dynamics damping=\"-0.1\"/>"), 1);
+    let line = line_of(&text, "name=\"elbow\"");
+    assert_message(
+        &error_of(&text),
+        &format!("cell/two_link.urdf:{line}:"),
+        &[
+            "joint \"elbow\"",
+            "<dynamics> damping must be >= 0 (got -0.1)",
+        ],
+    );
+}
+
+#[test]
 fn duplicate_names_and_bad_geometry() {
     let text = GOOD.replace(
         "<link name=\"base\"/>",

@@ -9,10 +9,12 @@ mod load;
 pub mod motion;
 pub mod person;
 mod reader;
+mod snapshot;
 mod types;
 
 pub use load::{load_scene, parse_scene};
 pub use motion::{AfterEnd, Interpolation, MotionScript, Velocity, Waypoint};
 pub use person::{BodyPart, HandGoal, PART_NAMES, Person, Reach};
 pub use reader::{SceneError, SceneErrors};
+pub use snapshot::{ObjectId, PosedShape, Snapshot};
 pub use types::*;

@@ -86,9 +86,10 @@ fn colour(t: &Table<'_, '_>, default: [f64; 3]) -> [f64; 3] {
 
 fn build(root: &Table<'_, '_>, source: &Path) -> Option<Scene> {
     let scene = root.opt_table("scene", "[scene]");
-    let (name, step, ticks, seed) = match &scene {
+    let (name, step, ticks, seed, floor) = match &scene {
         Some(s) => {
             let name = s.opt_str("name").map(|v| v.0.to_string());
+            let floor = s.bool_or("floor", true);
             let duration = s.positive("duration", None);
             let step = s.positive("step", Some(0.001));
             let seed = s.opt_u64("seed").map_or(0, |v| v.0);
@@ -113,14 +114,14 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Scene> {
                 _ => None,
             };
             s.finish();
-            (name, step, ticks, seed)
+            (name, step, ticks, seed, floor)
         }
         None => {
             root.error(
                 &(0..0),
                 "missing required table [scene] (name, duration, step, seed)",
             );
-            (None, None, None, 0)
+            (None, None, None, 0, true)
         }
     };
     let name = name.unwrap_or_else(|| {
@@ -221,6 +222,7 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Scene> {
         step: step?,
         ticks: ticks?,
         seed,
+        floor,
         robot: robot?,
         cameras,
         obstacles,
@@ -331,6 +333,25 @@ fn robot(t: &Table<'_, '_>, scene_path: &Path) -> Option<RobotSetup> {
     };
     let initial_q = vector(q.clone(), "q");
     let initial_qd = vector(qd, "qd");
+    // Joint dynamics default to the URDF's <dynamics> values and no rotor inertia.
+    let mut per_joint_or =
+        |key: &str, default: &dyn Fn(&workcell_model::Joint) -> f64| match per_joint(
+            t,
+            key,
+            Some(n),
+        ) {
+            Some(Some(values)) => DVector::from_vec(values),
+            Some(None) => DVector::from_iterator(n, model.joints().map(default)),
+            None => {
+                ok = false;
+                DVector::zeros(n)
+            }
+        };
+    let joint_dynamics = JointDynamics {
+        damping: per_joint_or("joint_damping", &|j| j.damping),
+        friction: per_joint_or("joint_friction", &|j| j.friction),
+        rotor_inertia: per_joint_or("rotor_inertia", &|_| 0.0),
+    };
     if let Some((values, span)) = &q
         && values.len() == n
     {
@@ -356,6 +377,7 @@ fn robot(t: &Table<'_, '_>, scene_path: &Path) -> Option<RobotSetup> {
         model,
         initial_q,
         initial_qd,
+        joint_dynamics,
         encoder_noise: noise.unwrap_or_default(),
     })
 }

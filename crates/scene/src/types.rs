@@ -21,6 +21,8 @@ pub struct Scene {
     pub ticks: u64,
     /// Seed of every random stream of the run.
     pub seed: u64,
+    /// A fixed floor (the plane z = 0) that the robot can hit and the cameras see.
+    pub floor: bool,
     pub robot: RobotSetup,
     pub cameras: Vec<Camera>,
     pub obstacles: Vec<Obstacle>,
@@ -51,7 +53,32 @@ pub struct RobotSetup {
     pub model: Model,
     pub initial_q: DVector<f64>,
     pub initial_qd: DVector<f64>,
+    /// Passive joint effects simulated by the physics engine.
+    pub joint_dynamics: JointDynamics,
     pub encoder_noise: EncoderNoise,
+}
+
+/// Passive per-joint effects the simulated robot has and the controller's model does not
+/// (one entry per joint; all zero means an ideal arm).
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointDynamics {
+    /// Viscous damping (N·m·s/rad or N·s/m).
+    pub damping: DVector<f64>,
+    /// Coulomb friction: the largest torque (N·m or N) friction can exert.
+    pub friction: DVector<f64>,
+    /// Reflected rotor inertia added to the joint's diagonal of the mass matrix (kg·m²).
+    pub rotor_inertia: DVector<f64>,
+}
+
+impl JointDynamics {
+    /// No damping, friction or rotor inertia on any of `n` joints.
+    pub fn ideal(n: usize) -> Self {
+        JointDynamics {
+            damping: DVector::zeros(n),
+            friction: DVector::zeros(n),
+            rotor_inertia: DVector::zeros(n),
+        }
+    }
 }
 
 /// Gaussian noise on the measured joint state (standard deviations; 0 = exact).

@@ -1,0 +1,813 @@
+//! The physics world of a scene: the robot as a rapier multibody driven by joint torques,
+//! scripted obstacles and people as kinematic bodies, a fixed floor.
+
+use nalgebra::{DVector, Point3, Vector3};
+use rapier3d_f64::math::{Pose as EnginePose, Rotation as EngineRotation, Vector as EngineVector};
+use rapier3d_f64::prelude::*;
+use workcell_model::{BodyId, JointKind, Model, Pose, PosedCapsule};
+use workcell_scene::{BodyPart, ObjectId, PART_NAMES, PosedShape, Scene, Shape, Snapshot};
+
+use crate::convert;
+use crate::distance::{Distances, PairDistance, capsule_shape_distance};
+use crate::self_collision::excluded_pairs;
+
+/// What went wrong while stepping.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    #[error("{got} joint torques given, but the robot has {expected} joints")]
+    TorqueCount { expected: usize, got: usize },
+    #[error("torque on joint {joint} is not a finite number ({value})")]
+    NonFiniteTorque { joint: String, value: f64 },
+    #[error("the simulation diverged at tick {tick}: joint {joint} has a non-finite {what}")]
+    Diverged {
+        tick: u64,
+        joint: String,
+        what: &'static str,
+    },
+}
+
+/// A robot body touching something at the end of a step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Contact {
+    pub tick: u64,
+    /// The robot body.
+    pub body: BodyId,
+    /// What it touches: the floor, an obstacle, a person part or another robot body.
+    pub other: ObjectId,
+    /// Penetration depth in metres (>= 0).
+    pub depth: f64,
+    /// The deepest contact point in the world, on the robot.
+    pub point: Point3<f64>,
+}
+
+/// Half extents of the floor slab; its top face is the plane z = 0.
+const FLOOR_HALF_EXTENTS: [f64; 3] = [10.0, 10.0, 0.05];
+const FLOOR_COLOUR: [f64; 3] = [0.55, 0.55, 0.52];
+const FLOOR_REFLECTIVITY: f64 = 0.6;
+const ROBOT_REFLECTIVITY: f64 = 0.7;
+const ROBOT_COLOUR: [f64; 3] = [0.9, 0.5, 0.1];
+/// Coulomb friction coefficient of every collider.
+const SURFACE_FRICTION: f64 = 0.5;
+
+/// A scripted rigid object (obstacle) in the engine.
+struct ObjectBody {
+    handle: RigidBodyHandle,
+    moving: bool,
+}
+
+/// One capsule part of a person, a kinematic body of its own.
+struct PersonPartBody {
+    handle: RigidBodyHandle,
+    /// Orientation used at the last update (its z axis is the part's axis); kept so that
+    /// successive orientations differ by the smallest rotation.
+    rotation: EngineRotation,
+}
+
+/// Ignores contact pairs between robot bodies that can never be apart.
+struct SelfContactFilter {
+    excluded: Vec<(RigidBodyHandle, RigidBodyHandle)>,
+}
+
+impl PhysicsHooks for SelfContactFilter {
+    fn filter_contact_pair(&self, context: &PairFilterContext) -> Option<SolverFlags> {
+        let (Some(b1), Some(b2)) = (context.rigid_body1, context.rigid_body2) else {
+            return Some(SolverFlags::COMPUTE_RIGID_IMPULSES);
+        };
+        if self
+            .excluded
+            .iter()
+            .any(|&(x, y)| (x, y) == (b1, b2) || (y, x) == (b1, b2))
+        {
+            return None;
+        }
+        // The hook replaces the engine's own rule for non-dynamic pairs: the fixed base
+        // touching a scripted object is reported (no impulses), touching the floor is not.
+        let (r1, r2) = (&context.bodies[b1], &context.bodies[b2]);
+        if r1.is_dynamic() || r2.is_dynamic() {
+            Some(SolverFlags::COMPUTE_RIGID_IMPULSES)
+        } else if r1.is_kinematic() || r2.is_kinematic() {
+            Some(SolverFlags::empty())
+        } else {
+            None
+        }
+    }
+}
+
+/// The simulated cell. Build it with [`Simulation::new`], drive it with
+/// [`Simulation::step`].
+pub struct Simulation {
+    scene: Scene,
+    world: PhysicsWorld,
+    hooks: SelfContactFilter,
+    /// The multibody link of each model body (body 0 is the fixed base).
+    links: Vec<RigidBodyHandle>,
+    multibody: MultibodyIndex,
+    obstacles: Vec<ObjectBody>,
+    people: Vec<Vec<PersonPartBody>>,
+    /// Every person's parts at the current tick.
+    person_parts: Vec<[BodyPart; 13]>,
+    tick: u64,
+    q: DVector<f64>,
+    qd: DVector<f64>,
+    contacts: Vec<Contact>,
+    distances: Distances,
+    capsules: Vec<PosedCapsule>,
+}
+
+/// Encodes what a collider belongs to in its user data.
+fn encode(object: ObjectId) -> u128 {
+    match object {
+        ObjectId::Floor => 0,
+        ObjectId::Robot(b) => (1 << 64) | b.0 as u128,
+        ObjectId::Obstacle(i) => (2 << 64) | i as u128,
+        ObjectId::Person { person, part } => (3 << 64) | ((person as u128) << 32) | part as u128,
+    }
+}
+
+fn decode(data: u128) -> ObjectId {
+    let low = (data & u64::MAX as u128) as u64;
+    match data >> 64 {
+        1 => ObjectId::Robot(BodyId(low as usize)),
+        2 => ObjectId::Obstacle(low as usize),
+        3 => ObjectId::Person {
+            person: (low >> 32) as usize,
+            part: (low & u32::MAX as u64) as usize,
+        },
+        _ => ObjectId::Floor,
+    }
+}
+
+/// A collider for a scene shape placed at `offset` in its body.
+fn shape_collider(shape: &Shape, offset: &Pose) -> ColliderBuilder {
+    let builder = match *shape {
+        Shape::Box { half_extents } => {
+            ColliderBuilder::cuboid(half_extents.x, half_extents.y, half_extents.z)
+        }
+        Shape::Sphere { radius } => ColliderBuilder::ball(radius),
+        Shape::Capsule { a, b, radius } => {
+            ColliderBuilder::capsule_from_endpoints(convert::point(&a), convert::point(&b), radius)
+        }
+        Shape::Cylinder {
+            radius,
+            half_length,
+        } => {
+            // The engine's cylinders lie along y, the scene's along z.
+            let along_z = Pose::from_parts(
+                nalgebra::Translation3::identity(),
+                nalgebra::Rotation3::from_axis_angle(
+                    &Vector3::x_axis(),
+                    std::f64::consts::FRAC_PI_2,
+                ),
+            );
+            return ColliderBuilder::cylinder(half_length, radius)
+                .position(convert::pose(&(offset * along_z)))
+                .density(0.0)
+                .friction(SURFACE_FRICTION);
+        }
+    };
+    builder
+        .position(convert::pose(offset))
+        .density(0.0)
+        .friction(SURFACE_FRICTION)
+}
+
+/// The rotation taking the engine's x axis onto `axis`.
+fn x_onto(axis: &Vector3<f64>) -> EngineRotation {
+    EngineRotation::from_rotation_arc(EngineVector::X, convert::vector(axis))
+}
+
+impl Simulation {
+    /// Builds the world of `scene`: the robot at its initial state, obstacles and people at
+    /// time 0, the floor if the scene has one.
+    pub fn new(scene: &Scene) -> Simulation {
+        let model = &scene.robot.model;
+        let mut world = PhysicsWorld::new();
+        world.gravity = convert::vector(&model.gravity);
+        world.integration_parameters.dt = scene.step;
+        // One solver pass per step: at 1 ms steps the arm's dynamics need no substeps, and
+        // each substep would rebuild and refactor the multibody mass matrix.
+        world.integration_parameters.num_solver_iterations = 1;
+
+        // Robot bodies at q = 0; the initial posture is set through the multibody below.
+        let zero = DVector::zeros(model.dof());
+        let mut data = workcell_model::Data::new(model);
+        model.forward_kinematics(&mut data, &zero);
+        let mut links = Vec::with_capacity(model.body_count());
+        for (i, body) in model.bodies().iter().enumerate() {
+            let builder = if i == 0 {
+                RigidBodyBuilder::fixed()
+            } else {
+                let inertia = &body.inertia;
+                let m = &inertia.inertia_com;
+                let mass_properties = MassProperties::with_inertia_matrix(
+                    convert::point(&inertia.com),
+                    inertia.mass,
+                    rapier3d_f64::math::Matrix::from_cols_array(&[
+                        m[(0, 0)],
+                        m[(1, 0)],
+                        m[(2, 0)],
+                        m[(0, 1)],
+                        m[(1, 1)],
+                        m[(2, 1)],
+                        m[(0, 2)],
+                        m[(1, 2)],
+                        m[(2, 2)],
+                    ]),
+                );
+                RigidBodyBuilder::dynamic()
+                    .additional_mass_properties(mass_properties)
+                    .can_sleep(false)
+            };
+            let handle = world.bodies.insert(
+                builder
+                    .pose(convert::pose(data.body_pose(BodyId(i))))
+                    .user_data(encode(ObjectId::Robot(BodyId(i)))),
+            );
+            links.push(handle);
+        }
+        for capsule in model.capsules() {
+            let builder = if capsule.a == capsule.b {
+                ColliderBuilder::ball(capsule.radius).translation(convert::point(&capsule.a))
+            } else {
+                ColliderBuilder::capsule_from_endpoints(
+                    convert::point(&capsule.a),
+                    convert::point(&capsule.b),
+                    capsule.radius,
+                )
+            };
+            let mut builder = builder
+                .density(0.0)
+                .friction(SURFACE_FRICTION)
+                .active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS)
+                .user_data(encode(ObjectId::Robot(capsule.body)));
+            if capsule.body.0 == 0 {
+                // The fixed base still reports touching scripted objects.
+                builder = builder.active_collision_types(ActiveCollisionTypes::all());
+            }
+            world
+                .colliders
+                .insert_with_parent(builder, links[capsule.body.0], &mut world.bodies);
+        }
+
+        // One multibody joint per movable joint. Joint frames put the engine's x axis on the
+        // model's joint axis: frame 1 = joint origin · R in the parent, frame 2 = R in the
+        // child, so the relative pose is R · rot_x(q) · R⁻¹ = rot(axis, q) after the origin,
+        // exactly the model's joint transform, and the engine coordinate equals q.
+        let mut multibody = None;
+        for (i, body) in model.bodies().iter().enumerate().skip(1) {
+            let joint = body
+                .joint
+                .as_ref()
+                .expect("every body but the base has a joint");
+            let r = x_onto(&joint.axis);
+            let (locked, free_axis) = match joint.kind {
+                JointKind::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX),
+                _ => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX),
+            };
+            let origin = convert::pose(&body.joint_origin);
+            let mut builder = GenericJointBuilder::new(locked)
+                .local_frame1(origin * EnginePose::from_rotation(r))
+                .local_frame2(EnginePose::from_rotation(r))
+                .contacts_enabled(false);
+            if joint.lower.is_finite() && joint.upper.is_finite() {
+                builder = builder.limits(free_axis, [joint.lower, joint.upper]);
+            }
+            let parent = body.parent.expect("a jointed body has a parent");
+            world
+                .multibody_joints
+                .insert(links[parent.0], links[i], builder.build(), true)
+                .expect("a tree inserts without loops");
+            multibody = world
+                .multibody_joints
+                .rigid_body_link(links[i])
+                .map(|l| l.multibody);
+        }
+        let multibody = multibody.expect("the model has at least one joint");
+
+        let excluded = excluded_pairs(model)
+            .into_iter()
+            .map(|(a, b)| (links[a.0], links[b.0]))
+            .collect();
+
+        let mut sim = Simulation {
+            scene: scene.clone(),
+            world,
+            hooks: SelfContactFilter { excluded },
+            links,
+            multibody,
+            obstacles: Vec::new(),
+            people: Vec::new(),
+            person_parts: scene.people.iter().map(|p| p.parts_at(0.0)).collect(),
+            tick: 0,
+            q: DVector::zeros(model.dof()),
+            qd: DVector::zeros(model.dof()),
+            contacts: Vec::new(),
+            distances: Distances::default(),
+            capsules: Vec::new(),
+        };
+        sim.configure_multibody();
+        sim.add_scene_objects();
+        sim.set_state(&scene.robot.initial_q, &scene.robot.initial_qd);
+        sim
+    }
+
+    /// Link order, joint damping, friction and rotor inertia of the multibody.
+    fn configure_multibody(&mut self) {
+        let dynamics = &self.scene.robot.joint_dynamics;
+        let links = &self.links;
+        let mb = self
+            .world
+            .multibody_joints
+            .get_multibody_mut(self.multibody)
+            .expect("the robot multibody exists");
+        // Drops the six free coordinates the multibody starts with for its (fixed) root.
+        mb.forward_kinematics(&self.world.bodies, true);
+        for (i, handle) in links.iter().enumerate() {
+            let link = mb.link(i).expect("one link per body");
+            assert_eq!(link.rigid_body_handle(), *handle, "links follow body order");
+            if i > 0 {
+                assert_eq!(link.assembly_id(), i - 1, "coordinates follow body order");
+            }
+        }
+        // Set explicitly: the engine otherwise damps every angular coordinate by 0.1 N·m·s/rad.
+        mb.damping_mut().copy_from(&dynamics.damping);
+        mb.frictions_mut().copy_from(&dynamics.friction);
+        mb.armature_mut().copy_from(&dynamics.rotor_inertia);
+        mb.set_self_contacts_enabled(true);
+    }
+
+    fn add_scene_objects(&mut self) {
+        let world = &mut self.world;
+        if self.scene.floor {
+            let [x, y, z] = FLOOR_HALF_EXTENTS;
+            let floor = world.bodies.insert(
+                RigidBodyBuilder::fixed()
+                    .translation(EngineVector::new(0.0, 0.0, -z))
+                    .user_data(encode(ObjectId::Floor)),
+            );
+            world.colliders.insert_with_parent(
+                ColliderBuilder::cuboid(x, y, z)
+                    .friction(SURFACE_FRICTION)
+                    .user_data(encode(ObjectId::Floor)),
+                floor,
+                &mut world.bodies,
+            );
+        }
+        for (index, obstacle) in self.scene.obstacles.iter().enumerate() {
+            let moving = !obstacle.motion.is_static();
+            let builder = if moving {
+                RigidBodyBuilder::kinematic_position_based()
+            } else {
+                RigidBodyBuilder::fixed()
+            };
+            let handle = world.bodies.insert(
+                builder
+                    .pose(convert::pose(&obstacle.motion.pose_at(0.0)))
+                    .user_data(encode(ObjectId::Obstacle(index))),
+            );
+            for part in &obstacle.parts {
+                world.colliders.insert_with_parent(
+                    shape_collider(&part.shape, &part.offset)
+                        .user_data(encode(ObjectId::Obstacle(index))),
+                    handle,
+                    &mut world.bodies,
+                );
+            }
+            self.obstacles.push(ObjectBody { handle, moving });
+        }
+        for (person_index, person) in self.scene.people.iter().enumerate() {
+            let mut parts = Vec::with_capacity(PART_NAMES.len());
+            for (part_index, part) in person.parts_at(0.0).iter().enumerate() {
+                let (pose, rotation) = part_pose(&part.a, &part.b, None);
+                let object = ObjectId::Person {
+                    person: person_index,
+                    part: part_index,
+                };
+                let handle = world.bodies.insert(
+                    RigidBodyBuilder::kinematic_position_based()
+                        .pose(pose)
+                        .user_data(encode(object)),
+                );
+                let half_length = (part.b - part.a).norm() / 2.0;
+                world.colliders.insert_with_parent(
+                    ColliderBuilder::capsule_z(half_length, part.radius)
+                        .density(0.0)
+                        .friction(SURFACE_FRICTION)
+                        .user_data(encode(object)),
+                    handle,
+                    &mut world.bodies,
+                );
+                parts.push(PersonPartBody { handle, rotation });
+            }
+            self.people.push(parts);
+        }
+    }
+
+    /// Puts the robot at joint positions `q` and velocities `qd` (without stepping) and
+    /// refreshes distances; contacts are found by the next step.
+    ///
+    /// # Panics
+    /// If the vectors do not have one entry per joint.
+    pub fn set_state(&mut self, q: &DVector<f64>, qd: &DVector<f64>) {
+        let n = self.model().dof();
+        assert!(q.len() == n && qd.len() == n, "set_state needs {n} values");
+        let current = self.read_positions();
+        let mb = self
+            .world
+            .multibody_joints
+            .get_multibody_mut(self.multibody)
+            .expect("the robot multibody exists");
+        let displacement: Vec<f64> = (0..n).map(|i| q[i] - current[i]).collect();
+        mb.apply_displacements(&displacement);
+        mb.generalized_velocity_mut().copy_from(qd);
+        mb.forward_kinematics(&self.world.bodies, false);
+        mb.update_rigid_bodies(&mut self.world.bodies, true);
+        self.q = self.read_positions();
+        self.qd = qd.clone();
+        self.update_distances();
+    }
+
+    fn multibody(&self) -> &Multibody {
+        self.world
+            .multibody_joints
+            .get_multibody(self.multibody)
+            .expect("the robot multibody exists")
+    }
+
+    /// Joint positions as the engine's multibody coordinates.
+    fn read_positions(&self) -> DVector<f64> {
+        let model = self.model();
+        let mb = self.multibody();
+        DVector::from_iterator(
+            model.dof(),
+            model.bodies().iter().enumerate().skip(1).map(|(i, body)| {
+                let coords = mb.link(i).expect("one link per body").joint().coords();
+                match body.joint.as_ref().map(|j| j.kind) {
+                    Some(JointKind::Prismatic) => coords[0],
+                    _ => coords[3],
+                }
+            }),
+        )
+    }
+
+    /// The scene this world was built from.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// The robot model (mounted at the scene's base pose).
+    pub fn model(&self) -> &Model {
+        &self.scene.robot.model
+    }
+
+    /// Steps taken so far.
+    pub fn tick(&self) -> u64 {
+        self.tick
+    }
+
+    /// Simulated time in seconds.
+    pub fn time(&self) -> f64 {
+        self.scene.time_of(self.tick)
+    }
+
+    /// Measured joint positions (exact; encoder noise is added by the caller).
+    pub fn q(&self) -> &DVector<f64> {
+        &self.q
+    }
+
+    /// Measured joint velocities.
+    pub fn qd(&self) -> &DVector<f64> {
+        &self.qd
+    }
+
+    /// Pose of a robot body in the engine.
+    pub fn link_pose(&self, body: BodyId) -> Pose {
+        convert::to_pose(self.world.bodies[self.links[body.0]].position())
+    }
+
+    /// Pose of obstacle `index` (in `Scene::obstacles`) in the engine.
+    pub fn obstacle_pose(&self, index: usize) -> Pose {
+        convert::to_pose(self.world.bodies[self.obstacles[index].handle].position())
+    }
+
+    /// Every person's capsule parts at the current tick.
+    pub fn person_parts(&self) -> &[[BodyPart; 13]] {
+        &self.person_parts
+    }
+
+    /// Contacts of the robot at the end of the last step, deepest first per pair.
+    pub fn contacts(&self) -> &[Contact] {
+        &self.contacts
+    }
+
+    /// Ground-truth distances at the current tick.
+    pub fn distances(&self) -> &Distances {
+        &self.distances
+    }
+
+    /// Applies the joint torques `tau` for one step and advances the world.
+    ///
+    /// Each joint torque τᵢ acts as an equal and opposite pair on the two bodies the joint
+    /// connects: +τᵢ aᵢ on the child, −τᵢ aᵢ on the parent (aᵢ the joint axis in the world).
+    /// The engine maps body wrenches to joint space through the body Jacobians, Q = Σ Jᵦᵀ wᵦ.
+    /// The angular Jacobian columns of the child and the parent are the same for every
+    /// coordinate above joint i (ω_child = ω_parent + aᵢ q̇ᵢ), so the pair cancels there,
+    /// leaves aᵢ·τᵢaᵢ = τᵢ on coordinate i and nothing below it. A prismatic joint gets
+    /// ±fᵢ aᵢ at one common point, which cancels the same way.
+    pub fn step(&mut self, tau: &DVector<f64>) -> Result<(), SimError> {
+        let model = &self.scene.robot.model;
+        let n = model.dof();
+        if tau.len() != n {
+            return Err(SimError::TorqueCount {
+                expected: n,
+                got: tau.len(),
+            });
+        }
+        if let Some(i) = (0..n).find(|&i| !tau[i].is_finite()) {
+            return Err(SimError::NonFiniteTorque {
+                joint: model.joint(i).name.clone(),
+                value: tau[i],
+            });
+        }
+        for handle in &self.links {
+            let rb = &mut self.world.bodies[*handle];
+            rb.reset_forces(false);
+            rb.reset_torques(false);
+        }
+        for (i, body) in model.bodies().iter().enumerate().skip(1) {
+            let joint = body.joint.as_ref().expect("jointed body");
+            let child_pose = *self.world.bodies[self.links[i]].position();
+            let axis = child_pose.rotation * convert::vector(&joint.axis);
+            let parent = self.links[body.parent.expect("jointed body").0];
+            let t = tau[i - 1];
+            match joint.kind {
+                JointKind::Prismatic => {
+                    let at = child_pose.translation;
+                    self.world.bodies[self.links[i]].add_force_at_point(axis * t, at, true);
+                    self.world.bodies[parent].add_force_at_point(-axis * t, at, true);
+                }
+                _ => {
+                    self.world.bodies[self.links[i]].add_torque(axis * t, true);
+                    self.world.bodies[parent].add_torque(-axis * t, true);
+                }
+            }
+        }
+
+        // Scripted objects go to where their scripts put them at the next tick.
+        let next_time = self.scene.time_of(self.tick + 1);
+        for (obstacle, body) in self.scene.obstacles.iter().zip(&self.obstacles) {
+            if body.moving {
+                let pose = convert::pose(&obstacle.motion.pose_at(next_time));
+                self.world.bodies[body.handle].set_next_kinematic_position(pose);
+            }
+        }
+        for ((person, parts), posed) in self
+            .scene
+            .people
+            .iter()
+            .zip(&mut self.people)
+            .zip(&mut self.person_parts)
+        {
+            *posed = person.parts_at(next_time);
+            for (part, body) in posed.iter().zip(parts.iter_mut()) {
+                let (pose, rotation) = part_pose(&part.a, &part.b, Some(body.rotation));
+                body.rotation = rotation;
+                self.world.bodies[body.handle].set_next_kinematic_position(pose);
+            }
+        }
+
+        self.world.step_with_events(&self.hooks, &());
+        self.tick += 1;
+
+        self.q = self.read_positions();
+        self.qd = DVector::from_column_slice(self.multibody().generalized_velocity().as_slice());
+        for i in 0..n {
+            let what = if !self.q[i].is_finite() {
+                "position"
+            } else if !self.qd[i].is_finite() {
+                "velocity"
+            } else {
+                continue;
+            };
+            return Err(SimError::Diverged {
+                tick: self.tick,
+                joint: model.joint(i).name.clone(),
+                what,
+            });
+        }
+        self.update_contacts();
+        self.update_distances();
+        Ok(())
+    }
+
+    fn update_contacts(&mut self) {
+        self.contacts.clear();
+        for pair in self.world.narrow_phase.contact_pairs() {
+            let (c1, c2) = (
+                &self.world.colliders[pair.collider1],
+                &self.world.colliders[pair.collider2],
+            );
+            let (o1, o2) = (decode(c1.user_data), decode(c2.user_data));
+            let (robot_collider, body, other, flip) = match (o1, o2) {
+                (ObjectId::Robot(b), other) => (c1, b, other, false),
+                (other, ObjectId::Robot(b)) => (c2, b, other, true),
+                _ => continue,
+            };
+            let Some((_, deepest)) = pair.find_deepest_contact() else {
+                continue;
+            };
+            if deepest.dist > 0.0 {
+                continue;
+            }
+            let local = if flip {
+                deepest.local_p2
+            } else {
+                deepest.local_p1
+            };
+            let point = robot_collider.position() * local;
+            self.contacts.push(Contact {
+                tick: self.tick,
+                body,
+                other,
+                depth: -deepest.dist,
+                point: convert::to_point(point),
+            });
+        }
+        self.contacts.sort_by_key(|c| (c.body, c.other));
+    }
+
+    fn update_distances(&mut self) {
+        let model = &self.scene.robot.model;
+        self.capsules.clear();
+        for capsule in model.capsules() {
+            let pose = convert::to_pose(self.world.bodies[self.links[capsule.body.0]].position());
+            self.capsules.push(PosedCapsule {
+                body: capsule.body,
+                a: pose * capsule.a,
+                b: pose * capsule.b,
+                radius: capsule.radius,
+            });
+        }
+        let t = self.time();
+        let pairs = &mut self.distances.pairs;
+        pairs.clear();
+        for (index, obstacle) in self.scene.obstacles.iter().enumerate() {
+            let pose = obstacle.motion.pose_at(t);
+            for (part_index, part) in obstacle.parts.iter().enumerate() {
+                let part_pose = pose * part.offset;
+                for (k, capsule) in self.capsules.iter().enumerate() {
+                    let (distance, on_robot, on_object) =
+                        capsule_shape_distance(capsule, &part.shape, &part_pose);
+                    pairs.push(PairDistance {
+                        capsule: k,
+                        body: capsule.body,
+                        object: ObjectId::Obstacle(index),
+                        part: part_index,
+                        distance,
+                        on_robot,
+                        on_object,
+                    });
+                }
+            }
+        }
+        for (person_index, parts) in self.person_parts.iter().enumerate() {
+            for (part_index, part) in parts.iter().enumerate() {
+                let shape = Shape::Capsule {
+                    a: part.a,
+                    b: part.b,
+                    radius: part.radius,
+                };
+                for (k, capsule) in self.capsules.iter().enumerate() {
+                    let (distance, on_robot, on_object) =
+                        capsule_shape_distance(capsule, &shape, &Pose::identity());
+                    pairs.push(PairDistance {
+                        capsule: k,
+                        body: capsule.body,
+                        object: ObjectId::Person {
+                            person: person_index,
+                            part: part_index,
+                        },
+                        part: 0,
+                        distance,
+                        on_robot,
+                        on_object,
+                    });
+                }
+            }
+        }
+    }
+
+    /// Every shape of the cell, posed at the current tick, for the synthetic camera.
+    pub fn snapshot(&self) -> Snapshot {
+        let mut shapes = Vec::new();
+        if self.scene.floor {
+            let [x, y, z] = FLOOR_HALF_EXTENTS;
+            shapes.push(PosedShape {
+                object: ObjectId::Floor,
+                shape: Shape::Box {
+                    half_extents: Vector3::new(x, y, z),
+                },
+                pose: Pose::translation(0.0, 0.0, -z),
+                colour: FLOOR_COLOUR,
+                reflectivity: FLOOR_REFLECTIVITY,
+            });
+        }
+        let model = self.model();
+        for capsule in model.capsules() {
+            let colour = model
+                .visuals()
+                .iter()
+                .find(|v| v.body == capsule.body)
+                .and_then(|v| v.rgba)
+                .map_or(ROBOT_COLOUR, |c| [c[0], c[1], c[2]]);
+            let shape = if capsule.a == capsule.b {
+                Shape::Sphere {
+                    radius: capsule.radius,
+                }
+            } else {
+                Shape::Capsule {
+                    a: capsule.a,
+                    b: capsule.b,
+                    radius: capsule.radius,
+                }
+            };
+            let pose = self.link_pose(capsule.body);
+            let (shape, pose) = match shape {
+                Shape::Sphere { .. } => (
+                    shape,
+                    pose * Pose::translation(capsule.a.x, capsule.a.y, capsule.a.z),
+                ),
+                _ => (shape, pose),
+            };
+            shapes.push(PosedShape {
+                object: ObjectId::Robot(capsule.body),
+                shape,
+                pose,
+                colour,
+                reflectivity: ROBOT_REFLECTIVITY,
+            });
+        }
+        let t = self.time();
+        for (index, obstacle) in self.scene.obstacles.iter().enumerate() {
+            let pose = obstacle.motion.pose_at(t);
+            for part in &obstacle.parts {
+                shapes.push(PosedShape {
+                    object: ObjectId::Obstacle(index),
+                    shape: part.shape,
+                    pose: pose * part.offset,
+                    colour: obstacle.colour,
+                    reflectivity: obstacle.reflectivity,
+                });
+            }
+        }
+        for (person_index, person) in self.scene.people.iter().enumerate() {
+            for (part_index, part) in self.person_parts[person_index].iter().enumerate() {
+                shapes.push(PosedShape {
+                    object: ObjectId::Person {
+                        person: person_index,
+                        part: part_index,
+                    },
+                    shape: Shape::Capsule {
+                        a: part.a,
+                        b: part.b,
+                        radius: part.radius,
+                    },
+                    pose: Pose::identity(),
+                    colour: person.colour,
+                    reflectivity: person.reflectivity,
+                });
+            }
+        }
+        Snapshot {
+            tick: self.tick,
+            shapes,
+        }
+    }
+}
+
+/// Engine pose of a person part from a → b: centred, with its z axis along the part.
+/// Starting from `previous`, the orientation turns by the smallest rotation, so it never
+/// jumps about the part's own axis.
+fn part_pose(
+    a: &Point3<f64>,
+    b: &Point3<f64>,
+    previous: Option<EngineRotation>,
+) -> (EnginePose, EngineRotation) {
+    let d = b - a;
+    let direction = if d.norm() > 1e-12 {
+        convert::vector(&d.normalize())
+    } else {
+        previous.map_or(EngineVector::Z, |r| r * EngineVector::Z)
+    };
+    let rotation = match previous {
+        Some(r) => {
+            (EngineRotation::from_rotation_arc(r * EngineVector::Z, direction) * r).normalize()
+        }
+        None => EngineRotation::from_rotation_arc(EngineVector::Z, direction),
+    };
+    let centre = nalgebra::center(a, b);
+    (
+        EnginePose::from_parts(convert::point(&centre), rotation),
+        rotation,
+    )
+}
