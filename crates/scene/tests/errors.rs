@@ -321,8 +321,14 @@ fn controller_settings_report_each_problem_once() {
 #[test]
 fn joint_dynamics_and_floor() {
     let scene = parse_scene(VALID, Path::new("scenes/x.toml")).unwrap();
-    assert!(scene.floor, "a cell has a floor unless the scene says otherwise");
-    assert_eq!(scene.robot.joint_dynamics, workcell_scene::JointDynamics::ideal(7));
+    assert!(
+        scene.floor,
+        "a cell has a floor unless the scene says otherwise"
+    );
+    assert_eq!(
+        scene.robot.joint_dynamics,
+        workcell_scene::JointDynamics::ideal(7)
+    );
     let text = VALID.replace(
         "model = \"iiwa14\"",
         "model = \"iiwa14\"\njoint_damping = 0.2\nrotor_inertia = [0.1, 0.1, 0.1, 0.1, 0.05, 0.05, 0.05]",
@@ -331,13 +337,19 @@ fn joint_dynamics_and_floor() {
     assert_eq!(scene.robot.joint_dynamics.damping.as_slice(), &[0.2; 7]);
     assert_eq!(scene.robot.joint_dynamics.rotor_inertia[6], 0.05);
     assert_eq!(scene.robot.joint_dynamics.friction.as_slice(), &[0.0; 7]);
-    let text = VALID.replace("model = \"iiwa14\"", "model = \"iiwa14\"\njoint_friction = [1, 2]");
+    let text = VALID.replace(
+        "model = \"iiwa14\"",
+        "model = \"iiwa14\"\njoint_friction = [1, 2]",
+    );
     assert_one(
         &text,
         "[1, 2]",
         &["[robot]: `joint_friction` has 2 values but the robot has 7 joints"],
     );
-    let text = VALID.replace("model = \"iiwa14\"", "model = \"iiwa14\"\njoint_damping = -0.5");
+    let text = VALID.replace(
+        "model = \"iiwa14\"",
+        "model = \"iiwa14\"\njoint_damping = -0.5",
+    );
     assert_one(&text, "-0.5", &["[robot]: `joint_damping` must be >= 0"]);
     let text = VALID.replace("duration = 2.0", "duration = 2.0\nfloor = \"yes\"");
     assert_one(&text, "\"yes\"", &["[scene]", "`floor`", "true or false"]);

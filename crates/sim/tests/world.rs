@@ -324,8 +324,14 @@ fn the_example_scene_runs() {
         model.gravity_torques(&mut data, sim.q(), &mut tau);
         sim.step(&tau).unwrap();
     }
-    assert!((sim.q() - q0).amax() < 1e-6, "gravity compensation holds the arm");
+    assert!(
+        (sim.q() - q0).amax() < 1e-6,
+        "gravity compensation holds the arm"
+    );
     assert!(sim.contacts().is_empty());
-    let min = sim.distances().minimum().expect("the example has obstacles and people");
+    let min = sim
+        .distances()
+        .minimum()
+        .expect("the example has obstacles and people");
     assert!(min.distance > 0.0);
 }

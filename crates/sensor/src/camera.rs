@@ -1,0 +1,151 @@
+//! The pinhole camera with radial distortion: projection, back-projection and the per-pixel
+//! ray table the renderer casts.
+
+use nalgebra::{Point3, Vector3};
+use workcell_model::Pose;
+use workcell_scene::{Camera, Intrinsics};
+
+/// A depth camera's geometry. Depth is the z coordinate in the optical frame
+/// (x right, y down, z forward), not the range along the ray.
+#[derive(Debug, Clone)]
+pub struct CameraModel {
+    pub intrinsics: Intrinsics,
+    /// Pose of the optical frame in the world.
+    pub pose: Pose,
+    /// Valid depth range (m).
+    pub range: (f64, f64),
+    /// For every pixel centre (row-major), the undistorted normalised coordinates (x, y):
+    /// the ray through the pixel is t · (x, y, 1), and t is the depth of the point it reaches.
+    rays: Vec<[f64; 2]>,
+    /// Smallest and largest x of the rays in each column, and y in each row (for culling).
+    column_x: Vec<(f64, f64)>,
+    row_y: Vec<(f64, f64)>,
+}
+
+impl CameraModel {
+    /// A camera with the given intrinsics at `pose` (the optical frame in the world).
+    pub fn new(intrinsics: Intrinsics, pose: Pose, range: (f64, f64)) -> Self {
+        let (w, h) = (intrinsics.width as usize, intrinsics.height as usize);
+        let mut rays = Vec::with_capacity(w * h);
+        for v in 0..h {
+            for u in 0..w {
+                let (x, y) = undistort(&intrinsics, u as f64, v as f64);
+                rays.push([x, y]);
+            }
+        }
+        let mut column_x = vec![(f64::INFINITY, f64::NEG_INFINITY); w];
+        let mut row_y = vec![(f64::INFINITY, f64::NEG_INFINITY); h];
+        for v in 0..h {
+            for u in 0..w {
+                let [x, y] = rays[v * w + u];
+                column_x[u] = (column_x[u].0.min(x), column_x[u].1.max(x));
+                row_y[v] = (row_y[v].0.min(y), row_y[v].1.max(y));
+            }
+        }
+        CameraModel {
+            intrinsics,
+            pose,
+            range,
+            rays,
+            column_x,
+            row_y,
+        }
+    }
+
+    /// The camera of a scene at its true pose.
+    pub fn from_scene(camera: &Camera) -> Self {
+        CameraModel::new(camera.intrinsics, camera.pose, camera.range)
+    }
+
+    /// The same camera at another pose (for instance the pose perception believes).
+    pub fn with_pose(&self, pose: Pose) -> Self {
+        CameraModel {
+            pose,
+            ..self.clone()
+        }
+    }
+
+    pub fn width(&self) -> usize {
+        self.intrinsics.width as usize
+    }
+
+    pub fn height(&self) -> usize {
+        self.intrinsics.height as usize
+    }
+
+    /// The ray of pixel (u, v) in the optical frame, scaled so that its z is 1.
+    pub fn ray(&self, u: usize, v: usize) -> Vector3<f64> {
+        let [x, y] = self.rays[v * self.width() + u];
+        Vector3::new(x, y, 1.0)
+    }
+
+    /// Image position (u, v) and depth of a world point; `None` behind the camera.
+    pub fn project(&self, world: &Point3<f64>) -> Option<(f64, f64, f64)> {
+        let p = self.pose.inverse_transform_point(world);
+        if p.z <= 0.0 {
+            return None;
+        }
+        let (u, v) = distort(&self.intrinsics, p.x / p.z, p.y / p.z);
+        Some((u, v, p.z))
+    }
+
+    /// The point in the optical frame seen at image position (u, v) with depth z.
+    pub fn back_project_camera(&self, u: f64, v: f64, z: f64) -> Point3<f64> {
+        let (x, y) = undistort(&self.intrinsics, u, v);
+        Point3::new(x * z, y * z, z)
+    }
+
+    /// The world point seen at image position (u, v) with depth z.
+    pub fn back_project(&self, u: f64, v: f64, z: f64) -> Point3<f64> {
+        self.pose * self.back_project_camera(u, v, z)
+    }
+
+    /// Pixel columns whose rays can have normalised x within `[x_min, x_max]`.
+    pub(crate) fn columns_covering(&self, x_min: f64, x_max: f64) -> std::ops::Range<usize> {
+        covering(&self.column_x, x_min, x_max)
+    }
+
+    /// Pixel rows whose rays can have normalised y within `[y_min, y_max]`.
+    pub(crate) fn rows_covering(&self, y_min: f64, y_max: f64) -> std::ops::Range<usize> {
+        covering(&self.row_y, y_min, y_max)
+    }
+}
+
+/// From the first to one past the last index whose interval meets `[lo, hi]`.
+fn covering(intervals: &[(f64, f64)], lo: f64, hi: f64) -> std::ops::Range<usize> {
+    let meets = |&(min, max): &(f64, f64)| max >= lo && min <= hi;
+    match intervals.iter().position(meets) {
+        Some(start) => start..intervals.iter().rposition(meets).map_or(start, |e| e + 1),
+        None => 0..0,
+    }
+}
+
+/// Normalised (undistorted) coordinates → pixel, with radial distortion k₁, k₂, k₃.
+pub fn distort(k: &Intrinsics, x: f64, y: f64) -> (f64, f64) {
+    let r2 = x * x + y * y;
+    let [k1, k2, k3] = k.distortion;
+    let s = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
+    (k.fx * x * s + k.cx, k.fy * y * s + k.cy)
+}
+
+/// Pixel → normalised (undistorted) coordinates, inverting the radial model by fixed-point
+/// iteration (exact without distortion).
+pub fn undistort(k: &Intrinsics, u: f64, v: f64) -> (f64, f64) {
+    let (xd, yd) = ((u - k.cx) / k.fx, (v - k.cy) / k.fy);
+    if k.distortion == [0.0; 3] {
+        return (xd, yd);
+    }
+    let [k1, k2, k3] = k.distortion;
+    let (mut x, mut y) = (xd, yd);
+    for _ in 0..20 {
+        let r2 = x * x + y * y;
+        let s = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
+        let (nx, ny) = (xd / s, yd / s);
+        let done = (nx - x).abs() < 1e-15 && (ny - y).abs() < 1e-15;
+        (x, y) = (nx, ny);
+        if done {
+            break;
+        }
+    }
+    (x, y)
+}

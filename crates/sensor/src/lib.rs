@@ -1,0 +1,18 @@
+//! workcell-sensor: a synthetic Kinect V2.
+//!
+//! [`CameraModel`] is the pinhole camera with radial distortion (projection, back-projection,
+//! the ray of every pixel). [`render_ideal`] casts every pixel's ray against a
+//! [`workcell_scene::Snapshot`] of posed shapes and returns the first surface: depth, normal,
+//! incidence angle, the object hit and a shaded colour. [`DepthSensor::capture`] adds the
+//! time-of-flight effects (axial and lateral noise, cut-offs, flying pixels, edge filter,
+//! offset, dropout, frame drops, millimetre quantisation), seeded per frame and row so that
+//! results do not depend on the thread count. The crate knows nothing of the physics engine.
+
+mod camera;
+mod render;
+mod sensor;
+mod shapes;
+
+pub use camera::{CameraModel, distort, undistort};
+pub use render::{Frame, render_ideal};
+pub use sensor::{DepthSensor, axial_sigma};

@@ -1,0 +1,235 @@
+//! The Kinect V2 as a sensor: the ideal frame plus the time-of-flight effects of
+//! `kinect_v2.md`, each switchable, all seeded.
+
+use nalgebra::Vector3;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use workcell_scene::{Camera, NoiseSettings, Snapshot};
+
+use crate::camera::CameraModel;
+use crate::render::{Frame, candidates, cast, shade};
+
+/// Axial noise σ_z(z, θ) in metres (Fankhauser et al. 2015): z in metres, θ the incidence
+/// angle in radians.
+pub fn axial_sigma(z: f64, theta: f64) -> f64 {
+    let grazing = theta * theta / (std::f64::consts::FRAC_PI_2 - theta).powi(2);
+    (1.5 - 0.5 * z + 0.3 * z * z + 0.1 * z.powf(1.5) * grazing) * 1e-3
+}
+
+/// Depth jump (m) between neighbours above which a pixel straddles an edge and may return a
+/// mixed depth.
+const FLYING_JUMP: f64 = 0.05;
+/// Chance that a pixel at such an edge returns a mixed depth.
+const FLYING_PROBABILITY: f64 = 0.5;
+
+/// A simulated depth camera: geometry, effects and its random streams.
+#[derive(Debug, Clone)]
+pub struct DepthSensor {
+    pub camera: CameraModel,
+    pub noise: NoiseSettings,
+    /// Seed of this camera's streams (derive it from the scene seed and the camera index).
+    pub seed: u64,
+    /// Use both cores (rayon) for rendering.
+    pub parallel: bool,
+}
+
+/// A 64-bit mix (SplitMix64 finaliser) to derive independent stream seeds.
+fn mix(mut x: u64) -> u64 {
+    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    x ^ (x >> 31)
+}
+
+impl DepthSensor {
+    /// The sensor of a scene camera; `index` is its position in the scene's camera list.
+    pub fn from_scene(camera: &Camera, scene_seed: u64, index: usize) -> Self {
+        DepthSensor {
+            camera: CameraModel::from_scene(camera),
+            noise: camera.noise,
+            seed: mix(scene_seed ^ mix(index as u64 + 1)),
+            parallel: true,
+        }
+    }
+
+    /// The random stream for one row of one frame: the same numbers whatever the thread
+    /// count or the order rows are processed in.
+    fn stream(&self, frame: u64, row: u64) -> ChaCha8Rng {
+        ChaCha8Rng::seed_from_u64(mix(self.seed ^ mix(frame.wrapping_mul(0x1_0000) ^ row)))
+    }
+
+    /// Captures frame number `frame` of `snapshot`; `None` when the frame is dropped.
+    pub fn capture(&self, snapshot: &Snapshot, frame: u64) -> Option<Frame> {
+        let noise = &self.noise;
+        if noise.frame_drop > 0.0 {
+            let mut rng = self.stream(frame, u64::MAX);
+            if rng.random::<f64>() < noise.frame_drop {
+                return None;
+            }
+        }
+        let camera = &self.camera;
+        let (w, h) = (camera.width(), camera.height());
+        let list = candidates(camera, snapshot, if noise.lateral_mm > 0.0 { 2 } else { 0 });
+        let ideal_ray = |u: usize, v: usize| camera.ray(u, v);
+        let mut frame_out = if noise.lateral_mm > 0.0 {
+            // Lateral noise: each ray leaves its pixel centre by a sub-pixel jitter whose
+            // size on the surface is lateral_mm. The jitter needs the depth, so cast once
+            // ideally, draw the offsets, then cast the jittered rays.
+            let ideal = cast(camera, &list, self.parallel, &ideal_ray);
+            let (fx, fy) = (camera.intrinsics.fx, camera.intrinsics.fy);
+            let mut offsets = vec![[0.0f64; 2]; w * h];
+            for v in 0..h {
+                let mut rng = self.stream(frame, v as u64);
+                for u in 0..w {
+                    let z = ideal.depth[v * w + u];
+                    let jitter: [f64; 2] = [rng.sample(StandardNormal), rng.sample(StandardNormal)];
+                    if z.is_finite() {
+                        let sigma = noise.lateral_mm * 1e-3 / z;
+                        // At most two pixels, the margin the culling allowed for.
+                        let limit = [2.0 / fx, 2.0 / fy];
+                        offsets[v * w + u] = [
+                            (jitter[0] * sigma).clamp(-limit[0], limit[0]),
+                            (jitter[1] * sigma).clamp(-limit[1], limit[1]),
+                        ];
+                    }
+                }
+            }
+            let jittered = |u: usize, v: usize| {
+                let [dx, dy] = offsets[v * w + u];
+                camera.ray(u, v) + Vector3::new(dx, dy, 0.0)
+            };
+            let hits = cast(camera, &list, self.parallel, &jittered);
+            shade(camera, &list, &hits, snapshot.tick, &jittered)
+        } else {
+            let hits = cast(camera, &list, self.parallel, &ideal_ray);
+            shade(camera, &list, &hits, snapshot.tick, &ideal_ray)
+        };
+        self.apply_effects(&mut frame_out, &list, frame);
+        Some(frame_out)
+    }
+
+    /// Range, grazing and reflectivity cut-offs, axial noise, flying pixels, the edge
+    /// filter, offset, dropout and quantisation, in the order the hardware produces them.
+    fn apply_effects(&self, f: &mut Frame, list: &[crate::render::Candidate], frame: u64) {
+        let noise = &self.noise;
+        let (w, h) = (f.width, f.height);
+        let grazing = noise.grazing_limit_deg.to_radians() as f32;
+        let reflectivity = |label: Option<workcell_scene::ObjectId>| {
+            label
+                .and_then(|l| list.iter().find(|c| c.object == l))
+                .map_or(1.0, |c| c.reflectivity)
+        };
+        let mut depth: Vec<f64> = f.depth.iter().map(|&z| z as f64).collect();
+        for v in 0..h {
+            // A second stream per row, apart from the lateral jitter's.
+            let mut rng = self.stream(frame, (h + v) as u64);
+            for u in 0..w {
+                let i = v * w + u;
+                let normal_draw: f64 = rng.sample(StandardNormal);
+                let uniform: f64 = rng.random();
+                let z = depth[i];
+                if z <= 0.0 {
+                    continue;
+                }
+                if f.incidence[i] > grazing || reflectivity(f.label[i]) < noise.min_reflectivity {
+                    depth[i] = 0.0;
+                    continue;
+                }
+                if noise.axial {
+                    depth[i] = z + normal_draw * axial_sigma(z, f.incidence[i] as f64);
+                }
+                if uniform < noise.pixel_dropout {
+                    depth[i] = -1.0; // dropped after the neighbourhood effects below
+                }
+            }
+        }
+        if noise.flying_pixels {
+            let mut mixed = depth.clone();
+            for v in 0..h {
+                let mut rng = self.stream(frame, (2 * h + v) as u64);
+                for u in 0..w {
+                    let i = v * w + u;
+                    let draw: f64 = rng.random();
+                    let weight: f64 = rng.random();
+                    let z = depth[i];
+                    if z <= 0.0 {
+                        continue;
+                    }
+                    // The farthest valid 4-neighbour across an edge: the pixel's footprint
+                    // straddles both surfaces and returns a depth between them.
+                    let mut other: Option<f64> = None;
+                    let mut consider = |j: usize| {
+                        let n = depth[j];
+                        if n > 0.0
+                            && (n - z).abs() > FLYING_JUMP
+                            && other.is_none_or(|o| (n - z).abs() > (o - z).abs())
+                        {
+                            other = Some(n);
+                        }
+                    };
+                    if u > 0 {
+                        consider(i - 1);
+                    }
+                    if u + 1 < w {
+                        consider(i + 1);
+                    }
+                    if v > 0 {
+                        consider(i - w);
+                    }
+                    if v + 1 < h {
+                        consider(i + w);
+                    }
+                    if let Some(n) = other
+                        && draw < FLYING_PROBABILITY
+                    {
+                        mixed[i] = z + weight * (n - z);
+                    }
+                }
+            }
+            depth = mixed;
+        }
+        if noise.edge_filter {
+            let threshold = noise.edge_threshold_m;
+            let source = depth.clone();
+            for v in 0..h {
+                for u in 0..w {
+                    let i = v * w + u;
+                    let z = source[i];
+                    if z <= 0.0 {
+                        continue;
+                    }
+                    let mut jump: f64 = 0.0;
+                    for dv in -1i64..=1 {
+                        for du in -1i64..=1 {
+                            let (uu, vv) = (u as i64 + du, v as i64 + dv);
+                            if uu < 0 || vv < 0 || uu >= w as i64 || vv >= h as i64 {
+                                continue;
+                            }
+                            let n = source[vv as usize * w + uu as usize];
+                            if n > 0.0 {
+                                jump = jump.max((n - z).abs());
+                            }
+                        }
+                    }
+                    if jump > threshold {
+                        depth[i] = 0.0;
+                    }
+                }
+            }
+        }
+        let (near, far) = self.camera.range;
+        for (i, z) in depth.iter().enumerate() {
+            let mut z = *z;
+            if z > 0.0 {
+                z += noise.offset_m;
+            }
+            if z < near || z > far {
+                z = 0.0;
+            }
+            if noise.quantize {
+                z = (z * 1000.0).round() / 1000.0;
+            }
+            f.depth[i] = z as f32;
+        }
+    }
+}

@@ -1,0 +1,307 @@
+//! Scene shapes prepared in the camera's optical frame for ray casting.
+//!
+//! Every ray leaves the optical centre with direction d = (x, y, 1), so a hit at parameter t
+//! lies at depth t. Each shape knows its image-space bounds and an exact intersection.
+
+use nalgebra::{Matrix3, Point3, Vector3};
+use workcell_model::Pose;
+use workcell_scene::{PosedShape, Shape};
+
+/// Rays closer than this to tangency count as misses (keeps roots well conditioned).
+const EPS: f64 = 1e-12;
+
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Prepared {
+    Sphere {
+        centre: Vector3<f64>,
+        radius: f64,
+    },
+    Capsule {
+        a: Vector3<f64>,
+        b: Vector3<f64>,
+        radius: f64,
+    },
+    /// A box: rotation from the camera frame into the box frame, the camera origin in the
+    /// box frame, half extents.
+    Box {
+        to_local: Matrix3<f64>,
+        origin: Vector3<f64>,
+        half: Vector3<f64>,
+    },
+    /// A cylinder along its local z.
+    Cylinder {
+        to_local: Matrix3<f64>,
+        origin: Vector3<f64>,
+        radius: f64,
+        half_length: f64,
+    },
+}
+
+/// The shape's bounding box in the camera frame.
+pub(crate) struct Bounds {
+    pub min: Vector3<f64>,
+    pub max: Vector3<f64>,
+}
+
+impl Prepared {
+    /// `shape` in the frame of a camera at `camera` (optical frame in the world).
+    pub(crate) fn new(shape: &PosedShape, camera: &Pose) -> Prepared {
+        let in_camera = camera.inverse() * shape.pose;
+        let rotation = *in_camera.rotation.matrix();
+        let centre = in_camera.translation.vector;
+        match shape.shape {
+            Shape::Sphere { radius } => Prepared::Sphere { centre, radius },
+            Shape::Capsule { a, b, radius } => Prepared::Capsule {
+                a: (in_camera * a).coords,
+                b: (in_camera * b).coords,
+                radius,
+            },
+            Shape::Box { half_extents } => Prepared::Box {
+                to_local: rotation.transpose(),
+                origin: -(rotation.transpose() * centre),
+                half: half_extents,
+            },
+            Shape::Cylinder {
+                radius,
+                half_length,
+            } => Prepared::Cylinder {
+                to_local: rotation.transpose(),
+                origin: -(rotation.transpose() * centre),
+                radius,
+                half_length,
+            },
+        }
+    }
+
+    pub(crate) fn bounds(&self) -> Bounds {
+        let oriented = |to_local: &Matrix3<f64>, origin: &Vector3<f64>, half: Vector3<f64>| {
+            // Centre and rotation back in the camera frame.
+            let rotation = to_local.transpose();
+            let centre = -(rotation * origin);
+            let extent = rotation.abs() * half;
+            Bounds {
+                min: centre - extent,
+                max: centre + extent,
+            }
+        };
+        match *self {
+            Prepared::Sphere { centre, radius } => Bounds {
+                min: centre.add_scalar(-radius),
+                max: centre.add_scalar(radius),
+            },
+            Prepared::Capsule { a, b, radius } => Bounds {
+                min: a.inf(&b).add_scalar(-radius),
+                max: a.sup(&b).add_scalar(radius),
+            },
+            Prepared::Box {
+                to_local,
+                origin,
+                half,
+            } => oriented(&to_local, &origin, half),
+            Prepared::Cylinder {
+                to_local,
+                origin,
+                radius,
+                half_length,
+            } => oriented(
+                &to_local,
+                &origin,
+                Vector3::new(radius, radius, half_length),
+            ),
+        }
+    }
+
+    /// The smallest t > 0 at which the ray t·d enters the shape.
+    #[inline]
+    pub(crate) fn hit(&self, d: &Vector3<f64>) -> Option<f64> {
+        match *self {
+            Prepared::Sphere { centre, radius } => ray_sphere(d, &centre, radius),
+            Prepared::Capsule { a, b, radius } => ray_capsule(d, &a, &b, radius),
+            Prepared::Box {
+                to_local,
+                origin,
+                half,
+            } => ray_box(&origin, &(to_local * d), &half),
+            Prepared::Cylinder {
+                to_local,
+                origin,
+                radius,
+                half_length,
+            } => ray_cylinder(&origin, &(to_local * d), radius, half_length),
+        }
+    }
+
+    /// The outward unit normal (camera frame) at a surface point `p` (camera frame).
+    pub(crate) fn normal(&self, p: &Point3<f64>) -> Vector3<f64> {
+        let n = match *self {
+            Prepared::Sphere { centre, .. } => p.coords - centre,
+            Prepared::Capsule { a, b, .. } => {
+                let ab = b - a;
+                let t = if ab.norm_squared() > EPS {
+                    ((p.coords - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                p.coords - (a + ab * t)
+            }
+            Prepared::Box {
+                to_local,
+                origin,
+                half,
+            } => {
+                let local = to_local * p.coords + origin;
+                let ratios = local.component_div(&half).abs();
+                let k = ratios.imax();
+                let mut n = Vector3::zeros();
+                n[k] = local[k].signum();
+                to_local.transpose() * n
+            }
+            Prepared::Cylinder {
+                to_local,
+                origin,
+                radius,
+                half_length,
+            } => {
+                let local = to_local * p.coords + origin;
+                let radial = (local.x * local.x + local.y * local.y).sqrt() / radius;
+                let axial = local.z.abs() / half_length;
+                let n = if axial > radial {
+                    Vector3::new(0.0, 0.0, local.z.signum())
+                } else {
+                    Vector3::new(local.x, local.y, 0.0)
+                };
+                to_local.transpose() * n
+            }
+        };
+        n.try_normalize(EPS).unwrap_or(-Vector3::z())
+    }
+}
+
+/// Smallest positive root of a t² − 2 b t + c = 0 (rays from the origin).
+#[inline]
+fn entry(a: f64, b: f64, c: f64) -> Option<f64> {
+    let disc = b * b - a * c;
+    if disc < 0.0 || a < EPS {
+        return None;
+    }
+    let s = disc.sqrt();
+    let t0 = (b - s) / a;
+    if t0 > 0.0 {
+        Some(t0)
+    } else if c < 0.0 {
+        // The camera is inside: the ray meets the surface on its way out.
+        Some((b + s) / a)
+    } else {
+        None
+    }
+}
+
+#[inline]
+fn ray_sphere(d: &Vector3<f64>, centre: &Vector3<f64>, radius: f64) -> Option<f64> {
+    entry(
+        d.dot(d),
+        d.dot(centre),
+        centre.dot(centre) - radius * radius,
+    )
+}
+
+#[inline]
+fn ray_capsule(d: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>, radius: f64) -> Option<f64> {
+    let axis = b - a;
+    let length2 = axis.dot(&axis);
+    if length2 < EPS {
+        return ray_sphere(d, a, radius);
+    }
+    // Infinite cylinder about the axis: components of the ray and of −a across the axis.
+    let oa = -a;
+    let d_along = d.dot(&axis);
+    let o_along = oa.dot(&axis);
+    let qa = length2 * d.dot(d) - d_along * d_along;
+    let qb = length2 * oa.dot(d) - o_along * d_along;
+    let qc = length2 * oa.dot(&oa) - o_along * o_along - radius * radius * length2;
+    let mut best: Option<f64> = None;
+    if qa > EPS {
+        let disc = qb * qb - qa * qc;
+        if disc >= 0.0 {
+            let t = (-qb - disc.sqrt()) / qa;
+            let along = o_along + t * d_along;
+            if t > 0.0 && along >= 0.0 && along <= length2 {
+                best = Some(t);
+            }
+        }
+    }
+    if best.is_none() {
+        for cap in [a, b] {
+            if let Some(t) = ray_sphere(d, cap, radius) {
+                best = Some(best.map_or(t, |b: f64| b.min(t)));
+            }
+        }
+    }
+    best
+}
+
+/// Slab test in the box frame for the ray origin + t·dir.
+#[inline]
+fn ray_box(origin: &Vector3<f64>, dir: &Vector3<f64>, half: &Vector3<f64>) -> Option<f64> {
+    let mut t_near = f64::NEG_INFINITY;
+    let mut t_far = f64::INFINITY;
+    for k in 0..3 {
+        let inv = 1.0 / dir[k];
+        let t1 = (-half[k] - origin[k]) * inv;
+        let t2 = (half[k] - origin[k]) * inv;
+        let (lo, hi) = if t1 < t2 { (t1, t2) } else { (t2, t1) };
+        // NaN (ray parallel to a slab, origin on its plane) compares false and is skipped.
+        if lo > t_near {
+            t_near = lo;
+        }
+        if hi < t_far {
+            t_far = hi;
+        }
+    }
+    if t_near > t_far || t_far <= 0.0 {
+        None
+    } else if t_near > 0.0 {
+        Some(t_near)
+    } else {
+        Some(t_far)
+    }
+}
+
+#[inline]
+fn ray_cylinder(
+    origin: &Vector3<f64>,
+    dir: &Vector3<f64>,
+    radius: f64,
+    half_length: f64,
+) -> Option<f64> {
+    let mut best = f64::INFINITY;
+    // Side: x² + y² = r² with |z| <= h.
+    let a = dir.x * dir.x + dir.y * dir.y;
+    if a > EPS {
+        let b = origin.x * dir.x + origin.y * dir.y;
+        let c = origin.x * origin.x + origin.y * origin.y - radius * radius;
+        let disc = b * b - a * c;
+        if disc >= 0.0 {
+            let s = disc.sqrt();
+            for t in [(-b - s) / a, (-b + s) / a] {
+                if t > 0.0 && (origin.z + t * dir.z).abs() <= half_length {
+                    best = best.min(t);
+                    break;
+                }
+            }
+        }
+    }
+    // Caps: z = ±h with x² + y² <= r².
+    if dir.z.abs() > EPS {
+        for z in [-half_length, half_length] {
+            let t = (z - origin.z) / dir.z;
+            if t > 0.0 && t < best {
+                let (x, y) = (origin.x + t * dir.x, origin.y + t * dir.y);
+                if x * x + y * y <= radius * radius {
+                    best = t;
+                }
+            }
+        }
+    }
+    best.is_finite().then_some(best)
+}

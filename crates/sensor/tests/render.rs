@@ -1,0 +1,319 @@
+//! The renderer against analytic geometry, and the noise model against its formula.
+
+use nalgebra::{Point3, Rotation3, Translation3, Vector3};
+use workcell_model::Pose;
+use workcell_scene::{Intrinsics, NoiseSettings, ObjectId, PosedShape, Shape, Snapshot};
+use workcell_sensor::{CameraModel, DepthSensor, axial_sigma, render_ideal};
+
+/// A camera at the origin looking along world +x (optical z), with world z up (optical −y).
+fn camera() -> CameraModel {
+    let rotation = Rotation3::from_matrix_unchecked(nalgebra::Matrix3::new(
+        0.0, 0.0, 1.0, //
+        -1.0, 0.0, 0.0, //
+        0.0, -1.0, 0.0,
+    ));
+    CameraModel::new(
+        Intrinsics::KINECT_V2,
+        Pose::from_parts(Translation3::identity(), rotation),
+        (0.5, 4.5),
+    )
+}
+
+fn shape(object: ObjectId, shape: Shape, pose: Pose) -> PosedShape {
+    PosedShape {
+        object,
+        shape,
+        pose,
+        colour: [0.8, 0.2, 0.2],
+        reflectivity: 0.8,
+    }
+}
+
+/// A wall (thin box) whose front face passes through (x, 0, 0), turned by `angle` about z.
+fn wall(x: f64, angle: f64) -> PosedShape {
+    let rotation = Rotation3::from_axis_angle(&Vector3::z_axis(), angle);
+    let centre = Vector3::new(x, 0.0, 0.0) + rotation * Vector3::new(0.05, 0.0, 0.0);
+    shape(
+        ObjectId::Obstacle(0),
+        Shape::Box {
+            half_extents: Vector3::new(0.05, 20.0, 20.0),
+        },
+        Pose::from_parts(Translation3::from(centre), rotation),
+    )
+}
+
+fn snapshot(shapes: Vec<PosedShape>) -> Snapshot {
+    Snapshot { tick: 0, shapes }
+}
+
+#[test]
+fn a_plane_gives_the_exact_depth_everywhere() {
+    let cam = camera();
+    for (x, angle) in [(2.0, 0.0), (1.5, 0.5), (3.0, -0.8)] {
+        let frame = render_ideal(&cam, &snapshot(vec![wall(x, angle)]), false);
+        let n = Vector3::new(angle.cos(), angle.sin(), 0.0); // face normal (inwards)
+        let mut checked = 0;
+        for v in (0..frame.height).step_by(7) {
+            for u in (0..frame.width).step_by(7) {
+                // World ray through the pixel: hit where n · p = x·cosθ (the face's plane).
+                let d = cam.pose.rotation * cam.ray(u, v);
+                let t = x * angle.cos() / n.dot(&d);
+                let z = frame.depth[frame.index(u, v)] as f64;
+                if t > 0.0 && d.dot(&n) > 0.05 {
+                    assert!(
+                        (z - t).abs() < 1e-6 * t.max(1.0),
+                        "pixel ({u}, {v}): {z} vs {t}"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 4000);
+    }
+}
+
+#[test]
+fn a_sphere_has_its_analytic_silhouette_and_depth() {
+    let cam = camera();
+    let (c, r) = (Vector3::new(2.0, 0.3, -0.2), 0.25);
+    let s = snapshot(vec![shape(
+        ObjectId::Obstacle(3),
+        Shape::Sphere { radius: r },
+        Pose::from_parts(Translation3::from(c), Rotation3::identity()),
+    )]);
+    let frame = render_ideal(&cam, &s, false);
+    let centre_cam = cam.pose.inverse_transform_vector(&c);
+    for v in 0..frame.height {
+        for u in 0..frame.width {
+            let d = cam.ray(u, v);
+            // Distance from the sphere centre to the ray line decides hit or miss.
+            let along = d.dot(&centre_cam) / d.norm_squared();
+            let miss = (centre_cam - d * along).norm() - r;
+            let i = frame.index(u, v);
+            if miss < -1e-9 {
+                let b = d.dot(&centre_cam);
+                let disc = b * b - d.norm_squared() * (centre_cam.norm_squared() - r * r);
+                let t = (b - disc.sqrt()) / d.norm_squared();
+                assert!((frame.depth[i] as f64 - t).abs() < 1e-6);
+                assert_eq!(frame.label[i], Some(ObjectId::Obstacle(3)));
+            } else if miss > 1e-9 {
+                assert_eq!(frame.depth[i], 0.0);
+                assert_eq!(frame.label[i], None);
+            }
+        }
+    }
+}
+
+#[test]
+fn a_box_in_front_hides_the_robot_behind_it() {
+    let cam = camera();
+    let robot = shape(
+        ObjectId::Robot(workcell_model::BodyId(3)),
+        Shape::Capsule {
+            a: Point3::new(0.0, 0.0, -0.5),
+            b: Point3::new(0.0, 0.0, 0.5),
+            radius: 0.1,
+        },
+        Pose::translation(3.0, 0.0, 0.0),
+    );
+    let screen = shape(
+        ObjectId::Obstacle(0),
+        Shape::Box {
+            half_extents: Vector3::new(0.05, 0.5, 0.8),
+        },
+        Pose::translation(1.5, 0.0, 0.0),
+    );
+    let alone = render_ideal(&cam, &snapshot(vec![robot]), false);
+    let seen = alone
+        .label
+        .iter()
+        .filter(|l| **l == Some(robot.object))
+        .count();
+    assert!(seen > 500, "the robot alone covers {seen} pixels");
+    let hidden = render_ideal(&cam, &snapshot(vec![robot, screen]), true);
+    assert_eq!(
+        hidden
+            .label
+            .iter()
+            .filter(|l| **l == Some(robot.object))
+            .count(),
+        0
+    );
+}
+
+fn quiet() -> NoiseSettings {
+    NoiseSettings {
+        axial: false,
+        lateral_mm: 0.0,
+        flying_pixels: false,
+        edge_filter: false,
+        edge_threshold_m: 0.05,
+        offset_m: 0.0,
+        pixel_dropout: 0.0,
+        frame_drop: 0.0,
+        grazing_limit_deg: 89.0,
+        min_reflectivity: 0.0,
+        quantize: false,
+    }
+}
+
+fn sensor(noise: NoiseSettings, seed: u64) -> DepthSensor {
+    DepthSensor {
+        camera: camera(),
+        noise,
+        seed,
+        parallel: true,
+    }
+}
+
+#[test]
+fn axial_noise_has_the_documented_spread() {
+    let noise = NoiseSettings {
+        axial: true,
+        ..quiet()
+    };
+    for (x, angle) in [
+        (1.0, 0.0),
+        (2.0, 0.0),
+        (3.0, 0.0),
+        (4.0, 0.0),
+        (2.0, 60f64.to_radians()),
+    ] {
+        let s = snapshot(vec![wall(x, angle)]);
+        let ideal = render_ideal(&camera(), &s, true);
+        let noisy = sensor(noise, 1).capture(&s, 0).unwrap();
+        // Pixels near the image centre, where z and θ hardly change.
+        let (mut sum, mut count, mut sigma) = (0.0, 0usize, 0.0);
+        for v in 162..262 {
+            for u in 206..306 {
+                let i = ideal.index(u, v);
+                let e = noisy.depth[i] as f64 - ideal.depth[i] as f64;
+                sum += e * e;
+                sigma += axial_sigma(ideal.depth[i] as f64, ideal.incidence[i] as f64).powi(2);
+                count += 1;
+            }
+        }
+        let (measured, expected) = ((sum / count as f64).sqrt(), (sigma / count as f64).sqrt());
+        assert!(
+            (measured / expected - 1.0).abs() < 0.1,
+            "wall at {x} m, {angle} rad: σ {measured} vs {expected}"
+        );
+    }
+    // The formula itself: about 1.3, 1.7, 2.7 and 4.3 mm head-on, 8.8 mm at 75° and 2 m.
+    for (z, theta, mm) in [
+        (1.0, 0.0, 1.3),
+        (2.0, 0.0, 1.7),
+        (3.0, 0.0, 2.7),
+        (4.0, 0.0, 4.3),
+        (2.0, 75f64.to_radians(), 8.8),
+    ] {
+        assert!(
+            (axial_sigma(z, theta) * 1e3 - mm).abs() < 0.06,
+            "σ({z}, {theta})"
+        );
+    }
+}
+
+#[test]
+fn cut_offs_drop_far_grazing_and_dark_surfaces() {
+    let s = snapshot(vec![wall(5.0, 0.0)]);
+    let far = sensor(quiet(), 1).capture(&s, 0).unwrap();
+    assert!(
+        far.depth.iter().all(|&z| z == 0.0),
+        "beyond 4.5 m there is no reading"
+    );
+    // Shapes wholly beyond the range are not even rendered.
+    assert!(far.label.iter().all(|l| l.is_none()));
+    let steep = snapshot(vec![wall(2.0, 80f64.to_radians())]);
+    let noise = NoiseSettings {
+        grazing_limit_deg: 80.0,
+        ..quiet()
+    };
+    let frame = sensor(noise, 1).capture(&steep, 0).unwrap();
+    for (z, theta) in frame.depth.iter().zip(&frame.incidence) {
+        if *theta > 80f32.to_radians() {
+            assert_eq!(*z, 0.0);
+        }
+    }
+    let mut dark = wall(2.0, 0.0);
+    dark.reflectivity = 0.02;
+    let noise = NoiseSettings {
+        min_reflectivity: 0.05,
+        ..quiet()
+    };
+    let frame = sensor(noise, 1).capture(&snapshot(vec![dark]), 0).unwrap();
+    assert!(frame.depth.iter().all(|&z| z == 0.0));
+}
+
+#[test]
+fn flying_pixels_appear_at_edges_and_the_edge_filter_removes_them() {
+    let post = shape(
+        ObjectId::Obstacle(1),
+        Shape::Box {
+            half_extents: Vector3::new(0.1, 0.2, 0.4),
+        },
+        Pose::translation(1.5, 0.0, 0.0),
+    );
+    let s = snapshot(vec![post, wall(3.0, 0.0)]);
+    // Depths well between the post (≤ 1.5 m) and the wall (3 m) are mixed pixels.
+    let mixed = |z: &f32| *z > 1.6 && *z < 2.9;
+    let flying = NoiseSettings {
+        flying_pixels: true,
+        ..quiet()
+    };
+    let frame = sensor(flying, 3).capture(&s, 0).unwrap();
+    let count = frame.depth.iter().filter(|z| mixed(z)).count();
+    assert!(count > 100, "{count} mixed pixels along the post's outline");
+    let filtered = NoiseSettings {
+        edge_filter: true,
+        ..flying
+    };
+    let frame = sensor(filtered, 3).capture(&s, 0).unwrap();
+    assert_eq!(frame.depth.iter().filter(|z| mixed(z)).count(), 0);
+}
+
+#[test]
+fn frames_depend_on_the_seed_and_not_on_threads() {
+    let s = snapshot(vec![
+        wall(3.0, 0.3),
+        shape(
+            ObjectId::Obstacle(2),
+            Shape::Sphere { radius: 0.3 },
+            Pose::translation(2.0, 0.2, 0.1),
+        ),
+    ]);
+    let noise = NoiseSettings {
+        pixel_dropout: 0.01,
+        edge_filter: true,
+        quantize: true,
+        ..NoiseSettings::default()
+    };
+    let mut one = sensor(noise, 9);
+    one.parallel = false;
+    let two = sensor(noise, 9);
+    let a = one.capture(&s, 4).unwrap();
+    let b = two.capture(&s, 4).unwrap();
+    assert!(a == b, "one and two threads differ");
+    let c = sensor(noise, 10).capture(&s, 4).unwrap();
+    assert!(a.depth != c.depth, "another seed gives other noise");
+    let d = two.capture(&s, 5).unwrap();
+    assert!(a.depth != d.depth, "another frame gives other noise");
+    // Quantised to whole millimetres.
+    assert!(
+        a.depth
+            .iter()
+            .all(|z| ((z * 1000.0).round() - z * 1000.0).abs() < 1e-3)
+    );
+}
+
+#[test]
+fn projection_and_back_projection_are_inverse() {
+    let mut intrinsics = Intrinsics::KINECT_V2;
+    intrinsics.distortion = [0.0905474, -0.26819, 0.0950862];
+    let cam = CameraModel::new(intrinsics, camera().pose, (0.5, 4.5));
+    for (u, v, z) in [(10.5, 20.25, 1.0), (255.0, 212.0, 2.5), (500.0, 410.0, 4.0)] {
+        let p = cam.back_project(u, v, z);
+        let (u2, v2, z2) = cam.project(&p).unwrap();
+        assert!((u2 - u).abs() < 1e-9 && (v2 - v).abs() < 1e-9 && (z2 - z).abs() < 1e-12);
+    }
+}
