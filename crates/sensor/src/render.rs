@@ -209,7 +209,7 @@ where
             let cos = (-normal.dot(&d) / d.norm()).clamp(0.0, 1.0);
             frame.depth[i] = t as f32;
             frame.normal[i] = [normal.x as f32, normal.y as f32, normal.z as f32];
-            frame.incidence[i] = cos.acos() as f32;
+            frame.incidence[i] = (cos as f32).acos();
             frame.label[i] = Some(c.object);
             let light = 0.25 + 0.75 * cos;
             frame.colour[i] = c

@@ -697,6 +697,21 @@ impl Simulation {
         }
     }
 
+    /// The first collider along the ray `origin + t · direction` (t <= `max_t`), through the
+    /// engine's bounding-volume tree: what it belongs to and t. Colliders are where the last
+    /// step left them.
+    pub fn cast_ray(
+        &self,
+        origin: &Point3<f64>,
+        direction: &Vector3<f64>,
+        max_t: f64,
+    ) -> Option<(ObjectId, f64)> {
+        let ray = Ray::new(convert::point(origin), convert::vector(direction));
+        self.world
+            .cast_ray(&ray, max_t, true, QueryFilter::default())
+            .map(|(collider, t)| (decode(self.world.colliders[collider].user_data), t))
+    }
+
     /// Every shape of the cell, posed at the current tick, for the synthetic camera.
     pub fn snapshot(&self) -> Snapshot {
         let mut shapes = Vec::new();
