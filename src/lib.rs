@@ -5,5 +5,5 @@
 
 pub use workcell_model as model;
 pub use workcell_scene as scene;
-pub use workcell_sim as sim;
 pub use workcell_sensor as sensor;
+pub use workcell_sim as sim;

@@ -177,10 +177,11 @@ pub(crate) fn shade<F>(
     candidates: &[Candidate],
     hits: &HitBuffer,
     tick: u64,
+    parallel: bool,
     ray_of: &F,
 ) -> Frame
 where
-    F: Fn(usize, usize) -> Vector3<f64>,
+    F: Fn(usize, usize) -> Vector3<f64> + Sync,
 {
     let (w, h) = (camera.width(), camera.height());
     let n = w * h;
@@ -194,7 +195,12 @@ where
         label: vec![None; n],
         colour: vec![[0; 3]; n],
     };
-    for v in 0..h {
+    let shade_row = |v: usize,
+                     depth: &mut [f32],
+                     normals: &mut [[f32; 3]],
+                     incidence: &mut [f32],
+                     labels: &mut [Option<ObjectId>],
+                     colours: &mut [[u8; 3]]| {
         for u in 0..w {
             let i = v * w + u;
             let k = hits.shape[i];
@@ -207,15 +213,29 @@ where
             let p = Point3::from(d * t);
             let normal = c.shape.normal(&p);
             let cos = (-normal.dot(&d) / d.norm()).clamp(0.0, 1.0);
-            frame.depth[i] = t as f32;
-            frame.normal[i] = [normal.x as f32, normal.y as f32, normal.z as f32];
-            frame.incidence[i] = (cos as f32).acos();
-            frame.label[i] = Some(c.object);
+            depth[u] = t as f32;
+            normals[u] = [normal.x as f32, normal.y as f32, normal.z as f32];
+            incidence[u] = (cos as f32).acos();
+            labels[u] = Some(c.object);
             let light = 0.25 + 0.75 * cos;
-            frame.colour[i] = c
+            colours[u] = c
                 .colour
                 .map(|x| (x * light * 255.0).round().clamp(0.0, 255.0) as u8);
         }
+    };
+    let rows = frame
+        .depth
+        .par_chunks_mut(w)
+        .zip(frame.normal.par_chunks_mut(w))
+        .zip(frame.incidence.par_chunks_mut(w))
+        .zip(frame.label.par_chunks_mut(w))
+        .zip(frame.colour.par_chunks_mut(w))
+        .enumerate();
+    let run = |(v, ((((d, n), i), l), c)): (usize, _)| shade_row(v, d, n, i, l, c);
+    if parallel {
+        rows.for_each(run);
+    } else {
+        rows.collect::<Vec<_>>().into_iter().for_each(run);
     }
     frame
 }
@@ -226,5 +246,5 @@ pub fn render_ideal(camera: &CameraModel, snapshot: &Snapshot, parallel: bool) -
     let list = candidates(camera, snapshot, 0);
     let ray_of = |u: usize, v: usize| camera.ray(u, v);
     let hits = cast(camera, &list, parallel, &ray_of);
-    shade(camera, &list, &hits, snapshot.tick, &ray_of)
+    shade(camera, &list, &hits, snapshot.tick, parallel, &ray_of)
 }

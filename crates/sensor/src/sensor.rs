@@ -99,10 +99,24 @@ impl DepthSensor {
                 camera.ray(u, v) + Vector3::new(dx, dy, 0.0)
             };
             let hits = cast(camera, &list, self.parallel, &jittered);
-            shade(camera, &list, &hits, snapshot.tick, &jittered)
+            shade(
+                camera,
+                &list,
+                &hits,
+                snapshot.tick,
+                self.parallel,
+                &jittered,
+            )
         } else {
             let hits = cast(camera, &list, self.parallel, &ideal_ray);
-            shade(camera, &list, &hits, snapshot.tick, &ideal_ray)
+            shade(
+                camera,
+                &list,
+                &hits,
+                snapshot.tick,
+                self.parallel,
+                &ideal_ray,
+            )
         };
         self.apply_effects(&mut frame_out, &list, frame);
         Some(frame_out)

@@ -149,12 +149,20 @@ impl Prepared {
                 origin,
                 half,
             } => {
+                // The face the point lies on: the axis where it is nearest its half extent.
                 let local = to_local * p.coords + origin;
-                let ratios = local.component_div(&half).abs();
-                let k = ratios.imax();
-                let mut n = Vector3::zeros();
-                n[k] = local[k].signum();
-                to_local.transpose() * n
+                let mut k = 0;
+                let mut best = f64::INFINITY;
+                for axis in 0..3 {
+                    let gap = half[axis] - local[axis].abs();
+                    if gap < best {
+                        best = gap;
+                        k = axis;
+                    }
+                }
+                // Row k of the rotation into the box frame is the face axis in the camera frame.
+                let sign = local[k].signum();
+                return Vector3::new(to_local[(k, 0)], to_local[(k, 1)], to_local[(k, 2)]) * sign;
             }
             Prepared::Cylinder {
                 to_local,
