@@ -42,6 +42,17 @@ impl Frame {
             .collect()
     }
 
+    /// Writes the millimetre depth image as a 16-bit greyscale PNG (0 = no reading).
+    pub fn write_depth_png(&self, path: &std::path::Path) -> Result<(), image::ImageError> {
+        let image = image::ImageBuffer::<image::Luma<u16>, _>::from_raw(
+            self.width as u32,
+            self.height as u32,
+            self.depth_mm(),
+        )
+        .expect("one depth value per pixel");
+        image.save_with_format(path, image::ImageFormat::Png)
+    }
+
     /// Index of pixel (u, v).
     pub fn index(&self, u: usize, v: usize) -> usize {
         v * self.width + u

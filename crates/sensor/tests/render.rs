@@ -317,3 +317,17 @@ fn projection_and_back_projection_are_inverse() {
         assert!((u2 - u).abs() < 1e-9 && (v2 - v).abs() < 1e-9 && (z2 - z).abs() < 1e-12);
     }
 }
+
+#[test]
+fn depth_images_are_written_as_16_bit_millimetre_pngs() {
+    let frame = render_ideal(&camera(), &snapshot(vec![wall(2.0, 0.3)]), true);
+    let path = std::env::temp_dir().join(format!("workcell-depth-{}.png", std::process::id()));
+    frame.write_depth_png(&path).unwrap();
+    let back = image::open(&path).unwrap().into_luma16();
+    std::fs::remove_file(&path).ok();
+    assert_eq!(
+        (back.width() as usize, back.height() as usize),
+        (frame.width, frame.height)
+    );
+    assert_eq!(back.into_raw(), frame.depth_mm());
+}
