@@ -29,6 +29,15 @@ pub(crate) fn pose(p: &Pose) -> EnginePose {
     EnginePose::from_parts(vector(&p.translation.vector), rotation(&q))
 }
 
+/// Turns the engine's cylinders, which lie along their local y, onto the scene's local z:
+/// a scene cylinder at `pose` is an engine cylinder at `pose · cylinder_along_z()`.
+pub(crate) fn cylinder_along_z() -> Pose {
+    Pose::from_parts(
+        Translation3::identity(),
+        nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2),
+    )
+}
+
 pub(crate) fn to_pose(p: &EnginePose) -> Pose {
     let r = p.rotation;
     let q = UnitQuaternion::new_normalize(Quaternion::new(r.w, r.x, r.y, r.z));

@@ -78,16 +78,9 @@ pub fn capsule_shape_distance(
             radius,
             half_length,
         } => {
-            // parry's cylinder lies along y; ours along z.
-            let along_z = Pose::from_parts(
-                nalgebra::Translation3::identity(),
-                nalgebra::Rotation3::from_axis_angle(
-                    &Vector3::x_axis(),
-                    std::f64::consts::FRAC_PI_2,
-                ),
-            );
             let cylinder = Cylinder::new(half_length, radius);
-            segment_convex_distance(capsule, &cylinder, &convert::pose(&(pose * along_z)))
+            let engine_pose = convert::pose(&(pose * convert::cylinder_along_z()));
+            segment_convex_distance(capsule, &cylinder, &engine_pose)
         }
     }
 }

@@ -112,6 +112,8 @@ pub struct Simulation {
     contacts: Vec<Contact>,
     distances: Distances,
     capsules: Vec<PosedCapsule>,
+    /// The engine's pose of every robot body, read back after each step.
+    link_poses: Vec<Pose>,
 }
 
 /// Encodes what a collider belongs to in its user data.
@@ -139,34 +141,26 @@ fn decode(data: u128) -> ObjectId {
 
 /// A collider for a scene shape placed at `offset` in its body.
 fn shape_collider(shape: &Shape, offset: &Pose) -> ColliderBuilder {
-    let builder = match *shape {
-        Shape::Box { half_extents } => {
-            ColliderBuilder::cuboid(half_extents.x, half_extents.y, half_extents.z)
-        }
-        Shape::Sphere { radius } => ColliderBuilder::ball(radius),
-        Shape::Capsule { a, b, radius } => {
-            ColliderBuilder::capsule_from_endpoints(convert::point(&a), convert::point(&b), radius)
-        }
+    let (builder, offset) = match *shape {
+        Shape::Box { half_extents } => (
+            ColliderBuilder::cuboid(half_extents.x, half_extents.y, half_extents.z),
+            *offset,
+        ),
+        Shape::Sphere { radius } => (ColliderBuilder::ball(radius), *offset),
+        Shape::Capsule { a, b, radius } => (
+            ColliderBuilder::capsule_from_endpoints(convert::point(&a), convert::point(&b), radius),
+            *offset,
+        ),
         Shape::Cylinder {
             radius,
             half_length,
-        } => {
-            // The engine's cylinders lie along y, the scene's along z.
-            let along_z = Pose::from_parts(
-                nalgebra::Translation3::identity(),
-                nalgebra::Rotation3::from_axis_angle(
-                    &Vector3::x_axis(),
-                    std::f64::consts::FRAC_PI_2,
-                ),
-            );
-            return ColliderBuilder::cylinder(half_length, radius)
-                .position(convert::pose(&(offset * along_z)))
-                .density(0.0)
-                .friction(SURFACE_FRICTION);
-        }
+        } => (
+            ColliderBuilder::cylinder(half_length, radius),
+            offset * convert::cylinder_along_z(),
+        ),
     };
     builder
-        .position(convert::pose(offset))
+        .position(convert::pose(&offset))
         .density(0.0)
         .friction(SURFACE_FRICTION)
 }
@@ -304,6 +298,7 @@ impl Simulation {
             contacts: Vec::new(),
             distances: Distances::default(),
             capsules: Vec::new(),
+            link_poses: vec![Pose::identity(); model.body_count()],
         };
         sim.configure_multibody();
         sim.add_scene_objects();
@@ -411,43 +406,38 @@ impl Simulation {
     pub fn set_state(&mut self, q: &DVector<f64>, qd: &DVector<f64>) {
         let n = self.model().dof();
         assert!(q.len() == n && qd.len() == n, "set_state needs {n} values");
-        let current = self.read_positions();
+        let displacement: Vec<f64> = (0..n).map(|i| q[i] - self.q[i]).collect();
         let mb = self
             .world
             .multibody_joints
             .get_multibody_mut(self.multibody)
             .expect("the robot multibody exists");
-        let displacement: Vec<f64> = (0..n).map(|i| q[i] - current[i]).collect();
         mb.apply_displacements(&displacement);
         mb.generalized_velocity_mut().copy_from(qd);
         mb.forward_kinematics(&self.world.bodies, false);
         mb.update_rigid_bodies(&mut self.world.bodies, true);
-        self.q = self.read_positions();
-        self.qd = qd.clone();
+        self.read_state();
         self.update_distances();
     }
 
-    fn multibody(&self) -> &Multibody {
-        self.world
+    /// Reads the joint positions and velocities back from the multibody into `q`, `qd`.
+    fn read_state(&mut self) {
+        let mb = self
+            .world
             .multibody_joints
             .get_multibody(self.multibody)
-            .expect("the robot multibody exists")
-    }
-
-    /// Joint positions as the engine's multibody coordinates.
-    fn read_positions(&self) -> DVector<f64> {
-        let model = self.model();
-        let mb = self.multibody();
-        DVector::from_iterator(
-            model.dof(),
-            model.bodies().iter().enumerate().skip(1).map(|(i, body)| {
-                let coords = mb.link(i).expect("one link per body").joint().coords();
-                match body.joint.as_ref().map(|j| j.kind) {
-                    Some(JointKind::Prismatic) => coords[0],
-                    _ => coords[3],
-                }
-            }),
-        )
+            .expect("the robot multibody exists");
+        for (i, body) in self.scene.robot.model.bodies().iter().enumerate().skip(1) {
+            let coords = mb.link(i).expect("one link per body").joint().coords();
+            self.q[i - 1] = match body.joint.as_ref().map(|j| j.kind) {
+                Some(JointKind::Prismatic) => coords[0],
+                _ => coords[3],
+            };
+        }
+        self.qd.copy_from(&mb.generalized_velocity());
+        for (pose, handle) in self.link_poses.iter_mut().zip(&self.links) {
+            *pose = convert::to_pose(self.world.bodies[*handle].position());
+        }
     }
 
     /// The scene this world was built from.
@@ -482,7 +472,7 @@ impl Simulation {
 
     /// Pose of a robot body in the engine.
     pub fn link_pose(&self, body: BodyId) -> Pose {
-        convert::to_pose(self.world.bodies[self.links[body.0]].position())
+        self.link_poses[body.0]
     }
 
     /// Pose of obstacle `index` (in `Scene::obstacles`) in the engine.
@@ -579,8 +569,7 @@ impl Simulation {
         self.world.step_with_events(&self.hooks, &());
         self.tick += 1;
 
-        self.q = self.read_positions();
-        self.qd = DVector::from_column_slice(self.multibody().generalized_velocity().as_slice());
+        self.read_state();
         for i in 0..n {
             let what = if !self.q[i].is_finite() {
                 "position"
@@ -591,7 +580,7 @@ impl Simulation {
             };
             return Err(SimError::Diverged {
                 tick: self.tick,
-                joint: model.joint(i).name.clone(),
+                joint: self.scene.robot.model.joint(i).name.clone(),
                 what,
             });
         }
@@ -640,7 +629,7 @@ impl Simulation {
         let model = &self.scene.robot.model;
         self.capsules.clear();
         for capsule in model.capsules() {
-            let pose = convert::to_pose(self.world.bodies[self.links[capsule.body.0]].position());
+            let pose = &self.link_poses[capsule.body.0];
             self.capsules.push(PosedCapsule {
                 body: capsule.body,
                 a: pose * capsule.a,
@@ -735,24 +724,14 @@ impl Simulation {
                 .find(|v| v.body == capsule.body)
                 .and_then(|v| v.rgba)
                 .map_or(ROBOT_COLOUR, |c| [c[0], c[1], c[2]]);
-            let shape = if capsule.a == capsule.b {
-                Shape::Sphere {
-                    radius: capsule.radius,
-                }
+            let link = &self.link_poses[capsule.body.0];
+            let (shape, pose) = if capsule.a == capsule.b {
+                let centre = Pose::translation(capsule.a.x, capsule.a.y, capsule.a.z);
+                let radius = capsule.radius;
+                (Shape::Sphere { radius }, link * centre)
             } else {
-                Shape::Capsule {
-                    a: capsule.a,
-                    b: capsule.b,
-                    radius: capsule.radius,
-                }
-            };
-            let pose = self.link_pose(capsule.body);
-            let (shape, pose) = match shape {
-                Shape::Sphere { .. } => (
-                    shape,
-                    pose * Pose::translation(capsule.a.x, capsule.a.y, capsule.a.z),
-                ),
-                _ => (shape, pose),
+                let (a, b, radius) = (capsule.a, capsule.b, capsule.radius);
+                (Shape::Capsule { a, b, radius }, *link)
             };
             shapes.push(PosedShape {
                 object: ObjectId::Robot(capsule.body),
