@@ -2,32 +2,21 @@
 //! through the physics engine's BVH as the baseline, and the project's renderer, ideal and
 //! with every noise effect, on one and two threads.
 
+#[path = "../tests/common/bench_cell.rs"]
+mod bench_cell;
+
 use criterion::{Criterion, criterion_group, criterion_main};
-use workcell_scene::{NoiseSettings, load_scene};
-use workcell_sensor::{CameraModel, DepthSensor, render_ideal};
-use workcell_sim::Simulation;
+use workcell_scene::NoiseSettings;
+use workcell_sensor::{DepthSensor, render_ideal};
 
 fn bench(c: &mut Criterion) {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenes/bench_workcell.toml"
-    );
-    let scene = load_scene(path).expect("the benchmark scene loads");
-    let mut sim = Simulation::new(&scene);
-    let model = scene.robot.model.clone();
-    let mut data = workcell_model::Data::new(&model);
-    let mut tau = nalgebra::DVector::zeros(model.dof());
-    model.gravity_torques(&mut data, sim.q(), &mut tau);
-    sim.step(&tau).unwrap();
+    let (sim, camera) = bench_cell::bench_cell();
     let snapshot = sim.snapshot();
-    let camera = CameraModel::from_scene(&scene.cameras[0]);
     let origin = camera.pose * nalgebra::Point3::origin();
-    let pool = |n| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .unwrap()
-    };
+    let two = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .expect("a two-thread pool");
 
     c.bench_function("frame/baseline: engine ray cast per pixel", |b| {
         b.iter(|| {
@@ -44,7 +33,6 @@ fn bench(c: &mut Criterion) {
     c.bench_function("frame/ideal, 1 thread", |b| {
         b.iter(|| render_ideal(&camera, &snapshot, false))
     });
-    let two = pool(2);
     c.bench_function("frame/ideal, 2 threads", |b| {
         b.iter(|| two.install(|| render_ideal(&camera, &snapshot, true)))
     });

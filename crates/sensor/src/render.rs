@@ -166,24 +166,18 @@ where
             }
         }
     };
-    let chunks = depth
-        .chunks_mut(BAND_ROWS * w)
-        .zip(shape.chunks_mut(BAND_ROWS * w));
-    if parallel {
-        chunks
-            .collect::<Vec<_>>()
-            .into_par_iter()
-            .enumerate()
-            .for_each(band);
-    } else {
-        chunks.enumerate().for_each(band);
-    }
+    depth
+        .par_chunks_mut(BAND_ROWS * w)
+        .zip(shape.par_chunks_mut(BAND_ROWS * w))
+        .enumerate()
+        .with_min_len(jobs_of_at_least(parallel))
+        .for_each(band);
     HitBuffer { depth, shape }
 }
 
 /// Turns hits into a frame: normals, incidence, labels and Lambertian colour with a light at
 /// the camera. `ray_of` must be the one the hits were cast with. Depth is ideal here.
-pub(crate) fn shade<F>(
+fn shade<F>(
     camera: &CameraModel,
     candidates: &[Candidate],
     hits: &HitBuffer,
@@ -242,13 +236,30 @@ where
         .zip(frame.label.par_chunks_mut(w))
         .zip(frame.colour.par_chunks_mut(w))
         .enumerate();
-    let run = |(v, ((((d, n), i), l), c)): (usize, _)| shade_row(v, d, n, i, l, c);
-    if parallel {
-        rows.for_each(run);
-    } else {
-        rows.collect::<Vec<_>>().into_iter().for_each(run);
-    }
+    rows.with_min_len(jobs_of_at_least(parallel))
+        .for_each(|(v, ((((d, n), i), l), c))| shade_row(v, d, n, i, l, c));
     frame
+}
+
+/// Work items per rayon job: one job for everything keeps a frame on one core.
+fn jobs_of_at_least(parallel: bool) -> usize {
+    if parallel { 1 } else { usize::MAX }
+}
+
+/// Casts and shades: the frame, and the hits it was made from (candidate per pixel).
+pub(crate) fn render<F>(
+    camera: &CameraModel,
+    candidates: &[Candidate],
+    tick: u64,
+    parallel: bool,
+    ray_of: &F,
+) -> (Frame, HitBuffer)
+where
+    F: Fn(usize, usize) -> Vector3<f64> + Sync,
+{
+    let hits = cast(camera, candidates, parallel, ray_of);
+    let frame = shade(camera, candidates, &hits, tick, parallel, ray_of);
+    (frame, hits)
 }
 
 /// The ideal frame of `snapshot`: exact depth of the first surface on every pixel ray
@@ -256,6 +267,5 @@ where
 pub fn render_ideal(camera: &CameraModel, snapshot: &Snapshot, parallel: bool) -> Frame {
     let list = candidates(camera, snapshot, 0);
     let ray_of = |u: usize, v: usize| camera.ray(u, v);
-    let hits = cast(camera, &list, parallel, &ray_of);
-    shade(camera, &list, &hits, snapshot.tick, parallel, &ray_of)
+    render(camera, &list, snapshot.tick, parallel, &ray_of).0
 }

@@ -8,7 +8,7 @@ use rand_distr::StandardNormal;
 use workcell_scene::{Camera, NoiseSettings, Snapshot};
 
 use crate::camera::CameraModel;
-use crate::render::{Frame, candidates, cast, shade};
+use crate::render::{Candidate, Frame, HitBuffer, NO_SHAPE, candidates, cast, render};
 
 /// Axial noise σ_z(z, θ) in metres (Fankhauser et al. 2015): z in metres, θ the incidence
 /// angle in radians.
@@ -71,12 +71,13 @@ impl DepthSensor {
         let (w, h) = (camera.width(), camera.height());
         let list = candidates(camera, snapshot, if noise.lateral_mm > 0.0 { 2 } else { 0 });
         let ideal_ray = |u: usize, v: usize| camera.ray(u, v);
-        let mut frame_out = if noise.lateral_mm > 0.0 {
+        let (mut frame_out, hits) = if noise.lateral_mm > 0.0 {
             // Lateral noise: each ray leaves its pixel centre by a sub-pixel jitter whose
             // size on the surface is lateral_mm. The jitter needs the depth, so cast once
             // ideally, draw the offsets, then cast the jittered rays.
             let ideal = cast(camera, &list, self.parallel, &ideal_ray);
-            let (fx, fy) = (camera.intrinsics.fx, camera.intrinsics.fy);
+            // At most two pixels, the margin the culling allowed for.
+            let limit = [2.0 / camera.intrinsics.fx, 2.0 / camera.intrinsics.fy];
             let mut offsets = vec![[0.0f64; 2]; w * h];
             for v in 0..h {
                 let mut rng = self.stream(frame, v as u64);
@@ -85,8 +86,6 @@ impl DepthSensor {
                     let jitter: [f64; 2] = [rng.sample(StandardNormal), rng.sample(StandardNormal)];
                     if z.is_finite() {
                         let sigma = noise.lateral_mm * 1e-3 / z;
-                        // At most two pixels, the margin the culling allowed for.
-                        let limit = [2.0 / fx, 2.0 / fy];
                         offsets[v * w + u] = [
                             (jitter[0] * sigma).clamp(-limit[0], limit[0]),
                             (jitter[1] * sigma).clamp(-limit[1], limit[1]),
@@ -98,42 +97,28 @@ impl DepthSensor {
                 let [dx, dy] = offsets[v * w + u];
                 camera.ray(u, v) + Vector3::new(dx, dy, 0.0)
             };
-            let hits = cast(camera, &list, self.parallel, &jittered);
-            shade(
-                camera,
-                &list,
-                &hits,
-                snapshot.tick,
-                self.parallel,
-                &jittered,
-            )
+            render(camera, &list, snapshot.tick, self.parallel, &jittered)
         } else {
-            let hits = cast(camera, &list, self.parallel, &ideal_ray);
-            shade(
-                camera,
-                &list,
-                &hits,
-                snapshot.tick,
-                self.parallel,
-                &ideal_ray,
-            )
+            render(camera, &list, snapshot.tick, self.parallel, &ideal_ray)
         };
-        self.apply_effects(&mut frame_out, &list, frame);
+        self.apply_effects(&mut frame_out, &list, &hits, frame);
         Some(frame_out)
     }
 
     /// Range, grazing and reflectivity cut-offs, axial noise, flying pixels, the edge
     /// filter, offset, dropout and quantisation, in the order the hardware produces them.
-    fn apply_effects(&self, f: &mut Frame, list: &[crate::render::Candidate], frame: u64) {
+    fn apply_effects(&self, f: &mut Frame, list: &[Candidate], hits: &HitBuffer, frame: u64) {
         let noise = &self.noise;
         let (w, h) = (f.width, f.height);
         let grazing = noise.grazing_limit_deg.to_radians() as f32;
-        let reflectivity = |label: Option<workcell_scene::ObjectId>| {
-            label
-                .and_then(|l| list.iter().find(|c| c.object == l))
-                .map_or(1.0, |c| c.reflectivity)
-        };
-        let mut depth: Vec<f64> = f.depth.iter().map(|&z| z as f64).collect();
+        let reflectivity = |i: usize| list[hits.shape[i] as usize].reflectivity;
+        // Exact depths of the hits; 0 where nothing was hit.
+        let mut depth: Vec<f64> = hits
+            .shape
+            .iter()
+            .zip(&hits.depth)
+            .map(|(&k, &t)| if k == NO_SHAPE { 0.0 } else { t })
+            .collect();
         for v in 0..h {
             // A second stream per row, apart from the lateral jitter's.
             let mut rng = self.stream(frame, (h + v) as u64);
@@ -145,7 +130,7 @@ impl DepthSensor {
                 if z <= 0.0 {
                     continue;
                 }
-                if f.incidence[i] > grazing || reflectivity(f.label[i]) < noise.min_reflectivity {
+                if f.incidence[i] > grazing || reflectivity(i) < noise.min_reflectivity {
                     depth[i] = 0.0;
                     continue;
                 }

@@ -1,25 +1,14 @@
 //! The renderer and a plain per-pixel ray cast through the physics engine's BVH see the same
 //! depth image of the benchmark cell.
 
-use workcell_scene::load_scene;
-use workcell_sensor::{CameraModel, render_ideal};
-use workcell_sim::Simulation;
+#[path = "common/bench_cell.rs"]
+mod bench_cell;
+
+use workcell_sensor::render_ideal;
 
 #[test]
 fn the_renderer_matches_per_pixel_engine_ray_casts() {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenes/bench_workcell.toml"
-    );
-    let scene = load_scene(path).expect("the benchmark scene loads");
-    let mut sim = Simulation::new(&scene);
-    // One step so that the engine's BVH holds every collider; the arm is held still.
-    let model = scene.robot.model.clone();
-    let mut data = workcell_model::Data::new(&model);
-    let mut tau = nalgebra::DVector::zeros(model.dof());
-    model.gravity_torques(&mut data, sim.q(), &mut tau);
-    sim.step(&tau).unwrap();
-    let camera = CameraModel::from_scene(&scene.cameras[0]);
+    let (sim, camera) = bench_cell::bench_cell();
     let frame = render_ideal(&camera, &sim.snapshot(), true);
     let origin = camera.pose * nalgebra::Point3::origin();
     let (mut compared, mut labels_agree) = (0, 0);
