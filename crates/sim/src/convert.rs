@@ -20,6 +20,11 @@ pub(crate) fn to_vector(v: EngineVector) -> Vector3<f64> {
     Vector3::new(v.x, v.y, v.z)
 }
 
+/// A 3×3 matrix (both libraries store columns first).
+pub(crate) fn matrix(m: &nalgebra::Matrix3<f64>) -> rapier3d_f64::math::Matrix {
+    rapier3d_f64::math::Matrix::from_cols_slice(m.as_slice())
+}
+
 pub(crate) fn rotation(r: &UnitQuaternion<f64>) -> EngineRotation {
     EngineRotation::from_xyzw(r.i, r.j, r.k, r.w)
 }

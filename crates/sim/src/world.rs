@@ -4,7 +4,7 @@
 use nalgebra::{DVector, Point3, Vector3};
 use rapier3d_f64::math::{Pose as EnginePose, Rotation as EngineRotation, Vector as EngineVector};
 use rapier3d_f64::prelude::*;
-use workcell_model::{BodyId, JointKind, Model, Pose, PosedCapsule};
+use workcell_model::{BodyId, Capsule, JointKind, Model, Pose, PosedCapsule};
 use workcell_scene::{BodyPart, ObjectId, PART_NAMES, PosedShape, Scene, Shape, Snapshot};
 
 use crate::convert;
@@ -139,6 +139,22 @@ fn decode(data: u128) -> ObjectId {
     }
 }
 
+/// A robot capsule as a shape and its offset in the body: a sphere where the end points
+/// coincide.
+fn capsule_shape(capsule: &Capsule) -> (Shape, Pose) {
+    let radius = capsule.radius;
+    if capsule.a == capsule.b {
+        let centre = capsule.a;
+        (
+            Shape::Sphere { radius },
+            Pose::translation(centre.x, centre.y, centre.z),
+        )
+    } else {
+        let (a, b) = (capsule.a, capsule.b);
+        (Shape::Capsule { a, b, radius }, Pose::identity())
+    }
+}
+
 /// A collider for a scene shape placed at `offset` in its body.
 fn shape_collider(shape: &Shape, offset: &Pose) -> ColliderBuilder {
     let (builder, offset) = match *shape {
@@ -192,21 +208,10 @@ impl Simulation {
                 RigidBodyBuilder::fixed()
             } else {
                 let inertia = &body.inertia;
-                let m = &inertia.inertia_com;
                 let mass_properties = MassProperties::with_inertia_matrix(
                     convert::point(&inertia.com),
                     inertia.mass,
-                    rapier3d_f64::math::Matrix::from_cols_array(&[
-                        m[(0, 0)],
-                        m[(1, 0)],
-                        m[(2, 0)],
-                        m[(0, 1)],
-                        m[(1, 1)],
-                        m[(2, 1)],
-                        m[(0, 2)],
-                        m[(1, 2)],
-                        m[(2, 2)],
-                    ]),
+                    convert::matrix(&inertia.inertia_com),
                 );
                 RigidBodyBuilder::dynamic()
                     .additional_mass_properties(mass_properties)
@@ -220,18 +225,8 @@ impl Simulation {
             links.push(handle);
         }
         for capsule in model.capsules() {
-            let builder = if capsule.a == capsule.b {
-                ColliderBuilder::ball(capsule.radius).translation(convert::point(&capsule.a))
-            } else {
-                ColliderBuilder::capsule_from_endpoints(
-                    convert::point(&capsule.a),
-                    convert::point(&capsule.b),
-                    capsule.radius,
-                )
-            };
-            let mut builder = builder
-                .density(0.0)
-                .friction(SURFACE_FRICTION)
+            let (shape, offset) = capsule_shape(capsule);
+            let mut builder = shape_collider(&shape, &offset)
                 .active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS)
                 .user_data(encode(ObjectId::Robot(capsule.body)));
             if capsule.body.0 == 0 {
@@ -640,48 +635,19 @@ impl Simulation {
         let t = self.time();
         let pairs = &mut self.distances.pairs;
         pairs.clear();
-        for (index, obstacle) in self.scene.obstacles.iter().enumerate() {
-            let pose = obstacle.motion.pose_at(t);
-            for (part_index, part) in obstacle.parts.iter().enumerate() {
-                let part_pose = pose * part.offset;
-                for (k, capsule) in self.capsules.iter().enumerate() {
-                    let (distance, on_robot, on_object) =
-                        capsule_shape_distance(capsule, &part.shape, &part_pose);
-                    pairs.push(PairDistance {
-                        capsule: k,
-                        body: capsule.body,
-                        object: ObjectId::Obstacle(index),
-                        part: part_index,
-                        distance,
-                        on_robot,
-                        on_object,
-                    });
-                }
-            }
-        }
-        for (person_index, parts) in self.person_parts.iter().enumerate() {
-            for (part_index, part) in parts.iter().enumerate() {
-                let shape = Shape::Capsule {
-                    a: part.a,
-                    b: part.b,
-                    radius: part.radius,
-                };
-                for (k, capsule) in self.capsules.iter().enumerate() {
-                    let (distance, on_robot, on_object) =
-                        capsule_shape_distance(capsule, &shape, &Pose::identity());
-                    pairs.push(PairDistance {
-                        capsule: k,
-                        body: capsule.body,
-                        object: ObjectId::Person {
-                            person: person_index,
-                            part: part_index,
-                        },
-                        part: 0,
-                        distance,
-                        on_robot,
-                        on_object,
-                    });
-                }
+        for (object, part) in posed_objects(&self.scene, &self.person_parts, t) {
+            for (k, capsule) in self.capsules.iter().enumerate() {
+                let (distance, on_robot, on_object) =
+                    capsule_shape_distance(capsule, &object.shape, &object.pose);
+                pairs.push(PairDistance {
+                    capsule: k,
+                    body: capsule.body,
+                    object: object.object,
+                    part,
+                    distance,
+                    on_robot,
+                    on_object,
+                });
             }
         }
     }
@@ -724,15 +690,8 @@ impl Simulation {
                 .find(|v| v.body == capsule.body)
                 .and_then(|v| v.rgba)
                 .map_or(ROBOT_COLOUR, |c| [c[0], c[1], c[2]]);
-            let link = &self.link_poses[capsule.body.0];
-            let (shape, pose) = if capsule.a == capsule.b {
-                let centre = Pose::translation(capsule.a.x, capsule.a.y, capsule.a.z);
-                let radius = capsule.radius;
-                (Shape::Sphere { radius }, link * centre)
-            } else {
-                let (a, b, radius) = (capsule.a, capsule.b, capsule.radius);
-                (Shape::Capsule { a, b, radius }, *link)
-            };
+            let (shape, offset) = capsule_shape(capsule);
+            let pose = self.link_poses[capsule.body.0] * offset;
             shapes.push(PosedShape {
                 object: ObjectId::Robot(capsule.body),
                 shape,
@@ -741,22 +700,48 @@ impl Simulation {
                 reflectivity: ROBOT_REFLECTIVITY,
             });
         }
-        let t = self.time();
-        for (index, obstacle) in self.scene.obstacles.iter().enumerate() {
-            let pose = obstacle.motion.pose_at(t);
-            for part in &obstacle.parts {
-                shapes.push(PosedShape {
-                    object: ObjectId::Obstacle(index),
-                    shape: part.shape,
-                    pose: pose * part.offset,
-                    colour: obstacle.colour,
-                    reflectivity: obstacle.reflectivity,
-                });
-            }
+        shapes.extend(
+            posed_objects(&self.scene, &self.person_parts, self.time()).map(|(shape, _)| shape),
+        );
+        Snapshot {
+            tick: self.tick,
+            shapes,
         }
-        for (person_index, person) in self.scene.people.iter().enumerate() {
-            for (part_index, part) in self.person_parts[person_index].iter().enumerate() {
-                shapes.push(PosedShape {
+    }
+}
+
+/// Every obstacle part and person part at time `t` (people posed as `person_parts`), with
+/// the part's index within its obstacle (0 for people, whose part is in the id).
+fn posed_objects<'a>(
+    scene: &'a Scene,
+    person_parts: &'a [[BodyPart; 13]],
+    t: f64,
+) -> impl Iterator<Item = (PosedShape, usize)> + 'a {
+    let obstacles = scene
+        .obstacles
+        .iter()
+        .enumerate()
+        .flat_map(move |(index, obstacle)| {
+            let pose = obstacle.motion.pose_at(t);
+            obstacle
+                .parts
+                .iter()
+                .enumerate()
+                .map(move |(part_index, part)| {
+                    let shape = PosedShape {
+                        object: ObjectId::Obstacle(index),
+                        shape: part.shape,
+                        pose: pose * part.offset,
+                        colour: obstacle.colour,
+                        reflectivity: obstacle.reflectivity,
+                    };
+                    (shape, part_index)
+                })
+        });
+    let people = scene.people.iter().zip(person_parts).enumerate().flat_map(
+        |(person_index, (person, parts))| {
+            parts.iter().enumerate().map(move |(part_index, part)| {
+                let shape = PosedShape {
                     object: ObjectId::Person {
                         person: person_index,
                         part: part_index,
@@ -769,14 +754,12 @@ impl Simulation {
                     pose: Pose::identity(),
                     colour: person.colour,
                     reflectivity: person.reflectivity,
-                });
-            }
-        }
-        Snapshot {
-            tick: self.tick,
-            shapes,
-        }
-    }
+                };
+                (shape, 0)
+            })
+        },
+    );
+    obstacles.chain(people)
 }
 
 /// Engine pose of a person part from a → b: centred, with its z axis along the part.
