@@ -567,10 +567,7 @@ fn shape_parts(t: &Table<'_, '_>) -> Option<(String, Vec<ShapePart>)> {
         "compound",
     ];
     let choices: Vec<(&str, &str)> = kinds.iter().map(|k| (*k, *k)).collect();
-    let Some(kind) = t.choice("shape", None, &choices) else {
-        t.skip_unknown_keys();
-        return None;
-    };
+    let kind = t.kind_choice("shape", None, &choices)?;
     let identity = Pose::identity();
     let single = |shape: Option<Shape>| {
         shape.map(|s| {
@@ -996,20 +993,15 @@ fn controller(t: &Table<'_, '_>, dof: Option<usize>) -> Option<ControllerSetting
         Gravity,
         JointImpedance,
     }
-    let kind = t
-        .choice(
-            "kind",
-            Some(Kind::Gravity),
-            &[
-                ("none", Kind::None),
-                ("gravity_compensation", Kind::Gravity),
-                ("joint_impedance", Kind::JointImpedance),
-            ],
-        )
-        .or_else(|| {
-            t.skip_unknown_keys();
-            None
-        })?;
+    let kind = t.kind_choice(
+        "kind",
+        Some(Kind::Gravity),
+        &[
+            ("none", Kind::None),
+            ("gravity_compensation", Kind::Gravity),
+            ("joint_impedance", Kind::JointImpedance),
+        ],
+    )?;
     Some(match kind {
         Kind::None => ControllerSettings::None,
         Kind::Gravity => ControllerSettings::GravityCompensation,
@@ -1104,21 +1096,16 @@ fn expectation(t: &Table<'_, '_>, model: Option<&Model>, objects: &[String]) -> 
         FinalEeError,
         MaxTorqueRatio,
     }
-    let kind = t
-        .choice(
-            "kind",
-            None,
-            &[
-                ("min_distance", Kind::MinDistance),
-                ("no_contact", Kind::NoContact),
-                ("final_ee_error", Kind::FinalEeError),
-                ("max_torque_ratio", Kind::MaxTorqueRatio),
-            ],
-        )
-        .or_else(|| {
-            t.skip_unknown_keys();
-            None
-        })?;
+    let kind = t.kind_choice(
+        "kind",
+        None,
+        &[
+            ("min_distance", Kind::MinDistance),
+            ("no_contact", Kind::NoContact),
+            ("final_ee_error", Kind::FinalEeError),
+            ("max_torque_ratio", Kind::MaxTorqueRatio),
+        ],
+    )?;
     match kind {
         Kind::MinDistance => {
             let part = robot_part(t, model);

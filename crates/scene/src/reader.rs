@@ -323,6 +323,22 @@ impl<'r, 'i> Table<'r, 'i> {
         self.opt_str(key).map(|(s, _)| s)
     }
 
+    /// The choice that decides which other keys a table may have (its `kind` or `shape`).
+    /// When it is missing or unknown, the table's other keys are not reported as unknown:
+    /// there is no telling which would be valid.
+    pub fn kind_choice<T: Copy>(
+        &self,
+        key: &str,
+        default: Option<T>,
+        choices: &[(&str, T)],
+    ) -> Option<T> {
+        let kind = self.choice(key, default, choices);
+        if kind.is_none() {
+            self.skip_unknown_keys();
+        }
+        kind
+    }
+
     /// A string from a fixed set of choices.
     pub fn choice<T: Copy>(
         &self,
