@@ -334,23 +334,21 @@ fn robot(t: &Table<'_, '_>, scene_path: &Path) -> Option<RobotSetup> {
     let initial_q = vector(q.clone(), "q");
     let initial_qd = vector(qd, "qd");
     // Joint dynamics default to the URDF's <dynamics> values and no rotor inertia.
-    let mut per_joint_or =
-        |key: &str, default: &dyn Fn(&workcell_model::Joint) -> f64| match per_joint(
-            t,
-            key,
-            Some(n),
-        ) {
+    let mut per_joint_or = |key: &str, default: fn(&workcell_model::Joint) -> f64| {
+        let values = per_joint(t, key, Some(n));
+        match values {
             Some(Some(values)) => DVector::from_vec(values),
             Some(None) => DVector::from_iterator(n, model.joints().map(default)),
             None => {
                 ok = false;
                 DVector::zeros(n)
             }
-        };
+        }
+    };
     let joint_dynamics = JointDynamics {
-        damping: per_joint_or("joint_damping", &|j| j.damping),
-        friction: per_joint_or("joint_friction", &|j| j.friction),
-        rotor_inertia: per_joint_or("rotor_inertia", &|_| 0.0),
+        damping: per_joint_or("joint_damping", |j| j.damping),
+        friction: per_joint_or("joint_friction", |j| j.friction),
+        rotor_inertia: per_joint_or("rotor_inertia", |_| 0.0),
     };
     if let Some((values, span)) = &q
         && values.len() == n
