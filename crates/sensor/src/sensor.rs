@@ -154,7 +154,7 @@ impl DepthSensor {
                     if z <= 0.0 {
                         continue;
                     }
-                    // The farthest valid 4-neighbour across an edge: the pixel's footprint
+                    // The valid 4-neighbour across the largest jump: the pixel's footprint
                     // straddles both surfaces and returns a depth between them.
                     let mut other: Option<f64> = None;
                     let mut consider = |j: usize| {
@@ -198,13 +198,9 @@ impl DepthSensor {
                         continue;
                     }
                     let mut jump: f64 = 0.0;
-                    for dv in -1i64..=1 {
-                        for du in -1i64..=1 {
-                            let (uu, vv) = (u as i64 + du, v as i64 + dv);
-                            if uu < 0 || vv < 0 || uu >= w as i64 || vv >= h as i64 {
-                                continue;
-                            }
-                            let n = source[vv as usize * w + uu as usize];
+                    for vv in v.saturating_sub(1)..(v + 2).min(h) {
+                        for uu in u.saturating_sub(1)..(u + 2).min(w) {
+                            let n = source[vv * w + uu];
                             if n > 0.0 {
                                 jump = jump.max((n - z).abs());
                             }
