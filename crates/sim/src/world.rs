@@ -63,7 +63,8 @@ struct PersonPartBody {
     rotation: EngineRotation,
 }
 
-/// Ignores contact pairs between robot bodies that can never be apart.
+/// Drops contacts between robot body pairs excluded from self-collision, and reports the
+/// fixed base touching scripted objects without impulses.
 struct SelfContactFilter {
     excluded: Vec<(RigidBodyHandle, RigidBodyHandle)>,
 }
@@ -80,16 +81,15 @@ impl PhysicsHooks for SelfContactFilter {
         {
             return None;
         }
-        // The hook replaces the engine's own rule for non-dynamic pairs: the fixed base
-        // touching a scripted object is reported (no impulses), touching the floor is not.
-        let (r1, r2) = (&context.bodies[b1], &context.bodies[b2]);
-        if r1.is_dynamic() || r2.is_dynamic() {
-            Some(SolverFlags::COMPUTE_RIGID_IMPULSES)
-        } else if r1.is_kinematic() || r2.is_kinematic() {
-            Some(SolverFlags::empty())
+        // With a dynamic body the contact pushes; otherwise this is the fixed base and a
+        // scripted object (the only non-dynamic pair its collision types let through),
+        // reported without impulses.
+        let dynamic = context.bodies[b1].is_dynamic() || context.bodies[b2].is_dynamic();
+        Some(if dynamic {
+            SolverFlags::COMPUTE_RIGID_IMPULSES
         } else {
-            None
-        }
+            SolverFlags::empty()
+        })
     }
 }
 
@@ -230,8 +230,10 @@ impl Simulation {
                 .active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS)
                 .user_data(encode(ObjectId::Robot(capsule.body)));
             if capsule.body.0 == 0 {
-                // The fixed base still reports touching scripted objects.
-                builder = builder.active_collision_types(ActiveCollisionTypes::all());
+                // The fixed base still reports touching scripted objects (not the floor).
+                builder = builder.active_collision_types(
+                    ActiveCollisionTypes::default() | ActiveCollisionTypes::KINEMATIC_FIXED,
+                );
             }
             world
                 .colliders
