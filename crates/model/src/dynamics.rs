@@ -179,6 +179,19 @@ impl Model {
         self.newton_euler(data, q, Some(qd), None, true, tau);
     }
 
+    /// Potential energy in gravity, −Σ mᵢ g·cᵢ (J), at the poses of the last
+    /// [`Model::forward_kinematics`]; zero with the centres of mass at the world origin.
+    pub fn potential_energy(&self, data: &Data) -> f64 {
+        self.bodies
+            .iter()
+            .zip(data.body_poses())
+            .map(|(body, pose)| {
+                let com = pose * body.inertia.com;
+                -body.inertia.mass * self.gravity.dot(&com.coords)
+            })
+            .sum()
+    }
+
     /// Gravity torques `g(q)`: the joint torques that hold the robot still at `q`.
     ///
     /// Computed from the world-frame centre of mass of each subtree: the torque at a joint

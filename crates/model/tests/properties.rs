@@ -217,15 +217,7 @@ fn equations_of_motion_are_consistent_for_all_robots() {
             let potential = |q: &DVector<f64>| {
                 let mut d = Data::new(&model);
                 model.forward_kinematics(&mut d, q);
-                model
-                    .bodies()
-                    .iter()
-                    .enumerate()
-                    .map(|(b, body)| {
-                        let c = d.body_pose(BodyId(b)) * body.inertia.com;
-                        -body.inertia.mass * model.gravity.dot(&c.coords)
-                    })
-                    .sum::<f64>()
+                model.potential_energy(&d)
             };
             for i in 0..n {
                 let mut qp = q.clone();

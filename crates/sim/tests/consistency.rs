@@ -140,16 +140,7 @@ fn energy(model: &Model, data: &mut Data, q: &DVector<f64>, qd: &DVector<f64>) -
     model.mass_matrix(data, q, &mut mass);
     let kinetic = 0.5 * (qd.transpose() * &mass * qd)[0];
     model.forward_kinematics(data, q);
-    let potential: f64 = model
-        .bodies()
-        .iter()
-        .enumerate()
-        .map(|(b, body)| {
-            let com = data.body_pose(BodyId(b)) * body.inertia.com;
-            -body.inertia.mass * model.gravity.dot(&com.coords)
-        })
-        .sum();
-    kinetic + potential
+    kinetic + model.potential_energy(data)
 }
 
 #[test]
