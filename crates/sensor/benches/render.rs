@@ -7,7 +7,7 @@ mod bench_cell;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use workcell_scene::NoiseSettings;
-use workcell_sensor::{DepthSensor, render_ideal};
+use workcell_sensor::{DepthSensor, Frame, render_ideal_into};
 
 fn bench(c: &mut Criterion) {
     let (sim, camera) = bench_cell::bench_cell();
@@ -30,11 +30,13 @@ fn bench(c: &mut Criterion) {
             hits
         })
     });
+    // A camera in a run renders into the same frame every time.
+    let mut frame = Frame::default();
     c.bench_function("frame/ideal, 1 thread", |b| {
-        b.iter(|| render_ideal(&camera, &snapshot, false))
+        b.iter(|| render_ideal_into(&camera, &snapshot, false, &mut frame))
     });
     c.bench_function("frame/ideal, 2 threads", |b| {
-        b.iter(|| two.install(|| render_ideal(&camera, &snapshot, true)))
+        b.iter(|| two.install(|| render_ideal_into(&camera, &snapshot, true, &mut frame)))
     });
     let full = NoiseSettings {
         edge_filter: true,
@@ -49,11 +51,11 @@ fn bench(c: &mut Criterion) {
         parallel: false,
     };
     c.bench_function("frame/full noise, 1 thread", |b| {
-        b.iter(|| sensor.capture(&snapshot, 3))
+        b.iter(|| sensor.capture_into(&snapshot, 3, &mut frame))
     });
     sensor.parallel = true;
     c.bench_function("frame/full noise, 2 threads", |b| {
-        b.iter(|| two.install(|| sensor.capture(&snapshot, 3)))
+        b.iter(|| two.install(|| sensor.capture_into(&snapshot, 3, &mut frame)))
     });
 }
 

@@ -14,5 +14,5 @@ mod sensor;
 mod shapes;
 
 pub use camera::{CameraModel, distort, undistort};
-pub use render::{Frame, render_ideal};
+pub use render::{Frame, render_ideal, render_ideal_into};
 pub use sensor::{DepthSensor, axial_sigma};

@@ -1,7 +1,8 @@
 //! Rendering a snapshot into a depth frame: per pixel the first surface along the ray.
 //!
 //! Shapes are culled by their image-space bounds, then tested exactly only on the pixels
-//! they can cover, one row band at a time (bands run in parallel when allowed).
+//! they can cover. The image is processed in bands of rows: each band is cast and shaded
+//! while it sits in cache, and bands run in parallel when allowed.
 
 use nalgebra::{Point3, Vector3};
 use rayon::prelude::*;
@@ -10,11 +11,11 @@ use workcell_scene::{ObjectId, Snapshot};
 use crate::camera::CameraModel;
 use crate::shapes::Prepared;
 
-/// Rows per parallel work item.
-const BAND_ROWS: usize = 8;
+/// Rows per band (the unit of parallel work).
+pub(crate) const BAND_ROWS: usize = 8;
 
 /// One rendered frame. Images are row-major, `width × height`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Frame {
     /// The tick the scene was captured at.
     pub tick: u64,
@@ -24,16 +25,39 @@ pub struct Frame {
     pub depth: Vec<f32>,
     /// Surface normal in the optical frame (zero where nothing was hit).
     pub normal: Vec<[f32; 3]>,
-    /// Angle between the surface normal and the reverse viewing ray (rad; 0 head-on).
-    pub incidence: Vec<f32>,
-    /// What each pixel saw (ground truth, also where the sensor gives no reading; shapes
-    /// wholly beyond the far range are not rendered at all).
-    pub label: Vec<Option<ObjectId>>,
+    /// Cosine of the angle between the surface normal and the reverse viewing ray (1 head-on,
+    /// 0 grazing or nothing hit); [`Frame::incidence`] gives the angle.
+    pub cos_incidence: Vec<f32>,
     /// Registered colour image, RGB.
     pub colour: Vec<[u8; 3]>,
+    /// Per pixel 0 where nothing was hit, else 1 + the index of the shape hit in `objects`.
+    hit: Vec<u32>,
+    /// What each rendered shape belongs to.
+    objects: Vec<ObjectId>,
 }
 
 impl Frame {
+    /// What pixel `i` saw (ground truth, also where the sensor gives no reading; shapes
+    /// wholly beyond the far range are not rendered at all).
+    pub fn label(&self, i: usize) -> Option<ObjectId> {
+        self.hit_shape(i).map(|k| self.objects[k])
+    }
+
+    /// [`Frame::label`] of every pixel, row-major.
+    pub fn labels(&self) -> impl Iterator<Item = Option<ObjectId>> + '_ {
+        (0..self.hit.len()).map(|i| self.label(i))
+    }
+
+    /// Angle (rad) between the surface normal and the reverse viewing ray at pixel `i`.
+    pub fn incidence(&self, i: usize) -> f32 {
+        self.cos_incidence[i].acos()
+    }
+
+    /// Index of the shape pixel `i` hit, in the order of the rendered shapes.
+    pub(crate) fn hit_shape(&self, i: usize) -> Option<usize> {
+        self.hit[i].checked_sub(1).map(|k| k as usize)
+    }
+
     /// The sensor's output format: depth in whole millimetres, 0 = no reading.
     pub fn depth_mm(&self) -> Vec<u16> {
         self.depth
@@ -56,6 +80,19 @@ impl Frame {
     /// Index of pixel (u, v).
     pub fn index(&self, u: usize, v: usize) -> usize {
         v * self.width + u
+    }
+
+    /// Sizes the buffers for a `width × height` image (keeping their memory).
+    fn prepare(&mut self, width: usize, height: usize, tick: u64, objects: &[Candidate]) {
+        let n = width * height;
+        (self.width, self.height, self.tick) = (width, height, tick);
+        self.depth.resize(n, 0.0);
+        self.normal.resize(n, [0.0; 3]);
+        self.cos_incidence.resize(n, 0.0);
+        self.colour.resize(n, [0; 3]);
+        self.hit.resize(n, 0);
+        self.objects.clear();
+        self.objects.extend(objects.iter().map(|c| c.object));
     }
 }
 
@@ -125,147 +162,182 @@ pub(crate) fn candidates(
     out
 }
 
-/// Per-pixel nearest hit: depth (the ray parameter) and the candidate index.
-pub(crate) struct HitBuffer {
-    pub depth: Vec<f64>,
-    pub shape: Vec<u32>,
-}
+/// Sub-pixel offsets of the rays of one row, in normalised image coordinates, drawn from
+/// that row's ideal depths (`f64::INFINITY` where nothing was hit).
+pub(crate) type Jitter<'a> = dyn Fn(usize, &[f64], &mut [[f64; 2]]) + Sync + 'a;
 
-pub(crate) const NO_SHAPE: u32 = u32::MAX;
-
-/// Casts every pixel's ray (through `ray_of`) against the candidates covering it.
-pub(crate) fn cast<F>(
+/// Renders `candidates` into `frame` (reusing its memory). With `jitter`, each band is first
+/// cast along the pixel rays, then along the jittered rays the jitter draws from those
+/// depths, and shaded from the jittered hits.
+pub(crate) fn render_into(
     camera: &CameraModel,
     candidates: &[Candidate],
+    tick: u64,
     parallel: bool,
-    ray_of: &F,
-) -> HitBuffer
-where
-    F: Fn(usize, usize) -> Vector3<f64> + Sync,
-{
+    jitter: Option<&Jitter<'_>>,
+    frame: &mut Frame,
+) {
     let (w, h) = (camera.width(), camera.height());
-    let mut depth = vec![f64::INFINITY; w * h];
-    let mut shape = vec![NO_SHAPE; w * h];
-    let band = |(band_index, (depth, shape)): (usize, (&mut [f64], &mut [u32]))| {
-        let first_row = band_index * BAND_ROWS;
-        let rows = first_row..(first_row + BAND_ROWS).min(h);
-        for (k, c) in candidates.iter().enumerate() {
-            let start = rows.start.max(c.rows.start);
-            let end = rows.end.min(c.rows.end);
-            for v in start..end {
-                let row = (v - first_row) * w;
-                for u in c.columns.clone() {
-                    let d = ray_of(u, v);
-                    if let Some(t) = c.shape.hit(&d)
-                        && t < depth[row + u]
-                    {
-                        depth[row + u] = t;
-                        shape[row + u] = k as u32;
-                    }
+    frame.prepare(w, h, tick, candidates);
+    let chunk = BAND_ROWS * w;
+    let band = |(index, ((((depth, normal), cos), colour), hit)): (usize, BandOut<'_>)| {
+        let rows = index * BAND_ROWS..((index + 1) * BAND_ROWS).min(h);
+        let out = BandSlices {
+            depth,
+            normal,
+            cos,
+            colour,
+            hit,
+        };
+        render_band(camera, candidates, rows, jitter, out);
+    };
+    frame
+        .depth
+        .par_chunks_mut(chunk)
+        .zip(frame.normal.par_chunks_mut(chunk))
+        .zip(frame.cos_incidence.par_chunks_mut(chunk))
+        .zip(frame.colour.par_chunks_mut(chunk))
+        .zip(frame.hit.par_chunks_mut(chunk))
+        .enumerate()
+        .with_min_len(if parallel { 1 } else { usize::MAX })
+        .for_each(band);
+}
+
+/// One band's output slices as the zipped parallel iterator hands them out.
+type BandOut<'a> = (
+    (
+        ((&'a mut [f32], &'a mut [[f32; 3]]), &'a mut [f32]),
+        &'a mut [[u8; 3]],
+    ),
+    &'a mut [u32],
+);
+
+/// The output rows of one band.
+struct BandSlices<'a> {
+    depth: &'a mut [f32],
+    normal: &'a mut [[f32; 3]],
+    cos: &'a mut [f32],
+    colour: &'a mut [[u8; 3]],
+    hit: &'a mut [u32],
+}
+
+fn render_band(
+    camera: &CameraModel,
+    candidates: &[Candidate],
+    rows: std::ops::Range<usize>,
+    jitter: Option<&Jitter<'_>>,
+    out: BandSlices<'_>,
+) {
+    let w = camera.width();
+    let n = rows.len() * w;
+    let mut depth = vec![f64::INFINITY; n];
+    let mut hit = vec![0u32; n];
+    let pixel_ray = |u: usize, v: usize| camera.ray(u, v);
+    cast_band(candidates, &rows, w, &pixel_ray, &mut depth, &mut hit);
+    match jitter {
+        None => shade_band(candidates, &rows, w, &pixel_ray, &depth, &hit, out),
+        Some(jitter) => {
+            let mut offsets = vec![[0.0f64; 2]; n];
+            for (r, v) in rows.clone().enumerate() {
+                let span = r * w..(r + 1) * w;
+                jitter(v, &depth[span.clone()], &mut offsets[span]);
+            }
+            let first = rows.start;
+            let jittered = |u: usize, v: usize| {
+                let [dx, dy] = offsets[(v - first) * w + u];
+                camera.ray(u, v) + Vector3::new(dx, dy, 0.0)
+            };
+            depth.fill(f64::INFINITY);
+            hit.fill(0);
+            cast_band(candidates, &rows, w, &jittered, &mut depth, &mut hit);
+            shade_band(candidates, &rows, w, &jittered, &depth, &hit, out);
+        }
+    }
+}
+
+/// Nearest hit per pixel of the band: the ray parameter (= depth) and 1 + the candidate.
+fn cast_band<F>(
+    candidates: &[Candidate],
+    rows: &std::ops::Range<usize>,
+    w: usize,
+    ray_of: &F,
+    depth: &mut [f64],
+    hit: &mut [u32],
+) where
+    F: Fn(usize, usize) -> Vector3<f64>,
+{
+    for (k, c) in candidates.iter().enumerate() {
+        let start = rows.start.max(c.rows.start);
+        let end = rows.end.min(c.rows.end);
+        for v in start..end {
+            let row = (v - rows.start) * w;
+            for u in c.columns.clone() {
+                if let Some(t) = c.shape.hit(&ray_of(u, v))
+                    && t < depth[row + u]
+                {
+                    depth[row + u] = t;
+                    hit[row + u] = k as u32 + 1;
                 }
             }
         }
-    };
-    depth
-        .par_chunks_mut(BAND_ROWS * w)
-        .zip(shape.par_chunks_mut(BAND_ROWS * w))
-        .enumerate()
-        .with_min_len(jobs_of_at_least(parallel))
-        .for_each(band);
-    HitBuffer { depth, shape }
+    }
 }
 
-/// Turns hits into a frame: normals, incidence, labels and Lambertian colour with a light at
-/// the camera. `ray_of` must be the one the hits were cast with. Depth is ideal here.
-fn shade<F>(
-    camera: &CameraModel,
+/// Normals, incidence and Lambertian colour (light at the camera) of the band's hits.
+fn shade_band<F>(
     candidates: &[Candidate],
-    hits: &HitBuffer,
-    tick: u64,
-    parallel: bool,
+    rows: &std::ops::Range<usize>,
+    w: usize,
     ray_of: &F,
-) -> Frame
-where
-    F: Fn(usize, usize) -> Vector3<f64> + Sync,
+    depth: &[f64],
+    hit: &[u32],
+    out: BandSlices<'_>,
+) where
+    F: Fn(usize, usize) -> Vector3<f64>,
 {
-    let (w, h) = (camera.width(), camera.height());
-    let n = w * h;
-    let mut frame = Frame {
-        tick,
-        width: w,
-        height: h,
-        depth: vec![0.0; n],
-        normal: vec![[0.0; 3]; n],
-        incidence: vec![0.0; n],
-        label: vec![None; n],
-        colour: vec![[0; 3]; n],
-    };
-    let shade_row = |v: usize,
-                     depth: &mut [f32],
-                     normals: &mut [[f32; 3]],
-                     incidence: &mut [f32],
-                     labels: &mut [Option<ObjectId>],
-                     colours: &mut [[u8; 3]]| {
+    for (r, v) in rows.clone().enumerate() {
         for u in 0..w {
-            let i = v * w + u;
-            let k = hits.shape[i];
-            if k == NO_SHAPE {
+            let i = r * w + u;
+            out.hit[i] = hit[i];
+            let Some(k) = hit[i].checked_sub(1) else {
+                out.depth[i] = 0.0;
+                out.normal[i] = [0.0; 3];
+                out.cos[i] = 0.0;
+                out.colour[i] = [0; 3];
                 continue;
-            }
+            };
             let c = &candidates[k as usize];
             let d = ray_of(u, v);
-            let t = hits.depth[i];
-            let p = Point3::from(d * t);
-            let normal = c.shape.normal(&p);
+            let t = depth[i];
+            let normal = c.shape.normal(&Point3::from(d * t));
             let cos = (-normal.dot(&d) / d.norm()).clamp(0.0, 1.0);
-            depth[u] = t as f32;
-            normals[u] = [normal.x as f32, normal.y as f32, normal.z as f32];
-            incidence[u] = (cos as f32).acos();
-            labels[u] = Some(c.object);
+            out.depth[i] = t as f32;
+            out.normal[i] = [normal.x as f32, normal.y as f32, normal.z as f32];
+            out.cos[i] = cos as f32;
             let light = 0.25 + 0.75 * cos;
-            colours[u] = c
+            out.colour[i] = c
                 .colour
                 .map(|x| (x * light * 255.0).round().clamp(0.0, 255.0) as u8);
         }
-    };
-    let rows = frame
-        .depth
-        .par_chunks_mut(w)
-        .zip(frame.normal.par_chunks_mut(w))
-        .zip(frame.incidence.par_chunks_mut(w))
-        .zip(frame.label.par_chunks_mut(w))
-        .zip(frame.colour.par_chunks_mut(w))
-        .enumerate();
-    rows.with_min_len(jobs_of_at_least(parallel))
-        .for_each(|(v, ((((d, n), i), l), c))| shade_row(v, d, n, i, l, c));
-    frame
-}
-
-/// Work items per rayon job: one job for everything keeps a frame on one core.
-fn jobs_of_at_least(parallel: bool) -> usize {
-    if parallel { 1 } else { usize::MAX }
-}
-
-/// Casts and shades: the frame, and the hits it was made from (candidate per pixel).
-pub(crate) fn render<F>(
-    camera: &CameraModel,
-    candidates: &[Candidate],
-    tick: u64,
-    parallel: bool,
-    ray_of: &F,
-) -> (Frame, HitBuffer)
-where
-    F: Fn(usize, usize) -> Vector3<f64> + Sync,
-{
-    let hits = cast(camera, candidates, parallel, ray_of);
-    let frame = shade(camera, candidates, &hits, tick, parallel, ray_of);
-    (frame, hits)
+    }
 }
 
 /// The ideal frame of `snapshot`: exact depth of the first surface on every pixel ray
 /// (no range limits, no noise).
 pub fn render_ideal(camera: &CameraModel, snapshot: &Snapshot, parallel: bool) -> Frame {
+    let mut frame = Frame::default();
+    render_ideal_into(camera, snapshot, parallel, &mut frame);
+    frame
+}
+
+/// [`render_ideal`] into an existing frame, reusing its memory (for a camera that renders
+/// every frame of a run).
+pub fn render_ideal_into(
+    camera: &CameraModel,
+    snapshot: &Snapshot,
+    parallel: bool,
+    frame: &mut Frame,
+) {
     let list = candidates(camera, snapshot, 0);
-    let ray_of = |u: usize, v: usize| camera.ray(u, v);
-    render(camera, &list, snapshot.tick, parallel, &ray_of).0
+    render_into(camera, &list, snapshot.tick, parallel, None, frame);
 }

@@ -1,14 +1,13 @@
 //! The Kinect V2 as a sensor: the ideal frame plus the time-of-flight effects of
 //! `kinect_v2.md`, each switchable, all seeded.
 
-use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use workcell_scene::{Camera, NoiseSettings, Snapshot};
 
 use crate::camera::CameraModel;
-use crate::render::{Candidate, Frame, HitBuffer, NO_SHAPE, candidates, cast, render};
+use crate::render::{Candidate, Frame, candidates, render_into};
 
 /// Axial noise σ_z(z, θ) in metres (Fankhauser et al. 2015): z in metres, θ the incidence
 /// angle in radians.
@@ -60,65 +59,64 @@ impl DepthSensor {
 
     /// Captures frame number `frame` of `snapshot`; `None` when the frame is dropped.
     pub fn capture(&self, snapshot: &Snapshot, frame: u64) -> Option<Frame> {
+        let mut out = Frame::default();
+        self.capture_into(snapshot, frame, &mut out).then_some(out)
+    }
+
+    /// [`DepthSensor::capture`] into an existing frame, reusing its memory; false (and the
+    /// frame left as it was) when the frame is dropped.
+    pub fn capture_into(&self, snapshot: &Snapshot, frame: u64, out: &mut Frame) -> bool {
         let noise = &self.noise;
         if noise.frame_drop > 0.0 {
             let mut rng = self.stream(frame, u64::MAX);
             if rng.random::<f64>() < noise.frame_drop {
-                return None;
+                return false;
             }
         }
         let camera = &self.camera;
-        let (w, h) = (camera.width(), camera.height());
-        let list = candidates(camera, snapshot, if noise.lateral_mm > 0.0 { 2 } else { 0 });
-        let ideal_ray = |u: usize, v: usize| camera.ray(u, v);
-        let (mut frame_out, hits) = if noise.lateral_mm > 0.0 {
+        if noise.lateral_mm > 0.0 {
             // Lateral noise: each ray leaves its pixel centre by a sub-pixel jitter whose
-            // size on the surface is lateral_mm. The jitter needs the depth, so cast once
-            // ideally, draw the offsets, then cast the jittered rays.
-            let ideal = cast(camera, &list, self.parallel, &ideal_ray);
+            // size on the surface is lateral_mm; it needs the ideal depth of the pixel.
             // At most two pixels, the margin the culling allowed for.
             let limit = [2.0 / camera.intrinsics.fx, 2.0 / camera.intrinsics.fy];
-            let mut offsets = vec![[0.0f64; 2]; w * h];
-            for v in 0..h {
+            let jitter = |v: usize, depth: &[f64], offsets: &mut [[f64; 2]]| {
                 let mut rng = self.stream(frame, v as u64);
-                for u in 0..w {
-                    let z = ideal.depth[v * w + u];
-                    let jitter: [f64; 2] = [rng.sample(StandardNormal), rng.sample(StandardNormal)];
+                for (z, offset) in depth.iter().zip(offsets.iter_mut()) {
+                    let draw: [f64; 2] = [rng.sample(StandardNormal), rng.sample(StandardNormal)];
                     if z.is_finite() {
                         let sigma = noise.lateral_mm * 1e-3 / z;
-                        offsets[v * w + u] = [
-                            (jitter[0] * sigma).clamp(-limit[0], limit[0]),
-                            (jitter[1] * sigma).clamp(-limit[1], limit[1]),
+                        *offset = [
+                            (draw[0] * sigma).clamp(-limit[0], limit[0]),
+                            (draw[1] * sigma).clamp(-limit[1], limit[1]),
                         ];
                     }
                 }
-            }
-            let jittered = |u: usize, v: usize| {
-                let [dx, dy] = offsets[v * w + u];
-                camera.ray(u, v) + Vector3::new(dx, dy, 0.0)
             };
-            render(camera, &list, snapshot.tick, self.parallel, &jittered)
+            let list = candidates(camera, snapshot, 2);
+            render_into(
+                camera,
+                &list,
+                snapshot.tick,
+                self.parallel,
+                Some(&jitter),
+                out,
+            );
+            self.apply_effects(out, &list, frame);
         } else {
-            render(camera, &list, snapshot.tick, self.parallel, &ideal_ray)
-        };
-        self.apply_effects(&mut frame_out, &list, &hits, frame);
-        Some(frame_out)
+            let list = candidates(camera, snapshot, 0);
+            render_into(camera, &list, snapshot.tick, self.parallel, None, out);
+            self.apply_effects(out, &list, frame);
+        }
+        true
     }
 
     /// Range, grazing and reflectivity cut-offs, axial noise, flying pixels, the edge
     /// filter, offset, dropout and quantisation, in the order the hardware produces them.
-    fn apply_effects(&self, f: &mut Frame, list: &[Candidate], hits: &HitBuffer, frame: u64) {
+    fn apply_effects(&self, f: &mut Frame, list: &[Candidate], frame: u64) {
         let noise = &self.noise;
         let (w, h) = (f.width, f.height);
-        let grazing = noise.grazing_limit_deg.to_radians() as f32;
-        let reflectivity = |i: usize| list[hits.shape[i] as usize].reflectivity;
-        // Exact depths of the hits; 0 where nothing was hit.
-        let mut depth: Vec<f64> = hits
-            .shape
-            .iter()
-            .zip(&hits.depth)
-            .map(|(&k, &t)| if k == NO_SHAPE { 0.0 } else { t })
-            .collect();
+        let cos_grazing = noise.grazing_limit_deg.to_radians().cos() as f32;
+        let mut depth: Vec<f64> = f.depth.iter().map(|&z| z as f64).collect();
         for v in 0..h {
             // A second stream per row, apart from the lateral jitter's.
             let mut rng = self.stream(frame, (h + v) as u64);
@@ -130,12 +128,13 @@ impl DepthSensor {
                 if z <= 0.0 {
                     continue;
                 }
-                if f.incidence[i] > grazing || reflectivity(i) < noise.min_reflectivity {
+                let reflectivity = f.hit_shape(i).map_or(0.0, |k| list[k].reflectivity);
+                if f.cos_incidence[i] < cos_grazing || reflectivity < noise.min_reflectivity {
                     depth[i] = 0.0;
                     continue;
                 }
                 if noise.axial {
-                    depth[i] = z + normal_draw * axial_sigma(z, f.incidence[i] as f64);
+                    depth[i] = z + normal_draw * axial_sigma(z, f.incidence(i) as f64);
                 }
                 if uniform < noise.pixel_dropout {
                     depth[i] = -1.0; // dropped after the neighbourhood effects below

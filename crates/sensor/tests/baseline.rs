@@ -23,10 +23,10 @@ fn the_renderer_matches_per_pixel_engine_ray_casts() {
                         "pixel ({u}, {v}): {} vs {t}",
                         frame.depth[i]
                     );
-                    labels_agree += usize::from(frame.label[i] == Some(object));
+                    labels_agree += usize::from(frame.label(i) == Some(object));
                     compared += 1;
                 }
-                None => assert_eq!(frame.label[i], None, "pixel ({u}, {v})"),
+                None => assert_eq!(frame.label(i), None, "pixel ({u}, {v})"),
             }
         }
     }

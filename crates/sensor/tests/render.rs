@@ -95,10 +95,10 @@ fn a_sphere_has_its_analytic_silhouette_and_depth() {
                 let disc = b * b - d.norm_squared() * (centre_cam.norm_squared() - r * r);
                 let t = (b - disc.sqrt()) / d.norm_squared();
                 assert!((frame.depth[i] as f64 - t).abs() < 1e-6);
-                assert_eq!(frame.label[i], Some(ObjectId::Obstacle(3)));
+                assert_eq!(frame.label(i), Some(ObjectId::Obstacle(3)));
             } else if miss > 1e-9 {
                 assert_eq!(frame.depth[i], 0.0);
-                assert_eq!(frame.label[i], None);
+                assert_eq!(frame.label(i), None);
             }
         }
     }
@@ -124,19 +124,11 @@ fn a_box_in_front_hides_the_robot_behind_it() {
         Pose::translation(1.5, 0.0, 0.0),
     );
     let alone = render_ideal(&cam, &snapshot(vec![robot]), false);
-    let seen = alone
-        .label
-        .iter()
-        .filter(|l| **l == Some(robot.object))
-        .count();
+    let seen = alone.labels().filter(|l| *l == Some(robot.object)).count();
     assert!(seen > 500, "the robot alone covers {seen} pixels");
     let hidden = render_ideal(&cam, &snapshot(vec![robot, screen]), true);
     assert_eq!(
-        hidden
-            .label
-            .iter()
-            .filter(|l| **l == Some(robot.object))
-            .count(),
+        hidden.labels().filter(|l| *l == Some(robot.object)).count(),
         0
     );
 }
@@ -189,7 +181,7 @@ fn axial_noise_has_the_documented_spread() {
                 let i = ideal.index(u, v);
                 let e = noisy.depth[i] as f64 - ideal.depth[i] as f64;
                 sum += e * e;
-                sigma += axial_sigma(ideal.depth[i] as f64, ideal.incidence[i] as f64).powi(2);
+                sigma += axial_sigma(ideal.depth[i] as f64, ideal.incidence(i) as f64).powi(2);
                 count += 1;
             }
         }
@@ -223,15 +215,15 @@ fn cut_offs_drop_far_grazing_and_dark_surfaces() {
         "beyond 4.5 m there is no reading"
     );
     // Shapes wholly beyond the range are not even rendered.
-    assert!(far.label.iter().all(|l| l.is_none()));
+    assert!(far.labels().all(|l| l.is_none()));
     let steep = snapshot(vec![wall(2.0, 80f64.to_radians())]);
     let noise = NoiseSettings {
         grazing_limit_deg: 80.0,
         ..quiet()
     };
     let frame = sensor(noise, 1).capture(&steep, 0).unwrap();
-    for (z, theta) in frame.depth.iter().zip(&frame.incidence) {
-        if *theta > 80f32.to_radians() {
+    for (i, z) in frame.depth.iter().enumerate() {
+        if frame.incidence(i) > 80f32.to_radians() {
             assert_eq!(*z, 0.0);
         }
     }
