@@ -11,6 +11,9 @@ use workcell_scene::{ObjectId, Snapshot};
 use crate::camera::CameraModel;
 use crate::shapes::Prepared;
 
+/// Low bits of a pixel's hit word that hold the face entered (see `Prepared::hit`).
+const FACE_BITS: u32 = 3;
+
 /// Rows per band (the unit of parallel work).
 pub(crate) const BAND_ROWS: usize = 8;
 
@@ -30,7 +33,8 @@ pub struct Frame {
     pub cos_incidence: Vec<f32>,
     /// Registered colour image, RGB.
     pub colour: Vec<[u8; 3]>,
-    /// Per pixel 0 where nothing was hit, else 1 + the index of the shape hit in `objects`.
+    /// Per pixel 0 where nothing was hit, else (1 + the index of the shape hit in
+    /// `objects`) << FACE_BITS | the face entered.
     hit: Vec<u32>,
     /// What each rendered shape belongs to.
     objects: Vec<ObjectId>,
@@ -55,7 +59,9 @@ impl Frame {
 
     /// Index of the shape pixel `i` hit, in the order of the rendered shapes.
     pub(crate) fn hit_shape(&self, i: usize) -> Option<usize> {
-        self.hit[i].checked_sub(1).map(|k| k as usize)
+        (self.hit[i] >> FACE_BITS)
+            .checked_sub(1)
+            .map(|k| k as usize)
     }
 
     /// The sensor's output format: depth in whole millimetres, 0 = no reading.
@@ -255,7 +261,7 @@ fn render_band(
     }
 }
 
-/// Nearest hit per pixel of the band: the ray parameter (= depth) and 1 + the candidate.
+/// Nearest hit per pixel of the band: the ray parameter (= depth) and the hit word.
 fn cast_band<F>(
     candidates: &[Candidate],
     rows: &std::ops::Range<usize>,
@@ -272,11 +278,11 @@ fn cast_band<F>(
         for v in start..end {
             let row = (v - rows.start) * w;
             for u in c.columns.clone() {
-                if let Some(t) = c.shape.hit(&ray_of(u, v))
+                if let Some((t, face)) = c.shape.hit(&ray_of(u, v))
                     && t < depth[row + u]
                 {
                     depth[row + u] = t;
-                    hit[row + u] = k as u32 + 1;
+                    hit[row + u] = (k as u32 + 1) << FACE_BITS | face;
                 }
             }
         }
@@ -299,7 +305,7 @@ fn shade_band<F>(
         for u in 0..w {
             let i = r * w + u;
             out.hit[i] = hit[i];
-            let Some(k) = hit[i].checked_sub(1) else {
+            let Some(k) = (hit[i] >> FACE_BITS).checked_sub(1) else {
                 out.depth[i] = 0.0;
                 out.normal[i] = [0.0; 3];
                 out.cos[i] = 0.0;
@@ -309,15 +315,15 @@ fn shade_band<F>(
             let c = &candidates[k as usize];
             let d = ray_of(u, v);
             let t = depth[i];
-            let normal = c.shape.normal(&Point3::from(d * t));
+            let face = hit[i] & ((1 << FACE_BITS) - 1);
+            let normal = c.shape.normal(&Point3::from(d * t), face);
             let cos = (-normal.dot(&d) / d.norm()).clamp(0.0, 1.0);
             out.depth[i] = t as f32;
             out.normal[i] = [normal.x as f32, normal.y as f32, normal.z as f32];
             out.cos[i] = cos as f32;
             let light = 0.25 + 0.75 * cos;
-            out.colour[i] = c
-                .colour
-                .map(|x| (x * light * 255.0).round().clamp(0.0, 255.0) as u8);
+            // Rounded to the nearest level (the values are not negative).
+            out.colour[i] = c.colour.map(|x| (x * light * 255.0 + 0.5).min(255.0) as u8);
         }
     }
 }

@@ -22,11 +22,14 @@ pub(crate) enum Prepared {
         radius: f64,
     },
     /// A box: rotation from the camera frame into the box frame, the camera origin in the
-    /// box frame, half extents.
+    /// box frame, half extents, and the faces turned towards the camera as (axis, side ±1):
+    /// a ray from the camera can only enter through those.
     Box {
         to_local: Matrix3<f64>,
         origin: Vector3<f64>,
         half: Vector3<f64>,
+        facing: [(usize, f64); 3],
+        facing_count: usize,
     },
     /// A cylinder along its local z.
     Cylinder {
@@ -56,11 +59,24 @@ impl Prepared {
                 b: (in_camera * b).coords,
                 radius,
             },
-            Shape::Box { half_extents } => Prepared::Box {
-                to_local: rotation.transpose(),
-                origin: -(rotation.transpose() * centre),
-                half: half_extents,
-            },
+            Shape::Box { half_extents } => {
+                let origin = -(rotation.transpose() * centre);
+                let mut facing = [(0, 0.0); 3];
+                let mut facing_count = 0;
+                for axis in 0..3 {
+                    if origin[axis].abs() > half_extents[axis] {
+                        facing[facing_count] = (axis, origin[axis].signum());
+                        facing_count += 1;
+                    }
+                }
+                Prepared::Box {
+                    to_local: rotation.transpose(),
+                    origin,
+                    half: half_extents,
+                    facing,
+                    facing_count,
+                }
+            }
             Shape::Cylinder {
                 radius,
                 half_length,
@@ -97,6 +113,7 @@ impl Prepared {
                 to_local,
                 origin,
                 half,
+                ..
             } => oriented(&to_local, &origin, half),
             Prepared::Cylinder {
                 to_local,
@@ -111,28 +128,51 @@ impl Prepared {
         }
     }
 
-    /// The smallest t > 0 at which the ray t·d enters the shape.
+    /// The smallest t > 0 at which the ray t·d enters the shape, and the face entered
+    /// (1 + 2·axis + (side > 0) on a box; 0 for curved shapes or from inside a box).
     #[inline]
-    pub(crate) fn hit(&self, d: &Vector3<f64>) -> Option<f64> {
+    pub(crate) fn hit(&self, d: &Vector3<f64>) -> Option<(f64, u32)> {
         match *self {
-            Prepared::Sphere { centre, radius } => ray_sphere(d, &centre, radius),
-            Prepared::Capsule { a, b, radius } => ray_capsule(d, &a, &b, radius),
+            Prepared::Sphere { centre, radius } => ray_sphere(d, &centre, radius).map(|t| (t, 0)),
+            Prepared::Capsule { a, b, radius } => ray_capsule(d, &a, &b, radius).map(|t| (t, 0)),
             Prepared::Box {
                 to_local,
                 origin,
                 half,
-            } => ray_box(&origin, &(to_local * d), &half),
+                facing,
+                facing_count,
+            } => {
+                let dir = to_local * d;
+                if facing_count == 0 {
+                    // The camera is inside: the ray leaves through the far side.
+                    return ray_box(&origin, &dir, &half).map(|t| (t, 0));
+                }
+                ray_box_facing(&origin, &dir, &half, &facing[..facing_count])
+            }
             Prepared::Cylinder {
                 to_local,
                 origin,
                 radius,
                 half_length,
-            } => ray_cylinder(&origin, &(to_local * d), radius, half_length),
+            } => ray_cylinder(&origin, &(to_local * d), radius, half_length).map(|t| (t, 0)),
         }
     }
 
-    /// The outward unit normal (camera frame) at a surface point `p` (camera frame).
-    pub(crate) fn normal(&self, p: &Point3<f64>) -> Vector3<f64> {
+    /// The outward unit normal (camera frame) at a surface point `p` (camera frame) on
+    /// `face` (as [`Prepared::hit`] returned it).
+    pub(crate) fn normal(&self, p: &Point3<f64>, face: u32) -> Vector3<f64> {
+        if let (Prepared::Box { to_local, .. }, 1..) = (self, face) {
+            let (axis, side) = (
+                (face as usize - 1) / 2,
+                if face % 2 == 0 { 1.0 } else { -1.0 },
+            );
+            // Row `axis` of the rotation into the box frame is that axis in the camera frame.
+            return Vector3::new(
+                to_local[(axis, 0)],
+                to_local[(axis, 1)],
+                to_local[(axis, 2)],
+            ) * side;
+        }
         let n = match *self {
             Prepared::Sphere { centre, .. } => p.coords - centre,
             Prepared::Capsule { a, b, .. } => {
@@ -148,6 +188,7 @@ impl Prepared {
                 to_local,
                 origin,
                 half,
+                ..
             } => {
                 // The face the point lies on: the axis where it is nearest its half extent.
                 let local = to_local * p.coords + origin;
@@ -246,6 +287,30 @@ fn ray_capsule(d: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>, radius: f64
         }
     }
     best
+}
+
+/// Entry through one of the faces turned towards the ray origin (box frame): the ray meets
+/// the face's plane inside the face rectangle. Only one such face can be entered.
+#[inline]
+fn ray_box_facing(
+    origin: &Vector3<f64>,
+    dir: &Vector3<f64>,
+    half: &Vector3<f64>,
+    facing: &[(usize, f64)],
+) -> Option<(f64, u32)> {
+    for &(axis, side) in facing {
+        let toward = dir[axis] * side;
+        if toward >= 0.0 {
+            continue; // moving away from this face's plane
+        }
+        let t = (side * half[axis] - origin[axis]) / dir[axis];
+        let (j, k) = ((axis + 1) % 3, (axis + 2) % 3);
+        let inside = |c: usize| (origin[c] + t * dir[c]).abs() <= half[c] * (1.0 + 1e-12) + 1e-12;
+        if inside(j) && inside(k) {
+            return Some((t, 1 + 2 * axis as u32 + u32::from(side > 0.0)));
+        }
+    }
+    None
 }
 
 /// Slab test in the box frame for the ray origin + t·dir.
