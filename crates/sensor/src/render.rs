@@ -273,16 +273,15 @@ fn cast_band<F>(
     F: Fn(usize, usize) -> Vector3<f64>,
 {
     for (k, c) in candidates.iter().enumerate() {
-        let start = rows.start.max(c.rows.start);
-        let end = rows.end.min(c.rows.end);
-        for v in start..end {
+        let code = (k as u32 + 1) << FACE_BITS;
+        for v in rows.start.max(c.rows.start)..rows.end.min(c.rows.end) {
             let row = (v - rows.start) * w;
             for u in c.columns.clone() {
                 if let Some((t, face)) = c.shape.hit(&ray_of(u, v))
                     && t < depth[row + u]
                 {
                     depth[row + u] = t;
-                    hit[row + u] = (k as u32 + 1) << FACE_BITS | face;
+                    hit[row + u] = code | face;
                 }
             }
         }

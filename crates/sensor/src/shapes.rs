@@ -130,11 +130,12 @@ impl Prepared {
 
     /// The smallest t > 0 at which the ray t·d enters the shape, and the face entered
     /// (1 + 2·axis + (side > 0) on a box; 0 for curved shapes or from inside a box).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn hit(&self, d: &Vector3<f64>) -> Option<(f64, u32)> {
-        match *self {
-            Prepared::Sphere { centre, radius } => ray_sphere(d, &centre, radius).map(|t| (t, 0)),
-            Prepared::Capsule { a, b, radius } => ray_capsule(d, &a, &b, radius).map(|t| (t, 0)),
+        // Fields by reference: copying the variant out costs more than the test.
+        match self {
+            Prepared::Sphere { centre, radius } => ray_sphere(d, centre, *radius).map(|t| (t, 0)),
+            Prepared::Capsule { a, b, radius } => ray_capsule(d, a, b, *radius).map(|t| (t, 0)),
             Prepared::Box {
                 to_local,
                 origin,
@@ -143,18 +144,18 @@ impl Prepared {
                 facing_count,
             } => {
                 let dir = to_local * d;
-                if facing_count == 0 {
+                if *facing_count == 0 {
                     // The camera is inside: the ray leaves through the far side.
-                    return ray_box(&origin, &dir, &half).map(|t| (t, 0));
+                    return ray_box(origin, &dir, half).map(|t| (t, 0));
                 }
-                ray_box_facing(&origin, &dir, &half, &facing[..facing_count])
+                ray_box_facing(origin, &dir, half, &facing[..*facing_count])
             }
             Prepared::Cylinder {
                 to_local,
                 origin,
                 radius,
                 half_length,
-            } => ray_cylinder(&origin, &(to_local * d), radius, half_length).map(|t| (t, 0)),
+            } => ray_cylinder(origin, &(to_local * d), *radius, *half_length).map(|t| (t, 0)),
         }
     }
 
@@ -164,7 +165,7 @@ impl Prepared {
         if let (Prepared::Box { to_local, .. }, 1..) = (self, face) {
             let (axis, side) = (
                 (face as usize - 1) / 2,
-                if face % 2 == 0 { 1.0 } else { -1.0 },
+                if face.is_multiple_of(2) { 1.0 } else { -1.0 },
             );
             // Row `axis` of the rotation into the box frame is that axis in the camera frame.
             return Vector3::new(
