@@ -246,7 +246,7 @@ fn entry(a: f64, b: f64, c: f64) -> Option<f64> {
     }
 }
 
-#[inline]
+#[inline(always)]
 fn ray_sphere(d: &Vector3<f64>, centre: &Vector3<f64>, radius: f64) -> Option<f64> {
     entry(
         d.dot(d),
@@ -256,6 +256,7 @@ fn ray_sphere(d: &Vector3<f64>, centre: &Vector3<f64>, radius: f64) -> Option<f6
 }
 
 #[inline]
+#[inline(always)]
 fn ray_capsule(d: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>, radius: f64) -> Option<f64> {
     let axis = b - a;
     let length2 = axis.dot(&axis);
@@ -267,27 +268,32 @@ fn ray_capsule(d: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>, radius: f64
     let d_along = d.dot(&axis);
     let o_along = oa.dot(&axis);
     let qa = length2 * d.dot(d) - d_along * d_along;
+    let caps = || match (ray_sphere(d, a, radius), ray_sphere(d, b, radius)) {
+        (Some(s), Some(t)) => Some(s.min(t)),
+        (s, t) => s.or(t),
+    };
+    if qa <= EPS {
+        return caps(); // along the axis: only the end caps can be met
+    }
     let qb = length2 * oa.dot(d) - o_along * d_along;
     let qc = length2 * oa.dot(&oa) - o_along * o_along - radius * radius * length2;
-    let mut best: Option<f64> = None;
-    if qa > EPS {
-        let disc = qb * qb - qa * qc;
-        if disc >= 0.0 {
-            let t = (-qb - disc.sqrt()) / qa;
-            let along = o_along + t * d_along;
-            if t > 0.0 && along >= 0.0 && along <= length2 {
-                best = Some(t);
-            }
-        }
+    let disc = qb * qb - qa * qc;
+    if disc < 0.0 {
+        return None; // misses the infinite cylinder, which holds the capsule
     }
-    if best.is_none() {
-        for cap in [a, b] {
-            if let Some(t) = ray_sphere(d, cap, radius) {
-                best = Some(best.map_or(t, |b: f64| b.min(t)));
-            }
-        }
+    let t = (-qb - disc.sqrt()) / qa;
+    let along = o_along + t * d_along;
+    // Entering the infinite cylinder beyond an end, the ray meets that end's cap first
+    // (it must cross the cap's disc, inside the cap, to reach the rest).
+    if along < 0.0 {
+        ray_sphere(d, a, radius)
+    } else if along > length2 {
+        ray_sphere(d, b, radius)
+    } else if t > 0.0 {
+        Some(t)
+    } else {
+        caps() // the cylinder part is behind the camera or around it
     }
-    best
 }
 
 /// Entry through one of the faces turned towards the ray origin (box frame): the ray meets
