@@ -17,6 +17,8 @@ pub struct CameraModel {
     /// For every pixel centre (row-major), the undistorted normalised coordinates (x, y):
     /// the ray through the pixel is t · (x, y, 1), and t is the depth of the point it reaches.
     rays: Vec<[f64; 2]>,
+    /// 1 / |(x, y, 1)| of every pixel ray.
+    inverse_ray_lengths: Vec<f64>,
     /// Smallest and largest x of the rays in each column, and y in each row (for culling).
     column_x: Vec<(f64, f64)>,
     row_y: Vec<(f64, f64)>,
@@ -42,11 +44,16 @@ impl CameraModel {
                 row_y[v] = (row_y[v].0.min(y), row_y[v].1.max(y));
             }
         }
+        let inverse_ray_lengths = rays
+            .iter()
+            .map(|[x, y]| 1.0 / (x * x + y * y + 1.0).sqrt())
+            .collect();
         CameraModel {
             intrinsics,
             pose,
             range,
             rays,
+            inverse_ray_lengths,
             column_x,
             row_y,
         }
@@ -77,6 +84,11 @@ impl CameraModel {
     pub fn ray(&self, u: usize, v: usize) -> Vector3<f64> {
         let [x, y] = self.rays[v * self.width() + u];
         Vector3::new(x, y, 1.0)
+    }
+
+    /// 1 / |ray(u, v)|.
+    pub(crate) fn inverse_ray_length(&self, u: usize, v: usize) -> f64 {
+        self.inverse_ray_lengths[v * self.width() + u]
     }
 
     /// Image position (u, v) and depth of a world point; `None` behind the camera.

@@ -241,7 +241,10 @@ fn render_band(
     let pixel_ray = |u: usize, v: usize| camera.ray(u, v);
     cast_band(candidates, &rows, w, &pixel_ray, &mut depth, &mut hit);
     match jitter {
-        None => shade_band(candidates, &rows, w, &pixel_ray, &depth, &hit, out),
+        None => {
+            let inverse_length = |u: usize, v: usize, _: &Vector3<f64>| camera.inverse_ray_length(u, v);
+            shade_band(candidates, &rows, w, &pixel_ray, &inverse_length, &depth, &hit, out)
+        }
         Some(jitter) => {
             let mut offsets = vec![[0.0f64; 2]; n];
             for (r, v) in rows.clone().enumerate() {
@@ -256,12 +259,14 @@ fn render_band(
             depth.fill(f64::INFINITY);
             hit.fill(0);
             cast_band(candidates, &rows, w, &jittered, &mut depth, &mut hit);
-            shade_band(candidates, &rows, w, &jittered, &depth, &hit, out);
+            let inverse_length = |_: usize, _: usize, d: &Vector3<f64>| 1.0 / d.norm();
+            shade_band(candidates, &rows, w, &jittered, &inverse_length, &depth, &hit, out);
         }
     }
 }
 
 /// Nearest hit per pixel of the band: the ray parameter (= depth) and the hit word.
+#[inline(never)]
 fn cast_band<F>(
     candidates: &[Candidate],
     rows: &std::ops::Range<usize>,
@@ -289,16 +294,20 @@ fn cast_band<F>(
 }
 
 /// Normals, incidence and Lambertian colour (light at the camera) of the band's hits.
-fn shade_band<F>(
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn shade_band<F, G>(
     candidates: &[Candidate],
     rows: &std::ops::Range<usize>,
     w: usize,
     ray_of: &F,
+    inverse_length: &G,
     depth: &[f64],
     hit: &[u32],
     out: BandSlices<'_>,
 ) where
     F: Fn(usize, usize) -> Vector3<f64>,
+    G: Fn(usize, usize, &Vector3<f64>) -> f64,
 {
     for (r, v) in rows.clone().enumerate() {
         for u in 0..w {
@@ -316,7 +325,7 @@ fn shade_band<F>(
             let t = depth[i];
             let face = hit[i] & ((1 << FACE_BITS) - 1);
             let normal = c.shape.normal(&Point3::from(d * t), face);
-            let cos = (-normal.dot(&d) / d.norm()).clamp(0.0, 1.0);
+            let cos = (-normal.dot(&d) * inverse_length(u, v, &d)).clamp(0.0, 1.0);
             out.depth[i] = t as f32;
             out.normal[i] = [normal.x as f32, normal.y as f32, normal.z as f32];
             out.cos[i] = cos as f32;

@@ -28,7 +28,7 @@ pub(crate) enum Prepared {
         to_local: Matrix3<f64>,
         origin: Vector3<f64>,
         half: Vector3<f64>,
-        facing: [(usize, f64); 3],
+        facing: [Face; 3],
         facing_count: usize,
     },
     /// A cylinder along its local z.
@@ -38,6 +38,24 @@ pub(crate) enum Prepared {
         radius: f64,
         half_length: f64,
     },
+}
+
+/// A box face turned towards the camera, set up for the entry test of rays t·d.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Face {
+    /// Rows of the rotation into the box frame: the face normal's axis, then the two axes
+    /// across the face (so `row · d` is that component of the ray in the box frame).
+    rows: [Vector3<f64>; 3],
+    /// Which side of its axis the face is on (±1).
+    side: f64,
+    /// The face plane's offset from the camera along the axis: t = plane / (row₀ · d).
+    plane: f64,
+    /// The camera's coordinates across the face, and the face's half extents (with a hair of
+    /// tolerance so rays through an edge are not lost between two faces).
+    origin: [f64; 2],
+    half: [f64; 2],
+    /// 1 + 2·axis + (side > 0).
+    code: u32,
 }
 
 /// The shape's bounding box in the camera frame.
@@ -61,16 +79,28 @@ impl Prepared {
             },
             Shape::Box { half_extents } => {
                 let origin = -(rotation.transpose() * centre);
-                let mut facing = [(0, 0.0); 3];
+                let to_local = rotation.transpose();
+                let row = |k: usize| to_local.row(k).transpose();
+                let mut facing = [Face::default(); 3];
                 let mut facing_count = 0;
                 for axis in 0..3 {
                     if origin[axis].abs() > half_extents[axis] {
-                        facing[facing_count] = (axis, origin[axis].signum());
+                        let side = origin[axis].signum();
+                        let (j, k) = ((axis + 1) % 3, (axis + 2) % 3);
+                        let tolerant = |h: f64| h * (1.0 + 1e-12) + 1e-12;
+                        facing[facing_count] = Face {
+                            rows: [row(axis), row(j), row(k)],
+                            side,
+                            plane: side * half_extents[axis] - origin[axis],
+                            origin: [origin[j], origin[k]],
+                            half: [tolerant(half_extents[j]), tolerant(half_extents[k])],
+                            code: 1 + 2 * axis as u32 + u32::from(side > 0.0),
+                        };
                         facing_count += 1;
                     }
                 }
                 Prepared::Box {
-                    to_local: rotation.transpose(),
+                    to_local,
                     origin,
                     half: half_extents,
                     facing,
@@ -143,12 +173,11 @@ impl Prepared {
                 facing,
                 facing_count,
             } => {
-                let dir = to_local * d;
                 if *facing_count == 0 {
                     // The camera is inside: the ray leaves through the far side.
-                    return ray_box(origin, &dir, half).map(|t| (t, 0));
+                    return ray_box(origin, &(to_local * d), half).map(|t| (t, 0));
                 }
-                ray_box_facing(origin, &dir, half, &facing[..*facing_count])
+                ray_box_facing(d, &facing[..*facing_count])
             }
             Prepared::Cylinder {
                 to_local,
@@ -255,7 +284,6 @@ fn ray_sphere(d: &Vector3<f64>, centre: &Vector3<f64>, radius: f64) -> Option<f6
     )
 }
 
-#[inline]
 #[inline(always)]
 fn ray_capsule(d: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>, radius: f64) -> Option<f64> {
     let axis = b - a;
@@ -296,25 +324,19 @@ fn ray_capsule(d: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>, radius: f64
     }
 }
 
-/// Entry through one of the faces turned towards the ray origin (box frame): the ray meets
-/// the face's plane inside the face rectangle. Only one such face can be entered.
-#[inline]
-fn ray_box_facing(
-    origin: &Vector3<f64>,
-    dir: &Vector3<f64>,
-    half: &Vector3<f64>,
-    facing: &[(usize, f64)],
-) -> Option<(f64, u32)> {
-    for &(axis, side) in facing {
-        let toward = dir[axis] * side;
-        if toward >= 0.0 {
+/// Entry through one of the faces turned towards the camera: the ray meets the face's plane
+/// inside the face rectangle. Only one such face can be entered.
+#[inline(always)]
+fn ray_box_facing(d: &Vector3<f64>, facing: &[Face]) -> Option<(f64, u32)> {
+    for face in facing {
+        let along = face.rows[0].dot(d);
+        if along * face.side >= 0.0 {
             continue; // moving away from this face's plane
         }
-        let t = (side * half[axis] - origin[axis]) / dir[axis];
-        let (j, k) = ((axis + 1) % 3, (axis + 2) % 3);
-        let inside = |c: usize| (origin[c] + t * dir[c]).abs() <= half[c] * (1.0 + 1e-12) + 1e-12;
-        if inside(j) && inside(k) {
-            return Some((t, 1 + 2 * axis as u32 + u32::from(side > 0.0)));
+        let t = face.plane / along;
+        let inside = |c: usize| (face.origin[c] + t * face.rows[c + 1].dot(d)).abs() <= face.half[c];
+        if inside(0) && inside(1) {
+            return Some((t, face.code));
         }
     }
     None
