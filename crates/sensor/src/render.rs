@@ -14,6 +14,11 @@ use crate::shapes::Prepared;
 /// Low bits of a pixel's hit word that hold the face entered (see `Prepared::hit`).
 const FACE_BITS: u32 = 3;
 
+/// The shape index in a pixel's hit word.
+pub(crate) fn shape_of(hit: u32) -> Option<usize> {
+    (hit >> FACE_BITS).checked_sub(1).map(|k| k as usize)
+}
+
 /// Rows per band (the unit of parallel work).
 pub(crate) const BAND_ROWS: usize = 8;
 
@@ -59,9 +64,12 @@ impl Frame {
 
     /// Index of the shape pixel `i` hit, in the order of the rendered shapes.
     pub(crate) fn hit_shape(&self, i: usize) -> Option<usize> {
-        (self.hit[i] >> FACE_BITS)
-            .checked_sub(1)
-            .map(|k| k as usize)
+        shape_of(self.hit[i])
+    }
+
+    /// The depth image to change, with the incidence cosines and hit words beside it.
+    pub(crate) fn depth_with_hits(&mut self) -> (&mut [f32], &[f32], &[u32]) {
+        (&mut self.depth, &self.cos_incidence, &self.hit)
     }
 
     /// The sensor's output format: depth in whole millimetres, 0 = no reading.
@@ -242,8 +250,18 @@ fn render_band(
     cast_band(candidates, &rows, w, &pixel_ray, &mut depth, &mut hit);
     match jitter {
         None => {
-            let inverse_length = |u: usize, v: usize, _: &Vector3<f64>| camera.inverse_ray_length(u, v);
-            shade_band(candidates, &rows, w, &pixel_ray, &inverse_length, &depth, &hit, out)
+            let inverse_length =
+                |u: usize, v: usize, _: &Vector3<f64>| camera.inverse_ray_length(u, v);
+            shade_band(
+                candidates,
+                &rows,
+                w,
+                &pixel_ray,
+                &inverse_length,
+                &depth,
+                &hit,
+                out,
+            )
         }
         Some(jitter) => {
             let mut offsets = vec![[0.0f64; 2]; n];
@@ -260,7 +278,16 @@ fn render_band(
             hit.fill(0);
             cast_band(candidates, &rows, w, &jittered, &mut depth, &mut hit);
             let inverse_length = |_: usize, _: usize, d: &Vector3<f64>| 1.0 / d.norm();
-            shade_band(candidates, &rows, w, &jittered, &inverse_length, &depth, &hit, out);
+            shade_band(
+                candidates,
+                &rows,
+                w,
+                &jittered,
+                &inverse_length,
+                &depth,
+                &hit,
+                out,
+            );
         }
     }
 }
@@ -313,14 +340,14 @@ fn shade_band<F, G>(
         for u in 0..w {
             let i = r * w + u;
             out.hit[i] = hit[i];
-            let Some(k) = (hit[i] >> FACE_BITS).checked_sub(1) else {
+            let Some(k) = shape_of(hit[i]) else {
                 out.depth[i] = 0.0;
                 out.normal[i] = [0.0; 3];
                 out.cos[i] = 0.0;
                 out.colour[i] = [0; 3];
                 continue;
             };
-            let c = &candidates[k as usize];
+            let c = &candidates[k];
             let d = ray_of(u, v);
             let t = depth[i];
             let face = hit[i] & ((1 << FACE_BITS) - 1);

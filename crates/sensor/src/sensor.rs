@@ -4,10 +4,11 @@
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
+use rayon::prelude::*;
 use workcell_scene::{Camera, NoiseSettings, Snapshot};
 
 use crate::camera::CameraModel;
-use crate::render::{Candidate, Frame, candidates, render_into};
+use crate::render::{Candidate, Frame, candidates, render_into, shape_of};
 
 /// Axial noise σ_z(z, θ) in metres (Fankhauser et al. 2015): z in metres, θ the incidence
 /// angle in radians.
@@ -112,118 +113,130 @@ impl DepthSensor {
 
     /// Range, grazing and reflectivity cut-offs, axial noise, flying pixels, the edge
     /// filter, offset, dropout and quantisation, in the order the hardware produces them.
+    /// Each pass works row by row (in parallel when allowed) with one random stream per
+    /// row and pass; a pass that is switched off draws nothing.
     fn apply_effects(&self, f: &mut Frame, list: &[Candidate], frame: u64) {
-        let noise = &self.noise;
+        let noise = self.noise;
         let (w, h) = (f.width, f.height);
+        let jobs = if self.parallel { 1 } else { usize::MAX };
         let cos_grazing = noise.grazing_limit_deg.to_radians().cos() as f32;
-        let mut depth: Vec<f64> = f.depth.iter().map(|&z| z as f64).collect();
-        for v in 0..h {
-            // A second stream per row, apart from the lateral jitter's.
-            let mut rng = self.stream(frame, (h + v) as u64);
-            for u in 0..w {
-                let i = v * w + u;
-                let normal_draw: f64 = rng.sample(StandardNormal);
-                let uniform: f64 = rng.random();
-                let z = depth[i];
-                if z <= 0.0 {
-                    continue;
-                }
-                let reflectivity = f.hit_shape(i).map_or(0.0, |k| list[k].reflectivity);
-                if f.cos_incidence[i] < cos_grazing || reflectivity < noise.min_reflectivity {
-                    depth[i] = 0.0;
-                    continue;
-                }
-                if noise.axial {
-                    depth[i] = z + normal_draw * axial_sigma(z, f.incidence(i) as f64);
-                }
-                if uniform < noise.pixel_dropout {
-                    depth[i] = -1.0; // dropped after the neighbourhood effects below
-                }
-            }
-        }
-        if noise.flying_pixels {
-            let mut mixed = depth.clone();
-            for v in 0..h {
-                let mut rng = self.stream(frame, (2 * h + v) as u64);
-                for u in 0..w {
+        let (depth, cos_incidence, hits) = f.depth_with_hits();
+
+        // Per pixel: cut-offs, axial noise, dropout (marked -1 and removed after the
+        // neighbourhood effects, which must not see it as a surface).
+        depth
+            .par_chunks_mut(w)
+            .enumerate()
+            .with_min_len(jobs)
+            .for_each(|(v, row)| {
+                let mut rng = self.stream(frame, (h + v) as u64);
+                for (u, z) in row.iter_mut().enumerate() {
                     let i = v * w + u;
-                    let draw: f64 = rng.random();
-                    let weight: f64 = rng.random();
-                    let z = depth[i];
-                    if z <= 0.0 {
+                    let Some(k) = shape_of(hits[i]) else {
                         continue;
-                    }
-                    // The valid 4-neighbour across the largest jump: the pixel's footprint
-                    // straddles both surfaces and returns a depth between them.
-                    let mut other: Option<f64> = None;
-                    let mut consider = |j: usize| {
-                        let n = depth[j];
-                        if n > 0.0
-                            && (n - z).abs() > FLYING_JUMP
-                            && other.is_none_or(|o| (n - z).abs() > (o - z).abs())
-                        {
-                            other = Some(n);
-                        }
                     };
-                    if u > 0 {
-                        consider(i - 1);
-                    }
-                    if u + 1 < w {
-                        consider(i + 1);
-                    }
-                    if v > 0 {
-                        consider(i - w);
-                    }
-                    if v + 1 < h {
-                        consider(i + w);
-                    }
-                    if let Some(n) = other
-                        && draw < FLYING_PROBABILITY
+                    if cos_incidence[i] < cos_grazing
+                        || list[k].reflectivity < noise.min_reflectivity
                     {
-                        mixed[i] = z + weight * (n - z);
-                    }
-                }
-            }
-            depth = mixed;
-        }
-        if noise.edge_filter {
-            let threshold = noise.edge_threshold_m;
-            let source = depth.clone();
-            for v in 0..h {
-                for u in 0..w {
-                    let i = v * w + u;
-                    let z = source[i];
-                    if z <= 0.0 {
+                        *z = 0.0;
                         continue;
                     }
-                    let mut jump: f64 = 0.0;
-                    for vv in v.saturating_sub(1)..(v + 2).min(h) {
-                        for uu in u.saturating_sub(1)..(u + 2).min(w) {
-                            let n = source[vv * w + uu];
-                            if n > 0.0 {
-                                jump = jump.max((n - z).abs());
+                    if noise.axial {
+                        let zf = *z as f64;
+                        let theta = (cos_incidence[i] as f64).acos();
+                        let draw: f64 = rng.sample(StandardNormal);
+                        *z = (zf + draw * axial_sigma(zf, theta)) as f32;
+                    }
+                    if noise.pixel_dropout > 0.0 && rng.random::<f64>() < noise.pixel_dropout {
+                        *z = -1.0;
+                    }
+                }
+            });
+
+        if noise.flying_pixels {
+            let source = depth.to_vec();
+            depth
+                .par_chunks_mut(w)
+                .enumerate()
+                .with_min_len(jobs)
+                .for_each(|(v, row)| {
+                    let mut rng = self.stream(frame, (2 * h + v) as u64);
+                    for (u, out) in row.iter_mut().enumerate() {
+                        let i = v * w + u;
+                        let z = source[i];
+                        if z <= 0.0 {
+                            continue;
+                        }
+                        // The valid 4-neighbour across the largest jump: the pixel's
+                        // footprint straddles both surfaces and returns a depth between them.
+                        let neighbours = [
+                            (u > 0).then(|| i - 1),
+                            (u + 1 < w).then(|| i + 1),
+                            (v > 0).then(|| i - w),
+                            (v + 1 < h).then(|| i + w),
+                        ];
+                        let other = neighbours
+                            .into_iter()
+                            .flatten()
+                            .map(|j| source[j])
+                            .filter(|&n| n > 0.0 && (n - z).abs() > FLYING_JUMP as f32)
+                            .max_by(|a, b| (a - z).abs().total_cmp(&(b - z).abs()));
+                        if let Some(n) = other
+                            && rng.random::<f64>() < FLYING_PROBABILITY
+                        {
+                            let weight: f32 = rng.random();
+                            *out = z + weight * (n - z);
+                        }
+                    }
+                });
+        }
+
+        if noise.edge_filter {
+            let threshold = noise.edge_threshold_m as f32;
+            let source = depth.to_vec();
+            depth
+                .par_chunks_mut(w)
+                .enumerate()
+                .with_min_len(jobs)
+                .for_each(|(v, row)| {
+                    for (u, out) in row.iter_mut().enumerate() {
+                        let z = source[v * w + u];
+                        if z <= 0.0 {
+                            continue;
+                        }
+                        let mut jump: f32 = 0.0;
+                        for vv in v.saturating_sub(1)..(v + 2).min(h) {
+                            for uu in u.saturating_sub(1)..(u + 2).min(w) {
+                                let n = source[vv * w + uu];
+                                if n > 0.0 {
+                                    jump = jump.max((n - z).abs());
+                                }
                             }
                         }
+                        if jump > threshold {
+                            *out = 0.0;
+                        }
                     }
-                    if jump > threshold {
-                        depth[i] = 0.0;
-                    }
-                }
-            }
+                });
         }
+
         let (near, far) = self.camera.range;
-        for (i, z) in depth.iter().enumerate() {
-            let mut z = *z;
-            if z > 0.0 {
-                z += noise.offset_m;
-            }
-            if z < near || z > far {
-                z = 0.0;
-            }
-            if noise.quantize {
-                z = (z * 1000.0).round() / 1000.0;
-            }
-            f.depth[i] = z as f32;
-        }
+        let offset = noise.offset_m;
+        depth
+            .par_iter_mut()
+            .with_min_len(jobs.min(w * h))
+            .for_each(|z| {
+                let mut value = *z as f64;
+                if value > 0.0 {
+                    value += offset;
+                }
+                if value < near || value > far {
+                    value = 0.0;
+                }
+                if noise.quantize {
+                    value = (value * 1000.0).round() / 1000.0;
+                }
+                *z = value as f32;
+            });
     }
 }

@@ -334,7 +334,8 @@ fn ray_box_facing(d: &Vector3<f64>, facing: &[Face]) -> Option<(f64, u32)> {
             continue; // moving away from this face's plane
         }
         let t = face.plane / along;
-        let inside = |c: usize| (face.origin[c] + t * face.rows[c + 1].dot(d)).abs() <= face.half[c];
+        let inside =
+            |c: usize| (face.origin[c] + t * face.rows[c + 1].dot(d)).abs() <= face.half[c];
         if inside(0) && inside(1) {
             return Some((t, face.code));
         }
