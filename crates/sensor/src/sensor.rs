@@ -14,7 +14,7 @@ use crate::render::{Candidate, Frame, candidates, render_into, shape_of};
 /// angle in radians.
 pub fn axial_sigma(z: f64, theta: f64) -> f64 {
     let grazing = theta * theta / (std::f64::consts::FRAC_PI_2 - theta).powi(2);
-    (1.5 - 0.5 * z + 0.3 * z * z + 0.1 * z.powf(1.5) * grazing) * 1e-3
+    (1.5 - 0.5 * z + 0.3 * z * z + 0.1 * z * z.sqrt() * grazing) * 1e-3
 }
 
 /// Depth jump (m) between neighbours above which a pixel straddles an edge and may return a
