@@ -235,6 +235,47 @@ struct BandSlices<'a> {
     hit: &'a mut [u32],
 }
 
+/// Where the rays of a band come from.
+trait Rays {
+    /// The ray of pixel (u, v), scaled so that its z is 1.
+    fn ray(&self, u: usize, v: usize) -> Vector3<f64>;
+    /// 1 / |ray|, for the incidence angle.
+    fn inverse_length(&self, u: usize, v: usize, ray: &Vector3<f64>) -> f64;
+}
+
+/// Through the pixel centres.
+struct PixelRays<'a>(&'a CameraModel);
+
+impl Rays for PixelRays<'_> {
+    #[inline]
+    fn ray(&self, u: usize, v: usize) -> Vector3<f64> {
+        self.0.ray(u, v)
+    }
+    #[inline]
+    fn inverse_length(&self, u: usize, v: usize, _: &Vector3<f64>) -> f64 {
+        self.0.inverse_ray_length(u, v)
+    }
+}
+
+/// Off the pixel centres by per-pixel offsets (of a band starting at `first_row`).
+struct JitteredRays<'a> {
+    camera: &'a CameraModel,
+    offsets: &'a [[f64; 2]],
+    first_row: usize,
+}
+
+impl Rays for JitteredRays<'_> {
+    #[inline]
+    fn ray(&self, u: usize, v: usize) -> Vector3<f64> {
+        let [dx, dy] = self.offsets[(v - self.first_row) * self.camera.width() + u];
+        self.camera.ray(u, v) + Vector3::new(dx, dy, 0.0)
+    }
+    #[inline]
+    fn inverse_length(&self, _: usize, _: usize, ray: &Vector3<f64>) -> f64 {
+        1.0 / ray.norm()
+    }
+}
+
 fn render_band(
     camera: &CameraModel,
     candidates: &[Candidate],
@@ -246,70 +287,42 @@ fn render_band(
     let n = rows.len() * w;
     let mut depth = vec![f64::INFINITY; n];
     let mut hit = vec![0u32; n];
-    let pixel_ray = |u: usize, v: usize| camera.ray(u, v);
-    cast_band(candidates, &rows, w, &pixel_ray, &mut depth, &mut hit);
-    match jitter {
-        None => {
-            let inverse_length =
-                |u: usize, v: usize, _: &Vector3<f64>| camera.inverse_ray_length(u, v);
-            shade_band(
-                candidates,
-                &rows,
-                w,
-                &pixel_ray,
-                &inverse_length,
-                &depth,
-                &hit,
-                out,
-            )
-        }
-        Some(jitter) => {
-            let mut offsets = vec![[0.0f64; 2]; n];
-            for (r, v) in rows.clone().enumerate() {
-                let span = r * w..(r + 1) * w;
-                jitter(v, &depth[span.clone()], &mut offsets[span]);
-            }
-            let first = rows.start;
-            let jittered = |u: usize, v: usize| {
-                let [dx, dy] = offsets[(v - first) * w + u];
-                camera.ray(u, v) + Vector3::new(dx, dy, 0.0)
-            };
-            depth.fill(f64::INFINITY);
-            hit.fill(0);
-            cast_band(candidates, &rows, w, &jittered, &mut depth, &mut hit);
-            let inverse_length = |_: usize, _: usize, d: &Vector3<f64>| 1.0 / d.norm();
-            shade_band(
-                candidates,
-                &rows,
-                w,
-                &jittered,
-                &inverse_length,
-                &depth,
-                &hit,
-                out,
-            );
-        }
+    let pixel_rays = PixelRays(camera);
+    cast_band(candidates, &rows, w, &pixel_rays, &mut depth, &mut hit);
+    let Some(jitter) = jitter else {
+        return shade_band(candidates, &rows, w, &pixel_rays, &depth, &hit, out);
+    };
+    let mut offsets = vec![[0.0f64; 2]; n];
+    for (r, v) in rows.clone().enumerate() {
+        let span = r * w..(r + 1) * w;
+        jitter(v, &depth[span.clone()], &mut offsets[span]);
     }
+    let jittered = JitteredRays {
+        camera,
+        offsets: &offsets,
+        first_row: rows.start,
+    };
+    depth.fill(f64::INFINITY);
+    hit.fill(0);
+    cast_band(candidates, &rows, w, &jittered, &mut depth, &mut hit);
+    shade_band(candidates, &rows, w, &jittered, &depth, &hit, out);
 }
 
 /// Nearest hit per pixel of the band: the ray parameter (= depth) and the hit word.
-#[inline(never)]
-fn cast_band<F>(
+fn cast_band(
     candidates: &[Candidate],
     rows: &std::ops::Range<usize>,
     w: usize,
-    ray_of: &F,
+    rays: &impl Rays,
     depth: &mut [f64],
     hit: &mut [u32],
-) where
-    F: Fn(usize, usize) -> Vector3<f64>,
-{
+) {
     for (k, c) in candidates.iter().enumerate() {
         let code = (k as u32 + 1) << FACE_BITS;
         for v in rows.start.max(c.rows.start)..rows.end.min(c.rows.end) {
             let row = (v - rows.start) * w;
             for u in c.columns.clone() {
-                if let Some((t, face)) = c.shape.hit(&ray_of(u, v))
+                if let Some((t, face)) = c.shape.hit(&rays.ray(u, v))
                     && t < depth[row + u]
                 {
                     depth[row + u] = t;
@@ -321,21 +334,15 @@ fn cast_band<F>(
 }
 
 /// Normals, incidence and Lambertian colour (light at the camera) of the band's hits.
-#[inline(never)]
-#[allow(clippy::too_many_arguments)]
-fn shade_band<F, G>(
+fn shade_band(
     candidates: &[Candidate],
     rows: &std::ops::Range<usize>,
     w: usize,
-    ray_of: &F,
-    inverse_length: &G,
+    rays: &impl Rays,
     depth: &[f64],
     hit: &[u32],
     out: BandSlices<'_>,
-) where
-    F: Fn(usize, usize) -> Vector3<f64>,
-    G: Fn(usize, usize, &Vector3<f64>) -> f64,
-{
+) {
     for (r, v) in rows.clone().enumerate() {
         for u in 0..w {
             let i = r * w + u;
@@ -348,11 +355,11 @@ fn shade_band<F, G>(
                 continue;
             };
             let c = &candidates[k];
-            let d = ray_of(u, v);
+            let d = rays.ray(u, v);
             let t = depth[i];
             let face = hit[i] & ((1 << FACE_BITS) - 1);
             let normal = c.shape.normal(&Point3::from(d * t), face);
-            let cos = (-normal.dot(&d) * inverse_length(u, v, &d)).clamp(0.0, 1.0);
+            let cos = (-normal.dot(&d) * rays.inverse_length(u, v, &d)).clamp(0.0, 1.0);
             out.depth[i] = t as f32;
             out.normal[i] = [normal.x as f32, normal.y as f32, normal.z as f32];
             out.cos[i] = cos as f32;

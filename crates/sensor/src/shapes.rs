@@ -10,6 +10,9 @@ use workcell_scene::{PosedShape, Shape};
 /// Rays closer than this to tangency count as misses (keeps roots well conditioned).
 const EPS: f64 = 1e-12;
 
+// One per shape per frame; boxing the large box variant would add an indirection to every
+// ray test.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy)]
 pub(crate) enum Prepared {
     Sphere {
