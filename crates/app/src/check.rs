@@ -1,6 +1,6 @@
 //! `workcell check`: validate a scene file and summarise it.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::Args;
 use workcell_scene::{Scene, load_scene};
@@ -67,20 +67,21 @@ fn summary(scene: &Scene) -> String {
     lines.join("\n")
 }
 
+/// Loads a scene, or gives every error in it and their count as the message.
+pub fn load(path: &Path) -> Result<Scene, String> {
+    load_scene(path).map_err(|errors| {
+        let count = errors.0.len();
+        format!(
+            "{errors}\n{count} error{} in {}",
+            if count == 1 { "" } else { "s" },
+            path.display()
+        )
+    })
+}
+
 pub fn run(args: &CheckArgs) -> Result<(), String> {
-    match load_scene(&args.scene) {
-        Ok(scene) => {
-            println!("{}", summary(&scene));
-            println!("ok");
-            Ok(())
-        }
-        Err(errors) => {
-            let count = errors.0.len();
-            Err(format!(
-                "{errors}\n{count} error{} in {}",
-                if count == 1 { "" } else { "s" },
-                args.scene.display()
-            ))
-        }
-    }
+    let scene = load(&args.scene)?;
+    println!("{}", summary(&scene));
+    println!("ok");
+    Ok(())
 }

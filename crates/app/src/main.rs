@@ -1,5 +1,6 @@
 //! `workcell`: the command-line program.
 
+mod bench_sensor;
 mod check;
 mod inspect;
 
@@ -22,6 +23,9 @@ enum Command {
     Inspect(inspect::InspectArgs),
     /// Validate a scene file: print a summary, or every error with file:line:column.
     Check(check::CheckArgs),
+    /// Time one camera frame of a scene: the renderer, ideal and with the scene's noise,
+    /// on 1 and 2 threads, against a per-pixel ray cast through the physics engine.
+    BenchSensor(bench_sensor::BenchSensorArgs),
 }
 
 /// Exit code for bad input (files, arguments), as for clap's own usage errors.
@@ -32,6 +36,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Inspect(args) => inspect::run(&args),
         Command::Check(args) => check::run(&args),
+        Command::BenchSensor(args) => bench_sensor::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

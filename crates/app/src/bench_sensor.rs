@@ -1,0 +1,122 @@
+//! `workcell bench-sensor`: how long one camera frame of a scene takes, against a plain
+//! per-pixel ray cast through the physics engine.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use clap::Args;
+use workcell_sensor::{CameraModel, DepthSensor, Frame, render_ideal_into};
+use workcell_sim::Simulation;
+
+#[derive(Debug, Args)]
+pub struct BenchSensorArgs {
+    /// The scene file (TOML); its first camera is measured.
+    #[arg(default_value = "scenes/bench_workcell.toml")]
+    pub scene: PathBuf,
+    /// Frames timed per variant (the median is printed).
+    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..))]
+    pub frames: u32,
+    /// Also write the noisy depth image as a 16-bit PNG (millimetres).
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+}
+
+/// Median wall time of `frames` runs of `f`, in milliseconds.
+fn median_ms(frames: u32, mut f: impl FnMut()) -> f64 {
+    let mut times: Vec<Duration> = (0..frames)
+        .map(|_| {
+            let start = Instant::now();
+            f();
+            start.elapsed()
+        })
+        .collect();
+    times.sort();
+    times[times.len() / 2].as_secs_f64() * 1e3
+}
+
+fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| format!("cannot start {threads} threads: {e}"))
+}
+
+pub fn run(args: &BenchSensorArgs) -> Result<(), String> {
+    let scene = crate::check::load(&args.scene)?;
+    let Some(camera_settings) = scene.cameras.first() else {
+        return Err(format!(
+            "{}: the scene has no [[camera]] to measure",
+            args.scene.display()
+        ));
+    };
+    // One step under gravity compensation puts every collider in the engine's tree.
+    let mut sim = Simulation::new(&scene);
+    let model = scene.robot.model.clone();
+    let mut data = workcell_model::Data::new(&model);
+    let mut tau = nalgebra::DVector::zeros(model.dof());
+    model.gravity_torques(&mut data, sim.q(), &mut tau);
+    sim.step(&tau).map_err(|e| e.to_string())?;
+    let snapshot = sim.snapshot();
+    let camera = CameraModel::from_scene(camera_settings);
+    let origin = camera.pose * nalgebra::Point3::origin();
+    let sensor = DepthSensor::from_scene(camera_settings, scene.seed, 0);
+    let (one, two) = (pool(1)?, pool(2)?);
+    let mut frame = Frame::default();
+
+    let baseline = median_ms(args.frames, || {
+        for v in 0..camera.height() {
+            for u in 0..camera.width() {
+                let direction = camera.pose.rotation * camera.ray(u, v);
+                std::hint::black_box(sim.cast_ray(&origin, &direction, 100.0));
+            }
+        }
+    });
+    let mut ideal = [0.0; 2];
+    let mut noisy = [0.0; 2];
+    for (k, threads) in [&one, &two].into_iter().enumerate() {
+        ideal[k] = threads.install(|| {
+            median_ms(args.frames, || {
+                render_ideal_into(&camera, &snapshot, true, &mut frame)
+            })
+        });
+        let mut index = 0;
+        noisy[k] = threads.install(|| {
+            median_ms(args.frames, || {
+                index += 1;
+                sensor.capture_into(&snapshot, index, &mut frame);
+            })
+        });
+    }
+    println!(
+        "scene \"{}\", camera {} ({}x{}), {} shapes",
+        scene.name,
+        camera_settings.name,
+        camera.width(),
+        camera.height(),
+        snapshot.shapes.len()
+    );
+    println!("median of {} frames, ms per frame:", args.frames);
+    println!(
+        "  {:<44} {baseline:>8.2}",
+        "baseline: engine ray cast per pixel, 1 thread"
+    );
+    for (name, times) in [("ideal", ideal), ("with the scene's noise", noisy)] {
+        for (threads, ms) in [1, 2].iter().zip(times) {
+            let label = format!(
+                "{name}, {threads} thread{}",
+                if *threads == 1 { "" } else { "s" }
+            );
+            println!("  {label:<44} {ms:>8.2}");
+        }
+    }
+    if let Some(path) = &args.png {
+        if !sensor.capture_into(&snapshot, 0, &mut frame) {
+            render_ideal_into(&camera, &snapshot, true, &mut frame);
+        }
+        frame
+            .write_depth_png(path)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        println!("depth image written to {}", path.display());
+    }
+    Ok(())
+}
