@@ -114,7 +114,8 @@ impl Frame {
 pub(crate) struct Candidate {
     pub shape: Prepared,
     pub object: ObjectId,
-    pub colour: [f64; 3],
+    /// RGB in 0..255.
+    pub colour: [f32; 3],
     pub reflectivity: f64,
     pub columns: std::ops::Range<usize>,
     pub rows: std::ops::Range<usize>,
@@ -167,7 +168,7 @@ pub(crate) fn candidates(
         out.push(Candidate {
             shape,
             object: posed.object,
-            colour: posed.colour,
+            colour: posed.colour.map(|c| (c * 255.0) as f32),
             reflectivity: posed.reflectivity,
             columns,
             rows,
@@ -320,13 +321,14 @@ fn cast_band(
     for (k, c) in candidates.iter().enumerate() {
         let code = (k as u32 + 1) << FACE_BITS;
         for v in rows.start.max(c.rows.start)..rows.end.min(c.rows.end) {
-            let row = (v - rows.start) * w;
-            for u in c.columns.clone() {
+            let span = (v - rows.start) * w + c.columns.start..(v - rows.start) * w + c.columns.end;
+            let pixels = depth[span.clone()].iter_mut().zip(&mut hit[span]);
+            for (u, (nearest, word)) in c.columns.clone().zip(pixels) {
                 if let Some((t, face)) = c.shape.hit(&rays.ray(u, v))
-                    && t < depth[row + u]
+                    && t < *nearest
                 {
-                    depth[row + u] = t;
-                    hit[row + u] = code | face;
+                    *nearest = t;
+                    *word = code | face;
                 }
             }
         }
@@ -363,9 +365,9 @@ fn shade_band(
             out.depth[i] = t as f32;
             out.normal[i] = [normal.x as f32, normal.y as f32, normal.z as f32];
             out.cos[i] = cos as f32;
-            let light = 0.25 + 0.75 * cos;
+            let light = 0.25 + 0.75 * cos as f32;
             // Rounded to the nearest level (the values are not negative).
-            out.colour[i] = c.colour.map(|x| (x * light * 255.0 + 0.5).min(255.0) as u8);
+            out.colour[i] = c.colour.map(|x| (x * light + 0.5).min(255.0) as u8);
         }
     }
 }

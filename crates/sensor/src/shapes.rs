@@ -7,6 +7,13 @@ use nalgebra::{Matrix3, Point3, Vector3};
 use workcell_model::Pose;
 use workcell_scene::{PosedShape, Shape};
 
+/// `r · d` for a ray d = (x, y, 1): every ray the renderer casts has z = 1.
+#[inline(always)]
+fn dot_ray(r: &Vector3<f64>, d: &Vector3<f64>) -> f64 {
+    debug_assert!(d.z == 1.0);
+    r.x * d.x + r.y * d.y + r.z
+}
+
 /// Rays closer than this to tangency count as misses (keeps roots well conditioned).
 const EPS: f64 = 1e-12;
 
@@ -281,8 +288,8 @@ fn entry(a: f64, b: f64, c: f64) -> Option<f64> {
 #[inline(always)]
 fn ray_sphere(d: &Vector3<f64>, centre: &Vector3<f64>, radius: f64) -> Option<f64> {
     entry(
-        d.dot(d),
-        d.dot(centre),
+        d.x * d.x + d.y * d.y + 1.0,
+        dot_ray(centre, d),
         centre.dot(centre) - radius * radius,
     )
 }
@@ -332,13 +339,13 @@ fn ray_capsule(d: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>, radius: f64
 #[inline(always)]
 fn ray_box_facing(d: &Vector3<f64>, facing: &[Face]) -> Option<(f64, u32)> {
     for face in facing {
-        let along = face.rows[0].dot(d);
+        let along = dot_ray(&face.rows[0], d);
         if along * face.side >= 0.0 {
             continue; // moving away from this face's plane
         }
         let t = face.plane / along;
         let inside =
-            |c: usize| (face.origin[c] + t * face.rows[c + 1].dot(d)).abs() <= face.half[c];
+            |c: usize| (face.origin[c] + t * dot_ray(&face.rows[c + 1], d)).abs() <= face.half[c];
         if inside(0) && inside(1) {
             return Some((t, face.code));
         }
