@@ -200,6 +200,7 @@ impl Prepared {
 
     /// The outward unit normal (camera frame) at a surface point `p` (camera frame) on
     /// `face` (as [`Prepared::hit`] returned it).
+    #[inline(always)]
     pub(crate) fn normal(&self, p: &Point3<f64>, face: u32) -> Vector3<f64> {
         if let (Prepared::Box { to_local, .. }, 1..) = (self, face) {
             let (axis, side) = (
