@@ -23,6 +23,16 @@ const FLYING_JUMP: f64 = 0.05;
 /// Chance that a pixel at such an edge returns a mixed depth.
 const FLYING_PROBABILITY: f64 = 0.5;
 
+/// Runs `f(v, row)` on every row of a `w`-wide image, with rayon jobs of at least `jobs`
+/// rows (so `usize::MAX` keeps it on one core).
+fn each_row(image: &mut [f32], w: usize, jobs: usize, f: impl Fn(usize, &mut [f32]) + Sync) {
+    image
+        .par_chunks_mut(w)
+        .enumerate()
+        .with_min_len(jobs)
+        .for_each(|(v, row)| f(v, row));
+}
+
 /// A simulated depth camera: geometry, effects and its random streams.
 #[derive(Debug, Clone)]
 pub struct DepthSensor {
@@ -124,100 +134,86 @@ impl DepthSensor {
 
         // Per pixel: cut-offs, axial noise, dropout (marked -1 and removed after the
         // neighbourhood effects, which must not see it as a surface).
-        depth
-            .par_chunks_mut(w)
-            .enumerate()
-            .with_min_len(jobs)
-            .for_each(|(v, row)| {
-                let mut rng = self.stream(frame, (h + v) as u64);
-                for (u, z) in row.iter_mut().enumerate() {
-                    let i = v * w + u;
-                    let Some(k) = shape_of(hits[i]) else {
-                        continue;
-                    };
-                    if cos_incidence[i] < cos_grazing
-                        || list[k].reflectivity < noise.min_reflectivity
-                    {
-                        *z = 0.0;
-                        continue;
-                    }
-                    if noise.axial {
-                        let zf = *z as f64;
-                        let theta = (cos_incidence[i] as f64).acos();
-                        let draw: f64 = rng.sample(StandardNormal);
-                        *z = (zf + draw * axial_sigma(zf, theta)) as f32;
-                    }
-                    if noise.pixel_dropout > 0.0 && rng.random::<f64>() < noise.pixel_dropout {
-                        *z = -1.0;
-                    }
+        each_row(depth, w, jobs, |v, row| {
+            let mut rng = self.stream(frame, (h + v) as u64);
+            for (u, z) in row.iter_mut().enumerate() {
+                let i = v * w + u;
+                let Some(k) = shape_of(hits[i]) else {
+                    continue;
+                };
+                if cos_incidence[i] < cos_grazing || list[k].reflectivity < noise.min_reflectivity {
+                    *z = 0.0;
+                    continue;
                 }
-            });
+                if noise.axial {
+                    let zf = *z as f64;
+                    let theta = (cos_incidence[i] as f64).acos();
+                    let draw: f64 = rng.sample(StandardNormal);
+                    *z = (zf + draw * axial_sigma(zf, theta)) as f32;
+                }
+                if noise.pixel_dropout > 0.0 && rng.random::<f64>() < noise.pixel_dropout {
+                    *z = -1.0;
+                }
+            }
+        });
 
         if noise.flying_pixels {
             let source = depth.to_vec();
-            depth
-                .par_chunks_mut(w)
-                .enumerate()
-                .with_min_len(jobs)
-                .for_each(|(v, row)| {
-                    let mut rng = self.stream(frame, (2 * h + v) as u64);
-                    for (u, out) in row.iter_mut().enumerate() {
-                        let i = v * w + u;
-                        let z = source[i];
-                        if z <= 0.0 {
-                            continue;
-                        }
-                        // The valid 4-neighbour across the largest jump: the pixel's
-                        // footprint straddles both surfaces and returns a depth between them.
-                        let neighbours = [
-                            (u > 0).then(|| i - 1),
-                            (u + 1 < w).then(|| i + 1),
-                            (v > 0).then(|| i - w),
-                            (v + 1 < h).then(|| i + w),
-                        ];
-                        let other = neighbours
-                            .into_iter()
-                            .flatten()
-                            .map(|j| source[j])
-                            .filter(|&n| n > 0.0 && (n - z).abs() > FLYING_JUMP as f32)
-                            .max_by(|a, b| (a - z).abs().total_cmp(&(b - z).abs()));
-                        if let Some(n) = other
-                            && rng.random::<f64>() < FLYING_PROBABILITY
-                        {
-                            let weight: f32 = rng.random();
-                            *out = z + weight * (n - z);
-                        }
+            each_row(depth, w, jobs, |v, row| {
+                let mut rng = self.stream(frame, (2 * h + v) as u64);
+                for (u, out) in row.iter_mut().enumerate() {
+                    let i = v * w + u;
+                    let z = source[i];
+                    if z <= 0.0 {
+                        continue;
                     }
-                });
+                    // The valid 4-neighbour across the largest jump: the pixel's
+                    // footprint straddles both surfaces and returns a depth between them.
+                    let neighbours = [
+                        (u > 0).then(|| i - 1),
+                        (u + 1 < w).then(|| i + 1),
+                        (v > 0).then(|| i - w),
+                        (v + 1 < h).then(|| i + w),
+                    ];
+                    let other = neighbours
+                        .into_iter()
+                        .flatten()
+                        .map(|j| source[j])
+                        .filter(|&n| n > 0.0 && (n - z).abs() > FLYING_JUMP as f32)
+                        .max_by(|a, b| (a - z).abs().total_cmp(&(b - z).abs()));
+                    if let Some(n) = other
+                        && rng.random::<f64>() < FLYING_PROBABILITY
+                    {
+                        let weight: f32 = rng.random();
+                        *out = z + weight * (n - z);
+                    }
+                }
+            });
         }
 
         if noise.edge_filter {
             let threshold = noise.edge_threshold_m as f32;
             let source = depth.to_vec();
-            depth
-                .par_chunks_mut(w)
-                .enumerate()
-                .with_min_len(jobs)
-                .for_each(|(v, row)| {
-                    for (u, out) in row.iter_mut().enumerate() {
-                        let z = source[v * w + u];
-                        if z <= 0.0 {
-                            continue;
-                        }
-                        let mut jump: f32 = 0.0;
-                        for vv in v.saturating_sub(1)..(v + 2).min(h) {
-                            for uu in u.saturating_sub(1)..(u + 2).min(w) {
-                                let n = source[vv * w + uu];
-                                if n > 0.0 {
-                                    jump = jump.max((n - z).abs());
-                                }
+            each_row(depth, w, jobs, |v, row| {
+                for (u, out) in row.iter_mut().enumerate() {
+                    let z = source[v * w + u];
+                    if z <= 0.0 {
+                        continue;
+                    }
+                    let mut jump: f32 = 0.0;
+                    for vv in v.saturating_sub(1)..(v + 2).min(h) {
+                        for uu in u.saturating_sub(1)..(u + 2).min(w) {
+                            let n = source[vv * w + uu];
+                            if n > 0.0 {
+                                jump = jump.max((n - z).abs());
                             }
                         }
-                        if jump > threshold {
-                            *out = 0.0;
-                        }
                     }
-                });
+                    if jump > threshold {
+                        *out = 0.0;
+                    }
+                }
+            });
         }
 
         let (near, far) = self.camera.range;
