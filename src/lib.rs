@@ -3,6 +3,7 @@
 //! This umbrella crate re-exports the workspace crates so that scenario tests in `tests/`
 //! and downstream users can depend on one package.
 
+pub use workcell_control as control;
 pub use workcell_model as model;
 pub use workcell_scene as scene;
 pub use workcell_sensor as sensor;

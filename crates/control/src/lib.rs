@@ -1,0 +1,201 @@
+//! workcell-control: joint torques from the robot's measured state.
+//!
+//! Every controller implements [`Controller`]: the measured state and the time in, joint
+//! torques out. [`saturate`] clamps torques to the robot's effort limits and
+//! [`Controller`] implementations refuse to hand out non-finite torques. The kinds here hold
+//! a posture: [`ZeroTorque`], [`GravityCompensation`] and [`JointImpedance`]. The crate does
+//! no I/O and knows neither the physics engine nor the recorder.
+
+use nalgebra::{DMatrix, DVector};
+use workcell_model::{Data, Model};
+
+/// What a controller sees at one tick.
+#[derive(Debug, Clone, Copy)]
+pub struct ControlInput<'a> {
+    pub tick: u64,
+    /// Simulated time (s).
+    pub time: f64,
+    /// Measured joint positions and velocities.
+    pub q: &'a DVector<f64>,
+    pub qd: &'a DVector<f64>,
+}
+
+/// Why a controller produced no torques.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ControlError {
+    #[error("the measured state has a non-finite value on joint {joint}")]
+    NonFiniteState { joint: usize },
+    #[error("the controller computed a non-finite torque on joint {joint}")]
+    NonFiniteTorque { joint: usize },
+}
+
+/// A controller: the torques for the next step from the measured state.
+pub trait Controller: Send {
+    /// A short name for reports (`joint_impedance`, …).
+    fn name(&self) -> &'static str;
+
+    /// The joint torques for `input`, written into `tau` (one entry per joint), before
+    /// saturation.
+    fn torques(
+        &mut self,
+        input: &ControlInput<'_>,
+        tau: &mut DVector<f64>,
+    ) -> Result<(), ControlError>;
+}
+
+/// Checks that a state is finite before a controller uses it.
+fn check_state(input: &ControlInput<'_>) -> Result<(), ControlError> {
+    match (0..input.q.len()).find(|&i| !input.q[i].is_finite() || !input.qd[i].is_finite()) {
+        Some(joint) => Err(ControlError::NonFiniteState { joint }),
+        None => Ok(()),
+    }
+}
+
+fn check_torques(tau: &DVector<f64>) -> Result<(), ControlError> {
+    match tau.iter().position(|t| !t.is_finite()) {
+        Some(joint) => Err(ControlError::NonFiniteTorque { joint }),
+        None => Ok(()),
+    }
+}
+
+/// Clamps each torque to ±its joint's effort limit; returns the largest |τ| / limit before
+/// clamping (0 when no joint has a finite limit).
+pub fn saturate(model: &Model, tau: &mut DVector<f64>) -> f64 {
+    let mut worst: f64 = 0.0;
+    for (i, joint) in model.joints().enumerate() {
+        let limit = joint.effort_limit;
+        if limit.is_finite() && limit > 0.0 {
+            worst = worst.max(tau[i].abs() / limit);
+            tau[i] = tau[i].clamp(-limit, limit);
+        }
+    }
+    worst
+}
+
+/// No torque at all: the arm falls under gravity.
+pub struct ZeroTorque;
+
+impl Controller for ZeroTorque {
+    fn name(&self) -> &'static str {
+        "none"
+    }
+
+    fn torques(
+        &mut self,
+        input: &ControlInput<'_>,
+        tau: &mut DVector<f64>,
+    ) -> Result<(), ControlError> {
+        check_state(input)?;
+        tau.fill(0.0);
+        Ok(())
+    }
+}
+
+/// τ = g(q): the arm floats where it is put.
+pub struct GravityCompensation {
+    model: Model,
+    data: Data,
+}
+
+impl GravityCompensation {
+    pub fn new(model: &Model) -> Self {
+        GravityCompensation {
+            model: model.clone(),
+            data: Data::new(model),
+        }
+    }
+}
+
+impl Controller for GravityCompensation {
+    fn name(&self) -> &'static str {
+        "gravity_compensation"
+    }
+
+    fn torques(
+        &mut self,
+        input: &ControlInput<'_>,
+        tau: &mut DVector<f64>,
+    ) -> Result<(), ControlError> {
+        check_state(input)?;
+        self.model.gravity_torques(&mut self.data, input.q, tau);
+        check_torques(tau)
+    }
+}
+
+/// τ = g(q) + K (q* − q) − D q̇: a spring-damper per joint around a target posture, on top
+/// of gravity compensation.
+pub struct JointImpedance {
+    model: Model,
+    data: Data,
+    target: DVector<f64>,
+    stiffness: DVector<f64>,
+    damping: DVector<f64>,
+}
+
+impl JointImpedance {
+    /// A joint impedance around `target` with per-joint `stiffness` (N·m/rad). Without
+    /// `damping` (N·m·s/rad) each joint is critically damped for its own inertia at the
+    /// target: dᵢ = 2 √(kᵢ Mᵢᵢ(q*)).
+    ///
+    /// # Panics
+    /// If a vector does not have one entry per joint (the scene loader checks this).
+    pub fn new(
+        model: &Model,
+        target: DVector<f64>,
+        stiffness: DVector<f64>,
+        damping: Option<DVector<f64>>,
+    ) -> Self {
+        let n = model.dof();
+        assert!(
+            target.len() == n && stiffness.len() == n,
+            "one value per joint"
+        );
+        let mut data = Data::new(model);
+        let damping = damping.unwrap_or_else(|| {
+            let mut mass = DMatrix::zeros(n, n);
+            model.mass_matrix(&mut data, &target, &mut mass);
+            DVector::from_iterator(
+                n,
+                (0..n).map(|i| 2.0 * (stiffness[i] * mass[(i, i)]).sqrt()),
+            )
+        });
+        assert!(damping.len() == n, "one value per joint");
+        JointImpedance {
+            model: model.clone(),
+            data,
+            target,
+            stiffness,
+            damping,
+        }
+    }
+
+    /// The posture held.
+    pub fn target(&self) -> &DVector<f64> {
+        &self.target
+    }
+
+    /// The damping used (given or critical).
+    pub fn damping(&self) -> &DVector<f64> {
+        &self.damping
+    }
+}
+
+impl Controller for JointImpedance {
+    fn name(&self) -> &'static str {
+        "joint_impedance"
+    }
+
+    fn torques(
+        &mut self,
+        input: &ControlInput<'_>,
+        tau: &mut DVector<f64>,
+    ) -> Result<(), ControlError> {
+        check_state(input)?;
+        self.model.gravity_torques(&mut self.data, input.q, tau);
+        for i in 0..tau.len() {
+            tau[i] +=
+                self.stiffness[i] * (self.target[i] - input.q[i]) - self.damping[i] * input.qd[i];
+        }
+        check_torques(tau)
+    }
+}

@@ -1,0 +1,125 @@
+//! The posture controllers in the simulated cell, saturation and refusal of bad state.
+
+use nalgebra::{DMatrix, DVector};
+use workcell_control::{
+    ControlError, ControlInput, Controller, GravityCompensation, JointImpedance, saturate,
+};
+use workcell_model::{Data, Model};
+use workcell_scene::parse_scene;
+use workcell_sim::Simulation;
+
+fn simulation(q: &[f64]) -> Simulation {
+    let q: Vec<String> = q.iter().map(|v| format!("{v:?}")).collect();
+    let text = format!(
+        "[scene]\nduration = 5.0\nfloor = false\n[robot]\nmodel = \"iiwa14\"\nq = [{}]\n",
+        q.join(", ")
+    );
+    Simulation::new(&parse_scene(&text, std::path::Path::new("t.toml")).unwrap())
+}
+
+fn run(sim: &mut Simulation, controller: &mut dyn Controller, ticks: u64) -> Vec<DVector<f64>> {
+    let model = sim.model().clone();
+    let mut tau = DVector::zeros(model.dof());
+    let mut trace = Vec::new();
+    for _ in 0..ticks {
+        let (q, qd) = (sim.q().clone(), sim.qd().clone());
+        let input = ControlInput {
+            tick: sim.tick(),
+            time: sim.time(),
+            q: &q,
+            qd: &qd,
+        };
+        controller.torques(&input, &mut tau).unwrap();
+        saturate(&model, &mut tau);
+        sim.step(&tau).unwrap();
+        trace.push(sim.q().clone());
+    }
+    trace
+}
+
+#[test]
+fn joint_impedance_brings_the_arm_to_its_target_and_holds_it() {
+    let start = [0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0];
+    let target = DVector::from_vec(vec![0.2, 0.7, -0.2, -1.0, 0.2, 1.0, 0.2]);
+    let mut sim = simulation(&start);
+    let model = sim.model().clone();
+    let stiffness = DVector::from_element(7, 200.0);
+    let mut controller = JointImpedance::new(&model, target.clone(), stiffness, None);
+    let trace = run(&mut sim, &mut controller, 3000);
+    let error = (trace.last().unwrap() - &target).amax();
+    assert!(error < 1e-4, "still {error} rad from the target after 3 s");
+    // Critically damped per joint: no joint swings far past its target on the way.
+    for i in 0..7 {
+        let step = target[i] - start[i];
+        let overshoot = trace
+            .iter()
+            .map(|q| (q[i] - target[i]) * step.signum())
+            .fold(0.0, f64::max);
+        assert!(
+            overshoot < 0.2 * step.abs(),
+            "joint {} overshoots by {overshoot} rad",
+            i + 1
+        );
+    }
+}
+
+#[test]
+fn critical_damping_comes_from_the_mass_matrix_at_the_target() {
+    let model = Model::from_robot_name("iiwa14").unwrap();
+    let target = DVector::from_vec(vec![0.1, 0.4, 0.0, -1.4, 0.0, 0.6, 0.0]);
+    let stiffness = DVector::from_vec(vec![300.0, 300.0, 200.0, 200.0, 100.0, 50.0, 20.0]);
+    let controller = JointImpedance::new(&model, target.clone(), stiffness.clone(), None);
+    let mut mass = DMatrix::zeros(7, 7);
+    model.mass_matrix(&mut Data::new(&model), &target, &mut mass);
+    for i in 0..7 {
+        let expected = 2.0 * (stiffness[i] * mass[(i, i)]).sqrt();
+        assert!((controller.damping()[i] - expected).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn gravity_compensation_holds_the_arm_where_it_is() {
+    let start = [0.3, -0.6, 0.2, 1.1, -0.3, -0.7, 0.5];
+    let mut sim = simulation(&start);
+    let mut controller = GravityCompensation::new(&sim.model().clone());
+    let trace = run(&mut sim, &mut controller, 2000);
+    let drift = (trace.last().unwrap() - DVector::from_row_slice(&start)).amax();
+    assert!(drift < 1e-6, "drifted {drift} rad");
+}
+
+#[test]
+fn torques_are_saturated_to_the_effort_limits() {
+    let model = Model::from_robot_name("iiwa14").unwrap();
+    let limits: Vec<f64> = model.joints().map(|j| j.effort_limit).collect();
+    let mut tau = DVector::from_iterator(
+        7,
+        limits
+            .iter()
+            .enumerate()
+            .map(|(i, l)| if i == 1 { -3.0 * l } else { 0.5 * l }),
+    );
+    let ratio = saturate(&model, &mut tau);
+    assert!((ratio - 3.0).abs() < 1e-12);
+    assert_eq!(tau[1], -limits[1]);
+    assert_eq!(tau[0], 0.5 * limits[0]);
+}
+
+#[test]
+fn a_non_finite_state_gets_no_torques() {
+    let model = Model::from_robot_name("iiwa14").unwrap();
+    let mut controller = GravityCompensation::new(&model);
+    let mut q = DVector::zeros(7);
+    q[4] = f64::NAN;
+    let qd = DVector::zeros(7);
+    let input = ControlInput {
+        tick: 0,
+        time: 0.0,
+        q: &q,
+        qd: &qd,
+    };
+    let mut tau = DVector::zeros(7);
+    assert_eq!(
+        controller.torques(&input, &mut tau),
+        Err(ControlError::NonFiniteState { joint: 4 })
+    );
+}
