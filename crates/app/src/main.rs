@@ -3,6 +3,7 @@
 mod bench_sensor;
 mod check;
 mod inspect;
+mod run_command;
 
 use std::process::ExitCode;
 
@@ -23,10 +24,16 @@ enum Command {
     Inspect(inspect::InspectArgs),
     /// Validate a scene file: print a summary, or every error with file:line:column.
     Check(check::CheckArgs),
+    /// Run a scene headless: print a summary, optionally write the metrics; exit 1 when an
+    /// `[[expect]]` check fails.
+    Run(run_command::RunArgs),
     /// Time one camera frame of a scene: the renderer, ideal and with the scene's noise,
     /// on 1 and 2 threads, against a per-pixel ray cast through the physics engine.
     BenchSensor(bench_sensor::BenchSensorArgs),
 }
+
+/// Exit code when the run completed but an `[[expect]]` check failed.
+const EXIT_CHECK_FAILED: u8 = 1;
 
 /// Exit code for bad input (files, arguments), as for clap's own usage errors.
 const EXIT_BAD_INPUT: u8 = 2;
@@ -34,12 +41,14 @@ const EXIT_BAD_INPUT: u8 = 2;
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Inspect(args) => inspect::run(&args),
-        Command::Check(args) => check::run(&args),
-        Command::BenchSensor(args) => bench_sensor::run(&args),
+        Command::Inspect(args) => inspect::run(&args).map(|()| true),
+        Command::Check(args) => check::run(&args).map(|()| true),
+        Command::Run(args) => run_command::run(&args),
+        Command::BenchSensor(args) => bench_sensor::run(&args).map(|()| true),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(EXIT_CHECK_FAILED),
         Err(message) => {
             for line in message.lines() {
                 eprintln!("error: {line}");

@@ -59,13 +59,16 @@ fn check_torques(tau: &DVector<f64>) -> Result<(), ControlError> {
 }
 
 /// Clamps each torque to ±its joint's effort limit; returns the largest |τ| / limit before
-/// clamping (0 when no joint has a finite limit).
-pub fn saturate(model: &Model, tau: &mut DVector<f64>) -> f64 {
-    let mut worst: f64 = 0.0;
+/// clamping and the joint it was on (0 and `None` when no joint has a finite limit).
+pub fn saturate(model: &Model, tau: &mut DVector<f64>) -> (f64, Option<usize>) {
+    let mut worst = (0.0, None);
     for (i, joint) in model.joints().enumerate() {
         let limit = joint.effort_limit;
         if limit.is_finite() && limit > 0.0 {
-            worst = worst.max(tau[i].abs() / limit);
+            let ratio = tau[i].abs() / limit;
+            if ratio > worst.0 {
+                worst = (ratio, Some(i));
+            }
             tau[i] = tau[i].clamp(-limit, limit);
         }
     }

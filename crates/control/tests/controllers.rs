@@ -98,8 +98,9 @@ fn torques_are_saturated_to_the_effort_limits() {
             .enumerate()
             .map(|(i, l)| if i == 1 { -3.0 * l } else { 0.5 * l }),
     );
-    let ratio = saturate(&model, &mut tau);
+    let (ratio, joint) = saturate(&model, &mut tau);
     assert!((ratio - 3.0).abs() < 1e-12);
+    assert_eq!(joint, Some(1));
     assert_eq!(tau[1], -limits[1]);
     assert_eq!(tau[0], 0.5 * limits[0]);
 }

@@ -46,7 +46,7 @@ fn the_example_scene_loads_as_documented() {
     assert_eq!(worker.reaches.len(), 2);
     assert!(matches!(
         scene.controller,
-        ControllerSettings::JointImpedance { ref stiffness, damping: Some(_), target: None } if stiffness == &vec![200.0; 7]
+        ControllerSettings::JointImpedance { ref stiffness, damping: None, target: None } if stiffness == &vec![200.0; 7]
     ));
     assert_eq!(scene.expectations.len(), 3);
     assert_eq!(

@@ -1,0 +1,144 @@
+//! The metrics of a run, written as JSON by `workcell run --metrics` (see docs/metrics.md).
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
+/// One contact episode: a robot link touching an object from `time_s` on, as deep as
+/// `depth_m` at most.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ContactEvent {
+    pub time_s: f64,
+    pub robot_link: String,
+    pub object: String,
+    pub depth_m: f64,
+}
+
+/// End-effector position error against the posture the controller holds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct EeError {
+    pub max: f64,
+    pub rms: f64,
+    /// At the end of the run.
+    pub last: f64,
+}
+
+/// Mean microseconds per call of each part of the loop (`null` if it never ran).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Timing {
+    pub physics_step: Option<f64>,
+    pub controller: Option<f64>,
+    pub sensor_frame: Option<f64>,
+    pub perception_frame: Option<f64>,
+    pub recording: Option<f64>,
+}
+
+/// The outcome of one `[[expect]]` check.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ExpectationResult {
+    pub name: String,
+    pub passed: bool,
+    /// The measured value (metres, a count of contacts, or a ratio).
+    pub value: f64,
+    /// The bound it was held to.
+    pub bound: f64,
+}
+
+/// Everything a run measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Metrics {
+    pub scene: String,
+    pub seed: u64,
+    pub sim_time_s: f64,
+    pub wall_time_s: f64,
+    pub real_time_factor: f64,
+    pub ticks: u64,
+    pub camera_frames: u64,
+    /// Smallest robot–object distance of the run (none without obstacles or people).
+    pub min_distance_overall_m: Option<f64>,
+    /// Smallest distance per `"<robot link>|<object>"`.
+    pub min_distance_m: BTreeMap<String, f64>,
+    pub min_distance_time_s: Option<f64>,
+    pub contacts: Vec<ContactEvent>,
+    pub ee_error_m: EeError,
+    pub max_torque_ratio: f64,
+    /// The joint and time of that largest ratio.
+    pub max_torque_at: Option<(String, f64)>,
+    pub timing_us: Timing,
+    pub expectations: Vec<ExpectationResult>,
+}
+
+impl Metrics {
+    /// True when every `[[expect]]` check passed.
+    pub fn passed(&self) -> bool {
+        self.expectations.iter().all(|e| e.passed)
+    }
+
+    /// The JSON object of docs/metrics.md.
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut min_distance = serde_json::Map::new();
+        min_distance.insert("overall".into(), self.min_distance_overall_m.into());
+        for (pair, d) in &self.min_distance_m {
+            min_distance.insert(pair.clone(), (*d).into());
+        }
+        serde_json::json!({
+            "scene": self.scene,
+            "seed": self.seed,
+            "sim_time_s": self.sim_time_s,
+            "wall_time_s": self.wall_time_s,
+            "real_time_factor": self.real_time_factor,
+            "ticks": self.ticks,
+            "camera_frames": self.camera_frames,
+            "min_distance_m": min_distance,
+            "min_distance_time_s": self.min_distance_time_s,
+            "contacts": self.contacts,
+            "ee_error_m": self.ee_error_m,
+            "max_torque_ratio": self.max_torque_ratio,
+            "max_torque_joint": self.max_torque_at.as_ref().map(|(j, _)| j),
+            "max_torque_time_s": self.max_torque_at.as_ref().map(|(_, t)| t),
+            "timing_us": self.timing_us,
+            "expectations": self.expectations,
+        })
+    }
+
+    /// A short table for the terminal.
+    pub fn summary(&self) -> String {
+        let mut lines = vec![format!(
+            "scene \"{}\" (seed {}): {:.3} s simulated in {:.3} s ({:.1}× real time), {} camera frames",
+            self.scene,
+            self.seed,
+            self.sim_time_s,
+            self.wall_time_s,
+            self.real_time_factor,
+            self.camera_frames
+        )];
+        if let (Some(d), Some(t)) = (self.min_distance_overall_m, self.min_distance_time_s) {
+            lines.push(format!("  minimum distance      {d:.4} m at {t:.3} s"));
+        }
+        lines.push(format!("  contacts              {}", self.contacts.len()));
+        lines.push(format!(
+            "  EE error              max {:.4} m, rms {:.4} m, final {:.4} m",
+            self.ee_error_m.max, self.ee_error_m.rms, self.ee_error_m.last
+        ));
+        let at = self
+            .max_torque_at
+            .as_ref()
+            .map_or(String::new(), |(joint, t)| {
+                format!(" ({joint} at {t:.3} s)")
+            });
+        lines.push(format!(
+            "  max |τ| / limit       {:.3}{at}",
+            self.max_torque_ratio
+        ));
+        for e in &self.expectations {
+            lines.push(format!(
+                "  expect {:<14} {} (value {:.4}, bound {:.4})",
+                e.name,
+                if e.passed { "passed" } else { "FAILED" },
+                e.value,
+                e.bound
+            ));
+        }
+        lines.join("\n")
+    }
+}

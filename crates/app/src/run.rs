@@ -1,0 +1,341 @@
+//! The run loop (DESIGN.md, "one tick"): measured state, camera frames when due, controller,
+//! physics step, metrics; then the scene's `[[expect]]` checks.
+
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+use nalgebra::{DVector, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use workcell_control::{
+    ControlInput, Controller, GravityCompensation, JointImpedance, ZeroTorque, saturate,
+};
+use workcell_model::{BodyId, Data, Model};
+use workcell_scene::{Check, ControllerSettings, ObjectId, ObjectRef, RobotPart, Scene};
+use workcell_sensor::{DepthSensor, Frame};
+use workcell_sim::Simulation;
+
+use crate::metrics::{ContactEvent, EeError, ExpectationResult, Metrics, Timing};
+
+/// The controller a scene asks for, and the posture it holds.
+pub fn controller_for(scene: &Scene) -> (Box<dyn Controller>, DVector<f64>) {
+    let model = &scene.robot.model;
+    let initial = scene.robot.initial_q.clone();
+    match &scene.controller {
+        ControllerSettings::None => (Box::new(ZeroTorque), initial),
+        ControllerSettings::GravityCompensation => {
+            (Box::new(GravityCompensation::new(model)), initial)
+        }
+        ControllerSettings::JointImpedance {
+            stiffness,
+            damping,
+            target,
+        } => {
+            let target = target
+                .as_ref()
+                .map_or(initial, |t| DVector::from_row_slice(t));
+            let controller = JointImpedance::new(
+                model,
+                target.clone(),
+                DVector::from_row_slice(stiffness),
+                damping.as_ref().map(|d| DVector::from_row_slice(d)),
+            );
+            (Box::new(controller), target)
+        }
+    }
+}
+
+/// An obstacle or a person (the unit distances and contacts are reported for).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Thing {
+    Obstacle(usize),
+    Person(usize),
+    Floor,
+    Robot(BodyId),
+}
+
+impl Thing {
+    fn of(object: ObjectId) -> Thing {
+        match object {
+            ObjectId::Obstacle(i) => Thing::Obstacle(i),
+            ObjectId::Person { person, .. } => Thing::Person(person),
+            ObjectId::Floor => Thing::Floor,
+            ObjectId::Robot(b) => Thing::Robot(b),
+        }
+    }
+
+    fn name(self, scene: &Scene) -> String {
+        match self {
+            Thing::Obstacle(i) => scene.obstacles[i].name.clone(),
+            Thing::Person(i) => scene.people[i].name.clone(),
+            Thing::Floor => "floor".to_string(),
+            Thing::Robot(b) => scene.robot.model.bodies()[b.0].name.clone(),
+        }
+    }
+}
+
+/// A stream seed derived from the scene seed and a consumer's name (SplitMix64 of both).
+fn stream_seed(seed: u64, consumer: &str) -> u64 {
+    let mut x = consumer.bytes().fold(seed ^ 0x9e37_79b9_7f4a_7c15, |h, b| {
+        (h ^ b as u64).wrapping_mul(0x100_0000_01b3)
+    });
+    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    x ^ (x >> 31)
+}
+
+/// Running sums of a timed part of the loop.
+#[derive(Default)]
+struct Stopwatch {
+    total_s: f64,
+    calls: u64,
+}
+
+impl Stopwatch {
+    fn time<T>(&mut self, f: impl FnOnce() -> T) -> T {
+        let start = Instant::now();
+        let out = f();
+        self.total_s += start.elapsed().as_secs_f64();
+        self.calls += 1;
+        out
+    }
+
+    fn mean_us(&self) -> Option<f64> {
+        (self.calls > 0).then(|| self.total_s / self.calls as f64 * 1e6)
+    }
+}
+
+/// Why a run stopped before its end.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error("tick {tick}: {message}")]
+    Failed { tick: u64, message: String },
+}
+
+/// Runs `scene` to its end and returns its metrics (with the `[[expect]]` results).
+pub fn run_scene(scene: &Scene) -> Result<Metrics, RunError> {
+    let wall = Instant::now();
+    let model: &Model = &scene.robot.model;
+    let n = model.dof();
+    let mut sim = Simulation::new(scene);
+    let (mut controller, target) = controller_for(scene);
+    let mut data = Data::new(model);
+    model.forward_kinematics(&mut data, &target);
+    let target_ee: Vector3<f64> = model.ee_pose(&data).translation.vector;
+    let ee_body = model.frame(model.ee_frame()).body;
+
+    let noise = scene.robot.encoder_noise;
+    let mut encoder = ChaCha8Rng::seed_from_u64(stream_seed(scene.seed, "encoder"));
+    let position_noise = Normal::new(0.0, noise.position_std).expect("checked by the loader");
+    let velocity_noise = Normal::new(0.0, noise.velocity_std).expect("checked by the loader");
+
+    let sensors: Vec<DepthSensor> = scene
+        .cameras
+        .iter()
+        .enumerate()
+        .map(|(i, c)| DepthSensor::from_scene(c, scene.seed, i))
+        .collect();
+    // Frame k of a camera is exposed at tick ⌊k / (rate · step)⌋.
+    let frame_tick = |camera: usize, k: u64| {
+        (k as f64 / (scene.cameras[camera].rate_hz * scene.step)).floor() as u64
+    };
+    let mut next_frame = vec![0u64; sensors.len()];
+    let mut frame = Frame::default();
+    let mut camera_frames = 0u64;
+
+    let (mut physics, mut control, mut sensing) = (
+        Stopwatch::default(),
+        Stopwatch::default(),
+        Stopwatch::default(),
+    );
+    let mut q_measured = DVector::zeros(n);
+    let mut qd_measured = DVector::zeros(n);
+    let mut tau = DVector::zeros(n);
+    let mut max_torque = (0.0, None);
+    let mut min_by_pair: BTreeMap<(BodyId, Thing), f64> = BTreeMap::new();
+    let mut overall = (f64::INFINITY, 0.0);
+    let mut contacts: Vec<ContactEvent> = Vec::new();
+    // (robot body, object) of each contact event.
+    let mut contact_keys: Vec<(BodyId, Thing)> = Vec::new();
+    let mut touching: BTreeMap<(BodyId, Thing), usize> = BTreeMap::new();
+    let (mut ee_max, mut ee_sum_sq, mut ee_last) = (0.0f64, 0.0f64, 0.0f64);
+
+    for tick in 0..scene.ticks {
+        let time = scene.time_of(tick);
+        for i in 0..n {
+            q_measured[i] = sim.q()[i] + position_noise.sample(&mut encoder);
+            qd_measured[i] = sim.qd()[i] + velocity_noise.sample(&mut encoder);
+        }
+        for (c, sensor) in sensors.iter().enumerate() {
+            if frame_tick(c, next_frame[c]) == tick {
+                let snapshot = sim.snapshot();
+                let index = next_frame[c];
+                if sensing.time(|| sensor.capture_into(&snapshot, index, &mut frame)) {
+                    camera_frames += 1;
+                }
+                next_frame[c] += 1;
+            }
+        }
+        let input = ControlInput {
+            tick,
+            time,
+            q: &q_measured,
+            qd: &qd_measured,
+        };
+        control
+            .time(|| controller.torques(&input, &mut tau))
+            .map_err(|e| RunError::Failed {
+                tick,
+                message: format!("controller {}: {e}", controller.name()),
+            })?;
+        let saturation = saturate(model, &mut tau);
+        if saturation.0 > max_torque.0 {
+            max_torque = (saturation.0, saturation.1.map(|j| (j, time)));
+        }
+        physics
+            .time(|| sim.step(&tau))
+            .map_err(|e| RunError::Failed {
+                tick,
+                message: e.to_string(),
+            })?;
+
+        // Metrics at the new tick.
+        let now = sim.time();
+        for pair in &sim.distances().pairs {
+            let key = (pair.body, Thing::of(pair.object));
+            let entry = min_by_pair.entry(key).or_insert(f64::INFINITY);
+            *entry = entry.min(pair.distance);
+            if pair.distance < overall.0 {
+                overall = (pair.distance, now);
+            }
+        }
+        let mut still: BTreeMap<(BodyId, Thing), usize> = BTreeMap::new();
+        for contact in sim.contacts() {
+            let key = (contact.body, Thing::of(contact.other));
+            if let Some(&event) = touching.get(&key).or(still.get(&key)) {
+                contacts[event].depth_m = contacts[event].depth_m.max(contact.depth);
+                still.insert(key, event);
+            } else {
+                contacts.push(ContactEvent {
+                    time_s: now,
+                    robot_link: model.bodies()[contact.body.0].name.clone(),
+                    object: key.1.name(scene),
+                    depth_m: contact.depth,
+                });
+                contact_keys.push(key);
+                still.insert(key, contacts.len() - 1);
+            }
+        }
+        touching = still;
+        model.forward_kinematics(&mut data, sim.q());
+        ee_last = (model.ee_pose(&data).translation.vector - target_ee).norm();
+        ee_max = ee_max.max(ee_last);
+        ee_sum_sq += ee_last * ee_last;
+    }
+
+    let wall_time_s = wall.elapsed().as_secs_f64();
+    let max_torque_ratio = max_torque.0;
+    let sim_time_s = scene.duration();
+    let part_matches = |part: &RobotPart, body: BodyId| match part {
+        RobotPart::Robot => true,
+        RobotPart::EndEffector => body == ee_body,
+        RobotPart::Link(link) => model.body_of_link(link) == Some(body),
+    };
+    // `any` means any obstacle or person for distances, and anything at all for contacts.
+    let object_matches = |object: &ObjectRef, thing: Thing| match object {
+        ObjectRef::Any => true,
+        ObjectRef::Named(name) => thing_named(scene, name) == Some(thing),
+    };
+    let expectations = scene
+        .expectations
+        .iter()
+        .map(|e| {
+            let (passed, value, bound) = match &e.check {
+                Check::MinDistance {
+                    part,
+                    object,
+                    at_least,
+                    at_most,
+                } => {
+                    let value = min_by_pair
+                        .iter()
+                        .filter(|((b, t), _)| part_matches(part, *b) && object_matches(object, *t))
+                        .map(|(_, d)| *d)
+                        .fold(f64::INFINITY, f64::min);
+                    let ok =
+                        at_least.is_none_or(|l| value >= l) && at_most.is_none_or(|m| value <= m);
+                    (ok, value, at_least.or(*at_most).unwrap_or(f64::NAN))
+                }
+                Check::NoContact { part, object } => {
+                    let count = contact_keys
+                        .iter()
+                        .filter(|(b, t)| part_matches(part, *b) && object_matches(object, *t))
+                        .count();
+                    (count == 0, count as f64, 0.0)
+                }
+                Check::FinalEeError { at_most } => (ee_last <= *at_most, ee_last, *at_most),
+                Check::MaxTorqueRatio { at_most } => {
+                    (max_torque_ratio <= *at_most, max_torque_ratio, *at_most)
+                }
+            };
+            ExpectationResult {
+                name: e.name.clone(),
+                passed,
+                value,
+                bound,
+            }
+        })
+        .collect();
+
+    let mut min_distance = BTreeMap::new();
+    for ((body, thing), d) in &min_by_pair {
+        let key = format!("{}|{}", model.bodies()[body.0].name, thing.name(scene));
+        let entry = min_distance.entry(key).or_insert(f64::INFINITY);
+        *entry = f64::min(*entry, *d);
+    }
+    Ok(Metrics {
+        scene: scene.name.clone(),
+        seed: scene.seed,
+        sim_time_s,
+        wall_time_s,
+        real_time_factor: sim_time_s / wall_time_s,
+        ticks: scene.ticks,
+        camera_frames,
+        min_distance_overall_m: overall.0.is_finite().then_some(overall.0),
+        min_distance_m: min_distance,
+        min_distance_time_s: overall.0.is_finite().then_some(overall.1),
+        contacts,
+        ee_error_m: EeError {
+            max: ee_max,
+            rms: (ee_sum_sq / scene.ticks as f64).sqrt(),
+            last: ee_last,
+        },
+        max_torque_ratio,
+        max_torque_at: max_torque.1.map(|(j, t)| (model.joint(j).name.clone(), t)),
+        timing_us: Timing {
+            physics_step: physics.mean_us(),
+            controller: control.mean_us(),
+            sensor_frame: sensing.mean_us(),
+            perception_frame: None,
+            recording: None,
+        },
+        expectations,
+    })
+}
+
+/// The obstacle or person called `name` (names are unique across both).
+fn thing_named(scene: &Scene, name: &str) -> Option<Thing> {
+    scene
+        .obstacles
+        .iter()
+        .position(|o| o.name == name)
+        .map(Thing::Obstacle)
+        .or_else(|| {
+            scene
+                .people
+                .iter()
+                .position(|p| p.name == name)
+                .map(Thing::Person)
+        })
+}

@@ -1,0 +1,53 @@
+//! `workcell run`: run a scene headless, print a summary, write the metrics.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use workcell_app::run::run_scene;
+
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The scene file (TOML).
+    pub scene: PathBuf,
+    /// Write the metrics as JSON to this file (see docs/metrics.md).
+    #[arg(long)]
+    pub metrics: Option<PathBuf>,
+    /// Seed of every random stream, instead of the scene's.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Run length in seconds, instead of the scene's (a whole number of steps).
+    #[arg(long)]
+    pub duration: Option<f64>,
+}
+
+/// Runs the scene; `Ok(false)` when an `[[expect]]` check failed.
+pub fn run(args: &RunArgs) -> Result<bool, String> {
+    let mut scene = crate::check::load(&args.scene)?;
+    if let Some(seed) = args.seed {
+        scene.seed = seed;
+    }
+    if let Some(duration) = args.duration {
+        let ticks = (duration / scene.step).round();
+        if !(duration > 0.0
+            && ticks >= 1.0
+            && (ticks * scene.step - duration).abs() <= 1e-9 * duration)
+        {
+            return Err(format!(
+                "--duration {duration}: must be > 0 and a whole number of {} s steps",
+                scene.step
+            ));
+        }
+        scene.ticks = ticks as u64;
+    }
+    let metrics = run_scene(&scene).map_err(|e| format!("{}: {e}", args.scene.display()))?;
+    println!("{}", metrics.summary());
+    if let Some(path) = &args.metrics {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        }
+        let text = serde_json::to_string_pretty(&metrics.to_json()).expect("metrics serialise");
+        std::fs::write(path, text + "\n").map_err(|e| format!("{}: {e}", path.display()))?;
+        println!("metrics written to {}", path.display());
+    }
+    Ok(metrics.passed())
+}
