@@ -1,0 +1,124 @@
+//! `workcell run`: the summary, the metrics file, exit codes and the command-line overrides.
+
+mod common;
+use common::workcell;
+
+fn scene_file(name: &str, text: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("workcell-run-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// The planar arm held by gravity compensation beside a ball it never reaches.
+const HOLD: &str = r#"
+[scene]
+name = "hold"
+duration = 0.5
+[robot]
+model = "planar3"
+q = [0.0, 0.0, 0.0]
+[[obstacle]]
+name = "ball"
+shape = "sphere"
+radius = 0.1
+position = [0.45, 0.0, 0.3]
+[[expect]]
+name = "clear"
+kind = "min_distance"
+object = "ball"
+at_least = 0.1
+"#;
+
+#[test]
+fn a_run_prints_its_summary_and_writes_every_metric() {
+    let scene = scene_file("hold", HOLD);
+    let metrics = scene.with_extension("json");
+    let (code, stdout, stderr) = workcell(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--metrics",
+        metrics.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("expect clear"), "{stdout}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&metrics).unwrap()).unwrap();
+    for key in [
+        "scene",
+        "seed",
+        "sim_time_s",
+        "wall_time_s",
+        "real_time_factor",
+        "ticks",
+        "camera_frames",
+        "min_distance_m",
+        "min_distance_time_s",
+        "contacts",
+        "ee_error_m",
+        "max_torque_ratio",
+        "timing_us",
+        "expectations",
+    ] {
+        assert!(json.get(key).is_some(), "no `{key}` in {json}");
+    }
+    assert_eq!(json["ticks"], 500);
+    // The link-2 capsule (core x from 0.34 to 0.56 at z = 0, radius 0.025) passes 0.3 below
+    // the ball's centre: 0.3 − 0.025 − 0.1.
+    let overall = json["min_distance_m"]["overall"].as_f64().unwrap();
+    assert!((overall - 0.175).abs() < 1e-9, "{overall}");
+    let link2 = json["min_distance_m"]["planar_link_2|ball"]
+        .as_f64()
+        .unwrap();
+    assert!((link2 - 0.175).abs() < 1e-9);
+    assert_eq!(json["expectations"][0]["passed"], true);
+    for part in ["physics_step", "controller"] {
+        assert!(json["timing_us"][part].as_f64().unwrap() > 0.0);
+    }
+    assert!(
+        json["timing_us"]["sensor_frame"].is_null(),
+        "no camera in this scene"
+    );
+}
+
+#[test]
+fn a_failed_check_exits_1_and_bad_input_exits_2() {
+    let failing = scene_file("fail", &HOLD.replace("at_least = 0.1", "at_least = 0.5"));
+    let (code, stdout, _) = workcell(&["run", failing.to_str().unwrap()]);
+    assert_eq!(code, 1, "{stdout}");
+    assert!(stdout.contains("expect clear          FAILED"), "{stdout}");
+    let scene = scene_file("ok", HOLD);
+    let (code, _, stderr) = workcell(&["run", scene.to_str().unwrap(), "--duration", "0.0005"]);
+    assert_eq!(code, 2);
+    assert!(
+        stderr.contains("--duration 0.0005: must be > 0 and a whole number"),
+        "{stderr}"
+    );
+    let (code, _, stderr) = workcell(&["run", "no/such/scene.toml"]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("no/such/scene.toml"), "{stderr}");
+    let (code, _, _) = workcell(&["run", scene.to_str().unwrap(), "--seed", "minus one"]);
+    assert_eq!(code, 2);
+}
+
+#[test]
+fn duration_and_seed_can_be_overridden() {
+    let scene = scene_file("override", HOLD);
+    let metrics = scene.with_extension("json");
+    let (code, _, stderr) = workcell(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--duration",
+        "0.25",
+        "--seed",
+        "7",
+        "--metrics",
+        metrics.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&metrics).unwrap()).unwrap();
+    assert_eq!(json["ticks"], 250);
+    assert_eq!(json["seed"], 7);
+}
