@@ -61,6 +61,8 @@ pub struct Metrics {
     pub min_distance_time_s: Option<f64>,
     pub contacts: Vec<ContactEvent>,
     pub ee_error_m: EeError,
+    /// Largest |q − q_held| over the joints and the run (rad or m).
+    pub joint_error_max_rad: f64,
     pub max_torque_ratio: f64,
     /// The joint and time of that largest ratio.
     pub max_torque_at: Option<(String, f64)>,
@@ -93,6 +95,7 @@ impl Metrics {
             "min_distance_time_s": self.min_distance_time_s,
             "contacts": self.contacts,
             "ee_error_m": self.ee_error_m,
+            "joint_error_max_rad": self.joint_error_max_rad,
             "max_torque_ratio": self.max_torque_ratio,
             "max_torque_joint": self.max_torque_at.as_ref().map(|(j, _)| j),
             "max_torque_time_s": self.max_torque_at.as_ref().map(|(_, t)| t),

@@ -160,6 +160,7 @@ pub fn run_scene(scene: &Scene) -> Result<Metrics, RunError> {
     let mut contact_keys: Vec<(BodyId, Thing)> = Vec::new();
     let mut touching: BTreeMap<(BodyId, Thing), usize> = BTreeMap::new();
     let (mut ee_max, mut ee_sum_sq, mut ee_last) = (0.0f64, 0.0f64, 0.0f64);
+    let mut joint_error_max: f64 = 0.0;
 
     for tick in 0..scene.ticks {
         let time = scene.time_of(tick);
@@ -228,6 +229,7 @@ pub fn run_scene(scene: &Scene) -> Result<Metrics, RunError> {
             }
         }
         touching = still;
+        joint_error_max = joint_error_max.max((sim.q() - &target).amax());
         model.forward_kinematics(&mut data, sim.q());
         ee_last = (model.ee_pose(&data).translation.vector - target_ee).norm();
         ee_max = ee_max.max(ee_last);
@@ -311,6 +313,7 @@ pub fn run_scene(scene: &Scene) -> Result<Metrics, RunError> {
             rms: (ee_sum_sq / scene.ticks as f64).sqrt(),
             last: ee_last,
         },
+        joint_error_max_rad: joint_error_max,
         max_torque_ratio,
         max_torque_at: max_torque.1.map(|(j, t)| (model.joint(j).name.clone(), t)),
         timing_us: Timing {
