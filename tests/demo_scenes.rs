@@ -109,7 +109,7 @@ fn the_same_seed_gives_the_same_metrics() {
     };
     let mut scene = scene("demo_person_walkby.toml");
     scene.ticks = 600;
-    let a = strip(workcell_app::run::run_scene(&scene).unwrap());
-    let b = strip(workcell_app::run::run_scene(&scene).unwrap());
+    let a = strip(workcell_app::run::run_scene(&scene, None).unwrap());
+    let b = strip(workcell_app::run::run_scene(&scene, None).unwrap());
     assert_eq!(a, b);
 }

@@ -23,7 +23,7 @@ pub fn scene(name: &str) -> Scene {
 
 /// Runs `scenes/<name>` to its end.
 pub fn run(name: &str) -> Metrics {
-    run_scene(&scene(name)).unwrap_or_else(|e| panic!("{name} failed: {e}"))
+    run_scene(&scene(name), None).unwrap_or_else(|e| panic!("{name} failed: {e}"))
 }
 
 /// Panics with the failed checks unless every `[[expect]]` passed.

@@ -4,4 +4,5 @@
 //! the same code path and check the [`metrics::Metrics`].
 
 pub mod metrics;
+pub mod record;
 pub mod run;

@@ -17,6 +17,7 @@ use workcell_sensor::{DepthSensor, Frame};
 use workcell_sim::Simulation;
 
 use crate::metrics::{ContactEvent, EeError, ExpectationResult, Metrics, Timing};
+use crate::record::Recorder;
 
 /// The controller a scene asks for, and the posture it holds.
 pub fn controller_for(scene: &Scene) -> (Box<dyn Controller>, DVector<f64>) {
@@ -113,8 +114,9 @@ pub enum RunError {
     Failed { tick: u64, message: String },
 }
 
-/// Runs `scene` to its end and returns its metrics (with the `[[expect]]` results).
-pub fn run_scene(scene: &Scene) -> Result<Metrics, RunError> {
+/// Runs `scene` to its end and returns its metrics (with the `[[expect]]` results),
+/// logging to `recorder` at the scene's `[record]` rates when there is one.
+pub fn run_scene(scene: &Scene, recorder: Option<&Recorder>) -> Result<Metrics, RunError> {
     let wall = Instant::now();
     let model: &Model = &scene.robot.model;
     let n = model.dof();
@@ -144,11 +146,19 @@ pub fn run_scene(scene: &Scene) -> Result<Metrics, RunError> {
     let mut frame = Frame::default();
     let mut camera_frames = 0u64;
 
-    let (mut physics, mut control, mut sensing) = (
+    let (mut physics, mut control, mut sensing, mut recording) = (
+        Stopwatch::default(),
         Stopwatch::default(),
         Stopwatch::default(),
         Stopwatch::default(),
     );
+    // Record every `record_every` ticks; depth images no more often than `depth_every`.
+    let every =
+        |rate: f64| (rate > 0.0).then(|| ((1.0 / (rate * scene.step)).round() as u64).max(1));
+    let record_every = every(scene.record.rate_hz);
+    let depth_every = every(scene.record.depth_rate_hz);
+    let mut next_depth = vec![0u64; sensors.len()];
+    let failed = |tick: u64| move |message: String| RunError::Failed { tick, message };
     let mut q_measured = DVector::zeros(n);
     let mut qd_measured = DVector::zeros(n);
     let mut tau = DVector::zeros(n);
@@ -174,6 +184,15 @@ pub fn run_scene(scene: &Scene) -> Result<Metrics, RunError> {
                 let index = next_frame[c];
                 if sensing.time(|| sensor.capture_into(&snapshot, index, &mut frame)) {
                     camera_frames += 1;
+                    if let (Some(recorder), Some(interval)) = (recorder, depth_every)
+                        && tick >= next_depth[c]
+                    {
+                        let name = &scene.cameras[c].name;
+                        recording
+                            .time(|| recorder.log_depth(name, time, &frame))
+                            .map_err(failed(tick))?;
+                        next_depth[c] = tick + interval;
+                    }
                 }
                 next_frame[c] += 1;
             }
@@ -234,6 +253,13 @@ pub fn run_scene(scene: &Scene) -> Result<Metrics, RunError> {
         ee_last = (model.ee_pose(&data).translation.vector - target_ee).norm();
         ee_max = ee_max.max(ee_last);
         ee_sum_sq += ee_last * ee_last;
+        if let (Some(recorder), Some(interval)) = (recorder, record_every)
+            && sim.tick().is_multiple_of(interval)
+        {
+            recording
+                .time(|| recorder.log_state(&sim, &tau, ee_last))
+                .map_err(failed(tick))?;
+        }
     }
 
     let wall_time_s = wall.elapsed().as_secs_f64();
@@ -321,7 +347,7 @@ pub fn run_scene(scene: &Scene) -> Result<Metrics, RunError> {
             controller: control.mean_us(),
             sensor_frame: sensing.mean_us(),
             perception_frame: None,
-            recording: None,
+            recording: recording.mean_us(),
         },
         expectations,
     })

@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use clap::Args;
+use workcell_app::record::{Recorder, Sink};
 use workcell_app::run::run_scene;
 
 #[derive(Debug, Args)]
@@ -18,6 +19,15 @@ pub struct RunArgs {
     /// Run length in seconds, instead of the scene's (a whole number of steps).
     #[arg(long)]
     pub duration: Option<f64>,
+    /// The recording file (default `out/<scene name>.rrd`).
+    #[arg(long, conflicts_with_all = ["no_record", "spawn"])]
+    pub out: Option<PathBuf>,
+    /// Record nothing.
+    #[arg(long)]
+    pub no_record: bool,
+    /// Stream the recording to a Rerun viewer (started if none runs) instead of a file.
+    #[arg(long, conflicts_with = "no_record")]
+    pub spawn: bool,
 }
 
 /// Runs the scene; `Ok(false)` when an `[[expect]]` check failed.
@@ -39,7 +49,26 @@ pub fn run(args: &RunArgs) -> Result<bool, String> {
         }
         scene.ticks = ticks as u64;
     }
-    let metrics = run_scene(&scene).map_err(|e| format!("{}: {e}", args.scene.display()))?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("{}.rrd", scene.name)));
+    let recorder = if args.no_record {
+        None
+    } else if args.spawn {
+        Some(Recorder::start(&scene, Sink::Viewer)?)
+    } else {
+        Some(Recorder::start(&scene, Sink::File(&out))?)
+    };
+    let result = run_scene(&scene, recorder.as_ref());
+    // Whatever happened, what was recorded is flushed into a valid file.
+    if let Some(recorder) = recorder {
+        recorder.finish()?;
+        if !args.spawn {
+            println!("recording written to {}", out.display());
+        }
+    }
+    let metrics = result.map_err(|e| format!("{}: {e}", args.scene.display()))?;
     println!("{}", metrics.summary());
     if let Some(path) = &args.metrics {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {

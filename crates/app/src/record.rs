@@ -1,0 +1,336 @@
+//! Rerun recordings of a run: the cell's geometry, the camera with its depth images, the
+//! closest robot–object segment and plots, on the `sim_time` timeline.
+//!
+//! Entities: `world/floor`, `world/robot/<link>` (capsules in the link frame, posed by a
+//! transform), `world/obstacles/<name>`, `world/people/<name>`, `world/cameras/<name>`
+//! (pinhole) with `…/depth`, `world/closest`, and `plots/…` scalars.
+
+use std::path::Path;
+
+use nalgebra::{Point3, UnitQuaternion};
+use rerun::{RecordingStream, RecordingStreamBuilder};
+use workcell_model::{Model, Pose};
+use workcell_scene::{Scene, Shape};
+use workcell_sensor::Frame;
+use workcell_sim::{Distances, Simulation};
+
+/// Where a recording goes.
+#[derive(Debug, Clone)]
+pub enum Sink<'a> {
+    /// An `.rrd` file.
+    File(&'a Path),
+    /// A Rerun viewer (spawned if none is running).
+    Viewer,
+}
+
+/// A recording in progress.
+pub struct Recorder {
+    stream: RecordingStream,
+    link_entities: Vec<String>,
+    joint_plots: Vec<String>,
+}
+
+fn error(e: impl std::fmt::Display) -> String {
+    format!("recording: {e}")
+}
+
+fn point(p: &Point3<f64>) -> [f32; 3] {
+    [p.x as f32, p.y as f32, p.z as f32]
+}
+
+fn transform(pose: &Pose) -> rerun::Transform3D {
+    let t = pose.translation.vector;
+    let q = UnitQuaternion::from_rotation_matrix(&pose.rotation);
+    rerun::Transform3D::from_translation_rotation(
+        [t.x as f32, t.y as f32, t.z as f32],
+        rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]),
+    )
+}
+
+/// Capsules between pairs of points: rerun's capsules run along +z from their origin.
+fn capsules(
+    segments: impl IntoIterator<Item = (Point3<f64>, Point3<f64>, f64)>,
+) -> rerun::Capsules3D {
+    let (mut lengths, mut radii, mut starts, mut rotations) = (vec![], vec![], vec![], vec![]);
+    for (a, b, radius) in segments {
+        let axis = b - a;
+        let rotation = UnitQuaternion::rotation_between(&nalgebra::Vector3::z(), &axis)
+            .unwrap_or_else(|| {
+                // Parallel (or zero length): identity, or a half turn for −z.
+                if axis.z < 0.0 {
+                    UnitQuaternion::from_axis_angle(
+                        &nalgebra::Vector3::x_axis(),
+                        std::f64::consts::PI,
+                    )
+                } else {
+                    UnitQuaternion::identity()
+                }
+            });
+        lengths.push(axis.norm() as f32);
+        radii.push(radius as f32);
+        starts.push(point(&a));
+        rotations.push(rerun::Quaternion::from_xyzw([
+            rotation.i as f32,
+            rotation.j as f32,
+            rotation.k as f32,
+            rotation.w as f32,
+        ]));
+    }
+    rerun::Capsules3D::from_lengths_and_radii(lengths, radii)
+        .with_translations(starts)
+        .with_quaternions(rotations)
+}
+
+fn colour(rgb: [f64; 3]) -> rerun::Color {
+    let c = rgb.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8);
+    rerun::Color::from_rgb(c[0], c[1], c[2])
+}
+
+/// Logs `shape` at `offset` (in the entity's frame) under `entity`.
+fn log_shape(
+    stream: &RecordingStream,
+    entity: &str,
+    shape: &Shape,
+    offset: &Pose,
+    rgb: [f64; 3],
+) -> Result<(), String> {
+    let t = offset.translation.vector;
+    let centre = [t.x as f32, t.y as f32, t.z as f32];
+    let q = UnitQuaternion::from_rotation_matrix(&offset.rotation);
+    let rotation = rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]);
+    let c = colour(rgb);
+    let result = match *shape {
+        Shape::Box { half_extents } => stream.log_static(
+            entity,
+            &rerun::Boxes3D::from_centers_and_half_sizes(
+                [centre],
+                [[
+                    half_extents.x as f32,
+                    half_extents.y as f32,
+                    half_extents.z as f32,
+                ]],
+            )
+            .with_quaternions([rotation])
+            .with_colors([c])
+            .with_fill_mode(rerun::FillMode::Solid),
+        ),
+        Shape::Sphere { radius } => stream.log_static(
+            entity,
+            &rerun::Ellipsoids3D::from_centers_and_radii([centre], [radius as f32])
+                .with_colors([c])
+                .with_fill_mode(rerun::FillMode::Solid),
+        ),
+        Shape::Capsule { a, b, radius } => stream.log_static(
+            entity,
+            &capsules([(offset * a, offset * b, radius)]).with_colors([c]),
+        ),
+        Shape::Cylinder {
+            radius,
+            half_length,
+        } => stream.log_static(
+            entity,
+            &rerun::Cylinders3D::from_lengths_and_radii(
+                [2.0 * half_length as f32],
+                [radius as f32],
+            )
+            .with_centers([centre])
+            .with_quaternions([rotation])
+            .with_colors([c]),
+        ),
+    };
+    result.map_err(error)
+}
+
+impl Recorder {
+    /// Starts a recording of `scene` and logs what does not move.
+    pub fn start(scene: &Scene, sink: Sink<'_>) -> Result<Recorder, String> {
+        let builder = RecordingStreamBuilder::new("workcell");
+        let stream = match sink {
+            Sink::File(path) => {
+                if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+                }
+                builder
+                    .save(path)
+                    .map_err(|e| format!("{}: {e}", path.display()))?
+            }
+            Sink::Viewer => builder.spawn().map_err(error)?,
+        };
+        stream
+            .log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())
+            .map_err(error)?;
+        let model: &Model = &scene.robot.model;
+        let link_entities: Vec<String> = model
+            .bodies()
+            .iter()
+            .map(|b| format!("world/robot/{}", b.name))
+            .collect();
+        for (k, capsule) in model.capsules().iter().enumerate() {
+            let entity = format!("{}/capsule_{k}", link_entities[capsule.body.0]);
+            let shape = Shape::Capsule {
+                a: capsule.a,
+                b: capsule.b,
+                radius: capsule.radius,
+            };
+            let rgb = model
+                .visuals()
+                .iter()
+                .find(|v| v.body == capsule.body)
+                .and_then(|v| v.rgba)
+                .map_or([0.9, 0.5, 0.1], |c| [c[0], c[1], c[2]]);
+            log_shape(&stream, &entity, &shape, &Pose::identity(), rgb)?;
+        }
+        if scene.floor {
+            stream
+                .log_static(
+                    "world/floor",
+                    &rerun::Boxes3D::from_centers_and_half_sizes(
+                        [[0.0, 0.0, -0.005]],
+                        [[3.0, 3.0, 0.005]],
+                    )
+                    .with_colors([rerun::Color::from_rgb(140, 140, 132)])
+                    .with_fill_mode(rerun::FillMode::Solid),
+                )
+                .map_err(error)?;
+        }
+        for obstacle in &scene.obstacles {
+            let entity = format!("world/obstacles/{}", obstacle.name);
+            for (k, part) in obstacle.parts.iter().enumerate() {
+                log_shape(
+                    &stream,
+                    &format!("{entity}/part_{k}"),
+                    &part.shape,
+                    &part.offset,
+                    obstacle.colour,
+                )?;
+            }
+            if obstacle.motion.is_static() {
+                stream
+                    .log_static(entity.as_str(), &transform(&obstacle.motion.pose_at(0.0)))
+                    .map_err(error)?;
+            }
+        }
+        for camera in &scene.cameras {
+            let entity = format!("world/cameras/{}", camera.name);
+            let k = &camera.intrinsics;
+            stream
+                .log_static(entity.as_str(), &transform(&camera.pose))
+                .map_err(error)?;
+            stream
+                .log_static(
+                    entity.as_str(),
+                    &rerun::Pinhole::from_focal_length_and_resolution(
+                        [k.fx as f32, k.fy as f32],
+                        [k.width as f32, k.height as f32],
+                    )
+                    .with_principal_point([k.cx as f32, k.cy as f32]),
+                )
+                .map_err(error)?;
+        }
+        let joint_plots = model
+            .joints()
+            .map(|j| format!("plots/torque/{}", j.name))
+            .collect();
+        Ok(Recorder {
+            stream,
+            link_entities,
+            joint_plots,
+        })
+    }
+
+    /// Logs the moving geometry, the closest segment and the plots at the current tick.
+    pub fn log_state(
+        &self,
+        sim: &Simulation,
+        tau: &nalgebra::DVector<f64>,
+        ee_error: f64,
+    ) -> Result<(), String> {
+        let stream = &self.stream;
+        stream.set_duration_secs("sim_time", sim.time());
+        for (b, entity) in self.link_entities.iter().enumerate() {
+            stream
+                .log(
+                    entity.as_str(),
+                    &transform(&sim.link_pose(workcell_model::BodyId(b))),
+                )
+                .map_err(error)?;
+        }
+        let scene = sim.scene();
+        for (i, obstacle) in scene.obstacles.iter().enumerate() {
+            if !obstacle.motion.is_static() {
+                stream
+                    .log(
+                        format!("world/obstacles/{}", obstacle.name),
+                        &transform(&sim.obstacle_pose(i)),
+                    )
+                    .map_err(error)?;
+            }
+        }
+        for (person, parts) in scene.people.iter().zip(sim.person_parts()) {
+            stream
+                .log(
+                    format!("world/people/{}", person.name),
+                    &capsules(parts.iter().map(|p| (p.a, p.b, p.radius)))
+                        .with_colors([colour(person.colour)]),
+                )
+                .map_err(error)?;
+        }
+        self.log_closest(sim.distances())?;
+        for (entity, t) in self.joint_plots.iter().zip(tau.iter()) {
+            stream
+                .log(entity.as_str(), &rerun::Scalars::single(*t))
+                .map_err(error)?;
+        }
+        stream
+            .log("plots/ee_error_m", &rerun::Scalars::single(ee_error))
+            .map_err(error)
+    }
+
+    fn log_closest(&self, distances: &Distances) -> Result<(), String> {
+        let Some(min) = distances.minimum() else {
+            return Ok(());
+        };
+        self.stream
+            .log(
+                "world/closest",
+                &rerun::LineStrips3D::new([[point(&min.on_robot), point(&min.on_object)]])
+                    .with_colors([rerun::Color::from_rgb(230, 40, 40)])
+                    .with_radii([0.004]),
+            )
+            .map_err(error)?;
+        self.stream
+            .log(
+                "plots/min_distance_m",
+                &rerun::Scalars::single(min.distance),
+            )
+            .map_err(error)
+    }
+
+    /// Logs a depth frame of camera `name` (millimetres, PNG-compressed losslessly).
+    pub fn log_depth(&self, name: &str, time: f64, frame: &Frame) -> Result<(), String> {
+        let mut png = Vec::new();
+        let image = image::ImageBuffer::<image::Luma<u16>, _>::from_raw(
+            frame.width as u32,
+            frame.height as u32,
+            frame.depth_mm(),
+        )
+        .expect("one depth value per pixel");
+        image
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .map_err(error)?;
+        self.stream.set_duration_secs("sim_time", time);
+        self.stream
+            .log(
+                format!("world/cameras/{name}/depth"),
+                &rerun::EncodedDepthImage::from_file_contents(png)
+                    .with_media_type(rerun::components::MediaType::PNG)
+                    .with_meter(1000.0),
+            )
+            .map_err(error)
+    }
+
+    /// Writes out everything logged so far.
+    pub fn finish(self) -> Result<(), String> {
+        self.stream.flush_blocking().map_err(error)
+    }
+}
