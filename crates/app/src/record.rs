@@ -8,11 +8,18 @@
 use std::path::Path;
 
 use nalgebra::{Point3, UnitQuaternion};
-use rerun::{RecordingStream, RecordingStreamBuilder};
+use re_sdk::{RecordingStream, RecordingStreamBuilder};
 use workcell_model::{Model, Pose};
 use workcell_scene::{Scene, Shape};
 use workcell_sensor::Frame;
 use workcell_sim::{Distances, Simulation};
+
+/// The rerun types a recording is made of.
+mod rr {
+    pub use re_sdk_types::archetypes::*;
+    pub use re_sdk_types::components::{Color, FillMode, MediaType};
+    pub use re_sdk_types::datatypes::Quaternion;
+}
 
 /// Where a recording goes.
 #[derive(Debug, Clone)]
@@ -38,19 +45,17 @@ fn point(p: &Point3<f64>) -> [f32; 3] {
     [p.x as f32, p.y as f32, p.z as f32]
 }
 
-fn transform(pose: &Pose) -> rerun::Transform3D {
+fn transform(pose: &Pose) -> rr::Transform3D {
     let t = pose.translation.vector;
     let q = UnitQuaternion::from_rotation_matrix(&pose.rotation);
-    rerun::Transform3D::from_translation_rotation(
+    rr::Transform3D::from_translation_rotation(
         [t.x as f32, t.y as f32, t.z as f32],
-        rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]),
+        rr::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]),
     )
 }
 
 /// Capsules between pairs of points: rerun's capsules run along +z from their origin.
-fn capsules(
-    segments: impl IntoIterator<Item = (Point3<f64>, Point3<f64>, f64)>,
-) -> rerun::Capsules3D {
+fn capsules(segments: impl IntoIterator<Item = (Point3<f64>, Point3<f64>, f64)>) -> rr::Capsules3D {
     let (mut lengths, mut radii, mut starts, mut rotations) = (vec![], vec![], vec![], vec![]);
     for (a, b, radius) in segments {
         let axis = b - a;
@@ -69,21 +74,21 @@ fn capsules(
         lengths.push(axis.norm() as f32);
         radii.push(radius as f32);
         starts.push(point(&a));
-        rotations.push(rerun::Quaternion::from_xyzw([
+        rotations.push(rr::Quaternion::from_xyzw([
             rotation.i as f32,
             rotation.j as f32,
             rotation.k as f32,
             rotation.w as f32,
         ]));
     }
-    rerun::Capsules3D::from_lengths_and_radii(lengths, radii)
+    rr::Capsules3D::from_lengths_and_radii(lengths, radii)
         .with_translations(starts)
         .with_quaternions(rotations)
 }
 
-fn colour(rgb: [f64; 3]) -> rerun::Color {
+fn colour(rgb: [f64; 3]) -> rr::Color {
     let c = rgb.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8);
-    rerun::Color::from_rgb(c[0], c[1], c[2])
+    rr::Color::from_rgb(c[0], c[1], c[2])
 }
 
 /// Logs `shape` at `offset` (in the entity's frame) under `entity`.
@@ -97,12 +102,12 @@ fn log_shape(
     let t = offset.translation.vector;
     let centre = [t.x as f32, t.y as f32, t.z as f32];
     let q = UnitQuaternion::from_rotation_matrix(&offset.rotation);
-    let rotation = rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]);
+    let rotation = rr::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]);
     let c = colour(rgb);
     let result = match *shape {
         Shape::Box { half_extents } => stream.log_static(
             entity,
-            &rerun::Boxes3D::from_centers_and_half_sizes(
+            &rr::Boxes3D::from_centers_and_half_sizes(
                 [centre],
                 [[
                     half_extents.x as f32,
@@ -112,13 +117,13 @@ fn log_shape(
             )
             .with_quaternions([rotation])
             .with_colors([c])
-            .with_fill_mode(rerun::FillMode::Solid),
+            .with_fill_mode(rr::FillMode::Solid),
         ),
         Shape::Sphere { radius } => stream.log_static(
             entity,
-            &rerun::Ellipsoids3D::from_centers_and_radii([centre], [radius as f32])
+            &rr::Ellipsoids3D::from_centers_and_radii([centre], [radius as f32])
                 .with_colors([c])
-                .with_fill_mode(rerun::FillMode::Solid),
+                .with_fill_mode(rr::FillMode::Solid),
         ),
         Shape::Capsule { a, b, radius } => stream.log_static(
             entity,
@@ -129,13 +134,10 @@ fn log_shape(
             half_length,
         } => stream.log_static(
             entity,
-            &rerun::Cylinders3D::from_lengths_and_radii(
-                [2.0 * half_length as f32],
-                [radius as f32],
-            )
-            .with_centers([centre])
-            .with_quaternions([rotation])
-            .with_colors([c]),
+            &rr::Cylinders3D::from_lengths_and_radii([2.0 * half_length as f32], [radius as f32])
+                .with_centers([centre])
+                .with_quaternions([rotation])
+                .with_colors([c]),
         ),
     };
     result.map_err(error)
@@ -157,7 +159,7 @@ impl Recorder {
             Sink::Viewer => builder.spawn().map_err(error)?,
         };
         stream
-            .log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())
+            .log_static("world", &rr::ViewCoordinates::RIGHT_HAND_Z_UP())
             .map_err(error)?;
         let model: &Model = &scene.robot.model;
         let link_entities: Vec<String> = model
@@ -184,12 +186,12 @@ impl Recorder {
             stream
                 .log_static(
                     "world/floor",
-                    &rerun::Boxes3D::from_centers_and_half_sizes(
+                    &rr::Boxes3D::from_centers_and_half_sizes(
                         [[0.0, 0.0, -0.005]],
                         [[3.0, 3.0, 0.005]],
                     )
-                    .with_colors([rerun::Color::from_rgb(140, 140, 132)])
-                    .with_fill_mode(rerun::FillMode::Solid),
+                    .with_colors([rr::Color::from_rgb(140, 140, 132)])
+                    .with_fill_mode(rr::FillMode::Solid),
                 )
                 .map_err(error)?;
         }
@@ -219,7 +221,7 @@ impl Recorder {
             stream
                 .log_static(
                     entity.as_str(),
-                    &rerun::Pinhole::from_focal_length_and_resolution(
+                    &rr::Pinhole::from_focal_length_and_resolution(
                         [k.fx as f32, k.fy as f32],
                         [k.width as f32, k.height as f32],
                     )
@@ -278,11 +280,11 @@ impl Recorder {
         self.log_closest(sim.distances())?;
         for (entity, t) in self.joint_plots.iter().zip(tau.iter()) {
             stream
-                .log(entity.as_str(), &rerun::Scalars::single(*t))
+                .log(entity.as_str(), &rr::Scalars::single(*t))
                 .map_err(error)?;
         }
         stream
-            .log("plots/ee_error_m", &rerun::Scalars::single(ee_error))
+            .log("plots/ee_error_m", &rr::Scalars::single(ee_error))
             .map_err(error)
     }
 
@@ -293,16 +295,13 @@ impl Recorder {
         self.stream
             .log(
                 "world/closest",
-                &rerun::LineStrips3D::new([[point(&min.on_robot), point(&min.on_object)]])
-                    .with_colors([rerun::Color::from_rgb(230, 40, 40)])
+                &rr::LineStrips3D::new([[point(&min.on_robot), point(&min.on_object)]])
+                    .with_colors([rr::Color::from_rgb(230, 40, 40)])
                     .with_radii([0.004]),
             )
             .map_err(error)?;
         self.stream
-            .log(
-                "plots/min_distance_m",
-                &rerun::Scalars::single(min.distance),
-            )
+            .log("plots/min_distance_m", &rr::Scalars::single(min.distance))
             .map_err(error)
     }
 
@@ -322,8 +321,8 @@ impl Recorder {
         self.stream
             .log(
                 format!("world/cameras/{name}/depth"),
-                &rerun::EncodedDepthImage::from_file_contents(png)
-                    .with_media_type(rerun::components::MediaType::PNG)
+                &rr::EncodedDepthImage::from_file_contents(png)
+                    .with_media_type(rr::MediaType::PNG)
                     .with_meter(1000.0),
             )
             .map_err(error)
