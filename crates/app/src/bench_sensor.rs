@@ -42,7 +42,7 @@ fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
 }
 
 pub fn run(args: &BenchSensorArgs) -> Result<(), String> {
-    let scene = crate::check::load(&args.scene)?;
+    let scene = crate::check::load(&args.scene, &[])?;
     let Some(camera_settings) = scene.cameras.first() else {
         return Err(format!(
             "{}: the scene has no [[camera]] to measure",

@@ -3,12 +3,15 @@
 use std::path::{Path, PathBuf};
 
 use clap::Args;
-use workcell_scene::{Scene, load_scene};
+use workcell_scene::{Scene, load_scene_with};
 
 #[derive(Debug, Args)]
 pub struct CheckArgs {
     /// The scene file (TOML).
     pub scene: PathBuf,
+    /// Override a scene key, e.g. `--set controller.stiffness=400` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub settings: Vec<String>,
 }
 
 fn summary(scene: &Scene) -> String {
@@ -67,9 +70,10 @@ fn summary(scene: &Scene) -> String {
     lines.join("\n")
 }
 
-/// Loads a scene, or gives every error in it and their count as the message.
-pub fn load(path: &Path) -> Result<Scene, String> {
-    load_scene(path).map_err(|errors| {
+/// Loads a scene with `key=value` settings, or gives every error and their count as the
+/// message.
+pub fn load(path: &Path, settings: &[String]) -> Result<Scene, String> {
+    load_scene_with(path, settings).map_err(|errors| {
         let count = errors.0.len();
         format!(
             "{errors}\n{count} error{} in {}",
@@ -80,7 +84,7 @@ pub fn load(path: &Path) -> Result<Scene, String> {
 }
 
 pub fn run(args: &CheckArgs) -> Result<(), String> {
-    let scene = load(&args.scene)?;
+    let scene = load(&args.scene, &args.settings)?;
     println!("{}", summary(&scene));
     println!("ok");
     Ok(())

@@ -13,6 +13,10 @@ pub struct RunArgs {
     /// Write the metrics as JSON to this file (see docs/metrics.md).
     #[arg(long)]
     pub metrics: Option<PathBuf>,
+    /// Override a scene key, validated like the file: `--set controller.stiffness=400`,
+    /// `--set camera.kinect.noise.axial=false` (repeatable; see docs/scenes.md).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub settings: Vec<String>,
     /// Seed of every random stream, instead of the scene's.
     #[arg(long)]
     pub seed: Option<u64>,
@@ -32,7 +36,7 @@ pub struct RunArgs {
 
 /// Runs the scene; `Ok(false)` when an `[[expect]]` check failed.
 pub fn run(args: &RunArgs) -> Result<bool, String> {
-    let mut scene = crate::check::load(&args.scene)?;
+    let mut scene = crate::check::load(&args.scene, &args.settings)?;
     if let Some(seed) = args.seed {
         scene.seed = seed;
     }

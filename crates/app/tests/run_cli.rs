@@ -122,3 +122,39 @@ fn duration_and_seed_can_be_overridden() {
     assert_eq!(json["ticks"], 250);
     assert_eq!(json["seed"], 7);
 }
+
+#[test]
+fn settings_override_scene_keys_and_bad_ones_exit_2() {
+    let scene = scene_file("set", HOLD);
+    let metrics = scene.with_extension("json");
+    let path = scene.to_str().unwrap();
+    // Moving the ball into the arm's reach makes the expectation fail: exit 1.
+    let (code, stdout, stderr) = workcell(&[
+        "run",
+        path,
+        "--no-record",
+        "--set",
+        "obstacle.ball.position=[0.45, 0.0, 0.05]",
+        "--set",
+        "scene.duration=0.1",
+        "--metrics",
+        metrics.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{stdout}{stderr}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&metrics).unwrap()).unwrap();
+    assert_eq!(json["ticks"], 100);
+    assert!(json["min_distance_m"]["overall"].as_f64().unwrap() < 0.1);
+    let (code, _, stderr) = workcell(&["run", path, "--set", "controller.stifness=400"]);
+    assert_eq!(code, 2);
+    assert!(
+        stderr.contains("--set controller.stifness=400: [controller]: unknown key `stifness`"),
+        "{stderr}"
+    );
+    let (code, _, stderr) = workcell(&["run", path, "--set", "scene.duration"]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("expected `key=value`"), "{stderr}");
+    let (code, _, stderr) = workcell(&["check", path, "--set", "obstacle.ball.radius=-1"]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("--set obstacle.ball.radius=-1"), "{stderr}");
+}

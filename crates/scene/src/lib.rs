@@ -9,10 +9,11 @@ mod load;
 pub mod motion;
 pub mod person;
 mod reader;
+mod settings;
 mod snapshot;
 mod types;
 
-pub use load::{load_scene, parse_scene};
+pub use load::{load_scene, load_scene_with, parse_scene, parse_scene_with};
 pub use motion::{AfterEnd, Interpolation, MotionScript, Velocity, Waypoint};
 pub use person::{BodyPart, HandGoal, PART_NAMES, Person, Reach};
 pub use reader::{SceneError, SceneErrors};

@@ -11,6 +11,7 @@ use workcell_model::{Model, Pose};
 use crate::motion::{AfterEnd, Interpolation, MotionScript, Waypoint};
 use crate::person::{HandGoal, Person, Reach};
 use crate::reader::{Reader, SceneError, SceneErrors, Table, raw_fixed};
+use crate::settings::Setting;
 use crate::types::*;
 
 const INTERPOLATIONS: [(&str, Interpolation); 2] = [
@@ -25,6 +26,12 @@ const AFTER: [(&str, AfterEnd); 3] = [
 
 /// Reads and validates a scene file.
 pub fn load_scene(path: impl AsRef<Path>) -> Result<Scene, SceneErrors> {
+    load_scene_with(path, &[])
+}
+
+/// Reads a scene file with `key=value` settings overriding its keys (see
+/// [`parse_scene_with`]).
+pub fn load_scene_with(path: impl AsRef<Path>, settings: &[String]) -> Result<Scene, SceneErrors> {
     let path = path.as_ref();
     let text = std::fs::read_to_string(path).map_err(|e| {
         SceneErrors(vec![SceneError {
@@ -33,20 +40,42 @@ pub fn load_scene(path: impl AsRef<Path>) -> Result<Scene, SceneErrors> {
             column: 1,
             context: String::new(),
             message: format!("cannot read scene file: {e}"),
+            setting: None,
         }])
     })?;
-    parse_scene(&text, path)
+    parse_scene_with(&text, path, settings)
 }
 
 /// Validates scene text; `source` names it in messages and anchors relative robot paths.
 pub fn parse_scene(text: &str, source: &Path) -> Result<Scene, SceneErrors> {
-    let reader = Reader::new(text, source);
-    let (document, syntax_errors) = DeTable::parse_recoverable(text);
+    parse_scene_with(text, source, &[])
+}
+
+/// Validates scene text after applying `key=value` settings (the CLI's `--set`): a dotted
+/// key path (`controller.stiffness=400`; an array of tables takes an element's name or
+/// index, `camera.kinect.noise.axial=false`) and a TOML value (a value that is not TOML is
+/// taken as a string). Settings are validated like keys in the file; their errors name the
+/// setting.
+pub fn parse_scene_with(
+    text: &str,
+    source: &Path,
+    settings: &[String],
+) -> Result<Scene, SceneErrors> {
+    let settings = Setting::prepare(settings, text.len());
+    let mut reader = Reader::new(text, source);
+    for s in &settings {
+        reader.add_setting(s.region.clone(), s.argument.clone());
+    }
+    let (mut document, syntax_errors) = DeTable::parse_recoverable(text);
     if !syntax_errors.is_empty() {
         for e in &syntax_errors {
             let span = e.span().unwrap_or(0..0);
             reader.error(&span, "", format!("invalid TOML: {}", e.message().trim()));
         }
+        return Err(SceneErrors(reader.into_errors()));
+    }
+    crate::settings::apply(document.get_mut(), &settings, &reader);
+    if reader.has_errors() {
         return Err(SceneErrors(reader.into_errors()));
     }
     let root = Table::new(&reader, document.get_ref(), 0..0, "");

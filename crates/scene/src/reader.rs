@@ -17,24 +17,29 @@ use toml::de::{DeTable, DeValue};
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SceneError {
     pub source: PathBuf,
-    /// 1-based line.
+    /// 1-based line (0 for a problem in a `--set` setting).
     pub line: usize,
-    /// 1-based column (in characters).
+    /// 1-based column in characters (0 for a problem in a `--set` setting).
     pub column: usize,
     /// What the problem belongs to, e.g. `obstacle "box"` or `[robot]`; may be empty.
     pub context: String,
     pub message: String,
+    /// The `--set key=value` argument the problem is in, when it is not in the file.
+    pub setting: Option<String>,
 }
 
 impl fmt::Display for SceneError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "{}:{}:{}: ",
-            self.source.display(),
-            self.line,
-            self.column
-        )?;
+        match &self.setting {
+            Some(setting) => write!(f, "{}: --set {setting}: ", self.source.display())?,
+            None => write!(
+                f,
+                "{}:{}:{}: ",
+                self.source.display(),
+                self.line,
+                self.column
+            )?,
+        }
         if !self.context.is_empty() {
             write!(f, "{}: ", self.context)?;
         }
@@ -64,6 +69,8 @@ impl std::error::Error for SceneErrors {}
 pub(crate) struct Reader<'t> {
     source: PathBuf,
     text: &'t str,
+    /// Regions after the text that hold `--set` arguments, with the argument.
+    settings: Vec<(Range<usize>, String)>,
     errors: RefCell<Vec<SceneError>>,
 }
 
@@ -72,8 +79,14 @@ impl<'t> Reader<'t> {
         Reader {
             source: source.to_path_buf(),
             text,
+            settings: Vec::new(),
             errors: RefCell::new(Vec::new()),
         }
+    }
+
+    /// Names `argument` in errors whose position falls in `region` (after the text).
+    pub fn add_setting(&mut self, region: Range<usize>, argument: String) {
+        self.settings.push((region, argument));
     }
 
     fn position(&self, offset: usize) -> (usize, usize) {
@@ -85,13 +98,22 @@ impl<'t> Reader<'t> {
     }
 
     pub fn error(&self, span: &Range<usize>, context: &str, message: impl Into<String>) {
-        let (line, column) = self.position(span.start);
+        let setting = self
+            .settings
+            .iter()
+            .find(|(region, _)| region.contains(&span.start))
+            .map(|(_, argument)| argument.clone());
+        let (line, column) = match setting {
+            Some(_) => (0, 0),
+            None => self.position(span.start),
+        };
         self.errors.borrow_mut().push(SceneError {
             source: self.source.clone(),
             line,
             column,
             context: context.to_string(),
             message: message.into(),
+            setting,
         });
     }
 
@@ -101,7 +123,8 @@ impl<'t> Reader<'t> {
 
     pub fn into_errors(self) -> Vec<SceneError> {
         let mut errors = self.errors.into_inner();
-        errors.sort_by_key(|e| (e.line, e.column));
+        // File order, then the settings' problems in the order found.
+        errors.sort_by_key(|e| (e.setting.is_some(), e.line, e.column));
         errors.dedup();
         errors
     }
