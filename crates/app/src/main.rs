@@ -3,6 +3,7 @@
 mod bench_sensor;
 mod check;
 mod inspect;
+mod list;
 mod run_command;
 
 use std::process::ExitCode;
@@ -24,12 +25,23 @@ enum Command {
     Inspect(inspect::InspectArgs),
     /// Validate a scene file: print a summary, or every error with file:line:column.
     Check(check::CheckArgs),
+    /// List the scenes in a folder (default `scenes/`) with their descriptions.
+    List(list::ListArgs),
     /// Run a scene headless: print a summary, optionally write the metrics; exit 1 when an
     /// `[[expect]]` check fails.
     Run(run_command::RunArgs),
     /// Time one camera frame of a scene: the renderer, ideal and with the scene's noise,
     /// on 1 and 2 threads, against a per-pixel ray cast through the physics engine.
     BenchSensor(bench_sensor::BenchSensorArgs),
+}
+
+/// How a command ended, when its input was good.
+pub enum Outcome {
+    Passed,
+    /// The run completed but an `[[expect]]` check failed.
+    CheckFailed,
+    /// The run was stopped by Ctrl-C.
+    Interrupted,
 }
 
 /// Exit code when the run completed but an `[[expect]]` check failed.
@@ -41,14 +53,16 @@ const EXIT_BAD_INPUT: u8 = 2;
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Inspect(args) => inspect::run(&args).map(|()| true),
-        Command::Check(args) => check::run(&args).map(|()| true),
+        Command::Inspect(args) => inspect::run(&args).map(|()| Outcome::Passed),
+        Command::Check(args) => check::run(&args).map(|()| Outcome::Passed),
+        Command::List(args) => list::run(&args).map(|()| Outcome::Passed),
         Command::Run(args) => run_command::run(&args),
-        Command::BenchSensor(args) => bench_sensor::run(&args).map(|()| true),
+        Command::BenchSensor(args) => bench_sensor::run(&args).map(|()| Outcome::Passed),
     };
     match result {
-        Ok(true) => ExitCode::SUCCESS,
-        Ok(false) => ExitCode::from(EXIT_CHECK_FAILED),
+        Ok(Outcome::Passed) => ExitCode::SUCCESS,
+        Ok(Outcome::CheckFailed) => ExitCode::from(EXIT_CHECK_FAILED),
+        Ok(Outcome::Interrupted) => ExitCode::from(run_command::EXIT_INTERRUPTED),
         Err(message) => {
             for line in message.lines() {
                 eprintln!("error: {line}");

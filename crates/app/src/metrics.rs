@@ -49,6 +49,9 @@ pub struct ExpectationResult {
 pub struct Metrics {
     pub scene: String,
     pub seed: u64,
+    /// False when the run was stopped before its end (e.g. Ctrl-C); the figures then cover
+    /// the ticks that ran.
+    pub completed: bool,
     pub sim_time_s: f64,
     pub wall_time_s: f64,
     pub real_time_factor: f64,
@@ -71,9 +74,9 @@ pub struct Metrics {
 }
 
 impl Metrics {
-    /// True when every `[[expect]]` check passed.
+    /// True when the run completed and every `[[expect]]` check passed.
     pub fn passed(&self) -> bool {
-        self.expectations.iter().all(|e| e.passed)
+        self.completed && self.expectations.iter().all(|e| e.passed)
     }
 
     /// The JSON object of docs/metrics.md.
@@ -86,6 +89,7 @@ impl Metrics {
         serde_json::json!({
             "scene": self.scene,
             "seed": self.seed,
+            "completed": self.completed,
             "sim_time_s": self.sim_time_s,
             "wall_time_s": self.wall_time_s,
             "real_time_factor": self.real_time_factor,
@@ -115,6 +119,9 @@ impl Metrics {
             self.real_time_factor,
             self.camera_frames
         )];
+        if !self.completed {
+            lines.push("  STOPPED EARLY: the figures cover the simulated part only".to_string());
+        }
         if let (Some(d), Some(t)) = (self.min_distance_overall_m, self.min_distance_time_s) {
             lines.push(format!("  minimum distance      {d:.4} m at {t:.3} s"));
         }

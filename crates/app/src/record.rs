@@ -3,15 +3,21 @@
 //!
 //! Entities: `world/floor`, `world/robot/<link>` (capsules in the link frame, posed by a
 //! transform), `world/obstacles/<name>`, `world/people/<name>`, `world/cameras/<name>`
-//! (pinhole) with `…/depth`, `world/closest`, and `plots/…` scalars.
+//! (pinhole) with `…/depth`, `world/cloud/<camera>` (decimated points coloured by
+//! ground-truth label), `world/closest`, and scalars under `plots/`: `distance/overall`,
+//! `distance/<link>`, `torque/<joint>`, `ee_error_m`. A blueprint lays out the 3-D cell,
+//! each camera's depth image and one plot view per group.
 
 use std::path::Path;
 
 use nalgebra::{Point3, UnitQuaternion};
+use re_sdk::blueprint::{
+    Blueprint, ContainerLike, Horizontal, Spatial2DView, Spatial3DView, TimeSeriesView, Vertical,
+};
 use re_sdk::{RecordingStream, RecordingStreamBuilder};
 use workcell_model::{Model, Pose};
-use workcell_scene::{Scene, Shape};
-use workcell_sensor::Frame;
+use workcell_scene::{ObjectId, Scene, Shape};
+use workcell_sensor::{CameraModel, Frame};
 use workcell_sim::{Distances, Simulation};
 
 /// The rerun types a recording is made of.
@@ -35,6 +41,56 @@ pub struct Recorder {
     stream: RecordingStream,
     link_entities: Vec<String>,
     joint_plots: Vec<String>,
+    /// `plots/distance/<link>` per body.
+    distance_plots: Vec<String>,
+    cameras: Vec<(String, CameraModel)>,
+    cloud_stride: usize,
+}
+
+/// Point colours by ground-truth label.
+fn label_colour(label: ObjectId) -> [u8; 3] {
+    match label {
+        ObjectId::Robot(_) => [240, 140, 30],
+        ObjectId::Person { .. } => [60, 130, 240],
+        ObjectId::Obstacle(_) => [70, 200, 90],
+        ObjectId::Floor => [150, 150, 150],
+    }
+}
+
+/// The viewer layout: the cell in 3-D, the depth images, and the plots by group.
+fn blueprint(scene: &Scene) -> Blueprint {
+    let mut side: Vec<ContainerLike> = scene
+        .cameras
+        .iter()
+        .map(|c| {
+            Spatial2DView::new(format!("depth: {}", c.name))
+                .with_origin(format!("world/cameras/{}", c.name))
+                .into()
+        })
+        .collect();
+    side.push(
+        TimeSeriesView::new("distance to obstacles and people (m)")
+            .with_origin("plots/distance")
+            .into(),
+    );
+    side.push(
+        TimeSeriesView::new("joint torques (N·m)")
+            .with_origin("plots/torque")
+            .into(),
+    );
+    side.push(
+        TimeSeriesView::new("end-effector position error (m)")
+            .with_contents(["plots/ee_error_m"])
+            .into(),
+    );
+    Blueprint::new(
+        Horizontal::new([
+            Spatial3DView::new("cell").with_origin("world").into(),
+            Vertical::new(side).into(),
+        ])
+        .with_column_shares([0.6, 0.4]),
+    )
+    .with_auto_views(false)
 }
 
 fn error(e: impl std::fmt::Display) -> String {
@@ -146,7 +202,7 @@ fn log_shape(
 impl Recorder {
     /// Starts a recording of `scene` and logs what does not move.
     pub fn start(scene: &Scene, sink: Sink<'_>) -> Result<Recorder, String> {
-        let builder = RecordingStreamBuilder::new("workcell");
+        let builder = RecordingStreamBuilder::new("workcell").with_blueprint(blueprint(scene));
         let stream = match sink {
             Sink::File(path) => {
                 if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -233,10 +289,22 @@ impl Recorder {
             .joints()
             .map(|j| format!("plots/torque/{}", j.name))
             .collect();
+        let distance_plots = model
+            .bodies()
+            .iter()
+            .map(|b| format!("plots/distance/{}", b.name))
+            .collect();
         Ok(Recorder {
             stream,
             link_entities,
             joint_plots,
+            distance_plots,
+            cameras: scene
+                .cameras
+                .iter()
+                .map(|c| (c.name.clone(), CameraModel::from_scene(c)))
+                .collect(),
+            cloud_stride: scene.record.cloud_stride as usize,
         })
     }
 
@@ -292,6 +360,17 @@ impl Recorder {
         let Some(min) = distances.minimum() else {
             return Ok(());
         };
+        let mut per_body = vec![f64::INFINITY; self.distance_plots.len()];
+        for pair in &distances.pairs {
+            per_body[pair.body.0] = per_body[pair.body.0].min(pair.distance);
+        }
+        for (entity, d) in self.distance_plots.iter().zip(per_body) {
+            if d.is_finite() {
+                self.stream
+                    .log(entity.as_str(), &rr::Scalars::single(d))
+                    .map_err(error)?;
+            }
+        }
         self.stream
             .log(
                 "world/closest",
@@ -301,12 +380,14 @@ impl Recorder {
             )
             .map_err(error)?;
         self.stream
-            .log("plots/min_distance_m", &rr::Scalars::single(min.distance))
+            .log("plots/distance/overall", &rr::Scalars::single(min.distance))
             .map_err(error)
     }
 
-    /// Logs a depth frame of camera `name` (millimetres, PNG-compressed losslessly).
-    pub fn log_depth(&self, name: &str, time: f64, frame: &Frame) -> Result<(), String> {
+    /// Logs a frame of camera `camera` (its index in the scene): the depth image in
+    /// millimetres, PNG-compressed losslessly, and the decimated label-coloured cloud.
+    pub fn log_frame(&self, camera: usize, time: f64, frame: &Frame) -> Result<(), String> {
+        let (name, model) = &self.cameras[camera];
         let mut png = Vec::new();
         let image = image::ImageBuffer::<image::Luma<u16>, _>::from_raw(
             frame.width as u32,
@@ -324,6 +405,34 @@ impl Recorder {
                 &rr::EncodedDepthImage::from_file_contents(png)
                     .with_media_type(rr::MediaType::PNG)
                     .with_meter(1000.0),
+            )
+            .map_err(error)?;
+        if self.cloud_stride == 0 {
+            return Ok(());
+        }
+        let (mut points, mut colours) = (Vec::new(), Vec::new());
+        for v in (0..frame.height).step_by(self.cloud_stride) {
+            for u in (0..frame.width).step_by(self.cloud_stride) {
+                let i = frame.index(u, v);
+                let z = frame.depth[i];
+                if z > 0.0
+                    && let Some(label) = frame.label(i)
+                {
+                    points.push(point(&model.back_project(u as f64, v as f64, z as f64)));
+                    colours.push(label_colour(label));
+                }
+            }
+        }
+        self.stream
+            .log(
+                format!("world/cloud/{name}"),
+                &rr::Points3D::new(points)
+                    .with_colors(
+                        colours
+                            .into_iter()
+                            .map(|[r, g, b]| rr::Color::from_rgb(r, g, b)),
+                    )
+                    .with_radii([0.006]),
             )
             .map_err(error)
     }

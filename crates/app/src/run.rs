@@ -114,9 +114,34 @@ pub enum RunError {
     Failed { tick: u64, message: String },
 }
 
+/// Watches a run from outside: progress reports and requests to stop early.
+pub trait Observer {
+    /// Called after every tick with the ticks done so far.
+    fn after_tick(&mut self, _ticks_done: u64) {}
+    /// True when the run should end after the current tick (e.g. on Ctrl-C).
+    fn stop_requested(&self) -> bool {
+        false
+    }
+}
+
+/// An observer that watches nothing.
+pub struct Unobserved;
+
+impl Observer for Unobserved {}
+
 /// Runs `scene` to its end and returns its metrics (with the `[[expect]]` results),
 /// logging to `recorder` at the scene's `[record]` rates when there is one.
 pub fn run_scene(scene: &Scene, recorder: Option<&Recorder>) -> Result<Metrics, RunError> {
+    run_scene_observed(scene, recorder, &mut Unobserved)
+}
+
+/// [`run_scene`], reporting to `observer` after every tick and ending early when it asks;
+/// the metrics of an early end cover the ticks that ran and say `completed: false`.
+pub fn run_scene_observed(
+    scene: &Scene,
+    recorder: Option<&Recorder>,
+    observer: &mut dyn Observer,
+) -> Result<Metrics, RunError> {
     let wall = Instant::now();
     let model: &Model = &scene.robot.model;
     let n = model.dof();
@@ -171,6 +196,7 @@ pub fn run_scene(scene: &Scene, recorder: Option<&Recorder>) -> Result<Metrics, 
     let mut touching: BTreeMap<(BodyId, Thing), usize> = BTreeMap::new();
     let (mut ee_max, mut ee_sum_sq, mut ee_last) = (0.0f64, 0.0f64, 0.0f64);
     let mut joint_error_max: f64 = 0.0;
+    let mut ticks_done = 0;
 
     for tick in 0..scene.ticks {
         let time = scene.time_of(tick);
@@ -187,9 +213,8 @@ pub fn run_scene(scene: &Scene, recorder: Option<&Recorder>) -> Result<Metrics, 
                     if let (Some(recorder), Some(interval)) = (recorder, depth_every)
                         && tick >= next_depth[c]
                     {
-                        let name = &scene.cameras[c].name;
                         recording
-                            .time(|| recorder.log_depth(name, time, &frame))
+                            .time(|| recorder.log_frame(c, time, &frame))
                             .map_err(failed(tick))?;
                         next_depth[c] = tick + interval;
                     }
@@ -260,11 +285,16 @@ pub fn run_scene(scene: &Scene, recorder: Option<&Recorder>) -> Result<Metrics, 
                 .time(|| recorder.log_state(&sim, &tau, ee_last))
                 .map_err(failed(tick))?;
         }
+        ticks_done = tick + 1;
+        observer.after_tick(ticks_done);
+        if observer.stop_requested() {
+            break;
+        }
     }
 
     let wall_time_s = wall.elapsed().as_secs_f64();
     let max_torque_ratio = max_torque.0;
-    let sim_time_s = scene.duration();
+    let sim_time_s = ticks_done as f64 * scene.step;
     let part_matches = |part: &RobotPart, body: BodyId| match part {
         RobotPart::Robot => true,
         RobotPart::EndEffector => body == ee_body,
@@ -325,10 +355,11 @@ pub fn run_scene(scene: &Scene, recorder: Option<&Recorder>) -> Result<Metrics, 
     Ok(Metrics {
         scene: scene.name.clone(),
         seed: scene.seed,
+        completed: ticks_done == scene.ticks,
         sim_time_s,
         wall_time_s,
         real_time_factor: sim_time_s / wall_time_s,
-        ticks: scene.ticks,
+        ticks: ticks_done,
         camera_frames,
         min_distance_overall_m: overall.0.is_finite().then_some(overall.0),
         min_distance_m: min_distance,
@@ -336,7 +367,7 @@ pub fn run_scene(scene: &Scene, recorder: Option<&Recorder>) -> Result<Metrics, 
         contacts,
         ee_error_m: EeError {
             max: ee_max,
-            rms: (ee_sum_sq / scene.ticks as f64).sqrt(),
+            rms: (ee_sum_sq / ticks_done.max(1) as f64).sqrt(),
             last: ee_last,
         },
         joint_error_max_rad: joint_error_max,

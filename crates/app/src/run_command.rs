@@ -1,10 +1,80 @@
 //! `workcell run`: run a scene headless, print a summary, write the metrics.
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
 
 use clap::Args;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use workcell_app::record::{Recorder, Sink};
-use workcell_app::run::run_scene;
+use workcell_app::run::{Observer, run_scene_observed};
+
+use crate::Outcome;
+
+/// Progress on the terminal (nothing when stderr is not one) and Ctrl-C.
+struct Terminal {
+    bar: ProgressBar,
+    step: f64,
+    started: Instant,
+    interrupted: Arc<AtomicBool>,
+}
+
+impl Terminal {
+    fn new(ticks: u64, step: f64) -> Result<Terminal, String> {
+        let bar = if std::io::stderr().is_terminal() {
+            let bar = ProgressBar::with_draw_target(Some(ticks), ProgressDrawTarget::stderr());
+            bar.set_style(
+                ProgressStyle::with_template("{bar:32} {msg}")
+                    .expect("a valid template")
+                    .progress_chars("█▌ "),
+            );
+            bar
+        } else {
+            ProgressBar::hidden()
+        };
+        let interrupted = Arc::new(AtomicBool::new(false));
+        let flag = interrupted.clone();
+        ctrlc::set_handler(move || {
+            if flag.swap(true, Ordering::SeqCst) {
+                eprintln!("\ninterrupted again: exiting without finishing the recording");
+                std::process::exit(EXIT_INTERRUPTED.into());
+            }
+            eprintln!("\ninterrupted: stopping after this tick (Ctrl-C again to abort)");
+        })
+        .map_err(|e| format!("cannot handle Ctrl-C: {e}"))?;
+        Ok(Terminal {
+            bar,
+            step,
+            started: Instant::now(),
+            interrupted,
+        })
+    }
+}
+
+impl Observer for Terminal {
+    fn after_tick(&mut self, ticks_done: u64) {
+        if self.bar.is_hidden() || !ticks_done.is_multiple_of(16) {
+            return;
+        }
+        let sim = ticks_done as f64 * self.step;
+        let wall = self.started.elapsed().as_secs_f64();
+        let total = self.bar.length().unwrap_or(0) as f64 * self.step;
+        self.bar.set_position(ticks_done);
+        self.bar.set_message(format!(
+            "{sim:.2} / {total:.2} s simulated, {:.1}× real time",
+            sim / wall.max(1e-9)
+        ));
+    }
+
+    fn stop_requested(&self) -> bool {
+        self.interrupted.load(Ordering::Relaxed)
+    }
+}
+
+/// Exit code of a run stopped by Ctrl-C (128 + SIGINT, as shells report it).
+pub const EXIT_INTERRUPTED: u8 = 130;
 
 #[derive(Debug, Args)]
 pub struct RunArgs {
@@ -34,8 +104,8 @@ pub struct RunArgs {
     pub spawn: bool,
 }
 
-/// Runs the scene; `Ok(false)` when an `[[expect]]` check failed.
-pub fn run(args: &RunArgs) -> Result<bool, String> {
+/// Runs the scene: passed, a check failed, or stopped by Ctrl-C.
+pub fn run(args: &RunArgs) -> Result<Outcome, String> {
     let mut scene = crate::check::load(&args.scene, &args.settings)?;
     if let Some(seed) = args.seed {
         scene.seed = seed;
@@ -64,7 +134,10 @@ pub fn run(args: &RunArgs) -> Result<bool, String> {
     } else {
         Some(Recorder::start(&scene, Sink::File(&out))?)
     };
-    let result = run_scene(&scene, recorder.as_ref());
+    let mut terminal = Terminal::new(scene.ticks, scene.step)?;
+    terminal.bar.enable_steady_tick(Duration::from_millis(250));
+    let result = run_scene_observed(&scene, recorder.as_ref(), &mut terminal);
+    terminal.bar.finish_and_clear();
     // Whatever happened, what was recorded is flushed into a valid file.
     if let Some(recorder) = recorder {
         recorder.finish()?;
@@ -82,5 +155,11 @@ pub fn run(args: &RunArgs) -> Result<bool, String> {
         std::fs::write(path, text + "\n").map_err(|e| format!("{}: {e}", path.display()))?;
         println!("metrics written to {}", path.display());
     }
-    Ok(metrics.passed())
+    Ok(if !metrics.completed {
+        Outcome::Interrupted
+    } else if metrics.passed() {
+        Outcome::Passed
+    } else {
+        Outcome::CheckFailed
+    })
 }

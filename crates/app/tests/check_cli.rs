@@ -46,3 +46,38 @@ fn a_broken_scene_lists_every_error_and_exits_2() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn list_shows_each_scene_with_its_description() {
+    let dir = std::env::temp_dir().join(format!("workcell-list-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = "[scene]\nname = \"a\"\nduration = 1.5\n[robot]\nmodel = \"planar3\"\n";
+    std::fs::write(
+        dir.join("a.toml"),
+        scene.replace("duration", "description = \"Arm alone\"\nduration"),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("b.toml"),
+        format!("# Arm from a comment\n\n{scene}"),
+    )
+    .unwrap();
+    std::fs::write(dir.join("c.toml"), "[scene]\nduration = -1\n").unwrap();
+    std::fs::write(dir.join("notes.txt"), "not a scene").unwrap();
+    let (code, stdout, stderr) = workcell(&["list", "--dir", dir.to_str().unwrap()]);
+    assert_eq!(code, 0, "{stderr}");
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert_eq!(lines.len(), 3, "{stdout}");
+    assert!(
+        lines[0].contains("a.toml") && lines[0].ends_with("Arm alone (1.5 s)"),
+        "{stdout}"
+    );
+    assert!(lines[1].ends_with("Arm from a comment (1.5 s)"), "{stdout}");
+    assert!(
+        lines[2].contains("INVALID (2 errors: workcell check"),
+        "{stdout}"
+    );
+    let (code, _, stderr) = workcell(&["list", "--dir", "no/such/folder"]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("no/such/folder"), "{stderr}");
+}

@@ -115,9 +115,10 @@ fn colour(t: &Table<'_, '_>, default: [f64; 3]) -> [f64; 3] {
 
 fn build(root: &Table<'_, '_>, source: &Path) -> Option<Scene> {
     let scene = root.opt_table("scene", "[scene]");
-    let (name, step, ticks, seed, floor) = match &scene {
+    let (name, description, step, ticks, seed, floor) = match &scene {
         Some(s) => {
             let name = s.opt_str("name").map(|v| v.0.to_string());
+            let description = s.opt_str("description").map(|v| v.0.trim().to_string());
             let floor = s.bool_or("floor", true);
             let duration = s.positive("duration", None);
             let step = s.positive("step", Some(0.001));
@@ -143,14 +144,14 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Scene> {
                 _ => None,
             };
             s.finish();
-            (name, step, ticks, seed, floor)
+            (name, description, step, ticks, seed, floor)
         }
         None => {
             root.error(
                 &(0..0),
                 "missing required table [scene] (name, duration, step, seed)",
             );
-            (None, None, None, 0, true)
+            (None, None, None, None, 0, true)
         }
     };
     let name = name.unwrap_or_else(|| {
@@ -211,7 +212,7 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Scene> {
                 depth_rate_hz: t
                     .checked_f64("depth_rate_hz", Some(5.0), |v| v >= 0.0, "must be >= 0")
                     .unwrap_or(5.0),
-                point_cloud: t.bool_or("point_cloud", false),
+                cloud_stride: t.opt_u64("cloud_stride").map_or(4, |v| v.0),
             };
             t.finish();
             r
@@ -248,6 +249,7 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Scene> {
     Some(Scene {
         source: source.to_path_buf(),
         name,
+        description: description.unwrap_or_default(),
         step: step?,
         ticks: ticks?,
         seed,

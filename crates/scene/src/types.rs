@@ -15,6 +15,8 @@ pub struct Scene {
     /// The file the scene was read from.
     pub source: PathBuf,
     pub name: String,
+    /// One line on what the scene shows (may be empty).
+    pub description: String,
     /// Physics and control step in seconds (default 1 ms).
     pub step: f64,
     /// Run length in steps; `ticks · step` is the duration in seconds.
@@ -241,8 +243,9 @@ pub struct RecordSettings {
     pub rate_hz: f64,
     /// Depth images, per second of simulated time (0 = none).
     pub depth_rate_hz: f64,
-    /// Log the labelled point cloud too (large).
-    pub point_cloud: bool,
+    /// With each depth image, a point cloud coloured by ground-truth label from every
+    /// `cloud_stride`-th pixel of every `cloud_stride`-th row (1 = full resolution, 0 = none).
+    pub cloud_stride: u64,
 }
 
 impl Default for RecordSettings {
@@ -250,7 +253,7 @@ impl Default for RecordSettings {
         RecordSettings {
             rate_hz: 30.0,
             depth_rate_hz: 5.0,
-            point_cloud: false,
+            cloud_stride: 4,
         }
     }
 }

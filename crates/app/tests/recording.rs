@@ -1,0 +1,168 @@
+//! Recordings as the viewer reads them: every entity of docs/recording.md is in the file,
+//! with the blueprint, and a run stopped by Ctrl-C still leaves a complete file.
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::io::BufReader;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use common::workcell;
+use re_sdk::StoreKind;
+use re_sdk::external::re_log_encoding::DecoderApp;
+use re_sdk::log::{Chunk, LogMsg};
+
+/// The planar arm under a camera, beside a ball.
+const CELL: &str = r#"
+[scene]
+name = "cell"
+duration = 0.4
+[robot]
+model = "planar3"
+q = [0.3, 0.2, 0.1]
+[[obstacle]]
+name = "ball"
+shape = "sphere"
+radius = 0.1
+position = [0.45, 0.2, 0.3]
+[[camera]]
+name = "cam"
+preset = "kinect_v2"
+position = [1.8, 0.0, 1.2]
+look_at = [0.3, 0.0, 0.3]
+[record]
+rate_hz = 50.0
+depth_rate_hz = 10.0
+cloud_stride = 8
+"#;
+
+fn scene_file(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("workcell-rec-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// What a recording holds: rows per entity of the recording store, and the number of
+/// blueprint messages. Fails if any message does not decode.
+struct Contents {
+    rows: BTreeMap<String, usize>,
+    blueprint_messages: usize,
+}
+
+fn read(path: &Path) -> Contents {
+    let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let decoder = DecoderApp::decode_eager(BufReader::new(file)).expect("an rrd file");
+    let mut contents = Contents {
+        rows: BTreeMap::new(),
+        blueprint_messages: 0,
+    };
+    for message in decoder {
+        let message = message.unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        if let LogMsg::ArrowMsg(store, arrow) = &message {
+            if store.kind() == StoreKind::Blueprint {
+                contents.blueprint_messages += 1;
+                continue;
+            }
+            let chunk = Chunk::from_arrow_msg(arrow).expect("a chunk");
+            *contents
+                .rows
+                .entry(chunk.entity_path().to_string())
+                .or_default() += chunk.num_rows();
+        }
+    }
+    contents
+}
+
+#[test]
+fn a_recording_holds_geometry_camera_cloud_plots_and_a_blueprint() {
+    let scene = scene_file("full", CELL);
+    let out = scene.with_extension("rrd");
+    let (code, stdout, stderr) = workcell(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let contents = read(&out);
+    let rows = |entity: &str| contents.rows.get(entity).copied().unwrap_or(0);
+    // 0.4 s at 50 Hz: 20 states; 10 Hz depth and cloud: 4 frames.
+    for entity in [
+        "/world/robot/planar_link_2",
+        "/plots/distance/overall",
+        "/plots/distance/planar_link_2",
+        "/plots/torque/planar_joint_1",
+        "/plots/ee_error_m",
+        "/world/closest",
+    ] {
+        assert_eq!(rows(entity), 20, "{entity}: {:?}", contents.rows.keys());
+    }
+    assert_eq!(rows("/world/cameras/cam/depth"), 4);
+    assert_eq!(rows("/world/cloud/cam"), 4);
+    assert!(rows("/world/obstacles/ball/part_0") >= 1);
+    assert!(rows("/world/cameras/cam") >= 1, "pinhole and pose");
+    assert!(contents.blueprint_messages > 0, "the layout is in the file");
+}
+
+#[test]
+fn ctrl_c_stops_the_run_and_leaves_a_complete_recording() {
+    let scene = scene_file("long", &CELL.replace("duration = 0.4", "duration = 600.0"));
+    let out = scene.with_extension("rrd");
+    let metrics = scene.with_extension("json");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_workcell"))
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--metrics",
+            metrics.to_str().unwrap(),
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start workcell");
+    // Let it record for a while, then interrupt it as Ctrl-C does.
+    let started = Instant::now();
+    while std::fs::metadata(&out).map_or(0, |m| m.len()) == 0
+        && started.elapsed() < Duration::from_secs(60)
+    {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_millis(700));
+    let signalled = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(signalled.success());
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if Instant::now() > deadline {
+            child.kill().unwrap();
+            panic!("the run did not stop after SIGINT");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert_eq!(status.code(), Some(130), "{stdout}{stderr}");
+    assert!(stderr.contains("interrupted"), "{stderr}");
+    assert!(stdout.contains("STOPPED EARLY"), "{stdout}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&metrics).unwrap()).unwrap();
+    assert_eq!(json["completed"], false);
+    let ticks = json["ticks"].as_u64().unwrap();
+    assert!(ticks > 0 && ticks < 600_000, "{ticks}");
+    // Every message decodes, and the states recorded match the ticks that ran (50 Hz).
+    let contents = read(&out);
+    let states = contents.rows["/plots/ee_error_m"] as u64;
+    assert_eq!(states, ticks / 20, "{ticks} ticks");
+}
