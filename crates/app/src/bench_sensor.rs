@@ -87,7 +87,7 @@ pub fn run(args: &BenchSensorArgs) -> Result<(), String> {
             })
         });
     }
-    println!(
+    say!(
         "scene \"{}\", camera {} ({}x{}), {} shapes",
         scene.name,
         camera_settings.name,
@@ -95,8 +95,8 @@ pub fn run(args: &BenchSensorArgs) -> Result<(), String> {
         camera.height(),
         snapshot.shapes.len()
     );
-    println!("median of {} frames, ms per frame:", args.frames);
-    println!(
+    say!("median of {} frames, ms per frame:", args.frames);
+    say!(
         "  {:<44} {baseline:>8.2}",
         "baseline: engine ray cast per pixel, 1 thread"
     );
@@ -106,7 +106,7 @@ pub fn run(args: &BenchSensorArgs) -> Result<(), String> {
                 "{name}, {threads} thread{}",
                 if *threads == 1 { "" } else { "s" }
             );
-            println!("  {label:<44} {ms:>8.2}");
+            say!("  {label:<44} {ms:>8.2}");
         }
     }
     if let Some(path) = &args.png {
@@ -116,7 +116,7 @@ pub fn run(args: &BenchSensorArgs) -> Result<(), String> {
         frame
             .write_depth_png(path)
             .map_err(|e| format!("{}: {e}", path.display()))?;
-        println!("depth image written to {}", path.display());
+        say!("depth image written to {}", path.display());
     }
     Ok(())
 }

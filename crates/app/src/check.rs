@@ -85,7 +85,7 @@ pub fn load(path: &Path, settings: &[String]) -> Result<Scene, String> {
 
 pub fn run(args: &CheckArgs) -> Result<(), String> {
     let scene = load(&args.scene, &args.settings)?;
-    println!("{}", summary(&scene));
-    println!("ok");
+    say!("{}", summary(&scene));
+    say!("ok");
     Ok(())
 }

@@ -213,7 +213,7 @@ pub fn run(args: &InspectArgs) -> Result<(), String> {
     }
     let report = evaluate(&model, q);
     if args.json {
-        println!("{}", to_json(&model, &report));
+        say!("{}", to_json(&model, &report));
     } else {
         print!("{}", to_text(&model, &report));
     }

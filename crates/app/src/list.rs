@@ -66,7 +66,7 @@ pub fn run(args: &ListArgs) -> Result<(), String> {
         .max()
         .unwrap_or(0);
     for (file, line) in rows {
-        println!("{file:<width$}  {line}");
+        say!("{file:<width$}  {line}");
     }
     Ok(())
 }

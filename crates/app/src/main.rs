@@ -1,5 +1,13 @@
 //! `workcell`: the command-line program.
 
+/// `println!` that ignores a closed stdout (`workcell list | head -1`) instead of panicking.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+
 mod bench_sensor;
 mod check;
 mod inspect;

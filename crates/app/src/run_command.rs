@@ -142,18 +142,18 @@ pub fn run(args: &RunArgs) -> Result<Outcome, String> {
     if let Some(recorder) = recorder {
         recorder.finish()?;
         if !args.spawn {
-            println!("recording written to {}", out.display());
+            say!("recording written to {}", out.display());
         }
     }
     let metrics = result.map_err(|e| format!("{}: {e}", args.scene.display()))?;
-    println!("{}", metrics.summary());
+    say!("{}", metrics.summary());
     if let Some(path) = &args.metrics {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         }
         let text = serde_json::to_string_pretty(&metrics.to_json()).expect("metrics serialise");
         std::fs::write(path, text + "\n").map_err(|e| format!("{}: {e}", path.display()))?;
-        println!("metrics written to {}", path.display());
+        say!("metrics written to {}", path.display());
     }
     Ok(if !metrics.completed {
         Outcome::Interrupted
