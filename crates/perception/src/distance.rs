@@ -1,0 +1,77 @@
+//! The obstacle distance with occlusion handling (seed 002, step 5).
+
+use nalgebra::{Point3, Vector3};
+use workcell_model::Pose;
+
+/// How the obstacle point sits against the end effector as the camera sees them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Occlusion {
+    /// Farther from the camera than the EE (z₁ > z_e): nothing can hide between them.
+    Behind,
+    /// Nearer to the camera (z₁ ≤ z_e): the real nearest point may be hidden behind the
+    /// visible one.
+    InFront,
+}
+
+/// The safety contour radius R used in the occluded case.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ContourRadius {
+    /// A fixed radius (seed 002: 0.15 m).
+    Fixed(f64),
+    /// Our extension: `base + speed · horizon`, capped at `max`. A faster obstacle can
+    /// close more distance before the next frame and the controller's reaction.
+    Adaptive { base: f64, horizon: f64, max: f64 },
+}
+
+impl ContourRadius {
+    /// The radius for an obstacle moving at `velocity` (m/s).
+    pub fn radius(&self, velocity: Option<&Vector3<f64>>) -> f64 {
+        match *self {
+            ContourRadius::Fixed(r) => r,
+            ContourRadius::Adaptive { base, horizon, max } => {
+                let speed = velocity.map_or(0.0, |v| v.norm());
+                (base + speed * horizon).min(max)
+            }
+        }
+    }
+}
+
+/// A distance estimate and how it was reached.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DistanceEstimate {
+    /// The distance the controller should use (may be negative inside the contour).
+    pub distance: f64,
+    /// d₁ = ‖P_e − P_o‖.
+    pub direct: f64,
+    pub case: Occlusion,
+    /// The contour radius subtracted (0 when the obstacle is behind).
+    pub contour: f64,
+}
+
+/// d = d₁ when the obstacle point `obstacle` is behind the EE `ee` as seen from `camera` (the
+/// optical frame's pose, z forward), d = d₁ − R when it is in front.
+pub fn occlusion_distance(
+    ee: &Point3<f64>,
+    obstacle: &Point3<f64>,
+    camera: &Pose,
+    contour: f64,
+) -> DistanceEstimate {
+    let direct = (ee - obstacle).norm();
+    let z_ee = camera.inverse_transform_point(ee).z;
+    let z_obstacle = camera.inverse_transform_point(obstacle).z;
+    if z_obstacle > z_ee {
+        DistanceEstimate {
+            distance: direct,
+            direct,
+            case: Occlusion::Behind,
+            contour: 0.0,
+        }
+    } else {
+        DistanceEstimate {
+            distance: direct - contour,
+            direct,
+            case: Occlusion::InFront,
+            contour,
+        }
+    }
+}

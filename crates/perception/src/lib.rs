@@ -1,0 +1,23 @@
+//! workcell-perception: what the controller knows about obstacles, from depth frames alone.
+//!
+//! The pipeline of seed 002 (`methods.md` §A, steps 1–5), as plain functions and small
+//! explicit state: [`Cloud::from_frame`] back-projects a depth frame through the camera pose
+//! perception *believes*; [`SelfFilter`] removes the robot from it using the measured joint
+//! angles; [`SupervisedZone`] finds the nearest point to the end effector that a cluster of
+//! points supports; [`ConstantVelocityKalman`] smooths it and estimates its velocity;
+//! [`occlusion_distance`] turns it into a distance that allows for what the camera cannot see.
+//!
+//! Frames: everything is in the model's world frame (the frame of forward kinematics and the
+//! controller's Jacobians), which is the robot base frame when the base sits at the origin.
+
+mod cloud;
+mod distance;
+mod kalman;
+mod self_filter;
+mod zone;
+
+pub use cloud::Cloud;
+pub use distance::{ContourRadius, DistanceEstimate, Occlusion, occlusion_distance};
+pub use kalman::{ConstantVelocityKalman, KalmanSettings};
+pub use self_filter::SelfFilter;
+pub use zone::{Nearest, SupervisedZone};
