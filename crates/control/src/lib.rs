@@ -6,6 +6,13 @@
 //! a posture: [`ZeroTorque`], [`GravityCompensation`] and [`JointImpedance`]. The crate does
 //! no I/O and knows neither the physics engine nor the recorder.
 
+mod cartesian;
+
+pub use cartesian::{
+    CartesianImpedance, ControlPointEstimate, ImpedanceGains, ImpedanceReport, ObstacleEstimate,
+    Repulsion, RepulsiveForce, Strategy,
+};
+
 use nalgebra::{DMatrix, DVector};
 use workcell_model::{Data, Model};
 
@@ -27,6 +34,8 @@ pub enum ControlError {
     NonFiniteState { joint: usize },
     #[error("the controller computed a non-finite torque on joint {joint}")]
     NonFiniteTorque { joint: usize },
+    #[error("numerical trouble: {0}")]
+    Numerical(String),
 }
 
 /// A controller: the torques for the next step from the measured state.

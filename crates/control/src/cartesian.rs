@@ -1,0 +1,276 @@
+//! Cartesian impedance at the end effector with repulsive forces from obstacle estimates
+//! (seed 002, `methods.md` §A steps 6–10).
+
+use nalgebra::{DMatrix, DVector, Matrix6xX, Point3, Vector3, Vector6};
+use workcell_model::linalg::{Damping, task_space_inertia};
+use workcell_model::{BodyId, Data, Model, Pose};
+
+use crate::{ControlError, ControlInput, Controller, check_state, check_torques};
+
+/// One point of the robot and the obstacle nearest to it, as perception estimated them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlPointEstimate {
+    /// The body the control point is fixed to.
+    pub body: BodyId,
+    /// The control point in the body's frame.
+    pub offset: Point3<f64>,
+    /// The obstacle point (world).
+    pub obstacle: Point3<f64>,
+    /// The distance to use (occlusion handling included; may be below the direct distance).
+    pub distance: f64,
+}
+
+/// What perception last told the controller.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ObstacleEstimate {
+    /// Simulated time of the camera frame it came from (s).
+    pub frame_time: f64,
+    /// One entry per control point that has an obstacle in its zone.
+    pub points: Vec<ControlPointEstimate>,
+}
+
+/// The repulsion strategy of seed 002.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Strategy {
+    /// F₁: away from the obstacle point.
+    Distancing,
+    /// F₂: sideways, in the plane of the EE frame's x and y axes.
+    Dodging,
+    /// β₁F₁ + β₂F₂.
+    Combined { beta1: f64, beta2: f64 },
+}
+
+/// The inverted-sigmoid intensity law and the strategy.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Repulsion {
+    /// V_max (N).
+    pub max_force: f64,
+    /// α, the steepness.
+    pub alpha: f64,
+    /// ρ (m): V(ρ/2) = V_max / 2.
+    pub rho: f64,
+    pub strategy: Strategy,
+}
+
+impl Default for Repulsion {
+    fn default() -> Self {
+        Repulsion {
+            max_force: 45.0,
+            alpha: 5.0,
+            rho: 0.425,
+            strategy: Strategy::Distancing,
+        }
+    }
+}
+
+/// A repulsive force and whether dodging had to fall back to distancing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RepulsiveForce {
+    pub force: Vector3<f64>,
+    /// True when the obstacle lay along the EE's z axis, where the dodging direction is
+    /// undefined, and F₁ was used for F₂.
+    pub dodge_fallback: bool,
+}
+
+impl Repulsion {
+    /// V(d) = V_max / (1 + exp((2d/ρ − 1)·α)).
+    pub fn intensity(&self, distance: f64) -> f64 {
+        self.max_force / (1.0 + ((2.0 * distance / self.rho - 1.0) * self.alpha).exp())
+    }
+
+    /// The force on a control point at `point` from the obstacle point `obstacle` at the
+    /// estimated `distance`; `z_axis` is the EE frame's z axis (for dodging).
+    pub fn force(
+        &self,
+        point: &Point3<f64>,
+        obstacle: &Point3<f64>,
+        distance: f64,
+        z_axis: &Vector3<f64>,
+    ) -> RepulsiveForce {
+        let v = self.intensity(distance);
+        let d = point - obstacle;
+        let Some(away) = d.try_normalize(1e-12) else {
+            return RepulsiveForce {
+                force: Vector3::zeros(),
+                dodge_fallback: false,
+            };
+        };
+        let f1 = away * v;
+        let sideways = d - z_axis * z_axis.dot(&d);
+        let (f2, dodge_fallback) = match sideways.try_normalize(1e-6 * d.norm()) {
+            Some(s) => (s * v, false),
+            None => (f1, true),
+        };
+        let (force, uses_f2) = match self.strategy {
+            Strategy::Distancing => (f1, false),
+            Strategy::Dodging => (f2, true),
+            Strategy::Combined { beta1, beta2 } => (f1 * beta1 + f2 * beta2, beta2 != 0.0),
+        };
+        RepulsiveForce {
+            force,
+            dodge_fallback: dodge_fallback && uses_f2,
+        }
+    }
+}
+
+/// Gains of [`CartesianImpedance`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImpedanceGains {
+    /// Translational stiffness per world axis (N/m).
+    pub stiffness: Vector3<f64>,
+    /// Rotational stiffness per world axis (N·m/rad).
+    pub rotational_stiffness: Vector3<f64>,
+    /// Damping ratio ζ of every task axis: D = 2ζ√(K Λᵢᵢ) with Λ the task-space inertia.
+    pub damping_ratio: f64,
+    /// Joint stiffness (N·m/rad) pulling the redundant motion to the initial posture, in the
+    /// null space of the task; critically damped per joint.
+    pub null_stiffness: f64,
+}
+
+impl Default for ImpedanceGains {
+    fn default() -> Self {
+        ImpedanceGains {
+            stiffness: Vector3::repeat(300.0),
+            rotational_stiffness: Vector3::repeat(30.0),
+            damping_ratio: 1.0,
+            null_stiffness: 10.0,
+        }
+    }
+}
+
+/// What the last call computed, for recordings and metrics.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ImpedanceReport {
+    /// The repulsive force summed at the EE (EE-only mode) or over all control points.
+    pub repulsive_force: Vector3<f64>,
+    /// A dodging direction was undefined and distancing was used.
+    pub dodge_fallback: bool,
+    /// Damping applied to the task-space inertia near a singularity (0 when regular).
+    pub singularity_damping: f64,
+}
+
+/// τ = Jᵀ(K e − D ẋ + F) + g(q) + N(K_n (q₀ − q) − D_n q̇): a spring-damper holding the EE
+/// pose (position and orientation), repulsive forces F superposed at their control points
+/// through their own point Jacobians, a posture spring in the task's null space, gravity
+/// compensation.
+pub struct CartesianImpedance {
+    model: Model,
+    data: Data,
+    gains: ImpedanceGains,
+    repulsion: Option<Repulsion>,
+    target: Pose,
+    posture: DVector<f64>,
+    null_damping: DVector<f64>,
+    jacobian: Matrix6xX<f64>,
+    point_jacobian: Matrix6xX<f64>,
+    mass: DMatrix<f64>,
+    /// The estimate the next call uses (set by the caller when perception reports).
+    pub estimate: Option<ObstacleEstimate>,
+    /// What the last call computed.
+    pub report: ImpedanceReport,
+}
+
+impl CartesianImpedance {
+    /// Holds the EE pose that `posture` gives (and that posture in the null space);
+    /// `repulsion` None means no avoidance.
+    pub fn new(
+        model: &Model,
+        posture: DVector<f64>,
+        gains: ImpedanceGains,
+        repulsion: Option<Repulsion>,
+    ) -> Self {
+        let n = model.dof();
+        assert_eq!(posture.len(), n, "one value per joint");
+        let mut data = Data::new(model);
+        let mut mass = DMatrix::zeros(n, n);
+        model.mass_matrix(&mut data, &posture, &mut mass);
+        let null_damping = DVector::from_iterator(
+            n,
+            (0..n).map(|i| 2.0 * (gains.null_stiffness * mass[(i, i)]).sqrt()),
+        );
+        model.forward_kinematics(&mut data, &posture);
+        let target = model.ee_pose(&data);
+        CartesianImpedance {
+            model: model.clone(),
+            data,
+            gains,
+            repulsion,
+            target,
+            posture,
+            null_damping,
+            jacobian: Matrix6xX::zeros(n),
+            point_jacobian: Matrix6xX::zeros(n),
+            mass,
+            estimate: None,
+            report: ImpedanceReport::default(),
+        }
+    }
+
+    /// The EE pose held.
+    pub fn target(&self) -> &Pose {
+        &self.target
+    }
+}
+
+impl Controller for CartesianImpedance {
+    fn name(&self) -> &'static str {
+        "cartesian_impedance"
+    }
+
+    fn torques(
+        &mut self,
+        input: &ControlInput<'_>,
+        tau: &mut DVector<f64>,
+    ) -> Result<(), ControlError> {
+        check_state(input)?;
+        let (model, data) = (&self.model, &mut self.data);
+        let (q, qd) = (input.q, input.qd);
+        model.mass_matrix(data, q, &mut self.mass);
+        model.gravity_torques(data, q, tau);
+        model.forward_kinematics(data, q);
+        model.ee_jacobian(data, &mut self.jacobian);
+        let ee = model.ee_pose(data);
+        let inertia = task_space_inertia(&self.jacobian, &self.mass, Damping::default())
+            .map_err(|e| ControlError::Numerical(e.to_string()))?;
+        let velocity: Vector6<f64> = &self.jacobian * qd;
+        let position_error = self.target.translation.vector - ee.translation.vector;
+        let orientation_error = (self.target.rotation * ee.rotation.inverse()).scaled_axis();
+        let g = &self.gains;
+        let mut wrench = Vector6::zeros();
+        for k in 0..3 {
+            let damping = |stiffness: f64, axis: usize| {
+                2.0 * g.damping_ratio * (stiffness * inertia.lambda[(axis, axis)]).sqrt()
+            };
+            wrench[k] =
+                g.stiffness[k] * position_error[k] - damping(g.stiffness[k], k) * velocity[k];
+            wrench[3 + k] = g.rotational_stiffness[k] * orientation_error[k]
+                - damping(g.rotational_stiffness[k], 3 + k) * velocity[3 + k];
+        }
+        *tau += self.jacobian.transpose() * wrench;
+        let posture_torque = DVector::from_iterator(
+            q.len(),
+            (0..q.len()).map(|i| {
+                g.null_stiffness * (self.posture[i] - q[i]) - self.null_damping[i] * qd[i]
+            }),
+        );
+        *tau += inertia.torque_null_space(&self.jacobian) * posture_torque;
+
+        let mut report = ImpedanceReport {
+            singularity_damping: inertia.damping,
+            ..ImpedanceReport::default()
+        };
+        if let (Some(repulsion), Some(estimate)) = (&self.repulsion, &self.estimate) {
+            let z_axis = ee.rotation * Vector3::z();
+            for p in &estimate.points {
+                let point = data.body_pose(p.body) * p.offset;
+                let push = repulsion.force(&point, &p.obstacle, p.distance, &z_axis);
+                model.point_jacobian(data, p.body, &point, &mut self.point_jacobian);
+                *tau += self.point_jacobian.fixed_rows::<3>(0).transpose() * push.force;
+                report.repulsive_force += push.force;
+                report.dodge_fallback |= push.dodge_fallback;
+            }
+        }
+        self.report = report;
+        check_torques(tau)
+    }
+}
