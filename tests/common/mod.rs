@@ -5,7 +5,7 @@
 
 use std::path::PathBuf;
 
-use workcell::scene::{Scene, load_scene};
+use workcell::scene::{Scene, load_scene, load_scene_with};
 use workcell_app::metrics::Metrics;
 use workcell_app::run::run_scene;
 
@@ -24,6 +24,24 @@ pub fn scene(name: &str) -> Scene {
 /// Runs `scenes/<name>` to its end.
 pub fn run(name: &str) -> Metrics {
     run_scene(&scene(name), None).unwrap_or_else(|e| panic!("{name} failed: {e}"))
+}
+
+/// Runs `scenes/<name>` with `--set`-style settings, as `workcell run --set` does.
+pub fn run_with(name: &str, settings: &[&str]) -> Metrics {
+    let settings: Vec<String> = settings.iter().map(|s| s.to_string()).collect();
+    let scene = load_scene_with(scene_path(name), &settings)
+        .unwrap_or_else(|e| panic!("{name} with {settings:?} does not load:\n{e}"));
+    run_scene(&scene, None).unwrap_or_else(|e| panic!("{name} failed: {e}"))
+}
+
+/// The measured value of the `[[expect]]` check called `name`.
+pub fn expectation_value(metrics: &Metrics, name: &str) -> f64 {
+    metrics
+        .expectations
+        .iter()
+        .find(|e| e.name == name)
+        .unwrap_or_else(|| panic!("no check named {name:?}"))
+        .value
 }
 
 /// Panics with the failed checks unless every `[[expect]]` passed.

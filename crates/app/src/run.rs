@@ -9,11 +9,18 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use workcell_control::{
-    ControlInput, Controller, GravityCompensation, JointImpedance, ZeroTorque, saturate,
+    CartesianImpedance, ControlInput, ControlPointEstimate, Controller, GravityCompensation,
+    ImpedanceGains, JointImpedance, ObstacleEstimate, Repulsion, Strategy, ZeroTorque, saturate,
 };
 use workcell_model::{BodyId, Data, Model};
-use workcell_scene::{Check, ControllerSettings, ObjectId, ObjectRef, RobotPart, Scene};
-use workcell_sensor::{DepthSensor, Frame};
+use workcell_perception::{
+    ContourRadius, KalmanSettings, Perception, PerceptionOutput, PerceptionSettings, SelfFilter,
+    SupervisedZone,
+};
+use workcell_scene::{
+    AvoidanceStrategy, Check, ControllerSettings, ObjectId, ObjectRef, RobotPart, Scene,
+};
+use workcell_sensor::{CameraModel, DepthSensor, Frame};
 use workcell_sim::Simulation;
 
 use crate::metrics::{ContactEvent, EeError, ExpectationResult, Metrics, Timing};
@@ -44,6 +51,89 @@ pub fn controller_for(scene: &Scene) -> (Box<dyn Controller>, DVector<f64>) {
             );
             (Box::new(controller), target)
         }
+        ControllerSettings::CartesianImpedance {
+            stiffness,
+            rotational_stiffness,
+            damping_ratio,
+            null_stiffness,
+            avoidance,
+        } => {
+            let gains = ImpedanceGains {
+                stiffness: (*stiffness).into(),
+                rotational_stiffness: (*rotational_stiffness).into(),
+                damping_ratio: *damping_ratio,
+                null_stiffness: *null_stiffness,
+            };
+            let repulsion = avoidance.enabled.then_some(Repulsion {
+                max_force: avoidance.max_force,
+                alpha: avoidance.alpha,
+                rho: avoidance.rho,
+                strategy: match avoidance.strategy {
+                    AvoidanceStrategy::Distancing => Strategy::Distancing,
+                    AvoidanceStrategy::Dodging => Strategy::Dodging,
+                    AvoidanceStrategy::Combined { beta1, beta2 } => {
+                        Strategy::Combined { beta1, beta2 }
+                    }
+                },
+            });
+            let controller = CartesianImpedance::new(model, initial.clone(), gains, repulsion);
+            (Box::new(controller), initial)
+        }
+    }
+}
+
+/// The perception pipeline a scene's controller needs (Cartesian impedance watches the
+/// scene's perception camera), or `None`.
+pub fn perception_for(scene: &Scene) -> Option<Perception> {
+    let ControllerSettings::CartesianImpedance { avoidance, .. } = &scene.controller else {
+        return None;
+    };
+    let p = &scene.perception;
+    let camera = scene.cameras.get(p.camera)?;
+    let settings = PerceptionSettings {
+        stride: p.stride,
+        self_filter: SelfFilter {
+            margin: p.self_filter_margin,
+        },
+        zone: SupervisedZone {
+            diameter: p.zone_diameter,
+            cluster_radius: p.cluster_radius,
+            cluster_min: p.cluster_min,
+        },
+        kalman: KalmanSettings {
+            acceleration_density: p.acceleration_density,
+            measurement_std: p.measurement_std,
+            ..KalmanSettings::default()
+        },
+        contour: if p.adaptive_contour {
+            ContourRadius::Adaptive {
+                base: p.contour_radius,
+                horizon: p.contour_horizon,
+                max: p.contour_max,
+            }
+        } else {
+            ContourRadius::Fixed(p.contour_radius)
+        },
+        whole_arm: avoidance.whole_arm,
+    };
+    let believed = CameraModel::from_scene(camera).with_pose(camera.believed_pose);
+    Some(Perception::new(&scene.robot.model, believed, settings))
+}
+
+/// The controller's view of a perception output.
+fn estimate_of(output: &PerceptionOutput) -> ObstacleEstimate {
+    ObstacleEstimate {
+        frame_time: output.frame_time,
+        points: output
+            .points
+            .iter()
+            .map(|p| ControlPointEstimate {
+                body: p.control_point.body,
+                offset: p.control_point.offset,
+                obstacle: p.obstacle,
+                distance: p.distance.distance,
+            })
+            .collect(),
     }
 }
 
@@ -170,6 +260,13 @@ pub fn run_scene_observed(
     let mut next_frame = vec![0u64; sensors.len()];
     let mut frame = Frame::default();
     let mut camera_frames = 0u64;
+    // Perception runs on a frame when it is exposed (with the joint angles measured then);
+    // its output reaches the controller `latency_ticks` later.
+    let mut perception = perception_for(scene);
+    let perception_camera = scene.perception.camera;
+    let mut in_flight: std::collections::VecDeque<(u64, ObstacleEstimate)> = Default::default();
+    let mut latest: Option<ObstacleEstimate> = None;
+    let mut perceiving = Stopwatch::default();
 
     let (mut physics, mut control, mut sensing, mut recording) = (
         Stopwatch::default(),
@@ -210,6 +307,14 @@ pub fn run_scene_observed(
                 let index = next_frame[c];
                 if sensing.time(|| sensor.capture_into(&snapshot, index, &mut frame)) {
                     camera_frames += 1;
+                    if let Some(perception) = perception.as_mut()
+                        && c == perception_camera
+                    {
+                        let output =
+                            perceiving.time(|| perception.process(&frame, &q_measured, time));
+                        let due = tick + scene.cameras[c].latency_ticks;
+                        in_flight.push_back((due, estimate_of(&output)));
+                    }
                     if let (Some(recorder), Some(interval)) = (recorder, depth_every)
                         && tick >= next_depth[c]
                     {
@@ -222,11 +327,15 @@ pub fn run_scene_observed(
                 next_frame[c] += 1;
             }
         }
+        while in_flight.front().is_some_and(|(due, _)| *due <= tick) {
+            latest = in_flight.pop_front().map(|(_, estimate)| estimate);
+        }
         let input = ControlInput {
             tick,
             time,
             q: &q_measured,
             qd: &qd_measured,
+            obstacles: latest.as_ref(),
         };
         control
             .time(|| controller.torques(&input, &mut tau))
@@ -377,7 +486,7 @@ pub fn run_scene_observed(
             physics_step: physics.mean_us(),
             controller: control.mean_us(),
             sensor_frame: sensing.mean_us(),
-            perception_frame: None,
+            perception_frame: perceiving.mean_us(),
             recording: recording.mean_us(),
         },
         expectations,

@@ -164,8 +164,6 @@ pub struct CartesianImpedance {
     jacobian: Matrix6xX<f64>,
     point_jacobian: Matrix6xX<f64>,
     mass: DMatrix<f64>,
-    /// The estimate the next call uses (set by the caller when perception reports).
-    pub estimate: Option<ObstacleEstimate>,
     /// What the last call computed.
     pub report: ImpedanceReport,
 }
@@ -201,7 +199,6 @@ impl CartesianImpedance {
             jacobian: Matrix6xX::zeros(n),
             point_jacobian: Matrix6xX::zeros(n),
             mass,
-            estimate: None,
             report: ImpedanceReport::default(),
         }
     }
@@ -259,7 +256,7 @@ impl Controller for CartesianImpedance {
             singularity_damping: inertia.damping,
             ..ImpedanceReport::default()
         };
-        if let (Some(repulsion), Some(estimate)) = (&self.repulsion, &self.estimate) {
+        if let (Some(repulsion), Some(estimate)) = (&self.repulsion, input.obstacles) {
             let z_axis = ee.rotation * Vector3::z();
             for p in &estimate.points {
                 let point = data.body_pose(p.body) * p.offset;

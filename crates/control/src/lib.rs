@@ -25,6 +25,8 @@ pub struct ControlInput<'a> {
     /// Measured joint positions and velocities.
     pub q: &'a DVector<f64>,
     pub qd: &'a DVector<f64>,
+    /// Perception's latest obstacle estimate, if any has arrived.
+    pub obstacles: Option<&'a ObstacleEstimate>,
 }
 
 /// Why a controller produced no torques.

@@ -27,6 +27,7 @@ fn run(
     controller: &mut CartesianImpedance,
     ticks: u64,
     external: Vector3<f64>,
+    obstacles: Option<&ObstacleEstimate>,
 ) -> Point3<f64> {
     let model: Model = sim.model().clone();
     let mut data = Data::new(&model);
@@ -39,6 +40,7 @@ fn run(
             time: sim.time(),
             q: &q,
             qd: &qd,
+            obstacles,
         };
         controller.torques(&input, &mut tau).unwrap();
         saturate(&model, &mut tau);
@@ -105,7 +107,7 @@ fn the_impedance_holds_the_pose_and_yields_f_over_k_to_a_force() {
     let posture = DVector::from_row_slice(&POSTURE);
     let mut controller = CartesianImpedance::new(&model, posture, ImpedanceGains::default(), None);
     let home = Point3::from(controller.target().translation.vector);
-    let held = run(&mut sim, &mut controller, 1500, Vector3::zeros());
+    let held = run(&mut sim, &mut controller, 1500, Vector3::zeros(), None);
     assert!(
         (held - home).norm() < 1e-3,
         "drifted {} m",
@@ -114,7 +116,7 @@ fn the_impedance_holds_the_pose_and_yields_f_over_k_to_a_force() {
     for (axis, force) in [(0, 10.0), (1, -8.0), (2, 6.0)] {
         let mut f = Vector3::zeros();
         f[axis] = force;
-        let pushed = run(&mut sim, &mut controller, 3000, f);
+        let pushed = run(&mut sim, &mut controller, 3000, f, None);
         let deflection = pushed - home;
         let expected = force / 300.0;
         assert!(
@@ -145,7 +147,7 @@ fn an_obstacle_estimate_pushes_the_ee_away() {
     let obstacle = home + Vector3::new(0.0, 0.15, 0.0);
     let ee_body = model.frame(model.ee_frame()).body;
     let offset = model.frame(model.ee_frame()).offset.translation.vector;
-    controller.estimate = Some(ObstacleEstimate {
+    let estimate = ObstacleEstimate {
         frame_time: 0.0,
         points: vec![ControlPointEstimate {
             body: ee_body,
@@ -153,8 +155,14 @@ fn an_obstacle_estimate_pushes_the_ee_away() {
             obstacle,
             distance: 0.15,
         }],
-    });
-    let pushed = run(&mut sim, &mut controller, 2000, Vector3::zeros());
+    };
+    let pushed = run(
+        &mut sim,
+        &mut controller,
+        2000,
+        Vector3::zeros(),
+        Some(&estimate),
+    );
     let f = controller.report.repulsive_force;
     assert!(f.y < -20.0 && f.x.abs() < 1.0, "force {f}");
     // A constant push of |F| against 300 N/m: the EE settles |F|/K away, along −y.

@@ -28,6 +28,7 @@ fn run(sim: &mut Simulation, controller: &mut dyn Controller, ticks: u64) -> Vec
             time: sim.time(),
             q: &q,
             qd: &qd,
+            obstacles: None,
         };
         controller.torques(&input, &mut tau).unwrap();
         saturate(&model, &mut tau);
@@ -117,6 +118,7 @@ fn a_non_finite_state_gets_no_torques() {
         time: 0.0,
         q: &q,
         qd: &qd,
+        obstacles: None,
     };
     let mut tau = DVector::zeros(7);
     assert_eq!(

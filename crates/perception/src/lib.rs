@@ -13,11 +13,15 @@
 mod cloud;
 mod distance;
 mod kalman;
+mod pipeline;
 mod self_filter;
 mod zone;
 
 pub use cloud::Cloud;
 pub use distance::{ContourRadius, DistanceEstimate, Occlusion, occlusion_distance};
 pub use kalman::{ConstantVelocityKalman, KalmanSettings};
+pub use pipeline::{
+    ControlPoint, Perception, PerceptionOutput, PerceptionSettings, PointEstimate, control_points,
+};
 pub use self_filter::SelfFilter;
 pub use zone::{Nearest, SupervisedZone};

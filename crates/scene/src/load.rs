@@ -199,10 +199,28 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Scene> {
     let controller = match root.opt_table("controller", "[controller]") {
         Some(t) => {
             let c = controller(&t, dof);
+            if let Some(ControllerSettings::CartesianImpedance { avoidance, .. }) = &c
+                && avoidance.enabled
+                && cameras.is_empty()
+            {
+                t.error(
+                    &t.span(),
+                    "avoidance needs a [[camera]] for perception to see obstacles \
+                     (or set [controller.avoidance] enabled = false)",
+                );
+            }
             t.finish();
             c
         }
         None => Some(ControllerSettings::GravityCompensation),
+    };
+    let perception = match root.opt_table("perception", "[perception]") {
+        Some(t) => {
+            let p = perception(&t, &cameras);
+            t.finish();
+            p
+        }
+        None => Some(PerceptionConfig::default()),
     };
 
     let record = match root.opt_table("record", "[record]") {
@@ -259,6 +277,7 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Scene> {
         obstacles,
         people,
         controller: controller?,
+        perception: perception?,
         record,
         expectations,
     })
@@ -1021,6 +1040,7 @@ fn controller(t: &Table<'_, '_>, dof: Option<usize>) -> Option<ControllerSetting
         None,
         Gravity,
         JointImpedance,
+        CartesianImpedance,
     }
     let kind = t.kind_choice(
         "kind",
@@ -1029,6 +1049,7 @@ fn controller(t: &Table<'_, '_>, dof: Option<usize>) -> Option<ControllerSetting
             ("none", Kind::None),
             ("gravity_compensation", Kind::Gravity),
             ("joint_impedance", Kind::JointImpedance),
+            ("cartesian_impedance", Kind::CartesianImpedance),
         ],
     )?;
     Some(match kind {
@@ -1068,6 +1089,141 @@ fn controller(t: &Table<'_, '_>, dof: Option<usize>) -> Option<ControllerSetting
                 target,
             }
         }
+        Kind::CartesianImpedance => {
+            // Every key is read before any `?`.
+            let stiffness = per_axis(t, "stiffness", 300.0);
+            let rotational_stiffness = per_axis(t, "rotational_stiffness", 30.0);
+            let damping_ratio = t.positive("damping_ratio", Some(1.0));
+            let null_stiffness =
+                t.checked_f64("null_stiffness", Some(10.0), |v| v >= 0.0, "must be >= 0");
+            let avoidance = match t.opt_table("avoidance", "[controller.avoidance]") {
+                Some(a) => {
+                    let settings = avoidance(&a);
+                    a.finish();
+                    settings
+                }
+                None => Some(AvoidanceSettings::default()),
+            };
+            ControllerSettings::CartesianImpedance {
+                stiffness: stiffness?,
+                rotational_stiffness: rotational_stiffness?,
+                damping_ratio: damping_ratio?,
+                null_stiffness: null_stiffness?,
+                avoidance: avoidance?,
+            }
+        }
+    })
+}
+
+/// A number for all three axes or one per axis, each >= 0.
+fn per_axis(t: &Table<'_, '_>, key: &str, default: f64) -> Option<[f64; 3]> {
+    let Some((value, span)) = t.raw(key) else {
+        return Some([default; 3]);
+    };
+    let values = match value {
+        DeValue::Array(_) => t.opt_fixed(key, 3).map(|v| [v.0[0], v.0[1], v.0[2]]),
+        _ => t.opt_f64(key).map(|v| [v.0; 3]),
+    }?;
+    if values.iter().any(|v| *v < 0.0) {
+        t.error(&span, format!("`{key}` must be >= 0"));
+        return None;
+    }
+    Some(values)
+}
+
+fn avoidance(t: &Table<'_, '_>) -> Option<AvoidanceSettings> {
+    #[derive(Clone, Copy)]
+    enum Kind {
+        Distancing,
+        Dodging,
+        Combined,
+    }
+    let d = AvoidanceSettings::default();
+    let strategy = t.choice(
+        "strategy",
+        Some(Kind::Distancing),
+        &[
+            ("distancing", Kind::Distancing),
+            ("dodging", Kind::Dodging),
+            ("combined", Kind::Combined),
+        ],
+    );
+    let beta1 = t.checked_f64("beta1", Some(1.8), |v| v >= 0.0, "must be >= 0");
+    let beta2 = t.checked_f64("beta2", Some(1.0), |v| v >= 0.0, "must be >= 0");
+    // Every key is read before any `?`, so none is reported as unknown after an error.
+    let enabled = t.bool_or("enabled", true);
+    let max_force = t.checked_f64("max_force", Some(d.max_force), |v| v >= 0.0, "must be >= 0");
+    let alpha = t.positive("alpha", Some(d.alpha));
+    let rho = t.positive("rho", Some(d.rho));
+    let whole_arm = t.bool_or("whole_arm", false);
+    let settings = AvoidanceSettings {
+        enabled,
+        strategy: match strategy? {
+            Kind::Distancing => AvoidanceStrategy::Distancing,
+            Kind::Dodging => AvoidanceStrategy::Dodging,
+            Kind::Combined => AvoidanceStrategy::Combined {
+                beta1: beta1?,
+                beta2: beta2?,
+            },
+        },
+        max_force: max_force?,
+        alpha: alpha?,
+        rho: rho?,
+        whole_arm,
+    };
+    Some(settings)
+}
+
+/// `[perception]`: the camera by name and the pipeline's parameters.
+fn perception(t: &Table<'_, '_>, cameras: &[Camera]) -> Option<PerceptionConfig> {
+    let d = PerceptionConfig::default();
+    let camera = match t.opt_str("camera") {
+        Some((name, span)) => match cameras.iter().position(|c| c.name == name) {
+            Some(i) => Some(i),
+            None => {
+                t.error(&span, format!("no camera named `{name}`"));
+                None
+            }
+        },
+        None => Some(0),
+    };
+    let count = |key: &str, default: usize| -> Option<usize> {
+        match t.opt_u64(key) {
+            Some((0, span)) => {
+                t.error(&span, format!("`{key}` must be at least 1"));
+                None
+            }
+            Some((v, _)) => Some(v as usize),
+            None => Some(default),
+        }
+    };
+    let non_negative =
+        |key: &str, default: f64| t.checked_f64(key, Some(default), |v| v >= 0.0, "must be >= 0");
+    // Every key is read before any `?`, so none is reported as unknown after an error.
+    let stride = count("stride", d.stride);
+    let self_filter_margin = non_negative("self_filter_margin", d.self_filter_margin);
+    let zone_diameter = t.positive("zone_diameter", Some(d.zone_diameter));
+    let cluster_radius = t.positive("cluster_radius", Some(d.cluster_radius));
+    let cluster_min = count("cluster_min", d.cluster_min);
+    let acceleration_density = t.positive("acceleration_density", Some(d.acceleration_density));
+    let measurement_std = t.positive("measurement_std", Some(d.measurement_std));
+    let contour_radius = non_negative("contour_radius", d.contour_radius);
+    let adaptive_contour = t.bool_or("adaptive_contour", false);
+    let contour_horizon = non_negative("contour_horizon", d.contour_horizon);
+    let contour_max = non_negative("contour_max", d.contour_max);
+    Some(PerceptionConfig {
+        camera: camera?,
+        stride: stride?,
+        self_filter_margin: self_filter_margin?,
+        zone_diameter: zone_diameter?,
+        cluster_radius: cluster_radius?,
+        cluster_min: cluster_min?,
+        acceleration_density: acceleration_density?,
+        measurement_std: measurement_std?,
+        contour_radius: contour_radius?,
+        adaptive_contour,
+        contour_horizon: contour_horizon?,
+        contour_max: contour_max?,
     })
 }
 

@@ -30,6 +30,7 @@ pub struct Scene {
     pub obstacles: Vec<Obstacle>,
     pub people: Vec<Person>,
     pub controller: ControllerSettings,
+    pub perception: PerceptionConfig,
     pub record: RecordSettings,
     pub expectations: Vec<Expectation>,
 }
@@ -234,6 +235,89 @@ pub enum ControllerSettings {
         /// Target posture; `None` means the initial posture.
         target: Option<Vec<f64>>,
     },
+    /// Cartesian impedance holding the initial EE pose, with optional repulsion.
+    CartesianImpedance {
+        /// N/m per world axis.
+        stiffness: [f64; 3],
+        /// N·m/rad per world axis.
+        rotational_stiffness: [f64; 3],
+        damping_ratio: f64,
+        /// N·m/rad per joint towards the initial posture, in the task's null space.
+        null_stiffness: f64,
+        avoidance: AvoidanceSettings,
+    },
+}
+
+/// How repulsion combines its two directions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AvoidanceStrategy {
+    Distancing,
+    Dodging,
+    Combined { beta1: f64, beta2: f64 },
+}
+
+/// Repulsive forces from perception's estimate (`[controller.avoidance]`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AvoidanceSettings {
+    pub enabled: bool,
+    pub strategy: AvoidanceStrategy,
+    /// V_max (N), α and ρ (m) of the inverted sigmoid.
+    pub max_force: f64,
+    pub alpha: f64,
+    pub rho: f64,
+    /// Repulsion at control points along every link, not only the EE.
+    pub whole_arm: bool,
+}
+
+impl Default for AvoidanceSettings {
+    fn default() -> Self {
+        AvoidanceSettings {
+            enabled: true,
+            strategy: AvoidanceStrategy::Distancing,
+            max_force: 45.0,
+            alpha: 5.0,
+            rho: 0.425,
+            whole_arm: false,
+        }
+    }
+}
+
+/// Perception settings (`[perception]`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PerceptionConfig {
+    /// The camera perception uses (index into the scene's cameras).
+    pub camera: usize,
+    pub stride: usize,
+    pub self_filter_margin: f64,
+    pub zone_diameter: f64,
+    pub cluster_radius: f64,
+    pub cluster_min: usize,
+    pub acceleration_density: f64,
+    pub measurement_std: f64,
+    /// The safety contour R (m), and its speed-adaptive form when `adaptive_contour`.
+    pub contour_radius: f64,
+    pub adaptive_contour: bool,
+    pub contour_horizon: f64,
+    pub contour_max: f64,
+}
+
+impl Default for PerceptionConfig {
+    fn default() -> Self {
+        PerceptionConfig {
+            camera: 0,
+            stride: 2,
+            self_filter_margin: 0.03,
+            zone_diameter: 1.1,
+            cluster_radius: 0.03,
+            cluster_min: 5,
+            acceleration_density: 4.0,
+            measurement_std: 0.01,
+            contour_radius: 0.15,
+            adaptive_contour: false,
+            contour_horizon: 0.1,
+            contour_max: 0.4,
+        }
+    }
 }
 
 /// What the recorder logs and how often.

@@ -1,0 +1,38 @@
+//! Seed 002's experiments as regression scenes, each with a twin run without avoidance that
+//! shows the scene is a real test. Distances are ground truth from the simulation.
+
+mod common;
+
+use common::*;
+
+#[test]
+fn the_occluded_box_is_kept_beyond_the_safety_contour() {
+    let on = run("s002_occluded_box.toml");
+    assert_expectations_passed(&on);
+    let ee = expectation_value(&on, "EE keeps 0.15 m from the box");
+    assert!(ee >= 0.15, "EE came within {ee} m of the box");
+    assert!(on.contacts.is_empty(), "{:?}", on.contacts);
+    // Without avoidance the box runs into the arm.
+    let off = run_with(
+        "s002_occluded_box.toml",
+        &["controller.avoidance.enabled=false"],
+    );
+    let ee_off = expectation_value(&off, "EE keeps 0.15 m from the box");
+    assert!(
+        !off.contacts.is_empty() && ee_off < ee - 0.05,
+        "without avoidance: {} contacts, EE {ee_off} m (with: {ee} m)",
+        off.contacts.len()
+    );
+    // Whole-arm control points keep every link away, not only the EE.
+    let whole = run_with(
+        "s002_occluded_box.toml",
+        &["controller.avoidance.whole_arm=true"],
+    );
+    assert_expectations_passed(&whole);
+    let overall = whole.min_distance_overall_m.unwrap();
+    assert!(
+        overall > 0.1 && overall > on.min_distance_overall_m.unwrap(),
+        "whole arm {overall} m, EE only {:?} m",
+        on.min_distance_overall_m
+    );
+}
