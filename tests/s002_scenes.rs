@@ -36,3 +36,37 @@ fn the_occluded_box_is_kept_beyond_the_safety_contour() {
         on.min_distance_overall_m
     );
 }
+
+#[test]
+fn a_fast_hand_does_not_touch_the_arm() {
+    let on = run("s002_hand_approach.toml");
+    assert_expectations_passed(&on);
+    assert!(on.contacts.is_empty(), "{:?}", on.contacts);
+    let off = run_with(
+        "s002_hand_approach.toml",
+        &["controller.avoidance.enabled=false"],
+    );
+    assert!(
+        off.contacts.iter().any(|c| c.object == "worker"),
+        "without avoidance the hand reaches the arm: {:?}",
+        off.contacts
+    );
+}
+
+#[test]
+fn five_attempts_of_the_occluding_box_all_fail() {
+    let on = run("s002_repeated_attempts.toml");
+    assert_expectations_passed(&on);
+    let ee = expectation_value(&on, "EE keeps 0.15 m from the box");
+    assert!(ee >= 0.15, "EE came within {ee} m of the box");
+    assert!(on.contacts.is_empty(), "{:?}", on.contacts);
+    // The first approach alone reaches the arm when nothing avoids it.
+    let off = run_with(
+        "s002_repeated_attempts.toml",
+        &["controller.avoidance.enabled=false", "scene.duration=3.0"],
+    );
+    assert!(
+        !off.contacts.is_empty(),
+        "without avoidance the box hits the arm"
+    );
+}
