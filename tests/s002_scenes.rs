@@ -12,6 +12,7 @@ fn the_occluded_box_is_kept_beyond_the_safety_contour() {
     let ee = expectation_value(&on, "EE keeps 0.15 m from the box");
     assert!(ee >= 0.15, "EE came within {ee} m of the box");
     assert!(on.contacts.is_empty(), "{:?}", on.contacts);
+    assert_eq!(on.safe_stop_s, 0.0, "perception kept up");
     // Without avoidance the box runs into the arm.
     let off = run_with(
         "s002_occluded_box.toml",
@@ -69,4 +70,18 @@ fn five_attempts_of_the_occluding_box_all_fail() {
         !off.contacts.is_empty(),
         "without avoidance the box hits the arm"
     );
+}
+
+#[test]
+fn a_blind_camera_stops_the_arm() {
+    // Every frame lost: after `stale_after` the controller holds the arm for the rest of the
+    // run instead of trusting an estimate it does not have.
+    let blind = run_with(
+        "s002_occluded_box.toml",
+        &["camera.kinect.noise.frame_drop=1.0", "scene.duration=1.0"],
+    );
+    assert_eq!(blind.camera_frames, 0);
+    assert_eq!(blind.safe_stop_reasons, ["stale_perception"]);
+    assert!((blind.safe_stop_s - 0.8).abs() < 0.002, "{} s", blind.safe_stop_s);
+    assert!(blind.ee_error_m.max < 0.01, "the arm held still");
 }

@@ -67,6 +67,9 @@ pub struct Metrics {
     /// Largest |q − q_held| over the joints and the run (rad or m).
     pub joint_error_max_rad: f64,
     pub max_torque_ratio: f64,
+    /// Simulated time the controller spent in a safe stop, and why it stopped.
+    pub safe_stop_s: f64,
+    pub safe_stop_reasons: Vec<String>,
     /// The joint and time of that largest ratio.
     pub max_torque_at: Option<(String, f64)>,
     pub timing_us: Timing,
@@ -103,6 +106,8 @@ impl Metrics {
             "max_torque_ratio": self.max_torque_ratio,
             "max_torque_joint": self.max_torque_at.as_ref().map(|(j, _)| j),
             "max_torque_time_s": self.max_torque_at.as_ref().map(|(_, t)| t),
+            "safe_stop_s": self.safe_stop_s,
+            "safe_stop_reasons": self.safe_stop_reasons,
             "timing_us": self.timing_us,
             "expectations": self.expectations,
         })
@@ -140,6 +145,13 @@ impl Metrics {
             "  max |τ| / limit       {:.3}{at}",
             self.max_torque_ratio
         ));
+        if self.safe_stop_s > 0.0 {
+            lines.push(format!(
+                "  safe stop             {:.3} s ({})",
+                self.safe_stop_s,
+                self.safe_stop_reasons.join(", ")
+            ));
+        }
         for e in &self.expectations {
             lines.push(format!(
                 "  expect {:<14} {} (value {:.4}, bound {:.4})",

@@ -10,7 +10,8 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use workcell_control::{
     CartesianImpedance, ControlInput, ControlPointEstimate, Controller, GravityCompensation,
-    ImpedanceGains, JointImpedance, ObstacleEstimate, Repulsion, Strategy, ZeroTorque, saturate,
+    ImpedanceGains, JointImpedance, ObstacleEstimate, Repulsion, SafeStop, Strategy, ZeroTorque,
+    saturate,
 };
 use workcell_model::{BodyId, Data, Model};
 use workcell_perception::{
@@ -57,6 +58,8 @@ pub fn controller_for(scene: &Scene) -> (Box<dyn Controller>, DVector<f64>) {
             damping_ratio,
             null_stiffness,
             avoidance,
+            stale_after,
+            stop_stiffness,
         } => {
             let gains = ImpedanceGains {
                 stiffness: (*stiffness).into(),
@@ -76,7 +79,17 @@ pub fn controller_for(scene: &Scene) -> (Box<dyn Controller>, DVector<f64>) {
                     }
                 },
             });
-            let controller = CartesianImpedance::new(model, initial.clone(), gains, repulsion);
+            let safe_stop = SafeStop {
+                stale_after: *stale_after,
+                stiffness: *stop_stiffness,
+            };
+            let controller = CartesianImpedance::with_safe_stop(
+                model,
+                initial.clone(),
+                gains,
+                repulsion,
+                safe_stop,
+            );
             (Box::new(controller), initial)
         }
     }
@@ -294,6 +307,8 @@ pub fn run_scene_observed(
     let (mut ee_max, mut ee_sum_sq, mut ee_last) = (0.0f64, 0.0f64, 0.0f64);
     let mut joint_error_max: f64 = 0.0;
     let mut ticks_done = 0;
+    let mut safe_stop_ticks = 0u64;
+    let mut safe_stops: BTreeMap<&'static str, u64> = BTreeMap::new();
 
     for tick in 0..scene.ticks {
         let time = scene.time_of(tick);
@@ -343,6 +358,10 @@ pub fn run_scene_observed(
                 tick,
                 message: format!("controller {}: {e}", controller.name()),
             })?;
+        if let Some(reason) = controller.safe_stop() {
+            safe_stop_ticks += 1;
+            *safe_stops.entry(reason.as_str()).or_insert(0) += 1;
+        }
         let saturation = saturate(model, &mut tau);
         if saturation.0 > max_torque.0 {
             max_torque = (saturation.0, saturation.1.map(|j| (j, time)));
@@ -481,6 +500,8 @@ pub fn run_scene_observed(
         },
         joint_error_max_rad: joint_error_max,
         max_torque_ratio,
+        safe_stop_s: safe_stop_ticks as f64 * scene.step,
+        safe_stop_reasons: safe_stops.keys().map(|k| k.to_string()).collect(),
         max_torque_at: max_torque.1.map(|(j, t)| (model.joint(j).name.clone(), t)),
         timing_us: Timing {
             physics_step: physics.mean_us(),

@@ -5,7 +5,28 @@ use nalgebra::{DMatrix, DVector, Matrix6xX, Point3, Vector3, Vector6};
 use workcell_model::linalg::{Damping, task_space_inertia};
 use workcell_model::{BodyId, Data, Model, Pose};
 
-use crate::{ControlError, ControlInput, Controller, check_state, check_torques};
+use crate::{ControlError, ControlInput, Controller, SafeStopReason, check_state, check_torques};
+
+/// When and how the controller stops the arm instead of avoiding: perception silent for
+/// longer than `stale_after`, an invalid estimate, or non-finite task torques. The arm then
+/// holds the posture it had when the stop began, with a joint spring `stiffness` (N·m/rad)
+/// critically damped per joint, on top of gravity compensation; the task resumes once a
+/// fresh, valid estimate arrives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SafeStop {
+    /// Largest age (s) of the obstacle estimate, from its frame's exposure.
+    pub stale_after: f64,
+    pub stiffness: f64,
+}
+
+impl Default for SafeStop {
+    fn default() -> Self {
+        SafeStop {
+            stale_after: 0.2,
+            stiffness: 200.0,
+        }
+    }
+}
 
 /// One point of the robot and the obstacle nearest to it, as perception estimated them.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -158,6 +179,9 @@ pub struct CartesianImpedance {
     data: Data,
     gains: ImpedanceGains,
     repulsion: Option<Repulsion>,
+    safe_stop: SafeStop,
+    /// The posture held during a safe stop, and why it stopped.
+    stopped: Option<(DVector<f64>, SafeStopReason)>,
     target: Pose,
     posture: DVector<f64>,
     null_damping: DVector<f64>,
@@ -170,12 +194,23 @@ pub struct CartesianImpedance {
 
 impl CartesianImpedance {
     /// Holds the EE pose that `posture` gives (and that posture in the null space);
-    /// `repulsion` None means no avoidance.
+    /// `repulsion` None means no avoidance (and no safe stop for stale perception).
     pub fn new(
         model: &Model,
         posture: DVector<f64>,
         gains: ImpedanceGains,
         repulsion: Option<Repulsion>,
+    ) -> Self {
+        Self::with_safe_stop(model, posture, gains, repulsion, SafeStop::default())
+    }
+
+    /// [`CartesianImpedance::new`] with explicit safe-stop settings.
+    pub fn with_safe_stop(
+        model: &Model,
+        posture: DVector<f64>,
+        gains: ImpedanceGains,
+        repulsion: Option<Repulsion>,
+        safe_stop: SafeStop,
     ) -> Self {
         let n = model.dof();
         assert_eq!(posture.len(), n, "one value per joint");
@@ -193,6 +228,8 @@ impl CartesianImpedance {
             data,
             gains,
             repulsion,
+            safe_stop,
+            stopped: None,
             target,
             posture,
             null_damping,
@@ -207,11 +244,60 @@ impl CartesianImpedance {
     pub fn target(&self) -> &Pose {
         &self.target
     }
+
+    /// Why the arm must stop now, if it must (before computing the task).
+    fn stop_reason(&self, input: &ControlInput<'_>) -> Option<SafeStopReason> {
+        self.repulsion?;
+        let Some(estimate) = input.obstacles else {
+            return (input.time > self.safe_stop.stale_after)
+                .then_some(SafeStopReason::StalePerception);
+        };
+        let valid = estimate.frame_time.is_finite()
+            && estimate.points.iter().all(|p| {
+                p.distance.is_finite()
+                    && p.obstacle.coords.iter().all(|v| v.is_finite())
+                    && p.offset.coords.iter().all(|v| v.is_finite())
+            });
+        if !valid {
+            Some(SafeStopReason::InvalidEstimate)
+        } else if input.time - estimate.frame_time > self.safe_stop.stale_after {
+            Some(SafeStopReason::StalePerception)
+        } else {
+            None
+        }
+    }
+
+    /// τ = g(q) + K (q_stop − q) − D q̇, critically damped per joint.
+    fn stop_torques(
+        &mut self,
+        input: &ControlInput<'_>,
+        reason: SafeStopReason,
+        tau: &mut DVector<f64>,
+    ) {
+        let hold = match &self.stopped {
+            Some((q, _)) => q.clone(),
+            None => input.q.clone(),
+        };
+        self.model
+            .mass_matrix(&mut self.data, input.q, &mut self.mass);
+        self.model.gravity_torques(&mut self.data, input.q, tau);
+        let k = self.safe_stop.stiffness;
+        for i in 0..tau.len() {
+            let d = 2.0 * (k * self.mass[(i, i)]).sqrt();
+            tau[i] += k * (hold[i] - input.q[i]) - d * input.qd[i];
+        }
+        self.stopped = Some((hold, reason));
+        self.report = ImpedanceReport::default();
+    }
 }
 
 impl Controller for CartesianImpedance {
     fn name(&self) -> &'static str {
         "cartesian_impedance"
+    }
+
+    fn safe_stop(&self) -> Option<SafeStopReason> {
+        self.stopped.as_ref().map(|(_, reason)| *reason)
     }
 
     fn torques(
@@ -220,6 +306,27 @@ impl Controller for CartesianImpedance {
         tau: &mut DVector<f64>,
     ) -> Result<(), ControlError> {
         check_state(input)?;
+        if let Some(reason) = self.stop_reason(input) {
+            self.stop_torques(input, reason, tau);
+            return check_torques(tau);
+        }
+        let task = self.task_torques(input, tau);
+        if task.is_err() || tau.iter().any(|t| !t.is_finite()) {
+            self.stop_torques(input, SafeStopReason::NonFiniteTorque, tau);
+            return check_torques(tau);
+        }
+        self.stopped = None;
+        Ok(())
+    }
+}
+
+impl CartesianImpedance {
+    /// The impedance task with repulsion (no safe-stop logic).
+    fn task_torques(
+        &mut self,
+        input: &ControlInput<'_>,
+        tau: &mut DVector<f64>,
+    ) -> Result<(), ControlError> {
         let (model, data) = (&self.model, &mut self.data);
         let (q, qd) = (input.q, input.qd);
         model.mass_matrix(data, q, &mut self.mass);

@@ -10,7 +10,7 @@ mod cartesian;
 
 pub use cartesian::{
     CartesianImpedance, ControlPointEstimate, ImpedanceGains, ImpedanceReport, ObstacleEstimate,
-    Repulsion, RepulsiveForce, Strategy,
+    Repulsion, RepulsiveForce, SafeStop, Strategy,
 };
 
 use nalgebra::{DMatrix, DVector};
@@ -52,6 +52,32 @@ pub trait Controller: Send {
         input: &ControlInput<'_>,
         tau: &mut DVector<f64>,
     ) -> Result<(), ControlError>;
+
+    /// Why the last call fell back to a safe stop, if it did.
+    fn safe_stop(&self) -> Option<SafeStopReason> {
+        None
+    }
+}
+
+/// Why a controller stopped the arm instead of doing its task.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SafeStopReason {
+    /// No obstacle estimate newer than the allowed age.
+    StalePerception,
+    /// The obstacle estimate holds a non-finite value.
+    InvalidEstimate,
+    /// The task torques came out non-finite (numerical trouble).
+    NonFiniteTorque,
+}
+
+impl SafeStopReason {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SafeStopReason::StalePerception => "stale_perception",
+            SafeStopReason::InvalidEstimate => "invalid_estimate",
+            SafeStopReason::NonFiniteTorque => "non_finite_torque",
+        }
+    }
 }
 
 /// Checks that a state is finite before a controller uses it.

@@ -4,7 +4,7 @@
 use nalgebra::{DVector, Matrix6xX, Point3, Vector3};
 use workcell_control::{
     CartesianImpedance, ControlInput, ControlPointEstimate, Controller, ImpedanceGains,
-    ObstacleEstimate, Repulsion, Strategy, saturate,
+    ObstacleEstimate, Repulsion, SafeStopReason, Strategy, saturate,
 };
 use workcell_model::{Data, Model};
 use workcell_scene::parse_scene;
@@ -21,13 +21,16 @@ fn simulation() -> Simulation {
     Simulation::new(&parse_scene(&text, std::path::Path::new("t.toml")).unwrap())
 }
 
-/// Runs `ticks` steps; `external` is a force (N) on the EE origin, applied as Jᵀ F.
+/// Runs `ticks` steps; `external` is a force (N) on the EE origin, applied as Jᵀ F;
+/// `obstacles` is handed to the controller as if perception had just seen it (its frame
+/// time follows the clock) unless `fresh` is false.
 fn run(
     sim: &mut Simulation,
     controller: &mut CartesianImpedance,
     ticks: u64,
     external: Vector3<f64>,
     obstacles: Option<&ObstacleEstimate>,
+    fresh: bool,
 ) -> Point3<f64> {
     let model: Model = sim.model().clone();
     let mut data = Data::new(&model);
@@ -35,12 +38,16 @@ fn run(
     let mut tau = DVector::zeros(model.dof());
     for _ in 0..ticks {
         let (q, qd) = (sim.q().clone(), sim.qd().clone());
+        let estimate = obstacles.map(|o| ObstacleEstimate {
+            frame_time: if fresh { sim.time() } else { o.frame_time },
+            ..o.clone()
+        });
         let input = ControlInput {
             tick: sim.tick(),
             time: sim.time(),
             q: &q,
             qd: &qd,
-            obstacles,
+            obstacles: estimate.as_ref(),
         };
         controller.torques(&input, &mut tau).unwrap();
         saturate(&model, &mut tau);
@@ -107,7 +114,14 @@ fn the_impedance_holds_the_pose_and_yields_f_over_k_to_a_force() {
     let posture = DVector::from_row_slice(&POSTURE);
     let mut controller = CartesianImpedance::new(&model, posture, ImpedanceGains::default(), None);
     let home = Point3::from(controller.target().translation.vector);
-    let held = run(&mut sim, &mut controller, 1500, Vector3::zeros(), None);
+    let held = run(
+        &mut sim,
+        &mut controller,
+        1500,
+        Vector3::zeros(),
+        None,
+        true,
+    );
     assert!(
         (held - home).norm() < 1e-3,
         "drifted {} m",
@@ -116,7 +130,7 @@ fn the_impedance_holds_the_pose_and_yields_f_over_k_to_a_force() {
     for (axis, force) in [(0, 10.0), (1, -8.0), (2, 6.0)] {
         let mut f = Vector3::zeros();
         f[axis] = force;
-        let pushed = run(&mut sim, &mut controller, 3000, f, None);
+        let pushed = run(&mut sim, &mut controller, 3000, f, None, true);
         let deflection = pushed - home;
         let expected = force / 300.0;
         assert!(
@@ -162,6 +176,7 @@ fn an_obstacle_estimate_pushes_the_ee_away() {
         2000,
         Vector3::zeros(),
         Some(&estimate),
+        true,
     );
     let f = controller.report.repulsive_force;
     assert!(f.y < -20.0 && f.x.abs() < 1.0, "force {f}");
@@ -171,4 +186,97 @@ fn an_obstacle_estimate_pushes_the_ee_away() {
         "moved {} m",
         home.y - pushed.y
     );
+}
+
+#[test]
+fn stale_or_invalid_perception_stops_the_arm_where_it_is() {
+    let mut sim = simulation();
+    let model = sim.model().clone();
+    let posture = DVector::from_row_slice(&POSTURE);
+    let mut controller = CartesianImpedance::new(
+        &model,
+        posture,
+        ImpedanceGains::default(),
+        Some(Repulsion::default()),
+    );
+    let home = Point3::from(controller.target().translation.vector);
+    let ee_body = model.frame(model.ee_frame()).body;
+    let offset = Point3::from(model.frame(model.ee_frame()).offset.translation.vector);
+    let estimate = ObstacleEstimate {
+        frame_time: 0.0,
+        points: vec![ControlPointEstimate {
+            body: ee_body,
+            offset,
+            obstacle: home + Vector3::new(0.0, 0.15, 0.0),
+            distance: 0.15,
+        }],
+    };
+    // Fresh for 0.5 s: the EE is pushed away and no stop is needed.
+    let pushed = run(
+        &mut sim,
+        &mut controller,
+        500,
+        Vector3::zeros(),
+        Some(&estimate),
+        true,
+    );
+    assert_eq!(controller.safe_stop(), None);
+    assert!(home.y - pushed.y > 0.02, "pushed {} m", home.y - pushed.y);
+    // Then perception goes silent: after 0.2 s the arm stops and holds where it was,
+    // although the impedance alone would pull it back home.
+    let silent = ObstacleEstimate {
+        frame_time: sim.time(),
+        ..estimate.clone()
+    };
+    let before = run(
+        &mut sim,
+        &mut controller,
+        200,
+        Vector3::zeros(),
+        Some(&silent),
+        false,
+    );
+    let held = run(
+        &mut sim,
+        &mut controller,
+        1500,
+        Vector3::zeros(),
+        Some(&silent),
+        false,
+    );
+    assert_eq!(
+        controller.safe_stop(),
+        Some(SafeStopReason::StalePerception)
+    );
+    assert!(
+        (held - before).norm() < 0.01,
+        "moved {} m while stopped",
+        (held - before).norm()
+    );
+    assert!((held - home).norm() > 0.02, "it did not return home");
+    // A non-finite estimate stops it too, with finite torques.
+    let mut broken = estimate.clone();
+    broken.points[0].distance = f64::NAN;
+    run(
+        &mut sim,
+        &mut controller,
+        10,
+        Vector3::zeros(),
+        Some(&broken),
+        true,
+    );
+    assert_eq!(
+        controller.safe_stop(),
+        Some(SafeStopReason::InvalidEstimate)
+    );
+    // A fresh valid estimate resumes the task.
+    run(
+        &mut sim,
+        &mut controller,
+        10,
+        Vector3::zeros(),
+        Some(&estimate),
+        true,
+    );
+    assert_eq!(controller.safe_stop(), None);
 }

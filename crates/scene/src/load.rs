@@ -1096,6 +1096,8 @@ fn controller(t: &Table<'_, '_>, dof: Option<usize>) -> Option<ControllerSetting
             let damping_ratio = t.positive("damping_ratio", Some(1.0));
             let null_stiffness =
                 t.checked_f64("null_stiffness", Some(10.0), |v| v >= 0.0, "must be >= 0");
+            let stale_after = t.positive("stale_after", Some(0.2));
+            let stop_stiffness = t.positive("stop_stiffness", Some(200.0));
             let avoidance = match t.opt_table("avoidance", "[controller.avoidance]") {
                 Some(a) => {
                     let settings = avoidance(&a);
@@ -1110,6 +1112,8 @@ fn controller(t: &Table<'_, '_>, dof: Option<usize>) -> Option<ControllerSetting
                 damping_ratio: damping_ratio?,
                 null_stiffness: null_stiffness?,
                 avoidance: avoidance?,
+                stale_after: stale_after?,
+                stop_stiffness: stop_stiffness?,
             }
         }
     })

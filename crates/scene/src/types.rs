@@ -245,6 +245,10 @@ pub enum ControllerSettings {
         /// N·m/rad per joint towards the initial posture, in the task's null space.
         null_stiffness: f64,
         avoidance: AvoidanceSettings,
+        /// Safe stop: largest age (s) of perception's estimate, and the joint stiffness
+        /// (N·m/rad) that holds the arm while stopped.
+        stale_after: f64,
+        stop_stiffness: f64,
     },
 }
 
