@@ -82,6 +82,48 @@ fn a_blind_camera_stops_the_arm() {
     );
     assert_eq!(blind.camera_frames, 0);
     assert_eq!(blind.safe_stop_reasons, ["stale_perception"]);
-    assert!((blind.safe_stop_s - 0.8).abs() < 0.002, "{} s", blind.safe_stop_s);
+    assert!(
+        (blind.safe_stop_s - 0.8).abs() < 0.002,
+        "{} s",
+        blind.safe_stop_s
+    );
     assert!(blind.ee_error_m.max < 0.01, "the arm held still");
+}
+
+/// Horizontal distance of the EE from where it was held, at the end of a run.
+fn lateral(metrics: &workcell_app::metrics::Metrics) -> f64 {
+    let [x, y, _] = metrics.ee_error_m.last_offset;
+    x.hypot(y)
+}
+
+#[test]
+fn a_rising_obstacle_is_dodged_sideways() {
+    // The same run cut at growing lengths (runs are deterministic): the riser climbs from
+    // 1 s to 4 s and the EE's sideways displacement grows with it.
+    let at = |seconds: f64| {
+        run_with(
+            "s002_dodging.toml",
+            &[format!("scene.duration={seconds}").as_str()],
+        )
+    };
+    let (early, middle, full) = (at(2.0), at(3.0), run("s002_dodging.toml"));
+    assert!(
+        lateral(&early) < lateral(&middle) && lateral(&middle) < lateral(&full),
+        "lateral displacement {} -> {} -> {} m",
+        lateral(&early),
+        lateral(&middle),
+        lateral(&full)
+    );
+    assert!(
+        lateral(&full) > 0.05,
+        "dodged {} m sideways",
+        lateral(&full)
+    );
+    assert_expectations_passed(&full);
+    assert!(full.min_distance_overall_m.unwrap() > 0.0 && full.contacts.is_empty());
+    let off = run_with("s002_dodging.toml", &["controller.avoidance.enabled=false"]);
+    assert!(
+        !off.contacts.is_empty(),
+        "without avoidance the riser hits the arm"
+    );
 }

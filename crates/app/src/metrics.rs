@@ -21,6 +21,8 @@ pub struct EeError {
     pub rms: f64,
     /// At the end of the run.
     pub last: f64,
+    /// The EE position at the end minus the held one (world x, y, z).
+    pub last_offset: [f64; 3],
 }
 
 /// Mean microseconds per call of each part of the loop (`null` if it never ran).

@@ -305,6 +305,7 @@ pub fn run_scene_observed(
     let mut contact_keys: Vec<(BodyId, Thing)> = Vec::new();
     let mut touching: BTreeMap<(BodyId, Thing), usize> = BTreeMap::new();
     let (mut ee_max, mut ee_sum_sq, mut ee_last) = (0.0f64, 0.0f64, 0.0f64);
+    let mut ee_offset = Vector3::zeros();
     let mut joint_error_max: f64 = 0.0;
     let mut ticks_done = 0;
     let mut safe_stop_ticks = 0u64;
@@ -403,7 +404,8 @@ pub fn run_scene_observed(
         touching = still;
         joint_error_max = joint_error_max.max((sim.q() - &target).amax());
         model.forward_kinematics(&mut data, sim.q());
-        ee_last = (model.ee_pose(&data).translation.vector - target_ee).norm();
+        ee_offset = model.ee_pose(&data).translation.vector - target_ee;
+        ee_last = ee_offset.norm();
         ee_max = ee_max.max(ee_last);
         ee_sum_sq += ee_last * ee_last;
         if let (Some(recorder), Some(interval)) = (recorder, record_every)
@@ -497,6 +499,7 @@ pub fn run_scene_observed(
             max: ee_max,
             rms: (ee_sum_sq / ticks_done.max(1) as f64).sqrt(),
             last: ee_last,
+            last_offset: ee_offset.into(),
         },
         joint_error_max_rad: joint_error_max,
         max_torque_ratio,
