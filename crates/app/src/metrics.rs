@@ -35,6 +35,15 @@ pub struct Timing {
     pub recording: Option<f64>,
 }
 
+/// How far perception's EE distance estimate was from the ground truth.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PerceptionError {
+    pub mean: f64,
+    pub max: f64,
+    /// Frames in which both existed.
+    pub frames: u64,
+}
+
 /// The outcome of one `[[expect]]` check.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ExpectationResult {
@@ -69,6 +78,8 @@ pub struct Metrics {
     /// Largest |q − q_held| over the joints and the run (rad or m).
     pub joint_error_max_rad: f64,
     pub max_torque_ratio: f64,
+    /// Perception's EE distance error against the ground truth (`None` without perception).
+    pub perception_error_m: Option<PerceptionError>,
     /// Simulated time the controller spent in a safe stop, and why it stopped.
     pub safe_stop_s: f64,
     pub safe_stop_reasons: Vec<String>,
@@ -108,6 +119,7 @@ impl Metrics {
             "max_torque_ratio": self.max_torque_ratio,
             "max_torque_joint": self.max_torque_at.as_ref().map(|(j, _)| j),
             "max_torque_time_s": self.max_torque_at.as_ref().map(|(_, t)| t),
+            "perception_error_m": self.perception_error_m,
             "safe_stop_s": self.safe_stop_s,
             "safe_stop_reasons": self.safe_stop_reasons,
             "timing_us": self.timing_us,
@@ -147,6 +159,12 @@ impl Metrics {
             "  max |τ| / limit       {:.3}{at}",
             self.max_torque_ratio
         ));
+        if let Some(e) = &self.perception_error_m {
+            lines.push(format!(
+                "  perception error      mean {:.4} m, max {:.4} m over {} frames",
+                e.mean, e.max, e.frames
+            ));
+        }
         if self.safe_stop_s > 0.0 {
             lines.push(format!(
                 "  safe stop             {:.3} s ({})",

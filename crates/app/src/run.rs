@@ -24,7 +24,7 @@ use workcell_scene::{
 use workcell_sensor::{CameraModel, DepthSensor, Frame};
 use workcell_sim::Simulation;
 
-use crate::metrics::{ContactEvent, EeError, ExpectationResult, Metrics, Timing};
+use crate::metrics::{ContactEvent, EeError, ExpectationResult, Metrics, PerceptionError, Timing};
 use crate::record::Recorder;
 
 /// The controller a scene asks for, and the posture it holds.
@@ -280,6 +280,8 @@ pub fn run_scene_observed(
     let mut in_flight: std::collections::VecDeque<(u64, ObstacleEstimate)> = Default::default();
     let mut latest: Option<ObstacleEstimate> = None;
     let mut perceiving = Stopwatch::default();
+    // Sum and largest absolute error of the EE distance estimate, and frames compared.
+    let mut perception_error = (0.0f64, 0.0f64, 0u64);
 
     let (mut physics, mut control, mut sensing, mut recording) = (
         Stopwatch::default(),
@@ -328,6 +330,22 @@ pub fn run_scene_observed(
                     {
                         let output =
                             perceiving.time(|| perception.process(&frame, &q_measured, time));
+                        // Accuracy: the EE's estimated distance (the direct one, before any
+                        // safety contour) against the ground truth from the same EE point.
+                        if let Some(ee) = output
+                            .points
+                            .iter()
+                            .find(|p| p.control_point == perception.control_points()[0])
+                        {
+                            let point =
+                                sim.link_pose(ee.control_point.body) * ee.control_point.offset;
+                            if let Some((truth, _)) = sim.obstacle_distance(&point) {
+                                let error = (ee.distance.direct - truth).abs();
+                                perception_error.0 += error;
+                                perception_error.1 = perception_error.1.max(error);
+                                perception_error.2 += 1;
+                            }
+                        }
                         let due = tick + scene.cameras[c].latency_ticks;
                         in_flight.push_back((due, estimate_of(&output)));
                     }
@@ -503,6 +521,11 @@ pub fn run_scene_observed(
         },
         joint_error_max_rad: joint_error_max,
         max_torque_ratio,
+        perception_error_m: (perception_error.2 > 0).then(|| PerceptionError {
+            mean: perception_error.0 / perception_error.2 as f64,
+            max: perception_error.1,
+            frames: perception_error.2,
+        }),
         safe_stop_s: safe_stop_ticks as f64 * scene.step,
         safe_stop_reasons: safe_stops.keys().map(|k| k.to_string()).collect(),
         max_torque_at: max_torque.1.map(|(j, t)| (model.joint(j).name.clone(), t)),

@@ -654,6 +654,25 @@ impl Simulation {
         }
     }
 
+    /// Ground truth for perception: the distance from `point` to the nearest obstacle or
+    /// person surface at the current tick (negative inside), and what that is; `None` in a
+    /// cell without obstacles or people.
+    pub fn obstacle_distance(&self, point: &Point3<f64>) -> Option<(f64, ObjectId)> {
+        // A capsule of zero length and radius is the point itself.
+        let probe = PosedCapsule {
+            body: BodyId(0),
+            a: *point,
+            b: *point,
+            radius: 0.0,
+        };
+        posed_objects(&self.scene, &self.person_parts, self.time())
+            .map(|(object, _)| {
+                let (d, _, _) = capsule_shape_distance(&probe, &object.shape, &object.pose);
+                (d, object.object)
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+    }
+
     /// The first collider along the ray `origin + t · direction` (t <= `max_t`), through the
     /// engine's bounding-volume tree: what it belongs to and t. Colliders are where the last
     /// step left them.

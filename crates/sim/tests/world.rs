@@ -335,3 +335,44 @@ fn the_example_scene_runs() {
         .expect("the example has obstacles and people");
     assert!(min.distance > 0.0);
 }
+
+#[test]
+fn point_distances_to_obstacles_are_exact() {
+    let scene = scene(
+        "planar3",
+        &[0.0, 0.0, 0.0],
+        r#"
+[[obstacle]]
+name = "ball"
+shape = "sphere"
+radius = 0.1
+position = [1.0, 0.0, 0.5]
+[[obstacle]]
+name = "crate"
+shape = "box"
+half_extents = [0.1, 0.2, 0.3]
+position = [-1.0, 0.0, 0.5]
+rpy_deg = [0.0, 0.0, 90.0]
+"#,
+    );
+    let sim = Simulation::new(&scene);
+    let (d, what) = sim.obstacle_distance(&Point3::new(1.0, 0.0, 0.9)).unwrap();
+    assert!(
+        close(d, 0.3, 1e-9) && what == ObjectId::Obstacle(0),
+        "{d} {what:?}"
+    );
+    // The crate is turned 90° about z: its 0.2 half extent now lies along x.
+    let (d, what) = sim.obstacle_distance(&Point3::new(-1.5, 0.0, 0.5)).unwrap();
+    assert!(
+        close(d, 0.3, 1e-6) && what == ObjectId::Obstacle(1),
+        "{d} {what:?}"
+    );
+    // Off a corner: the distance to the corner (−0.8, 0.1, 0.8).
+    let p = Point3::new(-0.5, 0.4, 1.2);
+    let (d, _) = sim.obstacle_distance(&p).unwrap();
+    let corner = Point3::new(-0.8, 0.1, 0.8);
+    assert!(close(d, (p - corner).norm(), 1e-6), "{d}");
+    // Inside the ball: negative.
+    let (d, _) = sim.obstacle_distance(&Point3::new(1.0, 0.0, 0.45)).unwrap();
+    assert!(close(d, -0.05, 1e-9), "{d}");
+}
