@@ -16,6 +16,7 @@ use re_sdk::blueprint::{
 };
 use re_sdk::{RecordingStream, RecordingStreamBuilder};
 use workcell_model::{Model, Pose};
+use workcell_perception::{Occlusion, PerceptionOutput, PointEstimate};
 use workcell_scene::{ObjectId, Scene, Shape};
 use workcell_sensor::{CameraModel, Frame};
 use workcell_sim::{Distances, Simulation};
@@ -435,6 +436,60 @@ impl Recorder {
                     .with_radii([0.006]),
             )
             .map_err(error)
+    }
+
+    /// Logs what perception made of a frame exposed at `time`: per control point the
+    /// filtered nearest obstacle point, the segment to it, and the safety contour where the
+    /// obstacle is in front of the point; the smallest estimated distance as a plot.
+    pub fn log_perception(&self, time: f64, output: &PerceptionOutput) -> Result<(), String> {
+        let stream = &self.stream;
+        stream.set_duration_secs("sim_time", time);
+        let obstacles: Vec<[f32; 3]> = output.points.iter().map(|p| point(&p.obstacle)).collect();
+        let segments: Vec<[[f32; 3]; 2]> = output
+            .points
+            .iter()
+            .map(|p| [point(&p.position), point(&p.obstacle)])
+            .collect();
+        let contours: Vec<&PointEstimate> = output
+            .points
+            .iter()
+            .filter(|p| p.distance.case == Occlusion::InFront)
+            .collect();
+        stream
+            .log(
+                "perception/nearest",
+                &rr::Points3D::new(obstacles)
+                    .with_colors([rr::Color::from_rgb(255, 220, 0)])
+                    .with_radii([0.012]),
+            )
+            .map_err(error)?;
+        stream
+            .log(
+                "perception/segments",
+                &rr::LineStrips3D::new(segments)
+                    .with_colors([rr::Color::from_rgb(255, 220, 0)])
+                    .with_radii([0.002]),
+            )
+            .map_err(error)?;
+        stream
+            .log(
+                "perception/contour",
+                &rr::Ellipsoids3D::from_centers_and_radii(
+                    contours.iter().map(|p| point(&p.obstacle)),
+                    contours.iter().map(|p| p.distance.contour as f32),
+                )
+                .with_colors([rr::Color::from_unmultiplied_rgba(255, 220, 0, 60)]),
+            )
+            .map_err(error)?;
+        if let Some(nearest) = output.nearest() {
+            stream
+                .log(
+                    "plots/distance/estimated",
+                    &rr::Scalars::single(nearest.distance.distance),
+                )
+                .map_err(error)?;
+        }
+        Ok(())
     }
 
     /// Writes out everything logged so far.

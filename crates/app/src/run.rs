@@ -346,6 +346,11 @@ pub fn run_scene_observed(
                                 perception_error.2 += 1;
                             }
                         }
+                        if let Some(recorder) = recorder {
+                            recording
+                                .time(|| recorder.log_perception(time, &output))
+                                .map_err(failed(tick))?;
+                        }
                         let due = tick + scene.cameras[c].latency_ticks;
                         in_flight.push_back((due, estimate_of(&output)));
                     }

@@ -166,3 +166,32 @@ fn ctrl_c_stops_the_run_and_leaves_a_complete_recording() {
     let states = contents.rows["/plots/ee_error_m"] as u64;
     assert_eq!(states, ticks / 20, "{ticks} ticks");
 }
+
+#[test]
+fn perception_is_recorded_with_each_frame() {
+    let scene = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/s002_occluded_box.toml"
+    );
+    let out = std::env::temp_dir().join(format!("workcell-rec-{}-s002.rrd", std::process::id()));
+    // The box enters the EE's zone (0.55 m) about 2.4 s in.
+    let (code, stdout, stderr) = workcell(&[
+        "run",
+        scene,
+        "--duration",
+        "3.0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let contents = read(&out);
+    let rows = |entity: &str| contents.rows.get(entity).copied().unwrap_or(0);
+    // Frames at 0, 1/30, ..., 89/30 s: 90 of them, the last ones with an estimate.
+    assert_eq!(rows("/perception/nearest"), 90);
+    assert_eq!(rows("/perception/segments"), 90);
+    let estimated = rows("/plots/distance/estimated");
+    assert!(
+        (5..60).contains(&estimated),
+        "{estimated} frames with an estimate"
+    );
+}
