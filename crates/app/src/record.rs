@@ -453,7 +453,7 @@ impl Recorder {
         let contours: Vec<&PointEstimate> = output
             .points
             .iter()
-            .filter(|p| p.distance.case == Occlusion::InFront)
+            .filter(|p| p.distance.case == Occlusion::InFront && p.distance.contour > 0.0)
             .collect();
         stream
             .log(

@@ -15,8 +15,8 @@ use workcell_control::{
 };
 use workcell_model::{BodyId, Data, Model};
 use workcell_perception::{
-    ContourRadius, KalmanSettings, Perception, PerceptionOutput, PerceptionSettings, SelfFilter,
-    SupervisedZone,
+    ContourRadius, DistanceMode, KalmanSettings, Perception, PerceptionOutput, PerceptionSettings,
+    SelfFilter, SupervisedZone,
 };
 use workcell_scene::{
     AvoidanceStrategy, Check, ControllerSettings, ObjectId, ObjectRef, RobotPart, Scene,
@@ -128,6 +128,11 @@ pub fn perception_for(scene: &Scene) -> Option<Perception> {
             ContourRadius::Fixed(p.contour_radius)
         },
         whole_arm: avoidance.whole_arm,
+        mode: if p.gray_area {
+            DistanceMode::GrayArea
+        } else {
+            DistanceMode::OcclusionCases
+        },
     };
     let believed = CameraModel::from_scene(camera).with_pose(camera.believed_pose);
     Some(Perception::new(&scene.robot.model, believed, settings))

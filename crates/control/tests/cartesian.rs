@@ -146,30 +146,35 @@ fn the_impedance_holds_the_pose_and_yields_f_over_k_to_a_force() {
     }
 }
 
-#[test]
-fn an_obstacle_estimate_pushes_the_ee_away() {
-    let mut sim = simulation();
+/// The arm under Cartesian impedance with distancing, the EE position it holds, and an
+/// estimate of an obstacle 0.15 m from the EE along +y (seen at time 0).
+fn avoiding(sim: &Simulation) -> (CartesianImpedance, Point3<f64>, ObstacleEstimate) {
     let model = sim.model().clone();
     let posture = DVector::from_row_slice(&POSTURE);
-    let mut controller = CartesianImpedance::new(
+    let controller = CartesianImpedance::new(
         &model,
         posture,
         ImpedanceGains::default(),
         Some(Repulsion::default()),
     );
     let home = Point3::from(controller.target().translation.vector);
-    let obstacle = home + Vector3::new(0.0, 0.15, 0.0);
-    let ee_body = model.frame(model.ee_frame()).body;
-    let offset = model.frame(model.ee_frame()).offset.translation.vector;
+    let ee = model.frame(model.ee_frame());
     let estimate = ObstacleEstimate {
         frame_time: 0.0,
         points: vec![ControlPointEstimate {
-            body: ee_body,
-            offset: Point3::from(offset),
-            obstacle,
+            body: ee.body,
+            offset: Point3::from(ee.offset.translation.vector),
+            obstacle: home + Vector3::new(0.0, 0.15, 0.0),
             distance: 0.15,
         }],
     };
+    (controller, home, estimate)
+}
+
+#[test]
+fn an_obstacle_estimate_pushes_the_ee_away() {
+    let mut sim = simulation();
+    let (mut controller, home, estimate) = avoiding(&sim);
     let pushed = run(
         &mut sim,
         &mut controller,
@@ -191,26 +196,7 @@ fn an_obstacle_estimate_pushes_the_ee_away() {
 #[test]
 fn stale_or_invalid_perception_stops_the_arm_where_it_is() {
     let mut sim = simulation();
-    let model = sim.model().clone();
-    let posture = DVector::from_row_slice(&POSTURE);
-    let mut controller = CartesianImpedance::new(
-        &model,
-        posture,
-        ImpedanceGains::default(),
-        Some(Repulsion::default()),
-    );
-    let home = Point3::from(controller.target().translation.vector);
-    let ee_body = model.frame(model.ee_frame()).body;
-    let offset = Point3::from(model.frame(model.ee_frame()).offset.translation.vector);
-    let estimate = ObstacleEstimate {
-        frame_time: 0.0,
-        points: vec![ControlPointEstimate {
-            body: ee_body,
-            offset,
-            obstacle: home + Vector3::new(0.0, 0.15, 0.0),
-            distance: 0.15,
-        }],
-    };
+    let (mut controller, home, estimate) = avoiding(&sim);
     // Fresh for 0.5 s: the EE is pushed away and no stop is needed.
     let pushed = run(
         &mut sim,

@@ -75,3 +75,41 @@ pub fn occlusion_distance(
         }
     }
 }
+
+/// The "gray area" baseline (Flacco et al.): everything behind a visible obstacle point, as
+/// seen from the camera at `origin`, counts as occupied out to the sensor's `far` range. The
+/// distance from `point` to that occupied space is the smallest distance to any of the
+/// shadow segments [p, origin + (p − origin)·far/depth(p)], where the depth is along the
+/// camera's `axis` (unit, optical z). Safe but conservative: it never sees less obstacle
+/// than the case analysis, and often much more. Returns the distance and the closest point
+/// of the occupied space, or `None` for an empty cloud.
+pub fn gray_area_distance(
+    point: &Point3<f64>,
+    cloud: &[Point3<f64>],
+    origin: &Point3<f64>,
+    axis: &Vector3<f64>,
+    far: f64,
+) -> Option<(f64, Point3<f64>)> {
+    let mut best: Option<(f64, Point3<f64>)> = None;
+    for p in cloud {
+        let ray = p - origin;
+        let depth = ray.dot(axis);
+        if depth <= 0.0 {
+            continue;
+        }
+        let end = origin + ray * (far / depth).max(1.0);
+        let along = end - p;
+        let length_squared = along.norm_squared();
+        let t = if length_squared > 0.0 {
+            ((point - p).dot(&along) / length_squared).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let closest = p + along * t;
+        let d = (point - closest).norm();
+        if best.is_none_or(|(b, _)| d < b) {
+            best = Some((d, closest));
+        }
+    }
+    best
+}

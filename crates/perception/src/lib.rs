@@ -18,10 +18,13 @@ mod self_filter;
 mod zone;
 
 pub use cloud::Cloud;
-pub use distance::{ContourRadius, DistanceEstimate, Occlusion, occlusion_distance};
+pub use distance::{
+    ContourRadius, DistanceEstimate, Occlusion, gray_area_distance, occlusion_distance,
+};
 pub use kalman::{ConstantVelocityKalman, KalmanSettings};
 pub use pipeline::{
-    ControlPoint, Perception, PerceptionOutput, PerceptionSettings, PointEstimate, control_points,
+    ControlPoint, DistanceMode, Perception, PerceptionOutput, PerceptionSettings, PointEstimate,
+    control_points,
 };
 pub use self_filter::SelfFilter;
 pub use zone::{Nearest, SupervisedZone};

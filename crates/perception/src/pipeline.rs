@@ -5,8 +5,8 @@ use workcell_model::{BodyId, Data, Model, PosedCapsule};
 use workcell_sensor::{CameraModel, Frame};
 
 use crate::{
-    Cloud, ConstantVelocityKalman, ContourRadius, DistanceEstimate, KalmanSettings, SelfFilter,
-    SupervisedZone, occlusion_distance,
+    Cloud, ConstantVelocityKalman, ContourRadius, DistanceEstimate, KalmanSettings, Occlusion,
+    SelfFilter, SupervisedZone, gray_area_distance, occlusion_distance,
 };
 
 /// Everything perception is configured with.
@@ -20,6 +20,18 @@ pub struct PerceptionSettings {
     pub contour: ContourRadius,
     /// Control points along every link (capsule ends and midpoints), not only the EE.
     pub whole_arm: bool,
+    pub mode: DistanceMode,
+}
+
+/// How a distance is made from what the camera sees.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DistanceMode {
+    /// Seed 002: the nearest supported point in the zone, with the occlusion cases and the
+    /// safety contour.
+    OcclusionCases,
+    /// The gray-area baseline: the nearest point of the space behind every visible point
+    /// in the zone ([`gray_area_distance`]).
+    GrayArea,
 }
 
 impl Default for PerceptionSettings {
@@ -31,6 +43,7 @@ impl Default for PerceptionSettings {
             kalman: KalmanSettings::default(),
             contour: ContourRadius::Fixed(0.15),
             whole_arm: false,
+            mode: DistanceMode::OcclusionCases,
         }
     }
 }
@@ -157,6 +170,37 @@ impl Perception {
                 track.reset();
                 continue;
             };
+            if s.mode == DistanceMode::GrayArea {
+                // The visible points of the zone cast their shadows; no filtering, no contour.
+                let radius = s.zone.diameter / 2.0;
+                let zone: Vec<Point3<f64>> = self
+                    .cloud
+                    .points
+                    .iter()
+                    .filter(|p| (*p - position).norm() <= radius)
+                    .copied()
+                    .collect();
+                let origin = Point3::from(self.camera.pose.translation.vector);
+                let axis = self.camera.pose.rotation * Vector3::z();
+                let far = self.camera.range.1;
+                if let Some((d, occupied)) =
+                    gray_area_distance(&position, &zone, &origin, &axis, far)
+                {
+                    points.push(PointEstimate {
+                        control_point: *point,
+                        position,
+                        obstacle: occupied,
+                        velocity: Vector3::zeros(),
+                        distance: DistanceEstimate {
+                            distance: d,
+                            direct: nearest.distance,
+                            case: Occlusion::InFront,
+                            contour: 0.0,
+                        },
+                    });
+                }
+                continue;
+            }
             let obstacle = track.update(frame_time, &nearest.point);
             let velocity = track.velocity().unwrap_or_else(Vector3::zeros);
             let contour = s.contour.radius(Some(&velocity));

@@ -195,3 +195,42 @@ fn occlusion_cases_follow_the_depth_order() {
     assert_eq!(adaptive.radius(Some(&Vector3::new(9.0, 0.0, 0.0))), 0.4);
     assert_eq!(ContourRadius::Fixed(0.15).radius(None), 0.15);
 }
+
+#[test]
+fn the_gray_area_is_the_shadow_behind_each_point() {
+    // Camera at the origin looking along +z, far range 4 m; one visible point at depth 1 m.
+    let origin = Point3::origin();
+    let axis = Vector3::z();
+    let seen = [Point3::new(0.0, 0.0, 1.0)];
+    // A point beside the shadow, 0.1 m off the ray behind the visible point.
+    let (d, occupied) = workcell_perception::gray_area_distance(
+        &Point3::new(0.1, 0.0, 2.0),
+        &seen,
+        &origin,
+        &axis,
+        4.0,
+    )
+    .unwrap();
+    assert!((d - 0.1).abs() < 1e-12 && (occupied - Point3::new(0.0, 0.0, 2.0)).norm() < 1e-12);
+    // In front of the visible point the nearest occupied point is the point itself.
+    let (d, occupied) = workcell_perception::gray_area_distance(
+        &Point3::new(0.0, 0.3, 0.5),
+        &seen,
+        &origin,
+        &axis,
+        4.0,
+    )
+    .unwrap();
+    assert!((d - (0.25f64 + 0.09).sqrt()).abs() < 1e-12 && occupied == seen[0]);
+    // Beyond the far range nothing is occupied: the shadow ends at depth 4 m.
+    let (d, _) = workcell_perception::gray_area_distance(
+        &Point3::new(0.0, 0.0, 5.0),
+        &seen,
+        &origin,
+        &axis,
+        4.0,
+    )
+    .unwrap();
+    assert!((d - 1.0).abs() < 1e-12);
+    assert!(workcell_perception::gray_area_distance(&origin, &[], &origin, &axis, 4.0).is_none());
+}

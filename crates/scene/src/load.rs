@@ -1215,6 +1215,11 @@ fn perception(t: &Table<'_, '_>, cameras: &[Camera]) -> Option<PerceptionConfig>
     let adaptive_contour = t.bool_or("adaptive_contour", false);
     let contour_horizon = non_negative("contour_horizon", d.contour_horizon);
     let contour_max = non_negative("contour_max", d.contour_max);
+    let gray_area = t.choice(
+        "distance_mode",
+        Some(false),
+        &[("occlusion_cases", false), ("gray_area", true)],
+    );
     Some(PerceptionConfig {
         camera: camera?,
         stride: stride?,
@@ -1228,6 +1233,7 @@ fn perception(t: &Table<'_, '_>, cameras: &[Camera]) -> Option<PerceptionConfig>
         adaptive_contour,
         contour_horizon: contour_horizon?,
         contour_max: contour_max?,
+        gray_area: gray_area?,
     })
 }
 

@@ -303,6 +303,8 @@ pub struct PerceptionConfig {
     pub adaptive_contour: bool,
     pub contour_horizon: f64,
     pub contour_max: f64,
+    /// The gray-area baseline instead of the occlusion cases.
+    pub gray_area: bool,
 }
 
 impl Default for PerceptionConfig {
@@ -320,6 +322,7 @@ impl Default for PerceptionConfig {
             adaptive_contour: false,
             contour_horizon: 0.1,
             contour_max: 0.4,
+            gray_area: false,
         }
     }
 }
