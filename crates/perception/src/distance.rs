@@ -81,16 +81,16 @@ pub fn occlusion_distance(
 /// distance from `point` to that occupied space is the smallest distance to any of the
 /// shadow segments [p, origin + (p − origin)·far/depth(p)], where the depth is along the
 /// camera's `axis` (unit, optical z). Safe but conservative: it never sees less obstacle
-/// than the case analysis, and often much more. Returns the distance and the closest point
-/// of the occupied space, or `None` for an empty cloud.
+/// than the case analysis, and often much more. Returns the distance, the closest point of
+/// the occupied space, and the visible point whose shadow it is; `None` for an empty cloud.
 pub fn gray_area_distance(
     point: &Point3<f64>,
     cloud: &[Point3<f64>],
     origin: &Point3<f64>,
     axis: &Vector3<f64>,
     far: f64,
-) -> Option<(f64, Point3<f64>)> {
-    let mut best: Option<(f64, Point3<f64>)> = None;
+) -> Option<(f64, Point3<f64>, Point3<f64>)> {
+    let mut best: Option<(f64, Point3<f64>, Point3<f64>)> = None;
     for p in cloud {
         let ray = p - origin;
         let depth = ray.dot(axis);
@@ -107,8 +107,8 @@ pub fn gray_area_distance(
         };
         let closest = p + along * t;
         let d = (point - closest).norm();
-        if best.is_none_or(|(b, _)| d < b) {
-            best = Some((d, closest));
+        if best.is_none_or(|(b, _, _)| d < b) {
+            best = Some((d, closest, *p));
         }
     }
     best

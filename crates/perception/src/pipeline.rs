@@ -23,6 +23,9 @@ pub struct PerceptionSettings {
     pub mode: DistanceMode,
 }
 
+/// Closer than this to the gray area (m) counts as inside it.
+const GRAY_INSIDE: f64 = 0.01;
+
 /// How a distance is made from what the camera sees.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DistanceMode {
@@ -183,13 +186,16 @@ impl Perception {
                 let origin = Point3::from(self.camera.pose.translation.vector);
                 let axis = self.camera.pose.rotation * Vector3::z();
                 let far = self.camera.range.1;
-                if let Some((d, occupied)) =
+                if let Some((d, occupied, source)) =
                     gray_area_distance(&position, &zone, &origin, &axis, far)
                 {
+                    // Inside a shadow the closest occupied point is the control point itself
+                    // and gives no direction: point away from the visible point instead.
+                    let obstacle = if d < GRAY_INSIDE { source } else { occupied };
                     points.push(PointEstimate {
                         control_point: *point,
                         position,
-                        obstacle: occupied,
+                        obstacle,
                         velocity: Vector3::zeros(),
                         distance: DistanceEstimate {
                             distance: d,

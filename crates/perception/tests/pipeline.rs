@@ -203,7 +203,7 @@ fn the_gray_area_is_the_shadow_behind_each_point() {
     let axis = Vector3::z();
     let seen = [Point3::new(0.0, 0.0, 1.0)];
     // A point beside the shadow, 0.1 m off the ray behind the visible point.
-    let (d, occupied) = workcell_perception::gray_area_distance(
+    let (d, occupied, source) = workcell_perception::gray_area_distance(
         &Point3::new(0.1, 0.0, 2.0),
         &seen,
         &origin,
@@ -212,8 +212,9 @@ fn the_gray_area_is_the_shadow_behind_each_point() {
     )
     .unwrap();
     assert!((d - 0.1).abs() < 1e-12 && (occupied - Point3::new(0.0, 0.0, 2.0)).norm() < 1e-12);
+    assert_eq!(source, seen[0]);
     // In front of the visible point the nearest occupied point is the point itself.
-    let (d, occupied) = workcell_perception::gray_area_distance(
+    let (d, occupied, _) = workcell_perception::gray_area_distance(
         &Point3::new(0.0, 0.3, 0.5),
         &seen,
         &origin,
@@ -223,7 +224,7 @@ fn the_gray_area_is_the_shadow_behind_each_point() {
     .unwrap();
     assert!((d - (0.25f64 + 0.09).sqrt()).abs() < 1e-12 && occupied == seen[0]);
     // Beyond the far range nothing is occupied: the shadow ends at depth 4 m.
-    let (d, _) = workcell_perception::gray_area_distance(
+    let (d, _, _) = workcell_perception::gray_area_distance(
         &Point3::new(0.0, 0.0, 5.0),
         &seen,
         &origin,
