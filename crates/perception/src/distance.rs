@@ -3,6 +3,8 @@
 use nalgebra::{Point3, Vector3};
 use workcell_model::Pose;
 
+use crate::self_filter::closest_on_segment;
+
 /// How the obstacle point sits against the end effector as the camera sees them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Occlusion {
@@ -98,14 +100,7 @@ pub fn gray_area_distance(
             continue;
         }
         let end = origin + ray * (far / depth).max(1.0);
-        let along = end - p;
-        let length_squared = along.norm_squared();
-        let t = if length_squared > 0.0 {
-            ((point - p).dot(&along) / length_squared).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        let closest = p + along * t;
+        let closest = closest_on_segment(point, p, &end);
         let d = (point - closest).norm();
         if best.is_none_or(|(b, _, _)| d < b) {
             best = Some((d, closest, *p));

@@ -20,8 +20,8 @@ impl Default for SelfFilter {
     }
 }
 
-/// Squared distance from `p` to the segment `a`–`b`.
-fn segment_distance_squared(p: &Point3<f64>, a: &Point3<f64>, b: &Point3<f64>) -> f64 {
+/// The point of the segment `a`–`b` closest to `p`.
+pub(crate) fn closest_on_segment(p: &Point3<f64>, a: &Point3<f64>, b: &Point3<f64>) -> Point3<f64> {
     let ab = b - a;
     let length_squared = ab.norm_squared();
     let t = if length_squared > 0.0 {
@@ -29,7 +29,12 @@ fn segment_distance_squared(p: &Point3<f64>, a: &Point3<f64>, b: &Point3<f64>) -
     } else {
         0.0
     };
-    (p - (a + ab * t)).norm_squared()
+    a + ab * t
+}
+
+/// Squared distance from `p` to the segment `a`–`b`.
+fn segment_distance_squared(p: &Point3<f64>, a: &Point3<f64>, b: &Point3<f64>) -> f64 {
+    (p - closest_on_segment(p, a, b)).norm_squared()
 }
 
 impl SelfFilter {
