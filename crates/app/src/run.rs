@@ -60,6 +60,7 @@ pub fn controller_for(scene: &Scene) -> (Box<dyn Controller>, DVector<f64>) {
             avoidance,
             stale_after,
             stop_stiffness,
+            trajectory,
         } => {
             let gains = ImpedanceGains {
                 stiffness: (*stiffness).into(),
@@ -83,13 +84,19 @@ pub fn controller_for(scene: &Scene) -> (Box<dyn Controller>, DVector<f64>) {
                 stale_after: *stale_after,
                 stiffness: *stop_stiffness,
             };
-            let controller = CartesianImpedance::with_safe_stop(
+            let mut controller = CartesianImpedance::with_safe_stop(
                 model,
                 initial.clone(),
                 gains,
                 repulsion,
                 safe_stop,
             );
+            if let Some(script) = trajectory.clone() {
+                controller = controller.with_reference(Box::new(move |t| {
+                    let v = script.velocity_at(t);
+                    (script.pose_at(t), v.linear, v.angular)
+                }));
+            }
             (Box::new(controller), initial)
         }
     }
@@ -432,7 +439,14 @@ pub fn run_scene_observed(
         touching = still;
         joint_error_max = joint_error_max.max((sim.q() - &target).amax());
         model.forward_kinematics(&mut data, sim.q());
-        ee_offset = model.ee_pose(&data).translation.vector - target_ee;
+        let reference = match &scene.controller {
+            ControllerSettings::CartesianImpedance {
+                trajectory: Some(script),
+                ..
+            } => script.pose_at(now).translation.vector,
+            _ => target_ee,
+        };
+        ee_offset = model.ee_pose(&data).translation.vector - reference;
         ee_last = ee_offset.norm();
         ee_max = ee_max.max(ee_last);
         ee_sum_sq += ee_last * ee_last;

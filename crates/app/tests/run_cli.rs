@@ -158,3 +158,49 @@ fn settings_override_scene_keys_and_bad_ones_exit_2() {
     assert_eq!(code, 2);
     assert!(stderr.contains("--set obstacle.ball.radius=-1"), "{stderr}");
 }
+
+#[test]
+fn a_scripted_ee_trajectory_is_tracked() {
+    // The iiwa14's EE starts at (0.645, 0, 0.524) in this posture; it is moved 15 cm
+    // sideways and 8 cm up in 2 s, then held.
+    let text = r#"
+[scene]
+name = "track"
+duration = 3.0
+floor = false
+[robot]
+model = "iiwa14"
+q = [0.0, 0.5, 0.0, -1.3, 0.0, 0.9, 0.0]
+[controller]
+kind = "cartesian_impedance"
+stiffness = 600.0
+[controller.avoidance]
+enabled = false
+[controller.trajectory]
+interpolation = "minimum_jerk"
+waypoints = [
+  { t = 0.0, position = [0.64475, 0.0, 0.52379] },
+  { t = 2.0, position = [0.64475, 0.15, 0.60379] },
+]
+[[expect]]
+name = "arrived"
+kind = "final_ee_error"
+at_most = 0.002
+"#;
+    let scene = scene_file("track", text);
+    let metrics = scene.with_extension("json");
+    let (code, stdout, stderr) = workcell(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--no-record",
+        "--metrics",
+        metrics.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&metrics).unwrap()).unwrap();
+    let rms = json["ee_error_m"]["rms"].as_f64().unwrap();
+    let max = json["ee_error_m"]["max"].as_f64().unwrap();
+    // Against the moving reference, not the start: the EE moved 17 cm.
+    assert!(max < 0.02 && rms < 0.01, "tracking error max {max} m, rms {rms} m");
+}

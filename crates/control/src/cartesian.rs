@@ -159,6 +159,9 @@ impl Default for ImpedanceGains {
     }
 }
 
+/// A moving EE reference: pose, linear and angular velocity (world) at a time.
+pub type Reference = Box<dyn Fn(f64) -> (Pose, Vector3<f64>, Vector3<f64>) + Send>;
+
 /// What the last call computed, for recordings and metrics.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ImpedanceReport {
@@ -183,6 +186,7 @@ pub struct CartesianImpedance {
     /// The posture held during a safe stop, and why it stopped.
     stopped: Option<(DVector<f64>, SafeStopReason)>,
     target: Pose,
+    reference: Option<Reference>,
     posture: DVector<f64>,
     null_damping: DVector<f64>,
     jacobian: Matrix6xX<f64>,
@@ -231,6 +235,7 @@ impl CartesianImpedance {
             safe_stop,
             stopped: None,
             target,
+            reference: None,
             posture,
             null_damping,
             jacobian: Matrix6xX::zeros(n),
@@ -240,9 +245,16 @@ impl CartesianImpedance {
         }
     }
 
-    /// The EE pose held.
+    /// The EE pose held (the initial one when a reference moves it).
     pub fn target(&self) -> &Pose {
         &self.target
+    }
+
+    /// Tracks `reference` instead of holding the initial EE pose; the damping acts on the
+    /// velocity error.
+    pub fn with_reference(mut self, reference: Reference) -> Self {
+        self.reference = Some(reference);
+        self
     }
 
     /// Why the arm must stop now, if it must (before computing the task).
@@ -336,9 +348,17 @@ impl CartesianImpedance {
         let ee = model.ee_pose(data);
         let inertia = task_space_inertia(&self.jacobian, &self.mass, Damping::default())
             .map_err(|e| ControlError::Numerical(e.to_string()))?;
-        let velocity: Vector6<f64> = &self.jacobian * qd;
-        let position_error = self.target.translation.vector - ee.translation.vector;
-        let orientation_error = (self.target.rotation * ee.rotation.inverse()).scaled_axis();
+        let (target, linear, angular) = match &self.reference {
+            Some(reference) => reference(input.time),
+            None => (self.target, Vector3::zeros(), Vector3::zeros()),
+        };
+        let mut velocity: Vector6<f64> = &self.jacobian * qd;
+        for k in 0..3 {
+            velocity[k] -= linear[k];
+            velocity[3 + k] -= angular[k];
+        }
+        let position_error = target.translation.vector - ee.translation.vector;
+        let orientation_error = (target.rotation * ee.rotation.inverse()).scaled_axis();
         let g = &self.gains;
         let mut wrench = Vector6::zeros();
         for k in 0..3 {

@@ -10,7 +10,7 @@ mod cartesian;
 
 pub use cartesian::{
     CartesianImpedance, ControlPointEstimate, ImpedanceGains, ImpedanceReport, ObstacleEstimate,
-    Repulsion, RepulsiveForce, SafeStop, Strategy,
+    Reference, Repulsion, RepulsiveForce, SafeStop, Strategy,
 };
 
 use nalgebra::{DMatrix, DVector};

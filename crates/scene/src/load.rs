@@ -198,7 +198,16 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Scene> {
     let dof = robot.as_ref().map(|r| r.model.dof());
     let controller = match root.opt_table("controller", "[controller]") {
         Some(t) => {
-            let c = controller(&t, dof);
+            let ee_start = robot.as_ref().map(|r| {
+                let mut data = workcell_model::Data::new(&r.model);
+                r.model.forward_kinematics(&mut data, &r.initial_q);
+                let ee = r.model.ee_pose(&data);
+                (
+                    ee.translation.vector,
+                    UnitQuaternion::from_rotation_matrix(&ee.rotation),
+                )
+            });
+            let c = controller(&t, dof, ee_start);
             if let Some(ControllerSettings::CartesianImpedance { avoidance, .. }) = &c
                 && avoidance.enabled
                 && cameras.is_empty()
@@ -1034,7 +1043,13 @@ fn per_joint(t: &Table<'_, '_>, key: &str, dof: Option<usize>) -> Option<Option<
     Some(Some(values))
 }
 
-fn controller(t: &Table<'_, '_>, dof: Option<usize>) -> Option<ControllerSettings> {
+/// `ee_start`: the EE position and orientation at the initial posture, where a scripted
+/// EE trajectory starts from.
+fn controller(
+    t: &Table<'_, '_>,
+    dof: Option<usize>,
+    ee_start: Option<(Vector3<f64>, UnitQuaternion<f64>)>,
+) -> Option<ControllerSettings> {
     #[derive(Clone, Copy)]
     enum Kind {
         None,
@@ -1096,6 +1111,14 @@ fn controller(t: &Table<'_, '_>, dof: Option<usize>) -> Option<ControllerSetting
             let damping_ratio = t.positive("damping_ratio", Some(1.0));
             let null_stiffness =
                 t.checked_f64("null_stiffness", Some(10.0), |v| v >= 0.0, "must be >= 0");
+            let trajectory = match t.opt_table("trajectory", "[controller.trajectory]") {
+                Some(m) => {
+                    let script = waypoint_list(&m, ee_start);
+                    m.finish();
+                    script.map(Some)
+                }
+                None => Some(None),
+            };
             let stale_after = t.positive("stale_after", Some(0.2));
             let stop_stiffness = t.positive("stop_stiffness", Some(200.0));
             let avoidance = match t.opt_table("avoidance", "[controller.avoidance]") {
@@ -1114,6 +1137,7 @@ fn controller(t: &Table<'_, '_>, dof: Option<usize>) -> Option<ControllerSetting
                 avoidance: avoidance?,
                 stale_after: stale_after?,
                 stop_stiffness: stop_stiffness?,
+                trajectory: trajectory?,
             }
         }
     })

@@ -249,6 +249,9 @@ pub enum ControllerSettings {
         /// (N·m/rad) that holds the arm while stopped.
         stale_after: f64,
         stop_stiffness: f64,
+        /// A scripted EE reference (world); `None` holds the initial EE pose. Waypoints
+        /// without `rpy_deg` keep the initial EE orientation.
+        trajectory: Option<crate::MotionScript>,
     },
 }
 
