@@ -202,5 +202,8 @@ at_most = 0.002
     let rms = json["ee_error_m"]["rms"].as_f64().unwrap();
     let max = json["ee_error_m"]["max"].as_f64().unwrap();
     // Against the moving reference, not the start: the EE moved 17 cm.
-    assert!(max < 0.02 && rms < 0.01, "tracking error max {max} m, rms {rms} m");
+    assert!(
+        max < 0.02 && rms < 0.01,
+        "tracking error max {max} m, rms {rms} m"
+    );
 }
