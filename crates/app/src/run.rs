@@ -265,6 +265,14 @@ pub fn run_scene_observed(
     let mut data = Data::new(model);
     model.forward_kinematics(&mut data, &target);
     let target_ee: Vector3<f64> = model.ee_pose(&data).translation.vector;
+    // A scripted EE reference moves the target the EE error is measured against.
+    let ee_trajectory = match &scene.controller {
+        ControllerSettings::CartesianImpedance {
+            trajectory: Some(script),
+            ..
+        } => Some(script),
+        _ => None,
+    };
     let ee_body = model.frame(model.ee_frame()).body;
 
     let noise = scene.robot.encoder_noise;
@@ -439,13 +447,7 @@ pub fn run_scene_observed(
         touching = still;
         joint_error_max = joint_error_max.max((sim.q() - &target).amax());
         model.forward_kinematics(&mut data, sim.q());
-        let reference = match &scene.controller {
-            ControllerSettings::CartesianImpedance {
-                trajectory: Some(script),
-                ..
-            } => script.pose_at(now).translation.vector,
-            _ => target_ee,
-        };
+        let reference = ee_trajectory.map_or(target_ee, |s| s.pose_at(now).translation.vector);
         ee_offset = model.ee_pose(&data).translation.vector - reference;
         ee_last = ee_offset.norm();
         ee_max = ee_max.max(ee_last);

@@ -5,11 +5,11 @@ mod common;
 
 use std::collections::BTreeMap;
 use std::io::BufReader;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use common::workcell;
+use common::{scene_file, workcell};
 use re_sdk::StoreKind;
 use re_sdk::external::re_log_encoding::DecoderApp;
 use re_sdk::log::{Chunk, LogMsg};
@@ -37,14 +37,6 @@ rate_hz = 50.0
 depth_rate_hz = 10.0
 cloud_stride = 8
 "#;
-
-fn scene_file(name: &str, text: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("workcell-rec-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join(format!("{name}.toml"));
-    std::fs::write(&path, text).unwrap();
-    path
-}
 
 /// What a recording holds: rows per entity of the recording store, and the number of
 /// blueprint messages. Fails if any message does not decode.

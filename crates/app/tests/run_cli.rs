@@ -1,15 +1,7 @@
 //! `workcell run`: the summary, the metrics file, exit codes and the command-line overrides.
 
 mod common;
-use common::workcell;
-
-fn scene_file(name: &str, text: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("workcell-run-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join(format!("{name}.toml"));
-    std::fs::write(&path, text).unwrap();
-    path
-}
+use common::{scene_file, workcell};
 
 /// The planar arm held by gravity compensation beside a ball it never reaches.
 const HOLD: &str = r#"

@@ -5,7 +5,10 @@ use nalgebra::{DMatrix, DVector, Matrix6xX, Point3, Vector3, Vector6};
 use workcell_model::linalg::{Damping, task_space_inertia};
 use workcell_model::{BodyId, Data, Model, Pose};
 
-use crate::{ControlError, ControlInput, Controller, SafeStopReason, check_state, check_torques};
+use crate::{
+    ControlError, ControlInput, Controller, SafeStopReason, add_joint_spring, check_state,
+    check_torques,
+};
 
 /// When and how the controller stops the arm instead of avoiding: perception silent for
 /// longer than `stale_after`, an invalid estimate, or non-finite task torques. The arm then
@@ -286,19 +289,17 @@ impl CartesianImpedance {
         reason: SafeStopReason,
         tau: &mut DVector<f64>,
     ) {
-        let hold = match &self.stopped {
-            Some((q, _)) => q.clone(),
-            None => input.q.clone(),
-        };
+        // The posture is taken when the stop begins and kept while it lasts.
+        let (hold, _) = self
+            .stopped
+            .get_or_insert_with(|| (input.q.clone(), reason));
         self.model
             .mass_matrix(&mut self.data, input.q, &mut self.mass);
         self.model.gravity_torques(&mut self.data, input.q, tau);
         let k = self.safe_stop.stiffness;
-        for i in 0..tau.len() {
-            let d = 2.0 * (k * self.mass[(i, i)]).sqrt();
-            tau[i] += k * (hold[i] - input.q[i]) - d * input.qd[i];
-        }
-        self.stopped = Some((hold, reason));
+        let mass = &self.mass;
+        add_joint_spring(tau, hold, input, |_| k, |i| 2.0 * (k * mass[(i, i)]).sqrt());
+        self.stopped.as_mut().expect("just set").1 = reason;
         self.report = ImpedanceReport::default();
     }
 }
@@ -341,9 +342,9 @@ impl CartesianImpedance {
     ) -> Result<(), ControlError> {
         let (model, data) = (&self.model, &mut self.data);
         let (q, qd) = (input.q, input.qd);
+        // Both also refresh the body poses in `data` for the Jacobians below.
         model.mass_matrix(data, q, &mut self.mass);
         model.gravity_torques(data, q, tau);
-        model.forward_kinematics(data, q);
         model.ee_jacobian(data, &mut self.jacobian);
         let ee = model.ee_pose(data);
         let inertia = task_space_inertia(&self.jacobian, &self.mass, Damping::default())

@@ -88,6 +88,19 @@ fn check_state(input: &ControlInput<'_>) -> Result<(), ControlError> {
     }
 }
 
+/// τᵢ += kᵢ (targetᵢ − qᵢ) − dᵢ q̇ᵢ: a spring-damper on every joint.
+fn add_joint_spring(
+    tau: &mut DVector<f64>,
+    target: &DVector<f64>,
+    input: &ControlInput<'_>,
+    stiffness: impl Fn(usize) -> f64,
+    damping: impl Fn(usize) -> f64,
+) {
+    for i in 0..tau.len() {
+        tau[i] += stiffness(i) * (target[i] - input.q[i]) - damping(i) * input.qd[i];
+    }
+}
+
 fn check_torques(tau: &DVector<f64>) -> Result<(), ControlError> {
     match tau.iter().position(|t| !t.is_finite()) {
         Some(joint) => Err(ControlError::NonFiniteTorque { joint }),
@@ -232,10 +245,13 @@ impl Controller for JointImpedance {
     ) -> Result<(), ControlError> {
         check_state(input)?;
         self.model.gravity_torques(&mut self.data, input.q, tau);
-        for i in 0..tau.len() {
-            tau[i] +=
-                self.stiffness[i] * (self.target[i] - input.q[i]) - self.damping[i] * input.qd[i];
-        }
+        add_joint_spring(
+            tau,
+            &self.target,
+            input,
+            |i| self.stiffness[i],
+            |i| self.damping[i],
+        );
         check_torques(tau)
     }
 }

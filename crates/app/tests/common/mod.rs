@@ -1,5 +1,7 @@
 //! Running the `workcell` binary as a user does.
 
+#![allow(dead_code)]
+
 use std::process::Command;
 
 /// Runs `workcell` with `args`; returns (exit code, stdout, stderr).
@@ -13,4 +15,13 @@ pub fn workcell(args: &[&str]) -> (i32, String, String) {
         String::from_utf8_lossy(&output.stdout).into_owned(),
         String::from_utf8_lossy(&output.stderr).into_owned(),
     )
+}
+
+/// Writes `text` as the scene file `<name>.toml` in a folder of this test process.
+pub fn scene_file(name: &str, text: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("workcell-test-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path
 }
