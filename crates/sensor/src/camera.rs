@@ -22,6 +22,12 @@ pub struct CameraModel {
     /// Smallest and largest x of the rays in each column, and y in each row (for culling).
     column_x: Vec<(f64, f64)>,
     row_y: Vec<(f64, f64)>,
+    /// Without distortion, the x of every column and the y of every row (rays are then
+    /// separable); empty otherwise.
+    column_centres: Vec<f64>,
+    row_centres: Vec<f64>,
+    /// Whether the column intervals grow with the column (then found by bisection).
+    columns_monotone: bool,
 }
 
 impl CameraModel {
@@ -44,6 +50,18 @@ impl CameraModel {
                 row_y[v] = (row_y[v].0.min(y), row_y[v].1.max(y));
             }
         }
+        let separable = intrinsics.distortion == [0.0; 3];
+        let (column_centres, row_centres) = if separable {
+            (
+                column_x.iter().map(|c| c.0).collect(),
+                row_y.iter().map(|r| r.0).collect(),
+            )
+        } else {
+            (Vec::new(), Vec::new())
+        };
+        let columns_monotone = column_x
+            .windows(2)
+            .all(|p| p[0].0 <= p[1].0 && p[0].1 <= p[1].1);
         let inverse_ray_lengths = rays
             .iter()
             .map(|[x, y]| 1.0 / (x * x + y * y + 1.0).sqrt())
@@ -56,6 +74,9 @@ impl CameraModel {
             inverse_ray_lengths,
             column_x,
             row_y,
+            column_centres,
+            row_centres,
+            columns_monotone,
         }
     }
 
@@ -86,6 +107,12 @@ impl CameraModel {
         Vector3::new(x, y, 1.0)
     }
 
+    /// 1 / |ray| of every pixel of row `v`.
+    pub(crate) fn inverse_ray_lengths(&self, v: usize) -> &[f64] {
+        let w = self.width();
+        &self.inverse_ray_lengths[v * w..(v + 1) * w]
+    }
+
     /// 1 / |ray(u, v)|.
     pub(crate) fn inverse_ray_length(&self, u: usize, v: usize) -> f64 {
         self.inverse_ray_lengths[v * self.width() + u]
@@ -114,7 +141,23 @@ impl CameraModel {
 
     /// Pixel columns whose rays can have normalised x within `[x_min, x_max]`.
     pub(crate) fn columns_covering(&self, x_min: f64, x_max: f64) -> std::ops::Range<usize> {
-        covering(&self.column_x, x_min, x_max)
+        if self.columns_monotone {
+            let start = self.column_x.partition_point(|c| c.1 < x_min);
+            let end = self.column_x.partition_point(|c| c.0 <= x_max);
+            start..end.max(start)
+        } else {
+            covering(&self.column_x, x_min, x_max)
+        }
+    }
+
+    /// Smallest and largest normalised y of the rays in row `v`.
+    pub(crate) fn row_extent(&self, v: usize) -> (f64, f64) {
+        self.row_y[v]
+    }
+
+    /// Without distortion: the normalised x of every column and y of every row.
+    pub(crate) fn separable_rays(&self) -> Option<(&[f64], &[f64])> {
+        (!self.column_centres.is_empty()).then_some((&self.column_centres, &self.row_centres))
     }
 
     /// Pixel rows whose rays can have normalised y within `[y_min, y_max]`.

@@ -1,22 +1,44 @@
 //! Rendering a snapshot into a depth frame: per pixel the first surface along the ray.
 //!
-//! Shapes are culled by their image-space bounds, then tested exactly only on the pixels
-//! they can cover. The image is processed in bands of rows: each band is cast and shaded
-//! while it sits in cache, and bands run in parallel when allowed.
+//! Shapes are culled by their image-space bounds; on every row of pixels, each is then
+//! tested exactly only on the columns its silhouette covers (a box face's rows in closed
+//! form). The image is processed in bands of rows: each band is cast and shaded while it
+//! sits in cache, and bands run in parallel when allowed.
+//!
+//! During a cast a pixel holds one `f64`: the depth of its nearest hit with the low
+//! [`CODE_BITS`] bits replaced by 1 + the index of the primitive hit. Positive doubles order
+//! like their bits, so a single comparison keeps the nearest hit and its primitive together;
+//! the truncation moves a depth by less than 2⁻³² of itself (1 nm at 4 m).
 
 use nalgebra::{Point3, Vector3};
 use rayon::prelude::*;
 use workcell_scene::{ObjectId, Snapshot};
 
 use crate::camera::CameraModel;
-use crate::shapes::Prepared;
+use crate::shapes::{Prepared, RowCast, Silhouette};
 
-/// Low bits of a pixel's hit word that hold the face entered (see `Prepared::hit`).
-const FACE_BITS: u32 = 3;
+/// Low bits of a cast depth that name the primitive hit (see the module notes).
+const CODE_BITS: u32 = 20;
+const CODE_MASK: u64 = (1 << CODE_BITS) - 1;
+/// Primitives beyond this many in one frame are not rendered.
+const MAX_PRIMITIVES: usize = (1 << CODE_BITS) - 2;
 
-/// The shape index in a pixel's hit word.
+/// The primitive index in a pixel's hit word.
 pub(crate) fn shape_of(hit: u32) -> Option<usize> {
-    (hit >> FACE_BITS).checked_sub(1).map(|k| k as usize)
+    hit.checked_sub(1).map(|k| k as usize)
+}
+
+/// Depth `t` of a hit on the primitive with `code` (1 + its index), as a cast pixel holds it.
+#[inline(always)]
+fn pack(t: f64, code: u64) -> f64 {
+    f64::from_bits((t.to_bits() & !CODE_MASK) | code)
+}
+
+/// The depth and hit word (0: nothing hit) of a cast pixel.
+#[inline(always)]
+fn unpack(packed: f64) -> (f64, u32) {
+    let bits = packed.to_bits();
+    (f64::from_bits(bits & !CODE_MASK), (bits & CODE_MASK) as u32)
 }
 
 /// Rows per band (the unit of parallel work).
@@ -38,10 +60,10 @@ pub struct Frame {
     pub cos_incidence: Vec<f32>,
     /// Registered colour image, RGB.
     pub colour: Vec<[u8; 3]>,
-    /// Per pixel 0 where nothing was hit, else (1 + the index of the shape hit in
-    /// `objects`) << FACE_BITS | the face entered.
+    /// Per pixel 0 where nothing was hit, else 1 + the index of the primitive hit in
+    /// `objects`.
     hit: Vec<u32>,
-    /// What each rendered shape belongs to.
+    /// What each rendered primitive belongs to.
     objects: Vec<ObjectId>,
 }
 
@@ -62,7 +84,7 @@ impl Frame {
         self.cos_incidence[i].acos()
     }
 
-    /// Index of the shape pixel `i` hit, in the order of the rendered shapes.
+    /// Index of the primitive pixel `i` hit, in the order of the rendered primitives.
     pub(crate) fn hit_shape(&self, i: usize) -> Option<usize> {
         shape_of(self.hit[i])
     }
@@ -110,9 +132,11 @@ impl Frame {
     }
 }
 
-/// A shape in camera coordinates with the pixel rectangle it can cover.
+/// A primitive in camera coordinates with the pixels it can cover: a rectangle, and within
+/// it, row by row, its silhouette.
 pub(crate) struct Candidate {
     pub shape: Prepared,
+    pub silhouette: Silhouette,
     pub object: ObjectId,
     /// RGB in 0..255.
     pub colour: [f32; 3],
@@ -130,49 +154,54 @@ pub(crate) fn candidates(
 ) -> Vec<Candidate> {
     let (w, h) = (camera.width(), camera.height());
     let mut out = Vec::with_capacity(snapshot.shapes.len());
+    let mut primitives = Vec::with_capacity(3);
     for posed in &snapshot.shapes {
-        let shape = Prepared::new(posed, &camera.pose);
-        let b = shape.bounds();
-        if b.max.z <= 0.0 || b.min.z > camera.range.1 {
-            continue; // behind the camera, or beyond the range where it could only occlude nothing
-        }
-        let (columns, rows) = if b.min.z <= 1e-6 {
-            (0..w, 0..h)
-        } else {
-            // x/z and y/z over a box in front of the camera are extreme at its corners.
-            let ratios = |lo: f64, hi: f64| {
-                let r = [lo / b.min.z, lo / b.max.z, hi / b.min.z, hi / b.max.z];
+        primitives.clear();
+        Prepared::push_all(posed, &camera.pose, &mut primitives);
+        for shape in primitives.drain(..) {
+            let b = shape.bounds();
+            if b.max.z <= 0.0 || b.min.z > camera.range.1 || out.len() >= MAX_PRIMITIVES {
+                continue; // behind the camera, or beyond the range where it could only occlude nothing
+            }
+            let (columns, rows) = if b.min.z <= 1e-6 {
+                (0..w, 0..h)
+            } else {
+                // x/z and y/z over a box in front of the camera are extreme at its corners.
+                let ratios = |lo: f64, hi: f64| {
+                    let r = [lo / b.min.z, lo / b.max.z, hi / b.min.z, hi / b.max.z];
+                    (
+                        r.iter().copied().fold(f64::INFINITY, f64::min),
+                        r.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                    )
+                };
+                let (x0, x1) = ratios(b.min.x, b.max.x);
+                let (y0, y1) = ratios(b.min.y, b.max.y);
                 (
-                    r.iter().copied().fold(f64::INFINITY, f64::min),
-                    r.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                    camera.columns_covering(x0, x1),
+                    camera.rows_covering(y0, y1),
                 )
             };
-            let (x0, x1) = ratios(b.min.x, b.max.x);
-            let (y0, y1) = ratios(b.min.y, b.max.y);
-            (
-                camera.columns_covering(x0, x1),
-                camera.rows_covering(y0, y1),
-            )
-        };
-        let widen = |r: std::ops::Range<usize>, n: usize| {
-            if r.is_empty() {
-                r
-            } else {
-                r.start.saturating_sub(margin)..(r.end + margin).min(n)
+            let widen = |r: std::ops::Range<usize>, n: usize| {
+                if r.is_empty() {
+                    r
+                } else {
+                    r.start.saturating_sub(margin)..(r.end + margin).min(n)
+                }
+            };
+            let (columns, rows) = (widen(columns, w), widen(rows, h));
+            if columns.is_empty() || rows.is_empty() {
+                continue;
             }
-        };
-        let (columns, rows) = (widen(columns, w), widen(rows, h));
-        if columns.is_empty() || rows.is_empty() {
-            continue;
+            out.push(Candidate {
+                silhouette: shape.silhouette(),
+                shape,
+                object: posed.object,
+                colour: posed.colour.map(|c| (c * 255.0) as f32),
+                reflectivity: posed.reflectivity,
+                columns,
+                rows,
+            });
         }
-        out.push(Candidate {
-            shape,
-            object: posed.object,
-            colour: posed.colour.map(|c| (c * 255.0) as f32),
-            reflectivity: posed.reflectivity,
-            columns,
-            rows,
-        });
     }
     out
 }
@@ -180,6 +209,12 @@ pub(crate) fn candidates(
 /// Sub-pixel offsets of the rays of one row, in normalised image coordinates, drawn from
 /// that row's ideal depths (`f64::INFINITY` where nothing was hit).
 pub(crate) type Jitter<'a> = dyn Fn(usize, &[f64], &mut [[f64; 2]]) + Sync + 'a;
+
+/// How far (in normalised coordinates, x and y) a jittered ray may leave its pixel centre:
+/// two pixels.
+pub(crate) fn jitter_limit(camera: &CameraModel) -> [f64; 2] {
+    [2.0 / camera.intrinsics.fx, 2.0 / camera.intrinsics.fy]
+}
 
 /// Renders `candidates` into `frame` (reusing its memory). With `jitter`, each band is first
 /// cast along the pixel rays, then along the jittered rays the jitter draws from those
@@ -242,6 +277,13 @@ trait Rays {
     fn ray(&self, u: usize, v: usize) -> Vector3<f64>;
     /// 1 / |ray|, for the incidence angle.
     fn inverse_length(&self, u: usize, v: usize, ray: &Vector3<f64>) -> f64;
+    /// The columns of row `v` whose rays can meet `candidate`.
+    fn columns(&self, candidate: &Candidate, v: usize) -> std::ops::Range<usize>;
+    /// When ray x depends on the column only and y on the row: x of every column and y of
+    /// every row.
+    fn separable(&self) -> Option<(&[f64], &[f64])>;
+    /// 1 / |ray| of every pixel of row `v`, when tabulated.
+    fn inverse_lengths(&self, v: usize) -> Option<&[f64]>;
 }
 
 /// Through the pixel centres.
@@ -255,6 +297,16 @@ impl Rays for PixelRays<'_> {
     #[inline]
     fn inverse_length(&self, u: usize, v: usize, _: &Vector3<f64>) -> f64 {
         self.0.inverse_ray_length(u, v)
+    }
+    fn columns(&self, candidate: &Candidate, v: usize) -> std::ops::Range<usize> {
+        let (y0, y1) = self.0.row_extent(v);
+        silhouette_columns(self.0, candidate, y0, y1, 0.0)
+    }
+    fn separable(&self) -> Option<(&[f64], &[f64])> {
+        self.0.separable_rays()
+    }
+    fn inverse_lengths(&self, v: usize) -> Option<&[f64]> {
+        Some(self.0.inverse_ray_lengths(v))
     }
 }
 
@@ -275,6 +327,35 @@ impl Rays for JitteredRays<'_> {
     fn inverse_length(&self, _: usize, _: usize, ray: &Vector3<f64>) -> f64 {
         1.0 / ray.norm()
     }
+    fn columns(&self, candidate: &Candidate, v: usize) -> std::ops::Range<usize> {
+        let (y0, y1) = self.camera.row_extent(v);
+        let [mx, my] = jitter_limit(self.camera);
+        silhouette_columns(self.camera, candidate, y0 - my, y1 + my, mx)
+    }
+    fn separable(&self) -> Option<(&[f64], &[f64])> {
+        None
+    }
+    fn inverse_lengths(&self, _: usize) -> Option<&[f64]> {
+        None
+    }
+}
+
+/// The columns of `candidate`'s rectangle whose rays, moved by up to `margin` in x, can
+/// reach its silhouette between heights `y0` and `y1`.
+fn silhouette_columns(
+    camera: &CameraModel,
+    candidate: &Candidate,
+    y0: f64,
+    y1: f64,
+    margin: f64,
+) -> std::ops::Range<usize> {
+    let Some((lo, hi)) = candidate.silhouette.x_extent(y0, y1) else {
+        return 0..0;
+    };
+    let span = camera.columns_covering(lo - margin, hi + margin);
+    // One more column each side against rounding in the silhouette.
+    let span = span.start.saturating_sub(1)..(span.end + 1).min(camera.width());
+    span.start.max(candidate.columns.start)..span.end.min(candidate.columns.end)
 }
 
 fn render_band(
@@ -286,90 +367,168 @@ fn render_band(
 ) {
     let w = camera.width();
     let n = rows.len() * w;
-    let mut depth = vec![f64::INFINITY; n];
-    let mut hit = vec![0u32; n];
+    let mut cast = vec![f64::INFINITY; n];
     let pixel_rays = PixelRays(camera);
-    cast_band(candidates, &rows, w, &pixel_rays, &mut depth, &mut hit);
+    cast_band(camera, candidates, &rows, &pixel_rays, &mut cast);
     let Some(jitter) = jitter else {
-        return shade_band(candidates, &rows, w, &pixel_rays, &depth, &hit, out);
+        return shade_band(candidates, &rows, w, &pixel_rays, &cast, out);
     };
     let mut offsets = vec![[0.0f64; 2]; n];
+    let mut depths = vec![0.0; w];
     for (r, v) in rows.clone().enumerate() {
         let span = r * w..(r + 1) * w;
-        jitter(v, &depth[span.clone()], &mut offsets[span]);
+        for (z, &packed) in depths.iter_mut().zip(&cast[span.clone()]) {
+            *z = unpack(packed).0;
+        }
+        jitter(v, &depths, &mut offsets[span]);
     }
     let jittered = JitteredRays {
         camera,
         offsets: &offsets,
         first_row: rows.start,
     };
-    depth.fill(f64::INFINITY);
-    hit.fill(0);
-    cast_band(candidates, &rows, w, &jittered, &mut depth, &mut hit);
-    shade_band(candidates, &rows, w, &jittered, &depth, &hit, out);
+    cast.fill(f64::INFINITY);
+    cast_band(camera, candidates, &rows, &jittered, &mut cast);
+    shade_band(candidates, &rows, w, &jittered, &cast, out);
 }
 
-/// Nearest hit per pixel of the band: the ray parameter (= depth) and the hit word.
+/// Nearest hit per pixel of the band, packed (see the module notes).
 fn cast_band(
+    camera: &CameraModel,
     candidates: &[Candidate],
     rows: &std::ops::Range<usize>,
-    w: usize,
     rays: &impl Rays,
-    depth: &mut [f64],
-    hit: &mut [u32],
+    cast: &mut [f64],
 ) {
+    let w = camera.width();
+    let centres = rays.separable();
     for (k, c) in candidates.iter().enumerate() {
-        let code = (k as u32 + 1) << FACE_BITS;
+        let code = k as u64 + 1;
         for v in rows.start.max(c.rows.start)..rows.end.min(c.rows.end) {
-            let span = (v - rows.start) * w + c.columns.start..(v - rows.start) * w + c.columns.end;
-            let pixels = depth[span.clone()].iter_mut().zip(&mut hit[span]);
-            for (u, (nearest, word)) in c.columns.clone().zip(pixels) {
-                if let Some((t, face)) = c.shape.hit(&rays.ray(u, v))
-                    && t < *nearest
-                {
-                    *nearest = t;
-                    *word = code | face;
+            let columns = rays.columns(c, v);
+            if columns.is_empty() {
+                continue;
+            }
+            let row = &mut cast[(v - rows.start) * w..(v - rows.start + 1) * w];
+            let row_cast = centres.and_then(|(xs, ys)| Some((xs, c.shape.row(ys[v])?)));
+            let Some((xs, row_cast)) = row_cast else {
+                for u in columns {
+                    if let Some(t) = c.shape.hit(&rays.ray(u, v)) {
+                        let t = pack(t, code);
+                        if t < row[u] {
+                            row[u] = t;
+                        }
+                    }
                 }
+                continue;
+            };
+            let (xs, row) = (&xs[columns.clone()], &mut row[columns]);
+            match row_cast {
+                RowCast::Face(face) => nearest_along_row(xs, row, code, |x| face.depth(x)),
+                RowCast::Sphere(sphere) => nearest_along_row(xs, row, code, |x| sphere.depth(x)),
+                RowCast::Capsule(capsule) => nearest_along_row(xs, row, code, |x| capsule.depth(x)),
             }
         }
     }
 }
 
-/// Normals, incidence and Lambertian colour (light at the camera) of the band's hits.
+/// Keeps in `row` the nearer of its hits and those of `depth` (+∞ on a miss) at the rays
+/// of abscissae `xs`.
+#[inline(always)]
+fn nearest_along_row(xs: &[f64], row: &mut [f64], code: u64, depth: impl Fn(f64) -> f64) {
+    for (x, nearest) in xs.iter().zip(row) {
+        let t = pack(depth(*x), code);
+        // A miss packs to NaN, which never compares less; a select, not a branch.
+        *nearest = if t < *nearest { t } else { *nearest };
+    }
+}
+
+/// Normals, incidence and Lambertian colour (light at the camera) of the band's hits, a
+/// run of pixels on the same primitive at a time (a flat face's in closed form).
 fn shade_band(
     candidates: &[Candidate],
     rows: &std::ops::Range<usize>,
     w: usize,
     rays: &impl Rays,
-    depth: &[f64],
-    hit: &[u32],
+    cast: &[f64],
     out: BandSlices<'_>,
 ) {
     for (r, v) in rows.clone().enumerate() {
-        for u in 0..w {
+        let row = r * w..(r + 1) * w;
+        for ((&packed, depth), hit) in cast[row.clone()]
+            .iter()
+            .zip(&mut out.depth[row.clone()])
+            .zip(&mut out.hit[row.clone()])
+        {
+            let (t, word) = unpack(packed);
+            *hit = word;
+            *depth = if word == 0 { 0.0 } else { t as f32 };
+        }
+        let flat_row = rays.separable().map(|(xs, ys)| (xs, ys[v]));
+        let mut u = 0;
+        while u < w {
             let i = r * w + u;
-            out.hit[i] = hit[i];
-            let Some(k) = shape_of(hit[i]) else {
-                out.depth[i] = 0.0;
-                out.normal[i] = [0.0; 3];
-                out.cos[i] = 0.0;
-                out.colour[i] = [0; 3];
+            let word = out.hit[i];
+            let run = out.hit[i..row.end]
+                .iter()
+                .position(|&h| h != word)
+                .unwrap_or(row.end - i);
+            let pixels = i..i + run;
+            let columns = u..u + run;
+            u += run;
+            let Some(c) = shape_of(word).map(|k| &candidates[k]) else {
+                out.normal[pixels.clone()].fill([0.0; 3]);
+                out.cos[pixels.clone()].fill(0.0);
+                out.colour[pixels].fill([0; 3]);
                 continue;
             };
-            let c = &candidates[k];
-            let d = rays.ray(u, v);
-            let t = depth[i];
-            let face = hit[i] & ((1 << FACE_BITS) - 1);
-            let normal = c.shape.normal(&Point3::from(d * t), face);
-            let cos = (-normal.dot(&d) * rays.inverse_length(u, v, &d)).clamp(0.0, 1.0);
-            out.depth[i] = t as f32;
-            out.normal[i] = [normal.x as f32, normal.y as f32, normal.z as f32];
-            out.cos[i] = cos as f32;
-            let light = 0.25 + 0.75 * cos as f32;
-            // Rounded to the nearest level (the values are not negative).
-            out.colour[i] = c.colour.map(|x| (x * light + 0.5).min(255.0) as u8);
+            let inverse_lengths = rays.inverse_lengths(v);
+            if let (Some(face), Some((xs, y)), Some(inverse_lengths)) =
+                (c.shape.as_face(), flat_row, inverse_lengths)
+            {
+                // −n · d is linear along the row.
+                let n = face.normal();
+                let (slope, base) = (-n.x, -(n.y * y + n.z));
+                out.normal[pixels.clone()].fill([n.x as f32, n.y as f32, n.z as f32]);
+                for (((cos, colour), x), inverse) in out.cos[pixels.clone()]
+                    .iter_mut()
+                    .zip(&mut out.colour[pixels])
+                    .zip(&xs[columns.clone()])
+                    .zip(&inverse_lengths[columns])
+                {
+                    *cos = ((slope * x + base) * inverse).clamp(0.0, 1.0) as f32;
+                    *colour = shade(&c.colour, *cos);
+                }
+                continue;
+            }
+            for (u, i) in columns.zip(pixels) {
+                let d = rays.ray(u, v);
+                let t = unpack(cast[i]).0;
+                let normal = c.shape.normal(&Point3::from(d * t));
+                let cos = (-normal.dot(&d) * rays.inverse_length(u, v, &d)).clamp(0.0, 1.0) as f32;
+                out.normal[i] = [normal.x as f32, normal.y as f32, normal.z as f32];
+                out.cos[i] = cos;
+                out.colour[i] = shade(&c.colour, cos);
+            }
         }
     }
+}
+
+/// Lambertian colour under a light at the camera, with a quarter of ambient light: `colour`
+/// (0..255) at incidence cosine `cos` (0..1), rounded to the nearest level.
+#[inline(always)]
+fn shade(colour: &[f32; 3], cos: f32) -> [u8; 3] {
+    let light = 0.25 + 0.75 * cos;
+    colour.map(|x| round_to_level(x * light))
+}
+
+/// The nearest integer to `x` in 0..=255 (ties to even), without a float-to-integer
+/// conversion (which does not vectorise): adding 1.5 · 2²³ leaves round(x) in the low bits
+/// of the sum's mantissa.
+#[inline(always)]
+fn round_to_level(x: f32) -> u8 {
+    const SHIFT: f32 = 12_582_912.0;
+    ((x.clamp(0.0, 255.0) + SHIFT).to_bits() & 0xFF) as u8
 }
 
 /// The ideal frame of `snapshot`: exact depth of the first surface on every pixel ray

@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use workcell_scene::{Camera, NoiseSettings, Snapshot};
 
 use crate::camera::CameraModel;
-use crate::render::{Candidate, Frame, candidates, render_into, shape_of};
+use crate::render::{Candidate, Frame, candidates, jitter_limit, render_into, shape_of};
 
 /// Axial noise σ_z(z, θ) in metres (Fankhauser et al. 2015): z in metres, θ the incidence
 /// angle in radians.
@@ -88,8 +88,8 @@ impl DepthSensor {
         if noise.lateral_mm > 0.0 {
             // Lateral noise: each ray leaves its pixel centre by a sub-pixel jitter whose
             // size on the surface is lateral_mm; it needs the ideal depth of the pixel.
-            // At most two pixels, the margin the culling allowed for.
-            let limit = [2.0 / camera.intrinsics.fx, 2.0 / camera.intrinsics.fy];
+            // At most two pixels, the margin the culling allows for.
+            let limit = jitter_limit(camera);
             let jitter = |v: usize, depth: &[f64], offsets: &mut [[f64; 2]]| {
                 let mut rng = self.stream(frame, v as u64);
                 for (z, offset) in depth.iter().zip(offsets.iter_mut()) {

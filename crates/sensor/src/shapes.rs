@@ -1,7 +1,9 @@
 //! Scene shapes prepared in the camera's optical frame for ray casting.
 //!
 //! Every ray leaves the optical centre with direction d = (x, y, 1), so a hit at parameter t
-//! lies at depth t. Each shape knows its image-space bounds and an exact intersection.
+//! lies at depth t. Each primitive knows an exact intersection and a silhouette: a region of
+//! the normalised image plane that holds every ray able to hit it, from which the renderer
+//! takes, row by row, the pixels worth testing.
 
 use nalgebra::{Matrix3, Point3, Vector3};
 use workcell_model::Pose;
@@ -17,9 +19,12 @@ fn dot_ray(r: &Vector3<f64>, d: &Vector3<f64>) -> f64 {
 /// Rays closer than this to tangency count as misses (keeps roots well conditioned).
 const EPS: f64 = 1e-12;
 
-// One per shape per frame; boxing the large box variant would add an indirection to every
-// ray test.
-#[allow(clippy::large_enum_variant)]
+/// Face polygons are clipped to z ≥ this (m) before projection.
+const NEAR_CLIP: f64 = 1e-6;
+
+/// One ray-castable primitive in the camera frame. A box becomes the faces it turns towards
+/// the camera (a ray from outside enters through exactly one of them), so that each face
+/// can be cast on its own, with its own silhouette.
 #[derive(Debug, Clone, Copy)]
 pub(crate) enum Prepared {
     Sphere {
@@ -31,15 +36,13 @@ pub(crate) enum Prepared {
         b: Vector3<f64>,
         radius: f64,
     },
-    /// A box: rotation from the camera frame into the box frame, the camera origin in the
-    /// box frame, half extents, and the faces turned towards the camera as (axis, side ±1):
-    /// a ray from the camera can only enter through those.
-    Box {
+    Face(Face),
+    /// A box around the camera: rays leave through its far side. Rotation from the camera
+    /// frame into the box frame, the camera origin in the box frame, half extents.
+    Enclosing {
         to_local: Matrix3<f64>,
         origin: Vector3<f64>,
         half: Vector3<f64>,
-        facing: [Face; 3],
-        facing_count: usize,
     },
     /// A cylinder along its local z.
     Cylinder {
@@ -51,7 +54,7 @@ pub(crate) enum Prepared {
 }
 
 /// A box face turned towards the camera, set up for the entry test of rays t·d.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy)]
 pub(crate) struct Face {
     /// Rows of the rotation into the box frame: the face normal's axis, then the two axes
     /// across the face (so `row · d` is that component of the ray in the box frame).
@@ -64,8 +67,10 @@ pub(crate) struct Face {
     /// tolerance so rays through an edge are not lost between two faces).
     origin: [f64; 2],
     half: [f64; 2],
-    /// 1 + 2·axis + (side > 0).
-    code: u32,
+    /// Outward unit normal in the camera frame.
+    normal: Vector3<f64>,
+    /// Corners in the camera frame, in order around the face.
+    corners: [Vector3<f64>; 4],
 }
 
 /// The shape's bounding box in the camera frame.
@@ -74,58 +79,79 @@ pub(crate) struct Bounds {
     pub max: Vector3<f64>,
 }
 
+/// A region of the normalised image plane (x, y) that contains every ray able to hit a
+/// primitive.
+#[derive(Debug, Clone)]
+pub(crate) enum Silhouette {
+    /// Nothing tighter than the primitive's bounding rectangle.
+    Rectangle,
+    /// {(x, y) : [x y 1] M [x y 1]ᵀ ≥ 0} where M₀₀ < 0, so that every row holds one interval
+    /// (the rays that meet a sphere, or the infinite cylinder around a capsule).
+    Conic(Matrix3<f64>),
+    /// A convex polygon (vertices in order).
+    Polygon(Vec<[f64; 2]>),
+}
+
 impl Prepared {
-    /// `shape` in the frame of a camera at `camera` (optical frame in the world).
-    pub(crate) fn new(shape: &PosedShape, camera: &Pose) -> Prepared {
+    /// The primitives of `shape` seen from a camera at `camera` (optical frame in the
+    /// world), appended to `out`.
+    pub(crate) fn push_all(shape: &PosedShape, camera: &Pose, out: &mut Vec<Prepared>) {
         let in_camera = camera.inverse() * shape.pose;
         let rotation = *in_camera.rotation.matrix();
         let centre = in_camera.translation.vector;
         match shape.shape {
-            Shape::Sphere { radius } => Prepared::Sphere { centre, radius },
-            Shape::Capsule { a, b, radius } => Prepared::Capsule {
+            Shape::Sphere { radius } => out.push(Prepared::Sphere { centre, radius }),
+            Shape::Capsule { a, b, radius } => out.push(Prepared::Capsule {
                 a: (in_camera * a).coords,
                 b: (in_camera * b).coords,
                 radius,
-            },
+            }),
             Shape::Box { half_extents } => {
-                let origin = -(rotation.transpose() * centre);
                 let to_local = rotation.transpose();
+                let origin = -(to_local * centre);
                 let row = |k: usize| to_local.row(k).transpose();
-                let mut facing = [Face::default(); 3];
-                let mut facing_count = 0;
+                let before = out.len();
                 for axis in 0..3 {
-                    if origin[axis].abs() > half_extents[axis] {
-                        let side = origin[axis].signum();
-                        let (j, k) = ((axis + 1) % 3, (axis + 2) % 3);
-                        let tolerant = |h: f64| h * (1.0 + 1e-12) + 1e-12;
-                        facing[facing_count] = Face {
-                            rows: [row(axis), row(j), row(k)],
-                            side,
-                            plane: side * half_extents[axis] - origin[axis],
-                            origin: [origin[j], origin[k]],
-                            half: [tolerant(half_extents[j]), tolerant(half_extents[k])],
-                            code: 1 + 2 * axis as u32 + u32::from(side > 0.0),
-                        };
-                        facing_count += 1;
+                    if origin[axis].abs() <= half_extents[axis] {
+                        continue;
                     }
+                    let side = origin[axis].signum();
+                    let (j, k) = ((axis + 1) % 3, (axis + 2) % 3);
+                    let tolerant = |h: f64| h * (1.0 + 1e-12) + 1e-12;
+                    let face_centre = centre + row(axis) * (side * half_extents[axis]);
+                    let (across_j, across_k) = (row(j) * half_extents[j], row(k) * half_extents[k]);
+                    out.push(Prepared::Face(Face {
+                        rows: [row(axis), row(j), row(k)],
+                        side,
+                        plane: side * half_extents[axis] - origin[axis],
+                        origin: [origin[j], origin[k]],
+                        half: [tolerant(half_extents[j]), tolerant(half_extents[k])],
+                        normal: row(axis) * side,
+                        corners: [
+                            face_centre - across_j - across_k,
+                            face_centre + across_j - across_k,
+                            face_centre + across_j + across_k,
+                            face_centre - across_j + across_k,
+                        ],
+                    }));
                 }
-                Prepared::Box {
-                    to_local,
-                    origin,
-                    half: half_extents,
-                    facing,
-                    facing_count,
+                if out.len() == before {
+                    out.push(Prepared::Enclosing {
+                        to_local,
+                        origin,
+                        half: half_extents,
+                    });
                 }
             }
             Shape::Cylinder {
                 radius,
                 half_length,
-            } => Prepared::Cylinder {
+            } => out.push(Prepared::Cylinder {
                 to_local: rotation.transpose(),
                 origin: -(rotation.transpose() * centre),
                 radius,
                 half_length,
-            },
+            }),
         }
     }
 
@@ -140,96 +166,168 @@ impl Prepared {
                 max: centre + extent,
             }
         };
-        match *self {
+        match self {
             Prepared::Sphere { centre, radius } => Bounds {
                 min: centre.add_scalar(-radius),
-                max: centre.add_scalar(radius),
+                max: centre.add_scalar(*radius),
             },
             Prepared::Capsule { a, b, radius } => Bounds {
-                min: a.inf(&b).add_scalar(-radius),
-                max: a.sup(&b).add_scalar(radius),
+                min: a.inf(b).add_scalar(-radius),
+                max: a.sup(b).add_scalar(*radius),
             },
-            Prepared::Box {
+            Prepared::Face(face) => {
+                let [c0, c1, c2, c3] = &face.corners;
+                Bounds {
+                    min: c0.inf(c1).inf(&c2.inf(c3)),
+                    max: c0.sup(c1).sup(&c2.sup(c3)),
+                }
+            }
+            Prepared::Enclosing {
                 to_local,
                 origin,
                 half,
-                ..
-            } => oriented(&to_local, &origin, half),
+            } => oriented(to_local, origin, *half),
             Prepared::Cylinder {
                 to_local,
                 origin,
                 radius,
                 half_length,
             } => oriented(
-                &to_local,
-                &origin,
-                Vector3::new(radius, radius, half_length),
+                to_local,
+                origin,
+                Vector3::new(*radius, *radius, *half_length),
             ),
         }
     }
 
-    /// The smallest t > 0 at which the ray t·d enters the shape, and the face entered
-    /// (1 + 2·axis + (side > 0) on a box; 0 for curved shapes or from inside a box).
+    /// A region of the normalised image plane holding every ray that can hit this.
+    pub(crate) fn silhouette(&self) -> Silhouette {
+        match self {
+            // The ray t·d meets the sphere iff (c·d)² − |d|²(|c|² − r²) ≥ 0.
+            Prepared::Sphere { centre, radius } => {
+                let k = centre.norm_squared() - radius * radius;
+                conic(centre * centre.transpose() - Matrix3::identity() * k)
+            }
+            // Any ray that meets the capsule meets the infinite cylinder around its axis:
+            // qb² − qa·qc ≥ 0 with the quantities of `ray_capsule`, a quadratic form in d.
+            Prepared::Capsule { a, b, radius } => {
+                let axis = b - a;
+                let length2 = axis.norm_squared();
+                if length2 < EPS {
+                    let k = a.norm_squared() - radius * radius;
+                    return conic(a * a.transpose() - Matrix3::identity() * k);
+                }
+                let oa = -a;
+                let o_along = oa.dot(&axis);
+                let g = oa * length2 - axis * o_along;
+                let qc =
+                    length2 * oa.norm_squared() - o_along * o_along - radius * radius * length2;
+                let across = Matrix3::identity() * length2 - axis * axis.transpose();
+                conic(g * g.transpose() - across * qc)
+            }
+            Prepared::Face(face) => {
+                let mut polygon = Vec::with_capacity(5);
+                let corners = &face.corners;
+                for (k, p) in corners.iter().enumerate() {
+                    let q = &corners[(k + 1) % 4];
+                    if p.z >= NEAR_CLIP {
+                        polygon.push([p.x / p.z, p.y / p.z]);
+                    }
+                    // The edge crosses the clipping plane: keep the crossing point.
+                    if (p.z >= NEAR_CLIP) != (q.z >= NEAR_CLIP) {
+                        let s = (NEAR_CLIP - p.z) / (q.z - p.z);
+                        let c = p + (q - p) * s;
+                        polygon.push([c.x / NEAR_CLIP, c.y / NEAR_CLIP]);
+                    }
+                }
+                Silhouette::Polygon(polygon)
+            }
+            Prepared::Enclosing { .. } | Prepared::Cylinder { .. } => Silhouette::Rectangle,
+        }
+    }
+
+    /// The smallest t > 0 at which the ray t·d enters the primitive.
     #[inline(always)]
-    pub(crate) fn hit(&self, d: &Vector3<f64>) -> Option<(f64, u32)> {
+    pub(crate) fn hit(&self, d: &Vector3<f64>) -> Option<f64> {
         // Fields by reference: copying the variant out costs more than the test.
         match self {
-            Prepared::Sphere { centre, radius } => ray_sphere(d, centre, *radius).map(|t| (t, 0)),
-            Prepared::Capsule { a, b, radius } => ray_capsule(d, a, b, *radius).map(|t| (t, 0)),
-            Prepared::Box {
+            Prepared::Sphere { centre, radius } => ray_sphere(d, centre, *radius),
+            Prepared::Capsule { a, b, radius } => ray_capsule(d, a, b, *radius),
+            Prepared::Face(face) => face.hit(d),
+            Prepared::Enclosing {
                 to_local,
                 origin,
                 half,
-                facing,
-                facing_count,
-            } => {
-                if *facing_count == 0 {
-                    // The camera is inside: the ray leaves through the far side.
-                    return ray_box(origin, &(to_local * d), half).map(|t| (t, 0));
-                }
-                ray_box_facing(d, &facing[..*facing_count])
-            }
+            } => ray_box(origin, &(to_local * d), half),
             Prepared::Cylinder {
                 to_local,
                 origin,
                 radius,
                 half_length,
-            } => ray_cylinder(origin, &(to_local * d), *radius, *half_length).map(|t| (t, 0)),
+            } => ray_cylinder(origin, &(to_local * d), *radius, *half_length),
         }
     }
 
-    /// The outward unit normal (camera frame) at a surface point `p` (camera frame) on
-    /// `face` (as [`Prepared::hit`] returned it).
-    #[inline(always)]
-    pub(crate) fn normal(&self, p: &Point3<f64>, face: u32) -> Vector3<f64> {
-        if let (Prepared::Box { to_local, .. }, 1..) = (self, face) {
-            let (axis, side) = (
-                (face as usize - 1) / 2,
-                if face.is_multiple_of(2) { 1.0 } else { -1.0 },
-            );
-            // Row `axis` of the rotation into the box frame is that axis in the camera frame.
-            return Vector3::new(
-                to_local[(axis, 0)],
-                to_local[(axis, 1)],
-                to_local[(axis, 2)],
-            ) * side;
+    /// The face, if this is a flat face (whose rows the renderer casts in closed form).
+    pub(crate) fn as_face(&self) -> Option<&Face> {
+        match self {
+            Prepared::Face(face) => Some(face),
+            _ => None,
         }
-        let n = match *self {
-            Prepared::Sphere { centre, .. } => p.coords - centre,
-            Prepared::Capsule { a, b, .. } => {
+    }
+
+    /// The test along the row of rays at height y, for the primitives that have one.
+    pub(crate) fn row(&self, y: f64) -> Option<RowCast> {
+        let linear = |r: &Vector3<f64>| [r.x, r.y * y + r.z];
+        match self {
+            Prepared::Face(face) => Some(RowCast::Face(face.row(y))),
+            Prepared::Sphere { centre, radius } => Some(RowCast::Sphere(SphereRow {
+                centre: linear(centre),
+                length2: y * y + 1.0,
+                k: centre.norm_squared() - radius * radius,
+            })),
+            Prepared::Capsule { a, b, radius } => {
+                let axis = b - a;
+                let oa = -a;
+                let length2 = axis.norm_squared();
+                let o_along = oa.dot(&axis);
+                Some(RowCast::Capsule(CapsuleRow {
+                    y,
+                    a: *a,
+                    b: *b,
+                    radius: *radius,
+                    axis: linear(&axis),
+                    oa: linear(&oa),
+                    d_length2: y * y + 1.0,
+                    length2,
+                    o_along,
+                    qc: length2 * oa.norm_squared() - o_along * o_along - radius * radius * length2,
+                }))
+            }
+            Prepared::Enclosing { .. } | Prepared::Cylinder { .. } => None,
+        }
+    }
+
+    /// The outward unit normal (camera frame) at a surface point `p` (camera frame).
+    #[inline(always)]
+    pub(crate) fn normal(&self, p: &Point3<f64>) -> Vector3<f64> {
+        let n = match self {
+            Prepared::Face(face) => return face.normal,
+            // A hit lies on the surface: its offset from the core has length r.
+            Prepared::Sphere { centre, radius } => return (p.coords - centre) / *radius,
+            Prepared::Capsule { a, b, radius } => {
                 let ab = b - a;
                 let t = if ab.norm_squared() > EPS {
                     ((p.coords - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
                 } else {
                     0.0
                 };
-                p.coords - (a + ab * t)
+                return (p.coords - (a + ab * t)) / *radius;
             }
-            Prepared::Box {
+            Prepared::Enclosing {
                 to_local,
                 origin,
                 half,
-                ..
             } => {
                 // The face the point lies on: the axis where it is nearest its half extent.
                 let local = to_local * p.coords + origin;
@@ -242,9 +340,10 @@ impl Prepared {
                         k = axis;
                     }
                 }
-                // Row k of the rotation into the box frame is the face axis in the camera frame.
+                // Row k of the rotation into the box frame is the face axis in the camera
+                // frame; seen from inside, the surface faces the camera.
                 let sign = local[k].signum();
-                return Vector3::new(to_local[(k, 0)], to_local[(k, 1)], to_local[(k, 2)]) * sign;
+                return Vector3::new(to_local[(k, 0)], to_local[(k, 1)], to_local[(k, 2)]) * -sign;
             }
             Prepared::Cylinder {
                 to_local,
@@ -264,6 +363,250 @@ impl Prepared {
             }
         };
         n.try_normalize(EPS).unwrap_or(-Vector3::z())
+    }
+}
+
+/// The conic silhouette {dᵀ M d ≥ 0}, where every row holds one interval (M₀₀ < 0); the
+/// rectangle otherwise (for instance a camera inside the shape).
+fn conic(m: Matrix3<f64>) -> Silhouette {
+    if m[(0, 0)] < 0.0 && m.iter().all(|x| x.is_finite()) {
+        Silhouette::Conic(m)
+    } else {
+        Silhouette::Rectangle
+    }
+}
+
+impl Silhouette {
+    /// The x interval the region covers for y in `[y0, y1]`, or `None` if it covers nothing
+    /// there; (−∞, ∞) when unknown.
+    pub(crate) fn x_extent(&self, y0: f64, y1: f64) -> Option<(f64, f64)> {
+        let mut lo = f64::INFINITY;
+        let mut hi = f64::NEG_INFINITY;
+        let mut extend = |x: f64| {
+            lo = lo.min(x);
+            hi = hi.max(x);
+        };
+        match self {
+            Silhouette::Rectangle => return Some((f64::NEG_INFINITY, f64::INFINITY)),
+            Silhouette::Conic(m) => {
+                // Row y: a x² + b x + c ≥ 0 with a = M₀₀ < 0 holds between the roots.
+                let a = m[(0, 0)];
+                let row = |y: f64| {
+                    let b = 2.0 * (m[(0, 1)] * y + m[(0, 2)]);
+                    let c = m[(1, 1)] * y * y + 2.0 * m[(1, 2)] * y + m[(2, 2)];
+                    roots(a, b, c)
+                };
+                for y in [y0, y1] {
+                    if let Some((r0, r1)) = row(y) {
+                        extend(r0);
+                        extend(r1);
+                    }
+                }
+                if y1 > y0 && m[(1, 1)] != 0.0 {
+                    // Between the two rows the boundary is extreme in x where ∂F/∂y = 0,
+                    // on the line y = p + q x.
+                    let (p, q) = (-m[(1, 2)] / m[(1, 1)], -m[(0, 1)] / m[(1, 1)]);
+                    let v0 = Vector3::new(0.0, p, 1.0);
+                    let v1 = Vector3::new(1.0, q, 0.0);
+                    let a2 = v1.dot(&(m * v1));
+                    let b2 = 2.0 * v0.dot(&(m * v1));
+                    let c2 = v0.dot(&(m * v0));
+                    if let Some((s0, s1)) = roots(a2, b2, c2) {
+                        for s in [s0, s1] {
+                            let y = p + q * s;
+                            if (y0..=y1).contains(&y) {
+                                extend(s);
+                            }
+                        }
+                    }
+                }
+            }
+            Silhouette::Polygon(vertices) => {
+                for (k, p) in vertices.iter().enumerate() {
+                    let q = vertices[(k + 1) % vertices.len()];
+                    let (low, high) = if p[1] <= q[1] { (*p, q) } else { (q, *p) };
+                    if high[1] < y0 || low[1] > y1 {
+                        continue;
+                    }
+                    // The part of the edge inside the band of rows.
+                    let at = |y: f64| {
+                        if high[1] - low[1] <= 0.0 {
+                            low[0]
+                        } else {
+                            let s = ((y - low[1]) / (high[1] - low[1])).clamp(0.0, 1.0);
+                            low[0] + s * (high[0] - low[0])
+                        }
+                    };
+                    if high[1] - low[1] <= 0.0 {
+                        extend(low[0]);
+                        extend(high[0]);
+                    } else {
+                        extend(at(y0.max(low[1])));
+                        extend(at(y1.min(high[1])));
+                    }
+                }
+            }
+        }
+        (lo <= hi).then_some((lo, hi))
+    }
+}
+
+/// A primitive's entry test along one row of rays d = (x, y, 1) with y fixed: the ray's
+/// dot products are linear in x. Each gives the depth of the entry, or +∞ on a miss.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum RowCast {
+    Face(FaceRow),
+    Sphere(SphereRow),
+    Capsule(CapsuleRow),
+}
+
+/// A sphere's row test: `entry(|d|², c · d, |c|² − r²)`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SphereRow {
+    centre: [f64; 2],
+    length2: f64,
+    k: f64,
+}
+
+impl SphereRow {
+    #[inline(always)]
+    pub(crate) fn depth(&self, x: f64) -> f64 {
+        entry(
+            x * x + self.length2,
+            self.centre[0] * x + self.centre[1],
+            self.k,
+        )
+        .unwrap_or(f64::INFINITY)
+    }
+}
+
+/// A capsule's row test, `ray_capsule` with the per-row parts computed once.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct CapsuleRow {
+    y: f64,
+    a: Vector3<f64>,
+    b: Vector3<f64>,
+    radius: f64,
+    /// `axis · d` and `−a · d` as linear functions of x.
+    axis: [f64; 2],
+    oa: [f64; 2],
+    /// |d|² − x².
+    d_length2: f64,
+    length2: f64,
+    o_along: f64,
+    qc: f64,
+}
+
+impl CapsuleRow {
+    #[inline(always)]
+    pub(crate) fn depth(&self, x: f64) -> f64 {
+        let d = Vector3::new(x, self.y, 1.0);
+        let caps = || match (
+            ray_sphere(&d, &self.a, self.radius),
+            ray_sphere(&d, &self.b, self.radius),
+        ) {
+            (Some(s), Some(t)) => s.min(t),
+            (s, t) => s.or(t).unwrap_or(f64::INFINITY),
+        };
+        let length2 = self.length2;
+        if length2 < EPS {
+            return ray_sphere(&d, &self.a, self.radius).unwrap_or(f64::INFINITY);
+        }
+        let d_along = self.axis[0] * x + self.axis[1];
+        let qa = length2 * (x * x + self.d_length2) - d_along * d_along;
+        if qa <= EPS {
+            return caps();
+        }
+        let qb = length2 * (self.oa[0] * x + self.oa[1]) - self.o_along * d_along;
+        let disc = qb * qb - qa * self.qc;
+        if disc < 0.0 {
+            return f64::INFINITY;
+        }
+        let t = (-qb - disc.sqrt()) / qa;
+        let along = self.o_along + t * d_along;
+        if along < 0.0 {
+            ray_sphere(&d, &self.a, self.radius).unwrap_or(f64::INFINITY)
+        } else if along > length2 {
+            ray_sphere(&d, &self.b, self.radius).unwrap_or(f64::INFINITY)
+        } else if t > 0.0 {
+            t
+        } else {
+            caps()
+        }
+    }
+}
+
+/// Both real roots of a x² + b x + c = 0 in ascending order (a ≠ 0).
+fn roots(a: f64, b: f64, c: f64) -> Option<(f64, f64)> {
+    let disc = b * b - 4.0 * a * c;
+    if !(disc >= 0.0) || a == 0.0 {
+        return None;
+    }
+    let s = disc.sqrt();
+    let (r0, r1) = ((-b - s) / (2.0 * a), (-b + s) / (2.0 * a));
+    Some((r0.min(r1), r0.max(r1)))
+}
+
+/// A face's entry test along one row of rays d = (x, y, 1), with y fixed: the row's
+/// dot products are linear in x.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct FaceRow {
+    along: [f64; 2],
+    across: [[f64; 2]; 2],
+    side: f64,
+    plane: f64,
+    origin: [f64; 2],
+    half: [f64; 2],
+}
+
+impl Face {
+    /// Outward unit normal in the camera frame.
+    pub(crate) fn normal(&self) -> Vector3<f64> {
+        self.normal
+    }
+
+    #[inline(always)]
+    fn hit(&self, d: &Vector3<f64>) -> Option<f64> {
+        let along = dot_ray(&self.rows[0], d);
+        if along * self.side >= 0.0 {
+            return None; // moving away from the face's plane
+        }
+        let t = self.plane / along;
+        let inside =
+            |c: usize| (self.origin[c] + t * dot_ray(&self.rows[c + 1], d)).abs() <= self.half[c];
+        (inside(0) && inside(1)).then_some(t)
+    }
+
+    /// The face's test for the row of rays at height y.
+    pub(crate) fn row(&self, y: f64) -> FaceRow {
+        let linear = |r: &Vector3<f64>| [r.x, r.y * y + r.z];
+        FaceRow {
+            along: linear(&self.rows[0]),
+            across: [linear(&self.rows[1]), linear(&self.rows[2])],
+            side: self.side,
+            plane: self.plane,
+            origin: self.origin,
+            half: self.half,
+        }
+    }
+}
+
+impl FaceRow {
+    /// Where the ray (x, y, 1) enters the face: its depth, or +∞ on a miss. Branch-free, so
+    /// that a row of pixels vectorises.
+    #[inline(always)]
+    pub(crate) fn depth(&self, x: f64) -> f64 {
+        let along = self.along[0] * x + self.along[1];
+        let t = self.plane / along;
+        let c0 = self.origin[0] + t * (self.across[0][0] * x + self.across[0][1]);
+        let c1 = self.origin[1] + t * (self.across[1][0] * x + self.across[1][1]);
+        // `&` rather than `&&`: no branches.
+        let entering = along * self.side < 0.0;
+        if entering & (c0.abs() <= self.half[0]) & (c1.abs() <= self.half[1]) {
+            t
+        } else {
+            f64::INFINITY
+        }
     }
 }
 
@@ -333,25 +676,6 @@ fn ray_capsule(d: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>, radius: f64
     } else {
         caps() // the cylinder part is behind the camera or around it
     }
-}
-
-/// Entry through one of the faces turned towards the camera: the ray meets the face's plane
-/// inside the face rectangle. Only one such face can be entered.
-#[inline(always)]
-fn ray_box_facing(d: &Vector3<f64>, facing: &[Face]) -> Option<(f64, u32)> {
-    for face in facing {
-        let along = dot_ray(&face.rows[0], d);
-        if along * face.side >= 0.0 {
-            continue; // moving away from this face's plane
-        }
-        let t = face.plane / along;
-        let inside =
-            |c: usize| (face.origin[c] + t * dot_ray(&face.rows[c + 1], d)).abs() <= face.half[c];
-        if inside(0) && inside(1) {
-            return Some((t, face.code));
-        }
-    }
-    None
 }
 
 /// Slab test in the box frame for the ray origin + t·dir.
