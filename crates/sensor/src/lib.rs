@@ -9,6 +9,7 @@
 //! results do not depend on the thread count. The crate knows nothing of the physics engine.
 
 mod camera;
+mod draws;
 mod render;
 mod sensor;
 mod shapes;

@@ -1,14 +1,33 @@
 //! The Kinect V2 as a sensor: the ideal frame plus the time-of-flight effects of
 //! `kinect_v2.md`, each switchable, all seeded.
 
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::StandardNormal;
 use rayon::prelude::*;
 use workcell_scene::{Camera, NoiseSettings, Snapshot};
 
 use crate::camera::CameraModel;
+use crate::draws::Draws;
 use crate::render::{Candidate, Frame, candidates, jitter_limit, render_into, shape_of};
+
+/// arccos x for 0 ≤ x ≤ 1 within 2e-8 rad (Abramowitz & Stegun 4.4.46), several times
+/// cheaper than the library's: one per pixel of every noisy frame.
+#[inline]
+pub(crate) fn acos_unit(x: f64) -> f64 {
+    const A: [f64; 8] = [
+        1.570_796_305_0,
+        -0.214_598_801_6,
+        0.088_978_987_4,
+        -0.050_174_304_6,
+        0.030_891_881_0,
+        -0.017_088_125_6,
+        0.006_670_090_1,
+        -0.001_262_491_1,
+    ];
+    let x = x.clamp(0.0, 1.0);
+    let poly = A.iter().rev().fold(0.0, |acc, a| acc * x + a);
+    (1.0 - x).sqrt() * poly
+}
 
 /// Axial noise σ_z(z, θ) in metres (Fankhauser et al. 2015): z in metres, θ the incidence
 /// angle in radians.
@@ -20,6 +39,9 @@ pub fn axial_sigma(z: f64, theta: f64) -> f64 {
 /// Depth jump (m) between neighbours above which a pixel straddles an edge and may return a
 /// mixed depth.
 const FLYING_JUMP: f64 = 0.05;
+/// Rows up to this wide get their per-pixel terms in a stack buffer first.
+const MAX_ROW: usize = 4096;
+
 /// Chance that a pixel at such an edge returns a mixed depth.
 const FLYING_PROBABILITY: f64 = 0.5;
 
@@ -62,10 +84,12 @@ impl DepthSensor {
         }
     }
 
-    /// The random stream for one row of one frame: the same numbers whatever the thread
-    /// count or the order rows are processed in.
-    fn stream(&self, frame: u64, row: u64) -> ChaCha8Rng {
-        ChaCha8Rng::seed_from_u64(mix(self.seed ^ mix(frame.wrapping_mul(0x1_0000) ^ row)))
+    /// The random stream for one row of one frame and pass: the same numbers whatever the
+    /// thread count or the order rows are processed in.
+    fn stream(&self, frame: u64, row: u64) -> Draws {
+        Draws::new(ChaCha8Rng::seed_from_u64(mix(
+            self.seed ^ mix(frame.wrapping_mul(0x1_0000) ^ row)
+        )))
     }
 
     /// Captures frame number `frame` of `snapshot`; `None` when the frame is dropped.
@@ -78,11 +102,8 @@ impl DepthSensor {
     /// frame left as it was) when the frame is dropped.
     pub fn capture_into(&self, snapshot: &Snapshot, frame: u64, out: &mut Frame) -> bool {
         let noise = &self.noise;
-        if noise.frame_drop > 0.0 {
-            let mut rng = self.stream(frame, u64::MAX);
-            if rng.random::<f64>() < noise.frame_drop {
-                return false;
-            }
+        if noise.frame_drop > 0.0 && self.stream(frame, u64::MAX).chance(noise.frame_drop) {
+            return false;
         }
         let camera = &self.camera;
         if noise.lateral_mm > 0.0 {
@@ -91,16 +112,17 @@ impl DepthSensor {
             // At most two pixels, the margin the culling allows for.
             let limit = jitter_limit(camera);
             let jitter = |v: usize, depth: &[f64], offsets: &mut [[f64; 2]]| {
-                let mut rng = self.stream(frame, v as u64);
+                let mut draws = self.stream(frame, v as u64);
                 for (z, offset) in depth.iter().zip(offsets.iter_mut()) {
-                    let draw: [f64; 2] = [rng.sample(StandardNormal), rng.sample(StandardNormal)];
-                    if z.is_finite() {
+                    *offset = if z.is_finite() {
                         let sigma = noise.lateral_mm * 1e-3 / z;
-                        *offset = [
-                            (draw[0] * sigma).clamp(-limit[0], limit[0]),
-                            (draw[1] * sigma).clamp(-limit[1], limit[1]),
-                        ];
-                    }
+                        [
+                            (draws.normal() * sigma).clamp(-limit[0], limit[0]),
+                            (draws.normal() * sigma).clamp(-limit[1], limit[1]),
+                        ]
+                    } else {
+                        [0.0; 2]
+                    };
                 }
             };
             let list = candidates(camera, snapshot, 2);
@@ -134,24 +156,39 @@ impl DepthSensor {
 
         // Per pixel: cut-offs, axial noise, dropout (marked -1 and removed after the
         // neighbourhood effects, which must not see it as a surface).
+        let reflective: Vec<bool> = list
+            .iter()
+            .map(|c| c.reflectivity >= noise.min_reflectivity)
+            .collect();
         each_row(depth, w, jobs, |v, row| {
-            let mut rng = self.stream(frame, (h + v) as u64);
-            for (u, z) in row.iter_mut().enumerate() {
-                let i = v * w + u;
-                let Some(k) = shape_of(hits[i]) else {
+            let mut draws = self.stream(frame, (h + v) as u64);
+            let span = v * w..(v + 1) * w;
+            let (cos, hits) = (&cos_incidence[span.clone()], &hits[span]);
+            // σ of every pixel first (a loop without branches), then the draws.
+            let mut sigma = [0.0f32; MAX_ROW];
+            let sigma = &mut sigma[..row.len().min(MAX_ROW)];
+            if noise.axial && sigma.len() == row.len() {
+                for ((s, &z), &c) in sigma.iter_mut().zip(row.iter()).zip(cos) {
+                    *s = axial_sigma(z as f64, acos_unit(c as f64)) as f32;
+                }
+            }
+            for (u, ((z, &cos), &hit)) in row.iter_mut().zip(cos).zip(hits).enumerate() {
+                let Some(k) = shape_of(hit) else {
                     continue;
                 };
-                if cos_incidence[i] < cos_grazing || list[k].reflectivity < noise.min_reflectivity {
+                if cos < cos_grazing || !reflective[k] {
                     *z = 0.0;
                     continue;
                 }
                 if noise.axial {
                     let zf = *z as f64;
-                    let theta = (cos_incidence[i] as f64).acos();
-                    let draw: f64 = rng.sample(StandardNormal);
-                    *z = (zf + draw * axial_sigma(zf, theta)) as f32;
+                    let s = match sigma.get(u) {
+                        Some(&s) => s as f64,
+                        None => axial_sigma(zf, acos_unit(cos as f64)),
+                    };
+                    *z = (zf + draws.normal() * s) as f32;
                 }
-                if noise.pixel_dropout > 0.0 && rng.random::<f64>() < noise.pixel_dropout {
+                if noise.pixel_dropout > 0.0 && draws.chance(noise.pixel_dropout) {
                     *z = -1.0;
                 }
             }
@@ -159,80 +196,143 @@ impl DepthSensor {
 
         if noise.flying_pixels {
             let source = depth.to_vec();
+            let jump = FLYING_JUMP as f32;
             each_row(depth, w, jobs, |v, row| {
-                let mut rng = self.stream(frame, (2 * h + v) as u64);
-                for (u, out) in row.iter_mut().enumerate() {
-                    let i = v * w + u;
-                    let z = source[i];
-                    if z <= 0.0 {
-                        continue;
+                let mut draws = self.stream(frame, (2 * h + v) as u64);
+                let here = &source[v * w..(v + 1) * w];
+                let above = &source[v.saturating_sub(1) * w..][..w];
+                let below = &source[(v + 1).min(h - 1) * w..][..w];
+                // The valid 4-neighbour across the largest jump (a loop without branches:
+                // the image border repeats the pixel itself, a jump of 0).
+                let mut other = [0.0f32; MAX_ROW];
+                let other = &mut other[..w.min(MAX_ROW)];
+                for (u, o) in other.iter_mut().enumerate() {
+                    let z = here[u];
+                    let mut best = z;
+                    for n in [
+                        here[u.saturating_sub(1)],
+                        here[(u + 1).min(w - 1)],
+                        above[u],
+                        below[u],
+                    ] {
+                        let wider = (n > 0.0) & ((n - z).abs() > (best - z).abs());
+                        best = if wider { n } else { best };
                     }
-                    // The valid 4-neighbour across the largest jump: the pixel's
-                    // footprint straddles both surfaces and returns a depth between them.
-                    let neighbours = [
-                        (u > 0).then(|| i - 1),
-                        (u + 1 < w).then(|| i + 1),
-                        (v > 0).then(|| i - w),
-                        (v + 1 < h).then(|| i + w),
-                    ];
-                    let other = neighbours
-                        .into_iter()
-                        .flatten()
-                        .map(|j| source[j])
-                        .filter(|&n| n > 0.0 && (n - z).abs() > FLYING_JUMP as f32)
-                        .max_by(|a, b| (a - z).abs().total_cmp(&(b - z).abs()));
-                    if let Some(n) = other
-                        && rng.random::<f64>() < FLYING_PROBABILITY
-                    {
-                        let weight: f32 = rng.random();
-                        *out = z + weight * (n - z);
+                    *o = best;
+                }
+                for (u, out) in row.iter_mut().enumerate() {
+                    let z = here[u];
+                    let n = other.get(u).copied().unwrap_or(z);
+                    // The pixel's footprint straddles both surfaces and returns a depth
+                    // between them.
+                    if z > 0.0 && (n - z).abs() > jump && draws.chance(FLYING_PROBABILITY) {
+                        *out = z + draws.unit() * (n - z);
                     }
                 }
             });
         }
 
         if noise.edge_filter {
-            let threshold = noise.edge_threshold_m as f32;
-            let source = depth.to_vec();
-            each_row(depth, w, jobs, |v, row| {
-                for (u, out) in row.iter_mut().enumerate() {
-                    let z = source[v * w + u];
-                    if z <= 0.0 {
-                        continue;
-                    }
-                    let mut jump: f32 = 0.0;
-                    for vv in v.saturating_sub(1)..(v + 2).min(h) {
-                        for uu in u.saturating_sub(1)..(u + 2).min(w) {
-                            let n = source[vv * w + uu];
-                            if n > 0.0 {
-                                jump = jump.max((n - z).abs());
-                            }
-                        }
-                    }
-                    if jump > threshold {
-                        *out = 0.0;
-                    }
-                }
-            });
+            edge_filter(depth, w, h, noise.edge_threshold_m as f32, jobs);
         }
 
-        let (near, far) = self.camera.range;
-        let offset = noise.offset_m;
-        depth
-            .par_iter_mut()
-            .with_min_len(jobs.min(w * h))
-            .for_each(|z| {
-                let mut value = *z as f64;
-                if value > 0.0 {
-                    value += offset;
+        let (near, far) = (self.camera.range.0 as f32, self.camera.range.1 as f32);
+        let offset = noise.offset_m as f32;
+        depth.par_chunks_mut(w).with_min_len(jobs).for_each(|row| {
+            for z in row {
+                let value = if *z > 0.0 { *z + offset } else { *z };
+                let value = if (value < near) | (value > far) {
+                    0.0
+                } else {
+                    value
+                };
+                *z = if noise.quantize {
+                    round_to_millimetres(value)
+                } else {
+                    value
+                };
+            }
+        });
+    }
+}
+
+/// `z` (m) rounded to whole millimetres (ties to even), without a libm call: adding
+/// 1.5 · 2⁵² to a double leaves it rounded to an integer.
+#[inline(always)]
+fn round_to_millimetres(z: f32) -> f32 {
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    let mm = z as f64 * 1000.0;
+    (((mm + SHIFT) - SHIFT) / 1000.0) as f32
+}
+
+/// Drops every valid pixel whose valid 3 × 3 neighbours differ from it by more than
+/// `threshold`: the largest difference is the neighbourhood's maximum less the pixel or the
+/// pixel less its minimum, and both extremes are separable (rows of three, then columns).
+fn edge_filter(depth: &mut [f32], w: usize, h: usize, threshold: f32, jobs: usize) {
+    let mut low = vec![0.0f32; w * h];
+    let mut high = vec![0.0f32; w * h];
+    let source: &[f32] = depth;
+    low.par_chunks_mut(w)
+        .zip(high.par_chunks_mut(w))
+        .enumerate()
+        .with_min_len(jobs)
+        .for_each(|(v, (low, high))| {
+            let row = &source[v * w..(v + 1) * w];
+            for u in 0..w {
+                let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+                // The border repeats the pixel itself, which changes neither extreme.
+                for n in [row[u.saturating_sub(1)], row[u], row[(u + 1).min(w - 1)]] {
+                    let valid = n > 0.0;
+                    lo = if valid & (n < lo) { n } else { lo };
+                    hi = if valid & (n > hi) { n } else { hi };
                 }
-                if value < near || value > far {
-                    value = 0.0;
+                (low[u], high[u]) = (lo, hi);
+            }
+        });
+    depth
+        .par_chunks_mut(w)
+        .enumerate()
+        .with_min_len(jobs)
+        .for_each(|(v, row)| {
+            let rows = v.saturating_sub(1)..(v + 2).min(h);
+            for (u, z) in row.iter_mut().enumerate() {
+                if *z <= 0.0 {
+                    continue;
                 }
-                if noise.quantize {
-                    value = (value * 1000.0).round() / 1000.0;
+                let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+                for r in rows.clone() {
+                    let (l, g) = (low[r * w + u], high[r * w + u]);
+                    lo = if l < lo { l } else { lo };
+                    hi = if g > hi { g } else { hi };
                 }
-                *z = value as f32;
-            });
+                if hi - *z > threshold || *z - lo > threshold {
+                    *z = 0.0;
+                }
+            }
+        });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_fast_arccosine_is_within_its_stated_error() {
+        for k in 0..=10_000 {
+            let x = k as f64 / 10_000.0;
+            assert!((acos_unit(x) - x.acos()).abs() < 3e-8, "acos({x})");
+        }
+    }
+
+    #[test]
+    fn millimetre_rounding_matches_round() {
+        for k in 0..20_000 {
+            let z = 0.3 + k as f32 * 0.000_213_7;
+            let mm = z as f64 * 1000.0;
+            if (mm.fract() - 0.5).abs() < 1e-9 {
+                continue; // a tie may round either way
+            }
+            assert_eq!(round_to_millimetres(z), (mm.round() / 1000.0) as f32, "{z}");
+        }
     }
 }

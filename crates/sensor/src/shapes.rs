@@ -539,7 +539,7 @@ impl CapsuleRow {
 /// Both real roots of a x² + b x + c = 0 in ascending order (a ≠ 0).
 fn roots(a: f64, b: f64, c: f64) -> Option<(f64, f64)> {
     let disc = b * b - 4.0 * a * c;
-    if !(disc >= 0.0) || a == 0.0 {
+    if disc.is_nan() || disc < 0.0 || a == 0.0 {
         return None;
     }
     let s = disc.sqrt();
