@@ -211,9 +211,20 @@ pub(crate) fn candidates(
 pub(crate) type Jitter<'a> = dyn Fn(usize, &[f64], &mut [[f64; 2]]) + Sync + 'a;
 
 /// How far (in normalised coordinates, x and y) a jittered ray may leave its pixel centre:
-/// two pixels.
+/// JITTER_PIXELS pixels.
 pub(crate) fn jitter_limit(camera: &CameraModel) -> [f64; 2] {
-    [2.0 / camera.intrinsics.fx, 2.0 / camera.intrinsics.fy]
+    let reach = JITTER_PIXELS as f64;
+    [reach / camera.intrinsics.fx, reach / camera.intrinsics.fy]
+}
+
+/// How a frame's rays are jittered.
+#[derive(Clone, Copy)]
+pub(crate) struct JitterPass<'a> {
+    /// Draws the offsets of a row from its ideal depths.
+    pub draw: &'a Jitter<'a>,
+    /// Cast every jittered ray against every primitive that may cover it, not only where a
+    /// pixel's neighbourhood saw different primitives (for tests).
+    pub recast_everywhere: bool,
 }
 
 /// Renders `candidates` into `frame` (reusing its memory). With `jitter`, each band is first
@@ -224,7 +235,7 @@ pub(crate) fn render_into(
     candidates: &[Candidate],
     tick: u64,
     parallel: bool,
-    jitter: Option<&Jitter<'_>>,
+    jitter: Option<JitterPass<'_>>,
     frame: &mut Frame,
 ) {
     let (w, h) = (camera.width(), camera.height());
@@ -362,34 +373,137 @@ fn render_band(
     camera: &CameraModel,
     candidates: &[Candidate],
     rows: std::ops::Range<usize>,
-    jitter: Option<&Jitter<'_>>,
+    jitter: Option<JitterPass<'_>>,
     out: BandSlices<'_>,
 ) {
     let w = camera.width();
-    let n = rows.len() * w;
-    let mut cast = vec![f64::INFINITY; n];
     let pixel_rays = PixelRays(camera);
-    cast_band(camera, candidates, &rows, &pixel_rays, &mut cast);
     let Some(jitter) = jitter else {
+        let mut cast = vec![f64::INFINITY; rows.len() * w];
+        cast_band(camera, candidates, &rows, &pixel_rays, &mut cast);
         return shade_band(candidates, &rows, w, &pixel_rays, &cast, out);
     };
-    let mut offsets = vec![[0.0f64; 2]; n];
+    // The ideal cast of the band and of JITTER_PIXELS rows around it.
+    let halo =
+        rows.start.saturating_sub(JITTER_PIXELS)..(rows.end + JITTER_PIXELS).min(camera.height());
+    let mut ideal = vec![f64::INFINITY; halo.len() * w];
+    cast_band(camera, candidates, &halo, &pixel_rays, &mut ideal);
+    let first = (rows.start - halo.start) * w;
+    let band_ideal = &ideal[first..first + rows.len() * w];
+
+    let mut offsets = vec![[0.0f64; 2]; band_ideal.len()];
     let mut depths = vec![0.0; w];
     for (r, v) in rows.clone().enumerate() {
         let span = r * w..(r + 1) * w;
-        for (z, &packed) in depths.iter_mut().zip(&cast[span.clone()]) {
+        for (z, &packed) in depths.iter_mut().zip(&band_ideal[span.clone()]) {
             *z = unpack(packed).0;
         }
-        jitter(v, &depths, &mut offsets[span]);
+        (jitter.draw)(v, &depths, &mut offsets[span]);
     }
     let jittered = JitteredRays {
         camera,
         offsets: &offsets,
         first_row: rows.start,
     };
-    cast.fill(f64::INFINITY);
-    cast_band(camera, candidates, &rows, &jittered, &mut cast);
+    let uniform = if jitter.recast_everywhere {
+        vec![false; band_ideal.len()]
+    } else {
+        uniform_neighbourhoods(camera, &ideal, &halo, &rows)
+    };
+    let mut cast = vec![f64::INFINITY; band_ideal.len()];
+    let mut spans = Vec::with_capacity(candidates.len());
+    for (r, v) in rows.clone().enumerate() {
+        spans.clear();
+        spans.extend(
+            candidates
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| c.rows.contains(&v))
+                .map(|(k, c)| (k, jittered.columns(c, v)))
+                .filter(|(_, columns)| !columns.is_empty()),
+        );
+        for u in 0..w {
+            let i = r * w + u;
+            let d = jittered.ray(u, v);
+            let word = unpack(band_ideal[i]).1;
+            if uniform[i] {
+                // Every pixel ray within reach saw the same primitive (or nothing): the
+                // jittered ray lies among them and, the primitive being convex, meets it.
+                let Some(k) = shape_of(word) else {
+                    continue;
+                };
+                if let Some(t) = candidates[k].shape.hit(&d) {
+                    cast[i] = pack(t, word as u64);
+                    continue;
+                }
+            }
+            let mut nearest = f64::INFINITY;
+            for (k, columns) in &spans {
+                if columns.contains(&u)
+                    && let Some(t) = candidates[*k].shape.hit(&d)
+                {
+                    let t = pack(t, *k as u64 + 1);
+                    nearest = if t < nearest { t } else { nearest };
+                }
+            }
+            cast[i] = nearest;
+        }
+    }
     shade_band(candidates, &rows, w, &jittered, &cast, out);
+}
+
+/// How far, in pixels, a jittered ray may leave its pixel centre (see [`jitter_limit`]).
+const JITTER_PIXELS: usize = 2;
+
+/// Per pixel of `rows`: whether every pixel within JITTER_PIXELS (a square) saw the same
+/// primitive in the ideal cast `ideal` of the rows `halo`. Then a jittered ray, which stays
+/// within that square, meets that primitive (each is convex), unless something thinner than
+/// a pixel lies in front of it there. Only for undistorted cameras, whose pixel rays form a
+/// regular grid, and never at the image border.
+fn uniform_neighbourhoods(
+    camera: &CameraModel,
+    ideal: &[f64],
+    halo: &std::ops::Range<usize>,
+    rows: &std::ops::Range<usize>,
+) -> Vec<bool> {
+    let (w, h) = (camera.width(), camera.height());
+    let reach = JITTER_PIXELS;
+    let mut uniform = vec![false; rows.len() * w];
+    if camera.separable_rays().is_none() || w <= 2 * reach {
+        return uniform;
+    }
+    let words: Vec<u32> = ideal.iter().map(|&packed| unpack(packed).1).collect();
+    // Along each row of the halo: the same word from u − reach to u + reach.
+    let mut across = vec![false; halo.len() * w];
+    for (row, same) in words.chunks_exact(w).zip(across.chunks_exact_mut(w)) {
+        for u in reach..w - reach {
+            let own = row[u];
+            let mut all = true;
+            for n in &row[u - reach..=u + reach] {
+                all &= *n == own;
+            }
+            same[u] = all;
+        }
+    }
+    for (r, v) in rows.clone().enumerate() {
+        if v < reach || v + reach >= h {
+            continue;
+        }
+        let neighbours = v - reach - halo.start..=v + reach - halo.start;
+        let word_rows: Vec<&[u32]> = neighbours.clone().map(|n| &words[n * w..][..w]).collect();
+        let across_rows: Vec<&[bool]> = neighbours.map(|n| &across[n * w..][..w]).collect();
+        let own_row = word_rows[reach];
+        let out = &mut uniform[r * w..][..w];
+        for u in reach..w - reach {
+            let own = own_row[u];
+            let mut all = true;
+            for (words, across) in word_rows.iter().zip(&across_rows) {
+                all &= across[u] & (words[u] == own);
+            }
+            out[u] = all;
+        }
+    }
+    uniform
 }
 
 /// Nearest hit per pixel of the band, packed (see the module notes).
@@ -549,4 +663,57 @@ pub fn render_ideal_into(
 ) {
     let list = candidates(camera, snapshot, 0);
     render_into(camera, &list, snapshot.tick, parallel, None, frame);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The benchmark cell after one step, and its camera.
+    fn bench_cell() -> (Snapshot, CameraModel) {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenes/bench_workcell.toml"
+        );
+        let scene = workcell_scene::load_scene(path).expect("the benchmark scene loads");
+        let mut sim = workcell_sim::Simulation::new(&scene);
+        let tau = nalgebra::DVector::zeros(scene.robot.model.dof());
+        sim.step(&tau).expect("zero torques are finite");
+        (sim.snapshot(), CameraModel::from_scene(&scene.cameras[0]))
+    }
+
+    #[test]
+    fn the_jittered_cast_only_recasts_where_it_matters() {
+        let (snapshot, camera) = bench_cell();
+        let [lx, ly] = jitter_limit(&camera);
+        // Offsets up to the limit, from a hash of the pixel (no randomness needed).
+        let draw = |v: usize, _: &[f64], offsets: &mut [[f64; 2]]| {
+            for (u, offset) in offsets.iter_mut().enumerate() {
+                let h = (u as u64 * 0x9e37_79b9 + v as u64 * 0x85eb_ca6b) % 1000;
+                let s = (
+                    h as f64 / 500.0 - 1.0,
+                    ((h * 7) % 1000) as f64 / 500.0 - 1.0,
+                );
+                *offset = [s.0 * lx, s.1 * ly];
+            }
+        };
+        let list = candidates(&camera, &snapshot, JITTER_PIXELS);
+        let mut fast = Frame::default();
+        let mut exact = Frame::default();
+        for (frame, recast_everywhere) in [(&mut fast, false), (&mut exact, true)] {
+            let pass = JitterPass {
+                draw: &draw,
+                recast_everywhere,
+            };
+            render_into(&camera, &list, 0, true, Some(pass), frame);
+        }
+        let n = fast.depth.len();
+        let differ = (0..n)
+            .filter(|&i| fast.depth[i] != exact.depth[i] || fast.hit[i] != exact.hit[i])
+            .count();
+        // Only rays that pass something thinner than a pixel between the pixel rays may
+        // differ; the benchmark cell has nothing that thin.
+        assert_eq!(differ, 0, "{differ} of {n} pixels differ");
+        assert!(fast.labels().filter(Option::is_some).count() > 150_000);
+    }
 }

@@ -8,7 +8,9 @@ use workcell_scene::{Camera, NoiseSettings, Snapshot};
 
 use crate::camera::CameraModel;
 use crate::draws::Draws;
-use crate::render::{Candidate, Frame, candidates, jitter_limit, render_into, shape_of};
+use crate::render::{
+    Candidate, Frame, JitterPass, candidates, jitter_limit, render_into, shape_of,
+};
 
 /// arccos x for 0 ≤ x ≤ 1 within 2e-8 rad (Abramowitz & Stegun 4.4.46), several times
 /// cheaper than the library's: one per pixel of every noisy frame.
@@ -131,7 +133,10 @@ impl DepthSensor {
                 &list,
                 snapshot.tick,
                 self.parallel,
-                Some(&jitter),
+                Some(JitterPass {
+                    draw: &jitter,
+                    recast_everywhere: false,
+                }),
                 out,
             );
             self.apply_effects(out, &list, frame);
