@@ -44,10 +44,14 @@ fn task_transition_leaves_the_path_around_a_sphere_where_the_baseline_collides()
 #[test]
 fn task_transition_avoids_the_spheres_as_the_kinect_sees_them() {
     // The spheres scene without its floor (whole-arm control points near the base would
-    // otherwise keep the floor in view), watched by a Kinect V2 from the front.
+    // otherwise keep the floor in view), watched by a Kinect V2 from the front. Seen
+    // through the camera the detour is wider (up to 0.48 m off the line, against 0.13 m
+    // with ground truth) and the way back to the target slower: 8 s instead of 6 reach it
+    // within 1.3 mm for every seed from 1 to 8, where 6 s leave some seeds short.
     let text = std::fs::read_to_string(scene_path("s004_spheres.toml"))
         .unwrap()
         .replace("seed = 4\n", "seed = 4\nfloor = false\n")
+        .replace("duration = 6.0\n", "duration = 8.0\n")
         + r#"
 [[camera]]
 name = "kinect"

@@ -105,6 +105,38 @@ fn a_sphere_has_its_analytic_silhouette_and_depth() {
 }
 
 #[test]
+fn from_inside_a_box_the_far_walls_face_the_camera() {
+    // A 6 m room centred on the camera: the wall ahead is 3 m away along optical z.
+    let cam = camera();
+    let room = shape(
+        ObjectId::Obstacle(1),
+        Shape::Box {
+            half_extents: Vector3::new(3.0, 3.0, 3.0),
+        },
+        Pose::identity(),
+    );
+    let frame = render_ideal(&cam, &snapshot(vec![room]), false);
+    let centre = frame.index(256, 205);
+    assert!(
+        (frame.depth[centre] - 3.0).abs() < 1e-5,
+        "{}",
+        frame.depth[centre]
+    );
+    for i in 0..frame.depth.len() {
+        assert_eq!(frame.label(i), Some(ObjectId::Obstacle(1)));
+        // Seen from inside, every wall faces the camera: a reading, never a grazing zero.
+        assert!(
+            frame.cos_incidence[i] > 0.5,
+            "pixel {i}: {}",
+            frame.cos_incidence[i]
+        );
+        let n = frame.normal[i];
+        let d = cam.ray(i % frame.width, i / frame.width);
+        assert!(n[0] as f64 * d.x + n[1] as f64 * d.y + n[2] as f64 * d.z < 0.0);
+    }
+}
+
+#[test]
 fn a_box_in_front_hides_the_robot_behind_it() {
     let cam = camera();
     let robot = shape(
