@@ -159,7 +159,7 @@ impl StickDetector {
             for u in 0..frame.width {
                 let i = frame.index(u, v);
                 let z = frame.depth[i];
-                if z > 0.0 && self.band.contains(frame.colour[i]) {
+                if z > 0.0 && self.band.contains(frame.colour(i)) {
                     points.push(camera.back_project_camera(u as f64, v as f64, z as f64));
                 }
             }

@@ -141,6 +141,19 @@ impl CameraModel {
 
     /// Pixel columns whose rays can have normalised x within `[x_min, x_max]`.
     pub(crate) fn columns_covering(&self, x_min: f64, x_max: f64) -> std::ops::Range<usize> {
+        if !self.column_centres.is_empty() {
+            // Column u looks along x = (u − cx) / fx; one more column each side against
+            // rounding.
+            let k = &self.intrinsics;
+            let (lo, hi) = (k.cx + k.fx * x_min, k.cx + k.fx * x_max);
+            if lo.is_nan() || hi.is_nan() || lo > hi {
+                return 0..0;
+            }
+            let w = self.width() as f64;
+            let start = lo.floor().clamp(0.0, w) as usize;
+            let end = (hi.floor() + 2.0).clamp(0.0, w) as usize;
+            return start..end.max(start);
+        }
         if self.columns_monotone {
             let start = self.column_x.partition_point(|c| c.1 < x_min);
             let end = self.column_x.partition_point(|c| c.0 <= x_max);

@@ -58,13 +58,13 @@ pub struct Frame {
     /// Cosine of the angle between the surface normal and the reverse viewing ray (1 head-on,
     /// 0 grazing or nothing hit); [`Frame::incidence`] gives the angle.
     pub cos_incidence: Vec<f32>,
-    /// Registered colour image, RGB.
-    pub colour: Vec<[u8; 3]>,
     /// Per pixel 0 where nothing was hit, else 1 + the index of the primitive hit in
     /// `objects`.
     hit: Vec<u32>,
     /// What each rendered primitive belongs to.
     objects: Vec<ObjectId>,
+    /// Each rendered primitive's colour, RGB in 0..255.
+    colours: Vec<[f32; 3]>,
 }
 
 impl Frame {
@@ -77,6 +77,21 @@ impl Frame {
     /// [`Frame::label`] of every pixel, row-major.
     pub fn labels(&self) -> impl Iterator<Item = Option<ObjectId>> + '_ {
         (0..self.hit.len()).map(|i| self.label(i))
+    }
+
+    /// The registered colour image at pixel `i`, RGB: the colour of what the pixel saw,
+    /// shaded by a light at the camera (a quarter ambient, three quarters Lambertian);
+    /// black where nothing was hit.
+    pub fn colour(&self, i: usize) -> [u8; 3] {
+        match self.hit_shape(i) {
+            Some(k) => shade(&self.colours[k], self.cos_incidence[i]),
+            None => [0; 3],
+        }
+    }
+
+    /// [`Frame::colour`] of every pixel, row-major.
+    pub fn colour_image(&self) -> Vec<[u8; 3]> {
+        (0..self.hit.len()).map(|i| self.colour(i)).collect()
     }
 
     /// Angle (rad) between the surface normal and the reverse viewing ray at pixel `i`.
@@ -125,10 +140,11 @@ impl Frame {
         self.depth.resize(n, 0.0);
         self.normal.resize(n, [0.0; 3]);
         self.cos_incidence.resize(n, 0.0);
-        self.colour.resize(n, [0; 3]);
         self.hit.resize(n, 0);
         self.objects.clear();
         self.objects.extend(objects.iter().map(|c| c.object));
+        self.colours.clear();
+        self.colours.extend(objects.iter().map(|c| c.colour));
     }
 }
 
@@ -241,13 +257,12 @@ pub(crate) fn render_into(
     let (w, h) = (camera.width(), camera.height());
     frame.prepare(w, h, tick, candidates);
     let chunk = BAND_ROWS * w;
-    let band = |(index, ((((depth, normal), cos), colour), hit)): (usize, BandOut<'_>)| {
+    let band = |(index, (((depth, normal), cos), hit)): (usize, BandOut<'_>)| {
         let rows = index * BAND_ROWS..((index + 1) * BAND_ROWS).min(h);
         let out = BandSlices {
             depth,
             normal,
             cos,
-            colour,
             hit,
         };
         render_band(camera, candidates, rows, jitter, out);
@@ -257,7 +272,6 @@ pub(crate) fn render_into(
         .par_chunks_mut(chunk)
         .zip(frame.normal.par_chunks_mut(chunk))
         .zip(frame.cos_incidence.par_chunks_mut(chunk))
-        .zip(frame.colour.par_chunks_mut(chunk))
         .zip(frame.hit.par_chunks_mut(chunk))
         .enumerate()
         .with_min_len(if parallel { 1 } else { usize::MAX })
@@ -266,10 +280,7 @@ pub(crate) fn render_into(
 
 /// One band's output slices as the zipped parallel iterator hands them out.
 type BandOut<'a> = (
-    (
-        ((&'a mut [f32], &'a mut [[f32; 3]]), &'a mut [f32]),
-        &'a mut [[u8; 3]],
-    ),
+    ((&'a mut [f32], &'a mut [[f32; 3]]), &'a mut [f32]),
     &'a mut [u32],
 );
 
@@ -278,7 +289,6 @@ struct BandSlices<'a> {
     depth: &'a mut [f32],
     normal: &'a mut [[f32; 3]],
     cos: &'a mut [f32],
-    colour: &'a mut [[u8; 3]],
     hit: &'a mut [u32],
 }
 
@@ -557,7 +567,7 @@ fn nearest_along_row(xs: &[f64], row: &mut [f64], code: u64, depth: impl Fn(f64)
     }
 }
 
-/// Normals, incidence and Lambertian colour (light at the camera) of the band's hits, a
+/// Normals and incidence of the band's hits, a
 /// run of pixels on the same primitive at a time (a flat face's in closed form).
 fn shade_band(
     candidates: &[Candidate],
@@ -592,8 +602,7 @@ fn shade_band(
             u += run;
             let Some(c) = shape_of(word).map(|k| &candidates[k]) else {
                 out.normal[pixels.clone()].fill([0.0; 3]);
-                out.cos[pixels.clone()].fill(0.0);
-                out.colour[pixels].fill([0; 3]);
+                out.cos[pixels].fill(0.0);
                 continue;
             };
             let inverse_lengths = rays.inverse_lengths(v);
@@ -604,14 +613,12 @@ fn shade_band(
                 let n = face.normal();
                 let (slope, base) = (-n.x, -(n.y * y + n.z));
                 out.normal[pixels.clone()].fill([n.x as f32, n.y as f32, n.z as f32]);
-                for (((cos, colour), x), inverse) in out.cos[pixels.clone()]
+                for ((cos, x), inverse) in out.cos[pixels]
                     .iter_mut()
-                    .zip(&mut out.colour[pixels])
                     .zip(&xs[columns.clone()])
                     .zip(&inverse_lengths[columns])
                 {
                     *cos = ((slope * x + base) * inverse).clamp(0.0, 1.0) as f32;
-                    *colour = shade(&c.colour, *cos);
                 }
                 continue;
             }
@@ -622,7 +629,6 @@ fn shade_band(
                 let cos = (-normal.dot(&d) * rays.inverse_length(u, v, &d)).clamp(0.0, 1.0) as f32;
                 out.normal[i] = [normal.x as f32, normal.y as f32, normal.z as f32];
                 out.cos[i] = cos;
-                out.colour[i] = shade(&c.colour, cos);
             }
         }
     }
@@ -637,8 +643,7 @@ fn shade(colour: &[f32; 3], cos: f32) -> [u8; 3] {
 }
 
 /// The nearest integer to `x` in 0..=255 (ties to even), without a float-to-integer
-/// conversion (which does not vectorise): adding 1.5 · 2²³ leaves round(x) in the low bits
-/// of the sum's mantissa.
+/// conversion: adding 1.5 · 2²³ leaves round(x) in the low bits of the sum's mantissa.
 #[inline(always)]
 fn round_to_level(x: f32) -> u8 {
     const SHIFT: f32 = 12_582_912.0;

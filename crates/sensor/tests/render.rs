@@ -69,6 +69,13 @@ fn a_plane_gives_the_exact_depth_everywhere() {
             }
         }
         assert!(checked > 4000);
+        // Lambertian shading from a light at the camera: the full colour where the wall
+        // faces the ray, a quarter of it (ambient) at grazing incidence.
+        let i = frame.index(255, 205);
+        let cos = frame.cos_incidence[i];
+        let expected = [0.8f32, 0.2, 0.2].map(|c| (c * 255.0 * (0.25 + 0.75 * cos)).round() as u8);
+        assert_eq!(frame.colour(i), expected, "cos θ = {cos}");
+        assert_eq!(frame.colour_image()[i], expected);
     }
 }
 
