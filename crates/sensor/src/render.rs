@@ -393,6 +393,20 @@ fn render_band(
         cast_band(camera, candidates, &rows, &pixel_rays, &mut cast);
         return shade_band(candidates, &rows, w, &pixel_rays, &cast, out);
     };
+    render_jittered_band(camera, candidates, rows, jitter, out);
+}
+
+/// A band whose rays are jittered: the ideal cast (with the rows around the band that a
+/// jittered ray can reach), the offsets drawn from its depths, the jittered cast, shading.
+fn render_jittered_band(
+    camera: &CameraModel,
+    candidates: &[Candidate],
+    rows: std::ops::Range<usize>,
+    jitter: JitterPass<'_>,
+    out: BandSlices<'_>,
+) {
+    let w = camera.width();
+    let pixel_rays = PixelRays(camera);
     // The ideal cast of the band and of JITTER_PIXELS rows around it.
     let halo =
         rows.start.saturating_sub(JITTER_PIXELS)..(rows.end + JITTER_PIXELS).min(camera.height());
