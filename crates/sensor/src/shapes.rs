@@ -209,7 +209,7 @@ impl Prepared {
                 conic(centre * centre.transpose() - Matrix3::identity() * k)
             }
             // Any ray that meets the capsule meets the infinite cylinder around its axis:
-            // qb² − qa·qc ≥ 0 with the quantities of `ray_capsule`, a quadratic form in d.
+            // qb² − qa·qc ≥ 0 with the quantities of `CapsuleRow`, a quadratic form in d.
             Prepared::Capsule { a, b, radius } => {
                 let axis = b - a;
                 let length2 = axis.norm_squared();
@@ -252,7 +252,10 @@ impl Prepared {
         // Fields by reference: copying the variant out costs more than the test.
         match self {
             Prepared::Sphere { centre, radius } => ray_sphere(d, centre, *radius),
-            Prepared::Capsule { a, b, radius } => ray_capsule(d, a, b, *radius),
+            Prepared::Capsule { a, b, radius } => {
+                let depth = CapsuleRow::new(a, b, *radius, d.y).depth(d.x);
+                depth.is_finite().then_some(depth)
+            }
             Prepared::Face(face) => face.hit(d),
             Prepared::Enclosing {
                 to_local,
@@ -287,22 +290,7 @@ impl Prepared {
                 k: centre.norm_squared() - radius * radius,
             })),
             Prepared::Capsule { a, b, radius } => {
-                let axis = b - a;
-                let oa = -a;
-                let length2 = axis.norm_squared();
-                let o_along = oa.dot(&axis);
-                Some(RowCast::Capsule(CapsuleRow {
-                    y,
-                    a: *a,
-                    b: *b,
-                    radius: *radius,
-                    axis: linear(&axis),
-                    oa: linear(&oa),
-                    d_length2: y * y + 1.0,
-                    length2,
-                    o_along,
-                    qc: length2 * oa.norm_squared() - o_along * o_along - radius * radius * length2,
-                }))
+                Some(RowCast::Capsule(CapsuleRow::new(a, b, *radius, y)))
             }
             Prepared::Enclosing { .. } | Prepared::Cylinder { .. } => None,
         }
@@ -480,7 +468,9 @@ impl SphereRow {
     }
 }
 
-/// A capsule's row test, `ray_capsule` with the per-row parts computed once.
+/// A capsule's entry test along a row, with the per-row parts computed once. The ray meets
+/// the infinite cylinder about the axis where qa t² + 2 qb t + qc = 0 (the components of
+/// the ray and of −a across the axis).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct CapsuleRow {
     y: f64,
@@ -498,6 +488,26 @@ pub(crate) struct CapsuleRow {
 }
 
 impl CapsuleRow {
+    fn new(a: &Vector3<f64>, b: &Vector3<f64>, radius: f64, y: f64) -> Self {
+        let linear = |r: &Vector3<f64>| [r.x, r.y * y + r.z];
+        let axis = b - a;
+        let oa = -a;
+        let length2 = axis.norm_squared();
+        let o_along = oa.dot(&axis);
+        CapsuleRow {
+            y,
+            a: *a,
+            b: *b,
+            radius,
+            axis: linear(&axis),
+            oa: linear(&oa),
+            d_length2: y * y + 1.0,
+            length2,
+            o_along,
+            qc: length2 * oa.norm_squared() - o_along * o_along - radius * radius * length2,
+        }
+    }
+
     #[inline(always)]
     pub(crate) fn depth(&self, x: f64) -> f64 {
         let d = Vector3::new(x, self.y, 1.0);
@@ -515,15 +525,17 @@ impl CapsuleRow {
         let d_along = self.axis[0] * x + self.axis[1];
         let qa = length2 * (x * x + self.d_length2) - d_along * d_along;
         if qa <= EPS {
-            return caps();
+            return caps(); // along the axis: only the end caps can be met
         }
         let qb = length2 * (self.oa[0] * x + self.oa[1]) - self.o_along * d_along;
         let disc = qb * qb - qa * self.qc;
         if disc < 0.0 {
-            return f64::INFINITY;
+            return f64::INFINITY; // misses the infinite cylinder, which holds the capsule
         }
         let t = (-qb - disc.sqrt()) / qa;
         let along = self.o_along + t * d_along;
+        // Entering the infinite cylinder beyond an end, the ray meets that end's cap first
+        // (it must cross the cap's disc, inside the cap, to reach the rest).
         if along < 0.0 {
             ray_sphere(&d, &self.a, self.radius).unwrap_or(f64::INFINITY)
         } else if along > length2 {
@@ -531,7 +543,7 @@ impl CapsuleRow {
         } else if t > 0.0 {
             t
         } else {
-            caps()
+            caps() // the cylinder part is behind the camera or around it
         }
     }
 }
@@ -636,46 +648,6 @@ fn ray_sphere(d: &Vector3<f64>, centre: &Vector3<f64>, radius: f64) -> Option<f6
         dot_ray(centre, d),
         centre.dot(centre) - radius * radius,
     )
-}
-
-#[inline(always)]
-fn ray_capsule(d: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>, radius: f64) -> Option<f64> {
-    let axis = b - a;
-    let length2 = axis.dot(&axis);
-    if length2 < EPS {
-        return ray_sphere(d, a, radius);
-    }
-    // Infinite cylinder about the axis: components of the ray and of −a across the axis.
-    let oa = -a;
-    let d_along = d.dot(&axis);
-    let o_along = oa.dot(&axis);
-    let qa = length2 * d.dot(d) - d_along * d_along;
-    let caps = || match (ray_sphere(d, a, radius), ray_sphere(d, b, radius)) {
-        (Some(s), Some(t)) => Some(s.min(t)),
-        (s, t) => s.or(t),
-    };
-    if qa <= EPS {
-        return caps(); // along the axis: only the end caps can be met
-    }
-    let qb = length2 * oa.dot(d) - o_along * d_along;
-    let qc = length2 * oa.dot(&oa) - o_along * o_along - radius * radius * length2;
-    let disc = qb * qb - qa * qc;
-    if disc < 0.0 {
-        return None; // misses the infinite cylinder, which holds the capsule
-    }
-    let t = (-qb - disc.sqrt()) / qa;
-    let along = o_along + t * d_along;
-    // Entering the infinite cylinder beyond an end, the ray meets that end's cap first
-    // (it must cross the cap's disc, inside the cap, to reach the rest).
-    if along < 0.0 {
-        ray_sphere(d, a, radius)
-    } else if along > length2 {
-        ray_sphere(d, b, radius)
-    } else if t > 0.0 {
-        Some(t)
-    } else {
-        caps() // the cylinder part is behind the camera or around it
-    }
 }
 
 /// Slab test in the box frame for the ray origin + t·dir.
