@@ -163,6 +163,24 @@ impl CameraModel {
         }
     }
 
+    /// Without distortion: the columns whose rays have x at least a whole pixel inside
+    /// `[x_min, x_max]` (empty with distortion).
+    pub(crate) fn columns_within(&self, x_min: f64, x_max: f64) -> std::ops::Range<usize> {
+        if self.column_centres.is_empty() {
+            return 0..0;
+        }
+        let k = &self.intrinsics;
+        let (lo, hi) = (k.cx + k.fx * x_min, k.cx + k.fx * x_max);
+        if lo.is_nan() || hi.is_nan() {
+            return 0..0;
+        }
+        let w = self.width() as f64;
+        // Column u sits at u = cx + fx · x: from ⌈lo⌉ + 1 to ⌊hi⌋ − 1.
+        let start = (lo.ceil() + 1.0).clamp(0.0, w) as usize;
+        let end = hi.floor().clamp(0.0, w) as usize;
+        start..end.max(start)
+    }
+
     /// Smallest and largest normalised y of the rays in row `v`.
     pub(crate) fn row_extent(&self, v: usize) -> (f64, f64) {
         self.row_y[v]

@@ -370,10 +370,20 @@ fn silhouette_columns(
     y1: f64,
     margin: f64,
 ) -> std::ops::Range<usize> {
-    let Some((lo, hi)) = candidate.silhouette.x_extent(y0, y1) else {
-        return 0..0;
-    };
-    let span = camera.columns_covering(lo - margin, hi + margin);
+    match candidate.silhouette.x_extent(y0, y1) {
+        Some((lo, hi)) => extent_columns(camera, candidate, lo - margin, hi + margin),
+        None => 0..0,
+    }
+}
+
+/// The columns of `candidate`'s rectangle whose rays can have x within `[lo, hi]`.
+fn extent_columns(
+    camera: &CameraModel,
+    candidate: &Candidate,
+    lo: f64,
+    hi: f64,
+) -> std::ops::Range<usize> {
+    let span = camera.columns_covering(lo, hi);
     // One more column each side against rounding in the silhouette.
     let span = span.start.saturating_sub(1)..(span.end + 1).min(camera.width());
     span.start.max(candidate.columns.start)..span.end.min(candidate.columns.end)
@@ -543,14 +553,10 @@ fn cast_band(
     for (k, c) in candidates.iter().enumerate() {
         let code = k as u64 + 1;
         for v in rows.start.max(c.rows.start)..rows.end.min(c.rows.end) {
-            let columns = rays.columns(c, v);
-            if columns.is_empty() {
-                continue;
-            }
             let row = &mut cast[(v - rows.start) * w..(v - rows.start + 1) * w];
-            let row_cast = centres.and_then(|(xs, ys)| Some((xs, c.shape.row(ys[v])?)));
-            let Some((xs, row_cast)) = row_cast else {
-                for u in columns {
+            let row_cast = centres.and_then(|(xs, ys)| Some((xs, ys[v], c.shape.row(ys[v])?)));
+            let Some((xs, y, row_cast)) = row_cast else {
+                for u in rays.columns(c, v) {
                     if let Some(t) = c.shape.hit(&rays.ray(u, v)) {
                         let t = pack(t, code);
                         if t < row[u] {
@@ -560,11 +566,37 @@ fn cast_band(
                 }
                 continue;
             };
-            let (xs, row) = (&xs[columns.clone()], &mut row[columns]);
+            // The pixel rays of the row, all at height y.
+            let Some((lo, hi)) = c.silhouette.x_extent(y, y) else {
+                continue;
+            };
+            let columns = extent_columns(camera, c, lo, hi);
+            if columns.is_empty() {
+                continue;
+            }
             match row_cast {
-                RowCast::Face(face) => nearest_along_row(xs, row, code, |x| face.depth(x)),
-                RowCast::Sphere(sphere) => nearest_along_row(xs, row, code, |x| sphere.depth(x)),
-                RowCast::Capsule(capsule) => nearest_along_row(xs, row, code, |x| capsule.depth(x)),
+                RowCast::Face(face) => {
+                    // A pixel a whole pixel inside the polygon's span meets the face: its
+                    // depth needs no inside test.
+                    let inner = camera.columns_within(lo, hi);
+                    let inner = inner.start.clamp(columns.start, columns.end)
+                        ..inner.end.clamp(columns.start, columns.end);
+                    let inner = inner.start..inner.end.max(inner.start);
+                    for part in [columns.start..inner.start, inner.end..columns.end] {
+                        let (xs, row) = (&xs[part.clone()], &mut row[part]);
+                        nearest_along_row(xs, row, code, |x| face.depth(x));
+                    }
+                    let (xs, row) = (&xs[inner.clone()], &mut row[inner]);
+                    nearest_along_row(xs, row, code, |x| face.interior_depth(x));
+                }
+                RowCast::Sphere(sphere) => {
+                    let (xs, row) = (&xs[columns.clone()], &mut row[columns]);
+                    nearest_along_row(xs, row, code, |x| sphere.depth(x));
+                }
+                RowCast::Capsule(capsule) => {
+                    let (xs, row) = (&xs[columns.clone()], &mut row[columns]);
+                    nearest_along_row(xs, row, code, |x| capsule.depth(x));
+                }
             }
         }
     }

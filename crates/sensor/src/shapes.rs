@@ -604,6 +604,13 @@ impl Face {
 }
 
 impl FaceRow {
+    /// The depth where the ray (x, y, 1) meets the face's plane: the entry for a ray known
+    /// to pass inside the face.
+    #[inline(always)]
+    pub(crate) fn interior_depth(&self, x: f64) -> f64 {
+        self.plane / (self.along[0] * x + self.along[1])
+    }
+
     /// Where the ray (x, y, 1) enters the face: its depth, or +∞ on a miss. Branch-free, so
     /// that a row of pixels vectorises.
     #[inline(always)]
