@@ -12,9 +12,9 @@
 
 use nalgebra::{Point3, Vector3};
 use rayon::prelude::*;
-use workcell_scene::{ObjectId, Snapshot};
+use workcell_scene::{Intrinsics, ObjectId, Snapshot};
 
-use crate::camera::CameraModel;
+use crate::camera::{CameraModel, undistort};
 use crate::shapes::{Prepared, RowCast, Silhouette};
 
 /// Low bits of a cast depth that name the primitive hit (see the module notes).
@@ -53,8 +53,6 @@ pub struct Frame {
     pub height: usize,
     /// Depth z in metres; 0 where there is no reading.
     pub depth: Vec<f32>,
-    /// Surface normal in the optical frame (zero where nothing was hit).
-    pub normal: Vec<[f32; 3]>,
     /// Cosine of the angle between the surface normal and the reverse viewing ray (1 head-on,
     /// 0 grazing or nothing hit); [`Frame::incidence`] gives the angle.
     pub cos_incidence: Vec<f32>,
@@ -65,6 +63,10 @@ pub struct Frame {
     objects: Vec<ObjectId>,
     /// Each rendered primitive's colour, RGB in 0..255.
     colours: Vec<[f32; 3]>,
+    /// The rendered primitives, in the optical frame, and the camera's intrinsics (for the
+    /// normals, computed when asked).
+    primitives: Vec<Prepared>,
+    intrinsics: Option<Intrinsics>,
 }
 
 impl Frame {
@@ -77,6 +79,19 @@ impl Frame {
     /// [`Frame::label`] of every pixel, row-major.
     pub fn labels(&self) -> impl Iterator<Item = Option<ObjectId>> + '_ {
         (0..self.hit.len()).map(|i| self.label(i))
+    }
+
+    /// Unit surface normal in the optical frame at pixel `i` (zero where nothing was hit):
+    /// that of the surface the pixel saw, where its ray through the pixel centre meets it
+    /// (where that ray just misses it, as a jittered ray can at an outline, at the point of
+    /// the surface nearest the ray).
+    pub fn normal(&self, i: usize) -> [f32; 3] {
+        let (Some(k), Some(intrinsics)) = (self.hit_shape(i), &self.intrinsics) else {
+            return [0.0; 3];
+        };
+        let (x, y) = undistort(intrinsics, (i % self.width) as f64, (i / self.width) as f64);
+        let n = self.primitives[k].normal_seen(&Vector3::new(x, y, 1.0));
+        [n.x as f32, n.y as f32, n.z as f32]
     }
 
     /// The registered colour image at pixel `i`, RGB: the colour of what the pixel saw,
@@ -134,17 +149,20 @@ impl Frame {
     }
 
     /// Sizes the buffers for a `width × height` image (keeping their memory).
-    fn prepare(&mut self, width: usize, height: usize, tick: u64, objects: &[Candidate]) {
+    fn prepare(&mut self, camera: &CameraModel, tick: u64, objects: &[Candidate]) {
+        let (width, height) = (camera.width(), camera.height());
+        self.intrinsics = Some(camera.intrinsics);
         let n = width * height;
         (self.width, self.height, self.tick) = (width, height, tick);
         self.depth.resize(n, 0.0);
-        self.normal.resize(n, [0.0; 3]);
         self.cos_incidence.resize(n, 0.0);
         self.hit.resize(n, 0);
         self.objects.clear();
         self.objects.extend(objects.iter().map(|c| c.object));
         self.colours.clear();
         self.colours.extend(objects.iter().map(|c| c.colour));
+        self.primitives.clear();
+        self.primitives.extend(objects.iter().map(|c| c.shape));
     }
 }
 
@@ -255,22 +273,16 @@ pub(crate) fn render_into(
     frame: &mut Frame,
 ) {
     let (w, h) = (camera.width(), camera.height());
-    frame.prepare(w, h, tick, candidates);
+    frame.prepare(camera, tick, candidates);
     let chunk = BAND_ROWS * w;
-    let band = |(index, (((depth, normal), cos), hit)): (usize, BandOut<'_>)| {
+    let band = |(index, ((depth, cos), hit)): (usize, BandOut<'_>)| {
         let rows = index * BAND_ROWS..((index + 1) * BAND_ROWS).min(h);
-        let out = BandSlices {
-            depth,
-            normal,
-            cos,
-            hit,
-        };
+        let out = BandSlices { depth, cos, hit };
         render_band(camera, candidates, rows, jitter, out);
     };
     frame
         .depth
         .par_chunks_mut(chunk)
-        .zip(frame.normal.par_chunks_mut(chunk))
         .zip(frame.cos_incidence.par_chunks_mut(chunk))
         .zip(frame.hit.par_chunks_mut(chunk))
         .enumerate()
@@ -279,15 +291,11 @@ pub(crate) fn render_into(
 }
 
 /// One band's output slices as the zipped parallel iterator hands them out.
-type BandOut<'a> = (
-    ((&'a mut [f32], &'a mut [[f32; 3]]), &'a mut [f32]),
-    &'a mut [u32],
-);
+type BandOut<'a> = ((&'a mut [f32], &'a mut [f32]), &'a mut [u32]);
 
 /// The output rows of one band.
 struct BandSlices<'a> {
     depth: &'a mut [f32],
-    normal: &'a mut [[f32; 3]],
     cos: &'a mut [f32],
     hit: &'a mut [u32],
 }
@@ -613,7 +621,7 @@ fn nearest_along_row(xs: &[f64], row: &mut [f64], code: u64, depth: impl Fn(f64)
     }
 }
 
-/// Normals and incidence of the band's hits, a
+/// Incidence of the band's hits, a
 /// run of pixels on the same primitive at a time (a flat face's in closed form).
 fn shade_band(
     candidates: &[Candidate],
@@ -647,7 +655,6 @@ fn shade_band(
             let columns = u..u + run;
             u += run;
             let Some(c) = shape_of(word).map(|k| &candidates[k]) else {
-                out.normal[pixels.clone()].fill([0.0; 3]);
                 out.cos[pixels].fill(0.0);
                 continue;
             };
@@ -658,7 +665,6 @@ fn shade_band(
                 // −n · d is linear along the row.
                 let n = face.normal();
                 let (slope, base) = (-n.x, -(n.y * y + n.z));
-                out.normal[pixels.clone()].fill([n.x as f32, n.y as f32, n.z as f32]);
                 for ((cos, x), inverse) in out.cos[pixels]
                     .iter_mut()
                     .zip(&xs[columns.clone()])
@@ -673,7 +679,6 @@ fn shade_band(
                 let t = unpack(cast[i]).0;
                 let normal = c.shape.normal(&Point3::from(d * t));
                 let cos = (-normal.dot(&d) * rays.inverse_length(u, v, &d)).clamp(0.0, 1.0) as f32;
-                out.normal[i] = [normal.x as f32, normal.y as f32, normal.z as f32];
                 out.cos[i] = cos;
             }
         }

@@ -25,7 +25,7 @@ const NEAR_CLIP: f64 = 1e-6;
 /// One ray-castable primitive in the camera frame. A box becomes the faces it turns towards
 /// the camera (a ray from outside enters through exactly one of them), so that each face
 /// can be cast on its own, with its own silhouette.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Prepared {
     Sphere {
         centre: Vector3<f64>,
@@ -54,7 +54,7 @@ pub(crate) enum Prepared {
 }
 
 /// A box face turned towards the camera, set up for the entry test of rays t·d.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Face {
     /// Rows of the rotation into the box frame: the face normal's axis, then the two axes
     /// across the face (so `row · d` is that component of the ray in the box frame).
@@ -294,6 +294,40 @@ impl Prepared {
             }
             Prepared::Enclosing { .. } | Prepared::Cylinder { .. } => None,
         }
+    }
+
+    /// The outward unit normal (camera frame) where the ray t·d meets the primitive, or,
+    /// where it misses, at the surface point nearest the ray.
+    pub(crate) fn normal_seen(&self, d: &Vector3<f64>) -> Vector3<f64> {
+        if let Some(t) = self.hit(d) {
+            return self.normal(&Point3::from(d * t));
+        }
+        // The ray's point nearest the primitive's core; the normal points from the core
+        // to it.
+        let nearest_on_ray = |q: &Vector3<f64>| d * (q.dot(d) / d.norm_squared()).max(0.0);
+        let (core, ray) = match self {
+            Prepared::Face(face) => return face.normal,
+            Prepared::Sphere { centre, .. } => (*centre, nearest_on_ray(centre)),
+            Prepared::Capsule { a, b, .. } => {
+                // Closest points of the ray's line and the axis (Ericson's segment pair,
+                // with the ray's parameter left unbounded above).
+                let (ab, w) = (b - a, -a);
+                let (aa, bb, ab_d) = (d.norm_squared(), ab.norm_squared(), d.dot(&ab));
+                let (dw, abw) = (d.dot(&w), ab.dot(&w));
+                let denominator = aa * bb - ab_d * ab_d;
+                let s = if denominator > EPS {
+                    ((aa * abw - ab_d * dw) / denominator).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                let core = a + ab * s;
+                (core, nearest_on_ray(&core))
+            }
+            Prepared::Enclosing { .. } | Prepared::Cylinder { .. } => {
+                return self.normal(&Point3::from(*d));
+            }
+        };
+        (ray - core).try_normalize(EPS).unwrap_or(-Vector3::z())
     }
 
     /// The outward unit normal (camera frame) at a surface point `p` (camera frame).
@@ -721,4 +755,34 @@ fn ray_cylinder(
         }
     }
     best.is_finite().then_some(best)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_ray_that_just_misses_a_capsule_gets_the_normal_of_its_nearest_point() {
+        // A vertical capsule 2 m ahead; a ray passing 1 mm to its right.
+        let capsule = Prepared::Capsule {
+            a: Vector3::new(0.0, -0.5, 2.0),
+            b: Vector3::new(0.0, 0.5, 2.0),
+            radius: 0.1,
+        };
+        let d = Vector3::new(0.101 / 2.0, 0.2, 1.0);
+        assert!(capsule.hit(&d).is_none());
+        // Along the common perpendicular of the ray and the axis, towards the ray.
+        let n = capsule.normal_seen(&d);
+        assert!((n.norm() - 1.0).abs() < 1e-12, "{n}");
+        assert!(
+            n.y.abs() < 1e-9 && n.dot(&d).abs() < 1e-9 && n.x > 0.99,
+            "{n}"
+        );
+        // Hit: the normal at the surface point.
+        let d = Vector3::new(0.05 / 2.0, 0.2, 1.0);
+        let t = capsule.hit(&d).expect("hits");
+        let p = d * t;
+        let expected = (p - Vector3::new(0.0, p.y, 2.0)) / 0.1;
+        assert!((capsule.normal_seen(&d) - expected).norm() < 1e-9);
+    }
 }

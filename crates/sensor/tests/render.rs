@@ -103,6 +103,15 @@ fn a_sphere_has_its_analytic_silhouette_and_depth() {
                 let t = (b - disc.sqrt()) / d.norm_squared();
                 assert!((frame.depth[i] as f64 - t).abs() < 1e-6);
                 assert_eq!(frame.label(i), Some(ObjectId::Obstacle(3)));
+                // The normal points from the centre through the surface point.
+                let expected = (d * t - centre_cam) / r;
+                let n = frame.normal(i);
+                for k in 0..3 {
+                    assert!(
+                        (n[k] as f64 - expected[k]).abs() < 1e-5,
+                        "{n:?} vs {expected}"
+                    );
+                }
             } else if miss > 1e-9 {
                 assert_eq!(frame.depth[i], 0.0);
                 assert_eq!(frame.label(i), None);
@@ -137,7 +146,7 @@ fn from_inside_a_box_the_far_walls_face_the_camera() {
             "pixel {i}: {}",
             frame.cos_incidence[i]
         );
-        let n = frame.normal[i];
+        let n = frame.normal(i);
         let d = cam.ray(i % frame.width, i / frame.width);
         assert!(n[0] as f64 * d.x + n[1] as f64 * d.y + n[2] as f64 * d.z < 0.0);
     }
