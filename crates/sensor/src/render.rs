@@ -10,7 +10,7 @@
 //! like their bits, so a single comparison keeps the nearest hit and its primitive together;
 //! the truncation moves a depth by less than 2⁻³² of itself (1 nm at 4 m).
 
-use nalgebra::{Point3, Vector3};
+use nalgebra::Vector3;
 use rayon::prelude::*;
 use workcell_scene::{Intrinsics, ObjectId, Snapshot};
 
@@ -674,10 +674,11 @@ fn shade_band(
                 }
                 continue;
             }
+            let surface = c.shape.normals();
             for (u, i) in columns.zip(pixels) {
                 let d = rays.ray(u, v);
                 let t = unpack(cast[i]).0;
-                let normal = c.shape.normal(&Point3::from(d * t));
+                let normal = surface.at(&(d * t));
                 let cos = (-normal.dot(&d) * rays.inverse_length(u, v, &d)).clamp(0.0, 1.0) as f32;
                 out.cos[i] = cos;
             }

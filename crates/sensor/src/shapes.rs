@@ -296,6 +296,25 @@ impl Prepared {
         }
     }
 
+    /// The primitive's normals set up for many surface points (a run of pixels).
+    pub(crate) fn normals(&self) -> SurfaceNormals<'_> {
+        match self {
+            Prepared::Sphere { centre, radius } => SurfaceNormals::Sphere {
+                centre: *centre,
+                inverse_radius: 1.0 / radius,
+            },
+            Prepared::Capsule { a, b, radius } if (b - a).norm_squared() > EPS => {
+                SurfaceNormals::Capsule {
+                    a: *a,
+                    axis: b - a,
+                    inverse_length2: 1.0 / (b - a).norm_squared(),
+                    inverse_radius: 1.0 / radius,
+                }
+            }
+            _ => SurfaceNormals::Any(self),
+        }
+    }
+
     /// The outward unit normal (camera frame) where the ray t·d meets the primitive, or,
     /// where it misses, at the surface point nearest the ray.
     pub(crate) fn normal_seen(&self, d: &Vector3<f64>) -> Vector3<f64> {
@@ -385,6 +404,46 @@ impl Prepared {
             }
         };
         n.try_normalize(EPS).unwrap_or(-Vector3::z())
+    }
+}
+
+/// A primitive's outward unit normals at points of its surface, with the per-primitive
+/// parts computed once.
+pub(crate) enum SurfaceNormals<'a> {
+    Sphere {
+        centre: Vector3<f64>,
+        inverse_radius: f64,
+    },
+    Capsule {
+        a: Vector3<f64>,
+        axis: Vector3<f64>,
+        inverse_length2: f64,
+        inverse_radius: f64,
+    },
+    Any(&'a Prepared),
+}
+
+impl SurfaceNormals<'_> {
+    /// The normal at surface point `p` (camera frame): on a sphere or capsule, the offset
+    /// from the core has length r.
+    #[inline(always)]
+    pub(crate) fn at(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        match self {
+            SurfaceNormals::Sphere {
+                centre,
+                inverse_radius,
+            } => (p - centre) * *inverse_radius,
+            SurfaceNormals::Capsule {
+                a,
+                axis,
+                inverse_length2,
+                inverse_radius,
+            } => {
+                let s = ((p - a).dot(axis) * inverse_length2).clamp(0.0, 1.0);
+                (p - (a + axis * s)) * *inverse_radius
+            }
+            SurfaceNormals::Any(shape) => shape.normal(&Point3::from(*p)),
+        }
     }
 }
 
