@@ -41,20 +41,23 @@ pub fn axial_sigma(z: f64, theta: f64) -> f64 {
 /// Depth jump (m) between neighbours above which a pixel straddles an edge and may return a
 /// mixed depth.
 const FLYING_JUMP: f64 = 0.05;
-/// Rows up to this wide get their per-pixel terms in a stack buffer first.
-const MAX_ROW: usize = 4096;
-
 /// Chance that a pixel at such an edge returns a mixed depth.
 const FLYING_PROBABILITY: f64 = 0.5;
 
-/// Runs `f(v, row)` on every row of a `w`-wide image, with rayon jobs of at least `jobs`
-/// rows (so `usize::MAX` keeps it on one core).
-fn each_row(image: &mut [f32], w: usize, jobs: usize, f: impl Fn(usize, &mut [f32]) + Sync) {
+/// Runs `f(v, row, scratch)` on every row of a `w`-wide image, with rayon jobs of at least
+/// `jobs` rows (so `usize::MAX` keeps it on one core); `scratch` is a row-wide buffer each
+/// job reuses.
+fn each_row(
+    image: &mut [f32],
+    w: usize,
+    jobs: usize,
+    f: impl Fn(usize, &mut [f32], &mut [f32]) + Sync,
+) {
     image
         .par_chunks_mut(w)
         .enumerate()
         .with_min_len(jobs)
-        .for_each(|(v, row)| f(v, row));
+        .for_each_init(|| vec![0.0; w], |scratch, (v, row)| f(v, row, scratch));
 }
 
 /// A simulated depth camera: geometry, effects and its random streams.
@@ -165,14 +168,12 @@ impl DepthSensor {
             .iter()
             .map(|c| c.reflectivity >= noise.min_reflectivity)
             .collect();
-        each_row(depth, w, jobs, |v, row| {
+        each_row(depth, w, jobs, |v, row, sigma| {
             let mut draws = self.stream(frame, (h + v) as u64);
             let span = v * w..(v + 1) * w;
             let (cos, hits) = (&cos_incidence[span.clone()], &hits[span]);
             // σ of every pixel first (a loop without branches), then the draws.
-            let mut sigma = [0.0f32; MAX_ROW];
-            let sigma = &mut sigma[..row.len().min(MAX_ROW)];
-            if noise.axial && sigma.len() == row.len() {
+            if noise.axial {
                 for ((s, &z), &c) in sigma.iter_mut().zip(row.iter()).zip(cos) {
                     *s = axial_sigma(z as f64, acos_unit(c as f64)) as f32;
                 }
@@ -187,11 +188,7 @@ impl DepthSensor {
                 }
                 if noise.axial {
                     let zf = *z as f64;
-                    let s = match sigma.get(u) {
-                        Some(&s) => s as f64,
-                        None => axial_sigma(zf, acos_unit(cos as f64)),
-                    };
-                    *z = (zf + draws.normal() * s) as f32;
+                    *z = (zf + draws.normal() * sigma[u] as f64) as f32;
                 }
                 if noise.pixel_dropout > 0.0 && draws.chance(noise.pixel_dropout) {
                     *z = -1.0;
@@ -202,15 +199,13 @@ impl DepthSensor {
         if noise.flying_pixels {
             let source = depth.to_vec();
             let jump = FLYING_JUMP as f32;
-            each_row(depth, w, jobs, |v, row| {
+            each_row(depth, w, jobs, |v, row, other| {
                 let mut draws = self.stream(frame, (2 * h + v) as u64);
                 let here = &source[v * w..(v + 1) * w];
                 let above = &source[v.saturating_sub(1) * w..][..w];
                 let below = &source[(v + 1).min(h - 1) * w..][..w];
                 // The valid 4-neighbour across the largest jump (a loop without branches:
                 // the image border repeats the pixel itself, a jump of 0).
-                let mut other = [0.0f32; MAX_ROW];
-                let other = &mut other[..w.min(MAX_ROW)];
                 for (u, o) in other.iter_mut().enumerate() {
                     let z = here[u];
                     let mut best = z;
@@ -227,7 +222,7 @@ impl DepthSensor {
                 }
                 for (u, out) in row.iter_mut().enumerate() {
                     let z = here[u];
-                    let n = other.get(u).copied().unwrap_or(z);
+                    let n = other[u];
                     // The pixel's footprint straddles both surfaces and returns a depth
                     // between them.
                     if z > 0.0 && (n - z).abs() > jump && draws.chance(FLYING_PROBABILITY) {

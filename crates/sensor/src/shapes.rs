@@ -679,7 +679,8 @@ impl Face {
         let t = self.plane / along;
         let inside =
             |c: usize| (self.origin[c] + t * dot_ray(&self.rows[c + 1], d)).abs() <= self.half[c];
-        (inside(0) && inside(1)).then_some(t)
+        // `&` rather than `&&`: no branch on a pattern as irregular as a face's outline.
+        (inside(0) & inside(1)).then_some(t)
     }
 
     /// The face's test for the row of rays at height y.
