@@ -474,7 +474,13 @@ fn render_jittered_band(
                 let Some(k) = shape_of(word) else {
                     continue;
                 };
-                if let Some(t) = candidates[k].shape.hit(&d) {
+                let shape = &candidates[k].shape;
+                // On a face, meeting it is meeting its plane.
+                let t = match shape.as_face() {
+                    Some(face) => Some(face.plane_depth(&d)),
+                    None => shape.hit(&d),
+                };
+                if let Some(t) = t {
                     cast[i] = pack(t, word as u64);
                     continue;
                 }

@@ -683,6 +683,13 @@ impl Face {
         (inside(0) & inside(1)).then_some(t)
     }
 
+    /// The depth where the ray t·d meets the face's plane (the entry for a ray known to
+    /// pass inside the face).
+    #[inline(always)]
+    pub(crate) fn plane_depth(&self, d: &Vector3<f64>) -> f64 {
+        self.plane / dot_ray(&self.rows[0], d)
+    }
+
     /// The face's test for the row of rays at height y.
     pub(crate) fn row(&self, y: f64) -> FaceRow {
         let linear = |r: &Vector3<f64>| [r.x, r.y * y + r.z];
