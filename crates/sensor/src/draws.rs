@@ -3,8 +3,8 @@
 //!
 //! A frame needs several normals per pixel. The table turns each 16-bit half of a word into
 //! Φ⁻¹((k + ½) / 2¹⁶), the midpoint quantile of one of 2¹⁶ equally likely bins: the
-//! distribution is the standard normal resolved to 2⁻¹⁶ in probability, cut at ±4.17σ
-//! (its variance is 0.9994). That is several times cheaper than drawing each normal
+//! distribution is the standard normal resolved to 2⁻¹⁶ in probability, cut at ±4.32σ
+//! (its variance is 0.99998). That is several times cheaper than drawing each normal
 //! exactly, and it consumes a fixed number of words per draw, so streams stay aligned.
 
 use std::sync::OnceLock;

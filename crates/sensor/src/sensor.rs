@@ -236,11 +236,12 @@ impl DepthSensor {
             edge_filter(depth, w, h, noise.edge_threshold_m as f32, jobs);
         }
 
-        let (near, far) = (self.camera.range.0 as f32, self.camera.range.1 as f32);
-        let offset = noise.offset_m as f32;
+        let (near, far) = self.camera.range;
+        let offset = noise.offset_m;
         depth.par_chunks_mut(w).with_min_len(jobs).for_each(|row| {
             for z in row {
-                let value = if *z > 0.0 { *z + offset } else { *z };
+                let value = *z as f64;
+                let value = if value > 0.0 { value + offset } else { value };
                 let value = if (value < near) | (value > far) {
                     0.0
                 } else {
@@ -249,7 +250,7 @@ impl DepthSensor {
                 *z = if noise.quantize {
                     round_to_millimetres(value)
                 } else {
-                    value
+                    value as f32
                 };
             }
         });
@@ -259,9 +260,9 @@ impl DepthSensor {
 /// `z` (m) rounded to whole millimetres (ties to even), without a libm call: adding
 /// 1.5 · 2⁵² to a double leaves it rounded to an integer.
 #[inline(always)]
-fn round_to_millimetres(z: f32) -> f32 {
+fn round_to_millimetres(z: f64) -> f32 {
     const SHIFT: f64 = 6_755_399_441_055_744.0;
-    let mm = z as f64 * 1000.0;
+    let mm = z * 1000.0;
     (((mm + SHIFT) - SHIFT) / 1000.0) as f32
 }
 
@@ -332,7 +333,11 @@ mod tests {
             if (mm.fract() - 0.5).abs() < 1e-9 {
                 continue; // a tie may round either way
             }
-            assert_eq!(round_to_millimetres(z), (mm.round() / 1000.0) as f32, "{z}");
+            assert_eq!(
+                round_to_millimetres(z as f64),
+                (mm.round() / 1000.0) as f32,
+                "{z}"
+            );
         }
     }
 }

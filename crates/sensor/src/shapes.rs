@@ -328,23 +328,24 @@ impl Prepared {
             Prepared::Face(face) => return face.normal,
             Prepared::Sphere { centre, .. } => (*centre, nearest_on_ray(centre)),
             Prepared::Capsule { a, b, .. } => {
-                // Closest points of the ray's line and the axis (Ericson's segment pair,
-                // with the ray's parameter left unbounded above).
-                let (ab, w) = (b - a, -a);
-                let (aa, bb, ab_d) = (d.norm_squared(), ab.norm_squared(), d.dot(&ab));
-                let (dw, abw) = (d.dot(&w), ab.dot(&w));
-                let denominator = aa * bb - ab_d * ab_d;
-                let s = if denominator > EPS {
-                    ((aa * abw - ab_d * dw) / denominator).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                let core = a + ab * s;
+                let core = axis_point_nearest_ray(d, a, b);
                 (core, nearest_on_ray(&core))
             }
-            Prepared::Enclosing { .. } | Prepared::Cylinder { .. } => {
-                return self.normal(&Point3::from(*d));
+            Prepared::Cylinder {
+                to_local,
+                origin,
+                half_length,
+                ..
+            } => {
+                // The axis in the camera frame; the normal of the side or cap nearest the
+                // ray's point closest to it.
+                let axis = to_local.row(2).transpose() * *half_length;
+                let centre = -(to_local.transpose() * origin);
+                let core = axis_point_nearest_ray(d, &(centre - axis), &(centre + axis));
+                return self.normal(&Point3::from(nearest_on_ray(&core)));
             }
+            // Every ray from inside a box meets it.
+            Prepared::Enclosing { .. } => return self.normal(&Point3::from(*d)),
         };
         (ray - core).try_normalize(EPS).unwrap_or(-Vector3::z())
     }
@@ -405,6 +406,21 @@ impl Prepared {
         };
         n.try_normalize(EPS).unwrap_or(-Vector3::z())
     }
+}
+
+/// The point of segment ab nearest the line through the camera along d (the closest points
+/// of two lines, with the segment's parameter clamped to its ends).
+fn axis_point_nearest_ray(d: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> Vector3<f64> {
+    let (ab, w) = (b - a, -a);
+    let (aa, bb, ab_d) = (d.norm_squared(), ab.norm_squared(), d.dot(&ab));
+    let (dw, abw) = (d.dot(&w), ab.dot(&w));
+    let denominator = aa * bb - ab_d * ab_d;
+    let s = if denominator > EPS {
+        ((aa * abw - ab_d * dw) / denominator).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    a + ab * s
 }
 
 /// A primitive's outward unit normals at points of its surface, with the per-primitive
@@ -503,6 +519,8 @@ impl Silhouette {
                 }
             }
             Silhouette::Polygon(vertices) => {
+                // A hair of tolerance, as the faces' own inside tests have.
+                let (y0, y1) = (y0 - 1e-12 * (y0.abs() + 1.0), y1 + 1e-12 * (y1.abs() + 1.0));
                 for (k, p) in vertices.iter().enumerate() {
                     let q = vertices[(k + 1) % vertices.len()];
                     let (low, high) = if p[1] <= q[1] { (*p, q) } else { (q, *p) };
