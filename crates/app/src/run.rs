@@ -1,7 +1,8 @@
 //! The run loop (DESIGN.md, "one tick"): measured state, camera frames when due, controller,
-//! physics step, metrics; then the scene's `[[expect]]` checks.
+//! physics step, metrics; then the scene's `[[expect]]` checks. Camera frames develop on a
+//! worker thread while the physics steps on (see `frames`).
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, VecDeque};
 use std::time::Instant;
 
 use nalgebra::{DVector, Vector3};
@@ -17,18 +18,19 @@ use workcell_control::{
 use workcell_model::linalg::Damping;
 use workcell_model::{BodyId, Data, Model};
 use workcell_perception::{
-    Bone, ContourRadius, DistanceMode, HsvBand, KalmanSettings, Perception, PerceptionOutput,
-    PerceptionSettings, SelfFilter, Stick, StickDetector, SupervisedZone, closest_on_segment,
-    skeleton_into, stick_to_bones,
+    Bone, ContourRadius, ControlPoint, DistanceMode, HsvBand, KalmanSettings, Perception,
+    PerceptionOutput, PerceptionSettings, SelfFilter, Stick, StickDetector, SupervisedZone,
+    closest_on_segment, skeleton_into, stick_to_bones,
 };
 use workcell_scene::{
     AvoidanceStrategy, Check, ControllerSettings, InnerLoop, MotionScript, ObjectId, ObjectRef,
     ObstacleSource, RedundancySettings, RedundancyStrategy, RobotPart, Scene, TaskSpace,
     TransitionSettings,
 };
-use workcell_sensor::{CameraModel, DepthSensor, Frame};
+use workcell_sensor::{CameraModel, DepthSensor};
 use workcell_sim::Simulation;
 
+use crate::frames::{Darkroom, Developed, Exposure, Reader, Seen};
 use crate::metrics::{
     ContactEvent, EeError, ExpectationResult, Metrics, PerceptionError, SignalStats, Timing,
 };
@@ -431,8 +433,113 @@ impl Stopwatch {
         out
     }
 
+    fn add(&mut self, seconds: f64) {
+        self.total_s += seconds;
+        self.calls += 1;
+    }
+
     fn mean_us(&self) -> Option<f64> {
         (self.calls > 0).then(|| self.total_s / self.calls as f64 * 1e6)
+    }
+}
+
+/// What the loop keeps of developed frames: counts, timings, accuracy figures, and the
+/// readers' outputs on their way to the controller.
+struct FrameOutputs<'s> {
+    scene: &'s Scene,
+    recorder: Option<&'s Recorder>,
+    /// Record depth images no more often than every this many ticks.
+    depth_every: Option<u64>,
+    next_depth: Vec<u64>,
+    /// Perception's EE control point, whose estimate is compared with the ground truth.
+    ee_point: Option<ControlPoint>,
+    /// How long a missed stick keeps its last detection (s).
+    stick_hold: f64,
+    camera_frames: u64,
+    sensing: Stopwatch,
+    perceiving: Stopwatch,
+    /// Sum and largest absolute error of the EE distance estimate, and frames compared.
+    perception_error: (f64, f64, u64),
+    /// Perception estimates with the tick they are due at.
+    in_flight: VecDeque<(u64, ObstacleEstimate)>,
+    /// Detected sticks with their due tick and exposure time.
+    sticks_in_flight: VecDeque<(u64, f64, Option<Stick>)>,
+    last_stick_seen: Option<(f64, Stick)>,
+}
+
+impl FrameOutputs<'_> {
+    /// Takes in a developed frame: counts and records it, scores its reader's output and
+    /// queues that for the controller.
+    fn take(&mut self, developed: &Developed, recording: &mut Stopwatch) -> Result<(), String> {
+        let exposure = &developed.exposure;
+        let (c, time) = (exposure.camera, exposure.time);
+        self.sensing.add(developed.sensor_s);
+        if let Some(seconds) = developed.reader_s {
+            self.perceiving.add(seconds);
+        }
+        if !developed.captured {
+            return Ok(());
+        }
+        self.camera_frames += 1;
+        match &developed.seen {
+            Seen::Nothing => {}
+            Seen::Perception(output) => {
+                // Accuracy: the EE's estimated distance (the direct one, before any safety
+                // contour) against the ground truth from the same EE point at exposure.
+                if let Some(ee) = output
+                    .points
+                    .iter()
+                    .find(|p| Some(p.control_point) == self.ee_point)
+                    && let Some(truth) = exposure.ee_truth
+                {
+                    let error = (ee.distance.direct - truth).abs();
+                    self.perception_error.0 += error;
+                    self.perception_error.1 = self.perception_error.1.max(error);
+                    self.perception_error.2 += 1;
+                }
+                if let Some(recorder) = self.recorder {
+                    recording.time(|| recorder.log_perception(time, output))?;
+                }
+                self.in_flight
+                    .push_back((exposure.due, estimate_of(output)));
+            }
+            Seen::Stick(detected) => {
+                // Accuracy: the skeleton distance of the detected stick against the true
+                // stick's, both at the joints measured at exposure.
+                let bones = &exposure.bones;
+                if let (Some(seen), Some(truth)) = (detected, true_stick(self.scene, time))
+                    && let (Some(a), Some(b)) =
+                        (stick_to_bones(bones, seen), stick_to_bones(bones, &truth))
+                {
+                    let error = (a.3 - b.3).abs();
+                    self.perception_error.0 += error;
+                    self.perception_error.1 = self.perception_error.1.max(error);
+                    self.perception_error.2 += 1;
+                }
+                // A missed frame reuses the last detection for `stick_hold` seconds.
+                let stick = match detected {
+                    Some(s) => {
+                        self.last_stick_seen = Some((time, *s));
+                        Some(*s)
+                    }
+                    None => self
+                        .last_stick_seen
+                        .filter(|(seen, _)| time - seen <= self.stick_hold)
+                        .map(|(_, s)| s),
+                };
+                if let Some(recorder) = self.recorder {
+                    recording.time(|| recorder.log_stick(time, stick.as_ref()))?;
+                }
+                self.sticks_in_flight.push_back((exposure.due, time, stick));
+            }
+        }
+        if let (Some(recorder), Some(interval)) = (self.recorder, self.depth_every)
+            && exposure.tick >= self.next_depth[c]
+        {
+            recording.time(|| recorder.log_frame(c, time, &developed.frame))?;
+            self.next_depth[c] = exposure.tick + interval;
+        }
+        Ok(())
     }
 }
 
@@ -513,27 +620,17 @@ pub fn run_scene_observed(
         (k as f64 / (scene.cameras[camera].rate_hz * scene.step)).floor() as u64
     };
     let mut next_frame = vec![0u64; sensors.len()];
-    let mut frame = Frame::default();
-    let mut camera_frames = 0u64;
     // Perception runs on a frame when it is exposed (with the joint angles measured then);
     // its output reaches the controller `latency_ticks` later.
     let mut perception = perception_for(scene);
     let stick_detector = stick_detector_for(scene);
-    let mut sticks_in_flight: std::collections::VecDeque<(u64, f64, Option<Stick>)> =
-        Default::default();
-    let mut latest_stick: Option<(f64, Option<Stick>)> = None;
-    let mut last_stick_seen: Option<(f64, Stick)> = None;
     let mut stick_data = Data::new(model);
     let mut bones: Vec<Bone> = Vec::new();
     let perception_camera = scene.perception.camera;
-    let mut in_flight: std::collections::VecDeque<(u64, ObstacleEstimate)> = Default::default();
+    let mut latest_stick: Option<(f64, Option<Stick>)> = None;
     let mut latest: Option<ObstacleEstimate> = None;
-    let mut perceiving = Stopwatch::default();
-    // Sum and largest absolute error of the EE distance estimate, and frames compared.
-    let mut perception_error = (0.0f64, 0.0f64, 0u64);
 
-    let (mut physics, mut control, mut sensing, mut recording) = (
-        Stopwatch::default(),
+    let (mut physics, mut control, mut recording) = (
         Stopwatch::default(),
         Stopwatch::default(),
         Stopwatch::default(),
@@ -542,8 +639,21 @@ pub fn run_scene_observed(
     let every =
         |rate: f64| (rate > 0.0).then(|| ((1.0 / (rate * scene.step)).round() as u64).max(1));
     let record_every = every(scene.record.rate_hz);
-    let depth_every = every(scene.record.depth_rate_hz);
-    let mut next_depth = vec![0u64; sensors.len()];
+    let mut frames = FrameOutputs {
+        scene,
+        recorder,
+        depth_every: every(scene.record.depth_rate_hz),
+        next_depth: vec![0; sensors.len()],
+        ee_point: perception.as_ref().map(|p| p.control_points()[0]),
+        stick_hold: stick_detector.as_ref().map_or(0.0, |s| s.2),
+        camera_frames: 0,
+        sensing: Stopwatch::default(),
+        perceiving: Stopwatch::default(),
+        perception_error: (0.0, 0.0, 0),
+        in_flight: VecDeque::new(),
+        sticks_in_flight: VecDeque::new(),
+        last_stick_seen: None,
+    };
     let failed = |tick: u64| move |message: String| RunError::Failed { tick, message };
     let mut q_measured = DVector::zeros(n);
     let mut qd_measured = DVector::zeros(n);
@@ -564,208 +674,208 @@ pub fn run_scene_observed(
     let mut signal_stats: BTreeMap<&'static str, SignalStats> = BTreeMap::new();
     let mut safe_stops: BTreeMap<&'static str, u64> = BTreeMap::new();
 
-    for tick in 0..scene.ticks {
-        let time = scene.time_of(tick);
-        for i in 0..n {
-            q_measured[i] = sim.q()[i] + position_noise.sample(&mut encoder);
-            qd_measured[i] = sim.qd()[i] + velocity_noise.sample(&mut encoder);
-        }
-        // The skeleton at the measured joints, for the stick detector's distances.
-        if stick_detector.is_some() {
-            model.forward_kinematics(&mut stick_data, &q_measured);
-            skeleton_into(model, &stick_data, &mut bones);
-        }
-        for (c, sensor) in sensors.iter().enumerate() {
-            if frame_tick(c, next_frame[c]) == tick {
-                let snapshot = sim.snapshot();
-                let index = next_frame[c];
-                if sensing.time(|| sensor.capture_into(&snapshot, index, &mut frame)) {
-                    camera_frames += 1;
-                    if let Some(perception) = perception.as_mut()
-                        && c == perception_camera
-                    {
-                        let output =
-                            perceiving.time(|| perception.process(&frame, &q_measured, time));
-                        // Accuracy: the EE's estimated distance (the direct one, before any
-                        // safety contour) against the ground truth from the same EE point.
-                        if let Some(ee) = output
-                            .points
-                            .iter()
-                            .find(|p| p.control_point == perception.control_points()[0])
-                        {
-                            let point =
-                                sim.link_pose(ee.control_point.body) * ee.control_point.offset;
-                            if let Some((truth, _)) = sim.obstacle_distance(&point) {
-                                let error = (ee.distance.direct - truth).abs();
-                                perception_error.0 += error;
-                                perception_error.1 = perception_error.1.max(error);
-                                perception_error.2 += 1;
-                            }
-                        }
-                        if let Some(recorder) = recorder {
-                            recording
-                                .time(|| recorder.log_perception(time, &output))
-                                .map_err(failed(tick))?;
-                        }
-                        let due = tick + scene.cameras[c].latency_ticks;
-                        in_flight.push_back((due, estimate_of(&output)));
-                    }
-                    if let Some((detector, camera, hold)) = stick_detector.as_ref()
-                        && c == perception_camera
-                    {
-                        let detected = perceiving.time(|| detector.detect(&frame, camera));
-                        // Accuracy: the skeleton distance of the detected stick against the
-                        // true stick's, both at the measured joints.
-                        if let (Some(seen), Some(truth)) = (&detected, true_stick(scene, time))
-                            && let (Some(a), Some(b)) =
-                                (stick_to_bones(&bones, seen), stick_to_bones(&bones, &truth))
-                        {
-                            let error = (a.3 - b.3).abs();
-                            perception_error.0 += error;
-                            perception_error.1 = perception_error.1.max(error);
-                            perception_error.2 += 1;
-                        }
-                        // A missed frame reuses the last detection for `hold` seconds.
-                        let stick = match detected {
-                            Some(s) => {
-                                last_stick_seen = Some((time, s));
-                                Some(s)
-                            }
-                            None => last_stick_seen
-                                .filter(|(seen, _)| time - seen <= *hold)
-                                .map(|(_, s)| s),
-                        };
-                        if let Some(recorder) = recorder {
-                            recording
-                                .time(|| recorder.log_stick(time, stick.as_ref()))
-                                .map_err(failed(tick))?;
-                        }
-                        let due = tick + scene.cameras[c].latency_ticks;
-                        sticks_in_flight.push_back((due, time, stick));
-                    }
-                    if let (Some(recorder), Some(interval)) = (recorder, depth_every)
-                        && tick >= next_depth[c]
-                    {
-                        recording
-                            .time(|| recorder.log_frame(c, time, &frame))
-                            .map_err(failed(tick))?;
-                        next_depth[c] = tick + interval;
-                    }
+    // Frames develop on worker threads of this scope while the loop steps on.
+    std::thread::scope(|scope| -> Result<(), RunError> {
+        let mut darkrooms: Vec<Darkroom> = (0..sensors.len())
+            .map(|c| {
+                let reader = match (&stick_detector, c == perception_camera) {
+                    (_, false) => Reader::Nobody,
+                    (Some((detector, camera, _)), true) => Reader::Stick(detector, camera),
+                    (None, true) => perception
+                        .take()
+                        .map_or(Reader::Nobody, |p| Reader::Perception(Box::new(p))),
+                };
+                Darkroom::new(reader)
+            })
+            .collect();
+        for tick in 0..scene.ticks {
+            let time = scene.time_of(tick);
+            for i in 0..n {
+                q_measured[i] = sim.q()[i] + position_noise.sample(&mut encoder);
+                qd_measured[i] = sim.qd()[i] + velocity_noise.sample(&mut encoder);
+            }
+            // The skeleton at the measured joints, for the stick detector's distances.
+            if stick_detector.is_some() {
+                model.forward_kinematics(&mut stick_data, &q_measured);
+                skeleton_into(model, &stick_data, &mut bones);
+            }
+            for (c, sensor) in sensors.iter().enumerate() {
+                if frame_tick(c, next_frame[c]) != tick {
+                    continue;
                 }
+                // The camera's previous frame is finished first: its buffers are reused.
+                if let Some(done) = darkrooms[c].collect(tick, true) {
+                    frames.take(&done, &mut recording).map_err(failed(tick))?;
+                    darkrooms[c].give_back(done.frame, done.reader);
+                }
+                let read = c == perception_camera
+                    && (frames.ee_point.is_some() || stick_detector.is_some());
+                let ee_truth = frames.ee_point.and_then(|p| {
+                    let point = sim.link_pose(p.body) * p.offset;
+                    sim.obstacle_distance(&point).map(|(d, _)| d)
+                });
+                let exposure = Exposure {
+                    camera: c,
+                    tick,
+                    time,
+                    due: if read {
+                        tick + scene.cameras[c].latency_ticks
+                    } else {
+                        u64::MAX
+                    },
+                    ee_truth,
+                    bones: if stick_detector.is_some() {
+                        bones.clone()
+                    } else {
+                        Vec::new()
+                    },
+                };
+                darkrooms[c].expose(
+                    scope,
+                    sensor,
+                    sim.snapshot(),
+                    next_frame[c],
+                    &q_measured,
+                    exposure,
+                );
                 next_frame[c] += 1;
             }
-        }
-        while in_flight.front().is_some_and(|(due, _)| *due <= tick) {
-            latest = in_flight.pop_front().map(|(_, estimate)| estimate);
-        }
-        if ground_truth {
-            ground_truth_estimate(&sim, time, latest.get_or_insert_with(Default::default));
-        }
-        while sticks_in_flight
-            .front()
-            .is_some_and(|(due, _, _)| *due <= tick)
-        {
-            latest_stick = sticks_in_flight.pop_front().map(|(_, t, stick)| (t, stick));
-        }
-        if let Some((frame_time, stick)) = &latest_stick {
-            stick_estimate(
-                &stick_data,
-                &bones,
-                *frame_time,
-                stick.as_ref(),
-                latest.get_or_insert_with(Default::default),
-            );
-        }
-        let input = ControlInput {
-            tick,
-            time,
-            q: &q_measured,
-            qd: &qd_measured,
-            obstacles: latest.as_ref(),
-        };
-        control
-            .time(|| controller.torques(&input, &mut tau))
-            .map_err(|e| RunError::Failed {
+            // Outputs due now (with no latency, the frame just exposed).
+            for darkroom in &mut darkrooms {
+                if let Some(done) = darkroom.collect(tick, false) {
+                    frames.take(&done, &mut recording).map_err(failed(tick))?;
+                    darkroom.give_back(done.frame, done.reader);
+                }
+            }
+            while frames
+                .in_flight
+                .front()
+                .is_some_and(|(due, _)| *due <= tick)
+            {
+                latest = frames.in_flight.pop_front().map(|(_, estimate)| estimate);
+            }
+            if ground_truth {
+                ground_truth_estimate(&sim, time, latest.get_or_insert_with(Default::default));
+            }
+            while frames
+                .sticks_in_flight
+                .front()
+                .is_some_and(|(due, _, _)| *due <= tick)
+            {
+                latest_stick = frames
+                    .sticks_in_flight
+                    .pop_front()
+                    .map(|(_, t, stick)| (t, stick));
+            }
+            if let Some((frame_time, stick)) = &latest_stick {
+                stick_estimate(
+                    &stick_data,
+                    &bones,
+                    *frame_time,
+                    stick.as_ref(),
+                    latest.get_or_insert_with(Default::default),
+                );
+            }
+            let input = ControlInput {
                 tick,
-                message: format!("controller {}: {e}", controller.name()),
-            })?;
-        for applied in controller.applied_forces() {
-            max_repulsive_force = max_repulsive_force.max(applied.force.norm());
-        }
-        if let Some(reason) = controller.safe_stop() {
-            safe_stop_ticks += 1;
-            *safe_stops.entry(reason.as_str()).or_insert(0) += 1;
-        }
-        let saturation = saturate(model, &mut tau);
-        if saturation.0 > max_torque.0 {
-            max_torque = (saturation.0, saturation.1.map(|j| (j, time)));
-        }
-        physics
-            .time(|| sim.step(&tau))
-            .map_err(|e| RunError::Failed {
-                tick,
-                message: e.to_string(),
-            })?;
+                time,
+                q: &q_measured,
+                qd: &qd_measured,
+                obstacles: latest.as_ref(),
+            };
+            control
+                .time(|| controller.torques(&input, &mut tau))
+                .map_err(|e| RunError::Failed {
+                    tick,
+                    message: format!("controller {}: {e}", controller.name()),
+                })?;
+            for applied in controller.applied_forces() {
+                max_repulsive_force = max_repulsive_force.max(applied.force.norm());
+            }
+            if let Some(reason) = controller.safe_stop() {
+                safe_stop_ticks += 1;
+                *safe_stops.entry(reason.as_str()).or_insert(0) += 1;
+            }
+            let saturation = saturate(model, &mut tau);
+            if saturation.0 > max_torque.0 {
+                max_torque = (saturation.0, saturation.1.map(|j| (j, time)));
+            }
+            physics
+                .time(|| sim.step(&tau))
+                .map_err(|e| RunError::Failed {
+                    tick,
+                    message: e.to_string(),
+                })?;
 
-        // Metrics at the new tick.
-        let now = sim.time();
-        for pair in &sim.distances().pairs {
-            let key = (pair.body, Thing::of(pair.object));
-            let entry = min_by_pair.entry(key).or_insert(f64::INFINITY);
-            *entry = entry.min(pair.distance);
-            if pair.distance < overall.0 {
-                overall = (pair.distance, now);
+            // Metrics at the new tick.
+            let now = sim.time();
+            for pair in &sim.distances().pairs {
+                let key = (pair.body, Thing::of(pair.object));
+                let entry = min_by_pair.entry(key).or_insert(f64::INFINITY);
+                *entry = entry.min(pair.distance);
+                if pair.distance < overall.0 {
+                    overall = (pair.distance, now);
+                }
             }
-        }
-        let mut still: BTreeMap<(BodyId, Thing), usize> = BTreeMap::new();
-        for contact in sim.contacts() {
-            let key = (contact.body, Thing::of(contact.other));
-            if let Some(&event) = touching.get(&key).or(still.get(&key)) {
-                contacts[event].depth_m = contacts[event].depth_m.max(contact.depth);
-                still.insert(key, event);
-            } else {
-                contacts.push(ContactEvent {
-                    time_s: now,
-                    robot_link: model.bodies()[contact.body.0].name.clone(),
-                    object: key.1.name(scene),
-                    depth_m: contact.depth,
+            let mut still: BTreeMap<(BodyId, Thing), usize> = BTreeMap::new();
+            for contact in sim.contacts() {
+                let key = (contact.body, Thing::of(contact.other));
+                if let Some(&event) = touching.get(&key).or(still.get(&key)) {
+                    contacts[event].depth_m = contacts[event].depth_m.max(contact.depth);
+                    still.insert(key, event);
+                } else {
+                    contacts.push(ContactEvent {
+                        time_s: now,
+                        robot_link: model.bodies()[contact.body.0].name.clone(),
+                        object: key.1.name(scene),
+                        depth_m: contact.depth,
+                    });
+                    contact_keys.push(key);
+                    still.insert(key, contacts.len() - 1);
+                }
+            }
+            touching = still;
+            joint_error_max = joint_error_max.max((sim.q() - &target).amax());
+            model.forward_kinematics(&mut data, sim.q());
+            let reference = ee_trajectory.map_or(target_ee, |s| s.pose_at(now).translation.vector);
+            ee_offset = model.ee_pose(&data).translation.vector - reference;
+            ee_last = ee_offset.norm();
+            ee_max = ee_max.max(ee_last);
+            ee_sum_sq += ee_last * ee_last;
+            if let (Some(recorder), Some(interval)) = (recorder, record_every)
+                && sim.tick().is_multiple_of(interval)
+            {
+                recording
+                    .time(|| recorder.log_state(&sim, &tau, ee_last, controller.as_ref()))
+                    .map_err(failed(tick))?;
+            }
+            for s in controller.signals() {
+                let stats = signal_stats.entry(s.name).or_insert(SignalStats {
+                    min: s.value,
+                    max: s.value,
+                    last: s.value,
                 });
-                contact_keys.push(key);
-                still.insert(key, contacts.len() - 1);
+                stats.min = stats.min.min(s.value);
+                stats.max = stats.max.max(s.value);
+                stats.last = s.value;
+            }
+            ticks_done = tick + 1;
+            observer.signals(time, controller.signals());
+            observer.after_tick(ticks_done);
+            if observer.stop_requested() {
+                break;
             }
         }
-        touching = still;
-        joint_error_max = joint_error_max.max((sim.q() - &target).amax());
-        model.forward_kinematics(&mut data, sim.q());
-        let reference = ee_trajectory.map_or(target_ee, |s| s.pose_at(now).translation.vector);
-        ee_offset = model.ee_pose(&data).translation.vector - reference;
-        ee_last = ee_offset.norm();
-        ee_max = ee_max.max(ee_last);
-        ee_sum_sq += ee_last * ee_last;
-        if let (Some(recorder), Some(interval)) = (recorder, record_every)
-            && sim.tick().is_multiple_of(interval)
-        {
-            recording
-                .time(|| recorder.log_state(&sim, &tau, ee_last, controller.as_ref()))
-                .map_err(failed(tick))?;
+        // Frames still developing when the run ends are counted and recorded too.
+        for darkroom in &mut darkrooms {
+            if let Some(done) = darkroom.collect(ticks_done, true) {
+                frames
+                    .take(&done, &mut recording)
+                    .map_err(failed(ticks_done))?;
+            }
         }
-        for s in controller.signals() {
-            let stats = signal_stats.entry(s.name).or_insert(SignalStats {
-                min: s.value,
-                max: s.value,
-                last: s.value,
-            });
-            stats.min = stats.min.min(s.value);
-            stats.max = stats.max.max(s.value);
-            stats.last = s.value;
-        }
-        ticks_done = tick + 1;
-        observer.signals(time, controller.signals());
-        observer.after_tick(ticks_done);
-        if observer.stop_requested() {
-            break;
-        }
-    }
+        Ok(())
+    })?;
 
     let wall_time_s = wall.elapsed().as_secs_f64();
     let max_torque_ratio = max_torque.0;
@@ -836,7 +946,7 @@ pub fn run_scene_observed(
         wall_time_s,
         real_time_factor: sim_time_s / wall_time_s,
         ticks: ticks_done,
-        camera_frames,
+        camera_frames: frames.camera_frames,
         min_distance_overall_m: overall.0.is_finite().then_some(overall.0),
         min_distance_m: min_distance,
         min_distance_time_s: overall.0.is_finite().then_some(overall.1),
@@ -849,10 +959,10 @@ pub fn run_scene_observed(
         },
         joint_error_max_rad: joint_error_max,
         max_torque_ratio,
-        perception_error_m: (perception_error.2 > 0).then(|| PerceptionError {
-            mean: perception_error.0 / perception_error.2 as f64,
-            max: perception_error.1,
-            frames: perception_error.2,
+        perception_error_m: (frames.perception_error.2 > 0).then(|| PerceptionError {
+            mean: frames.perception_error.0 / frames.perception_error.2 as f64,
+            max: frames.perception_error.1,
+            frames: frames.perception_error.2,
         }),
         max_repulsive_force_n: max_repulsive_force,
         signals: signal_stats
@@ -865,8 +975,8 @@ pub fn run_scene_observed(
         timing_us: Timing {
             physics_step: physics.mean_us(),
             controller: control.mean_us(),
-            sensor_frame: sensing.mean_us(),
-            perception_frame: perceiving.mean_us(),
+            sensor_frame: frames.sensing.mean_us(),
+            perception_frame: frames.perceiving.mean_us(),
             recording: recording.mean_us(),
         },
         expectations,

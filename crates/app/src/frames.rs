@@ -1,0 +1,263 @@
+//! Camera frames developed beside the physics.
+//!
+//! A frame exposed at tick t is first needed when its perception output is due, at
+//! t + `latency_ticks`; a frame nobody perceives is needed only for the recording. So the
+//! sensor model and perception of a frame run on a worker thread while the loop steps the
+//! physics on, and the loop collects the result at a tick the scene fixes: the due tick, the
+//! camera's next exposure, or the end of the run, whichever comes first. A run is therefore
+//! the same, bit for bit, as one that developed every frame on the spot.
+
+use std::thread::{Scope, ScopedJoinHandle};
+use std::time::Instant;
+
+use nalgebra::DVector;
+use workcell_perception::{Bone, Perception, PerceptionOutput, Stick, StickDetector};
+use workcell_scene::Snapshot;
+use workcell_sensor::{CameraModel, DepthSensor, Frame};
+
+/// What reads a camera's frames when they are exposed.
+pub(crate) enum Reader<'a> {
+    /// Nothing: the frame is only counted and recorded.
+    Nobody,
+    /// The obstacle-estimation pipeline (it keeps state from frame to frame).
+    Perception(Box<Perception>),
+    /// Seed 000's stick detector, with the camera model it believes.
+    Stick(&'a StickDetector, &'a CameraModel),
+}
+
+/// An exposure: when it happened and what its accuracy figures need from that moment.
+pub(crate) struct Exposure {
+    pub camera: usize,
+    pub tick: u64,
+    pub time: f64,
+    /// The tick the reader's output must reach the controller at; `u64::MAX` when nothing
+    /// reads the frame.
+    pub due: u64,
+    /// Ground-truth obstacle distance of perception's EE control point at exposure.
+    pub ee_truth: Option<f64>,
+    /// The skeleton at the joints measured at exposure (stick detection only).
+    pub bones: Vec<Bone>,
+}
+
+/// What a reader made of a frame.
+pub(crate) enum Seen {
+    Nothing,
+    Perception(PerceptionOutput),
+    Stick(Option<Stick>),
+}
+
+/// A developed frame, with the reader and frame buffer handed back for the next one.
+pub(crate) struct Developed<'a> {
+    pub exposure: Exposure,
+    /// False when the sensor dropped the frame (then `frame` holds an older image).
+    pub captured: bool,
+    pub frame: Frame,
+    pub reader: Reader<'a>,
+    pub seen: Seen,
+    /// Seconds spent in the sensor model and in the reader.
+    pub sensor_s: f64,
+    pub reader_s: Option<f64>,
+}
+
+/// Renders frame `index` of `sensor` from `snapshot` into `frame` and lets `reader` read
+/// it, with the joints `q` measured at exposure.
+#[allow(clippy::too_many_arguments)]
+fn develop<'a>(
+    sensor: &DepthSensor,
+    snapshot: &Snapshot,
+    index: u64,
+    mut frame: Frame,
+    mut reader: Reader<'a>,
+    q: &DVector<f64>,
+    exposure: Exposure,
+) -> Developed<'a> {
+    let start = Instant::now();
+    let captured = sensor.capture_into(snapshot, index, &mut frame);
+    let sensor_s = start.elapsed().as_secs_f64();
+    let start = Instant::now();
+    let seen = match (&mut reader, captured) {
+        (Reader::Perception(p), true) => Seen::Perception(p.process(&frame, q, exposure.time)),
+        (Reader::Stick(detector, camera), true) => Seen::Stick(detector.detect(&frame, camera)),
+        _ => Seen::Nothing,
+    };
+    let reader_s = (!matches!(seen, Seen::Nothing)).then(|| start.elapsed().as_secs_f64());
+    Developed {
+        exposure,
+        captured,
+        frame,
+        reader,
+        seen,
+        sensor_s,
+        reader_s,
+    }
+}
+
+/// A camera's frame being developed, or the buffers waiting for its next exposure.
+// One per camera: the size of the idle state does not matter.
+#[allow(clippy::large_enum_variant)]
+pub(crate) enum Darkroom<'scope, 'a> {
+    Idle {
+        frame: Frame,
+        reader: Reader<'a>,
+    },
+    /// On a worker thread, with the tick its output is due at.
+    Developing {
+        due: u64,
+        work: ScopedJoinHandle<'scope, Developed<'a>>,
+    },
+    /// Developed on the spot: its output was due at once.
+    Developed(Box<Developed<'a>>),
+    /// Only while a frame is handed from one state to the other.
+    Empty,
+}
+
+impl<'scope, 'a: 'scope> Darkroom<'scope, 'a> {
+    /// A darkroom whose frames `reader` reads.
+    pub fn new(reader: Reader<'a>) -> Self {
+        Darkroom::Idle {
+            frame: Frame::default(),
+            reader,
+        }
+    }
+
+    /// Starts developing frame `index` of `sensor` from `snapshot`, with the joints `q`
+    /// measured at exposure. A frame whose output is due at once is developed on the spot;
+    /// any other on a thread of `scope`. Either way the sensor model spreads its rows over
+    /// rayon's threads, which share the cores with the loop. The darkroom must be idle.
+    #[allow(clippy::too_many_arguments)]
+    pub fn expose<'env>(
+        &mut self,
+        scope: &'scope Scope<'scope, 'env>,
+        sensor: &'a DepthSensor,
+        snapshot: Snapshot,
+        index: u64,
+        q: &DVector<f64>,
+        exposure: Exposure,
+    ) {
+        let Darkroom::Idle { frame, reader } = std::mem::replace(self, Darkroom::Empty) else {
+            panic!("a camera exposes again before its last frame was collected");
+        };
+        let due = exposure.due;
+        *self = if due <= exposure.tick {
+            let developed = develop(sensor, &snapshot, index, frame, reader, q, exposure);
+            Darkroom::Developed(Box::new(developed))
+        } else {
+            let q = q.clone();
+            let work =
+                scope.spawn(move || develop(sensor, &snapshot, index, frame, reader, &q, exposure));
+            Darkroom::Developing { due, work }
+        };
+    }
+
+    /// The frame in development, once it is finished, if one is in development and either
+    /// `force` is set or its output is due at `tick`. `give_back` then returns the buffers.
+    pub fn collect(&mut self, tick: u64, force: bool) -> Option<Developed<'a>> {
+        match self {
+            Darkroom::Developing { due, .. } if force || *due <= tick => {}
+            Darkroom::Developed(_) => {}
+            _ => return None,
+        }
+        match std::mem::replace(self, Darkroom::Empty) {
+            Darkroom::Developing { work, .. } => Some(
+                work.join()
+                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+            ),
+            Darkroom::Developed(developed) => Some(*developed),
+            _ => unreachable!("matched above"),
+        }
+    }
+
+    /// Makes the darkroom idle again with the buffers of a collected frame.
+    pub fn give_back(&mut self, frame: Frame, reader: Reader<'a>) {
+        *self = Darkroom::Idle { frame, reader };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::run::perception_for;
+    use workcell_scene::load_scene;
+    use workcell_sim::Simulation;
+
+    fn exposure(tick: u64, time: f64, due: u64) -> Exposure {
+        Exposure {
+            camera: 0,
+            tick,
+            time,
+            due,
+            ee_truth: None,
+            bones: Vec::new(),
+        }
+    }
+
+    /// Frames developed on a worker thread, collected when due, equal frames developed on
+    /// the spot: the same images and the same perception outputs, frame after frame, with
+    /// the buffers and the perception state handed back in between.
+    #[test]
+    fn frames_developed_beside_the_loop_equal_frames_developed_on_the_spot() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenes/s002_occluded_box.toml"
+        );
+        let scene = load_scene(path).expect("the scene loads");
+        let sensor = DepthSensor::from_scene(&scene.cameras[0], scene.seed, 0);
+        let reader = || Reader::Perception(Box::new(perception_for(&scene).expect("perceived")));
+        let mut sim = Simulation::new(&scene);
+        let model = &scene.robot.model;
+        let mut data = workcell_model::Data::new(model);
+        let mut hold = DVector::zeros(model.dof());
+        let mut step = |sim: &mut Simulation| {
+            model.gravity_torques(&mut data, &sim.q().clone(), &mut hold);
+            sim.step(&hold).expect("steps");
+        };
+        // The box comes within the zone of the arm's control points from about 2 s on.
+        for _ in 0..2500 {
+            step(&mut sim);
+        }
+        let mut points_seen = 0;
+        std::thread::scope(|scope| {
+            let mut on_the_spot = Darkroom::new(reader());
+            let mut beside = Darkroom::new(reader());
+            for index in 0..4u64 {
+                let tick = sim.tick();
+                let q = sim.q().clone();
+                let time = sim.time();
+                on_the_spot.expose(
+                    scope,
+                    &sensor,
+                    sim.snapshot(),
+                    index,
+                    &q,
+                    exposure(tick, time, tick),
+                );
+                beside.expose(
+                    scope,
+                    &sensor,
+                    sim.snapshot(),
+                    index,
+                    &q,
+                    exposure(tick, time, tick + 33),
+                );
+                let spot = on_the_spot.collect(tick, false).expect("developed at once");
+                assert!(beside.collect(tick + 32, false).is_none(), "not due yet");
+                let later = beside.collect(tick + 33, false).expect("due");
+                assert!(spot.captured && later.captured);
+                assert_eq!(spot.frame, later.frame, "frame {index}");
+                match (&spot.seen, &later.seen) {
+                    (Seen::Perception(a), Seen::Perception(b)) => {
+                        assert_eq!(a, b, "frame {index}");
+                        points_seen += a.points.len();
+                    }
+                    _ => panic!("perception reads every frame"),
+                }
+                on_the_spot.give_back(spot.frame, spot.reader);
+                beside.give_back(later.frame, later.reader);
+                for _ in 0..33 {
+                    step(&mut sim);
+                }
+            }
+        });
+        assert!(points_seen > 0, "the box is seen");
+    }
+}
