@@ -407,6 +407,42 @@ impl Thing {
     }
 }
 
+/// The smallest distance seen per robot body and object, kept per entry of the tick's
+/// distance list (whose order does not change from tick to tick) and merged at the end.
+#[derive(Default)]
+struct PairMinima {
+    /// Per entry: its (body, object) and the smallest distance so far.
+    entries: Vec<((BodyId, Thing), f64)>,
+    /// Entries whose place in the list was taken by another pair.
+    displaced: Vec<((BodyId, Thing), f64)>,
+}
+
+impl PairMinima {
+    fn observe(&mut self, pairs: &[workcell_sim::PairDistance]) {
+        for (i, pair) in pairs.iter().enumerate() {
+            let key = (pair.body, Thing::of(pair.object));
+            match self.entries.get_mut(i) {
+                Some((k, d)) if *k == key => *d = d.min(pair.distance),
+                Some(entry) => {
+                    self.displaced.push(*entry);
+                    *entry = (key, pair.distance);
+                }
+                None => self.entries.push((key, pair.distance)),
+            }
+        }
+    }
+
+    /// The smallest distance per (body, object) over everything observed.
+    fn by_pair(&self) -> BTreeMap<(BodyId, Thing), f64> {
+        let mut minima = BTreeMap::new();
+        for (key, d) in self.entries.iter().chain(&self.displaced) {
+            let entry = minima.entry(*key).or_insert(f64::INFINITY);
+            *entry = f64::min(*entry, *d);
+        }
+        minima
+    }
+}
+
 /// A stream seed derived from the scene seed and a consumer's name (SplitMix64 of both).
 fn stream_seed(seed: u64, consumer: &str) -> u64 {
     let mut x = consumer.bytes().fold(seed ^ 0x9e37_79b9_7f4a_7c15, |h, b| {
@@ -659,7 +695,7 @@ pub fn run_scene_observed(
     let mut qd_measured = DVector::zeros(n);
     let mut tau = DVector::zeros(n);
     let mut max_torque = (0.0, None);
-    let mut min_by_pair: BTreeMap<(BodyId, Thing), f64> = BTreeMap::new();
+    let mut pair_minima = PairMinima::default();
     let mut overall = (f64::INFINITY, 0.0);
     let mut contacts: Vec<ContactEvent> = Vec::new();
     // (robot body, object) of each contact event.
@@ -809,10 +845,8 @@ pub fn run_scene_observed(
 
             // Metrics at the new tick.
             let now = sim.time();
+            pair_minima.observe(&sim.distances().pairs);
             for pair in &sim.distances().pairs {
-                let key = (pair.body, Thing::of(pair.object));
-                let entry = min_by_pair.entry(key).or_insert(f64::INFINITY);
-                *entry = entry.min(pair.distance);
                 if pair.distance < overall.0 {
                     overall = (pair.distance, now);
                 }
@@ -877,6 +911,7 @@ pub fn run_scene_observed(
         Ok(())
     })?;
 
+    let min_by_pair = pair_minima.by_pair();
     let wall_time_s = wall.elapsed().as_secs_f64();
     let max_torque_ratio = max_torque.0;
     let sim_time_s = ticks_done as f64 * scene.step;
