@@ -2,8 +2,10 @@
 //! obstacles and people, with the closest points.
 //!
 //! Distances are signed: negative values are penetration depths. Sphere and capsule parts
-//! use the exact segment–point and segment–segment closest points; boxes and cylinders use
-//! parry's GJK/EPA contact query between the capsule's core segment and the shape.
+//! use the exact segment–point and segment–segment closest points; a box whose core segment
+//! stays outside it, a closed form (piecewise quadratic along the segment). Cylinders, and
+//! boxes the core segment touches or enters, use parry's GJK/EPA contact query between the
+//! core segment and the shape.
 
 use nalgebra::{Point3, Vector3};
 use rapier3d_f64::parry::query;
@@ -71,6 +73,10 @@ pub fn capsule_shape_distance(
             spheres_apart(&p1, capsule.radius, &p2, radius)
         }
         Shape::Box { half_extents } => {
+            // Apart: in closed form. Touching or overlapping: the engine's penetration query.
+            if let Some(apart) = capsule_box_apart(capsule, &half_extents, pose) {
+                return apart;
+            }
             let cuboid = Cuboid::new(convert::vector(&half_extents));
             segment_convex_distance(capsule, &cuboid, &convert::pose(pose))
         }
@@ -137,6 +143,95 @@ fn closest_between_segments(
     (at(l1, a1, b1), at(l2, a2, b2))
 }
 
+/// A capsule and a box whose core segment stays outside the box: signed distance and
+/// closest points, exactly; `None` when the segment touches or enters the box.
+///
+/// In the box's frame the squared distance from the segment point a + t·d to the box is
+/// Σᵢ max(|aᵢ + t·dᵢ| − hᵢ, 0)², convex in t and quadratic between the (at most six) values
+/// of t where a coordinate crosses a face plane. Its minimum is the smallest of the
+/// per-piece minima.
+fn capsule_box_apart(
+    capsule: &PosedCapsule,
+    half: &Vector3<f64>,
+    pose: &Pose,
+) -> Option<(f64, Point3<f64>, Point3<f64>)> {
+    let to_box = pose.inverse();
+    let a = (to_box * capsule.a).coords;
+    let d = (to_box * capsule.b).coords - a;
+    let mut cuts = [0.0f64; 8];
+    let mut count = 1;
+    cuts[0] = 0.0;
+    for i in 0..3 {
+        if d[i] != 0.0 {
+            for plane in [-half[i], half[i]] {
+                let t = (plane - a[i]) / d[i];
+                if t > 0.0 && t < 1.0 {
+                    cuts[count] = t;
+                    count += 1;
+                }
+            }
+        }
+    }
+    cuts[count] = 1.0;
+    count += 1;
+    let cuts = &mut cuts[..count];
+    cuts.sort_unstable_by(f64::total_cmp);
+    // Squared distance at t.
+    let gap2 = |t: f64| {
+        (0..3)
+            .map(|i| {
+                let excess = (a[i] + t * d[i]).abs() - half[i];
+                if excess > 0.0 { excess * excess } else { 0.0 }
+            })
+            .sum::<f64>()
+    };
+    let (mut best_t, mut best) = (0.0, gap2(0.0));
+    for piece in cuts.windows(2) {
+        let (t0, t1) = (piece[0], piece[1]);
+        // The coordinates outside the box on this piece (their side is that of its middle)
+        // make the quadratic Σ (aᵢ − sᵢhᵢ + t·dᵢ)²: minimum at t = −Σ eᵢdᵢ / Σ dᵢ².
+        let middle = 0.5 * (t0 + t1);
+        let (mut dd, mut ed) = (0.0, 0.0);
+        for i in 0..3 {
+            let x = a[i] + middle * d[i];
+            if x.abs() > half[i] {
+                let e = a[i] - half[i].copysign(x);
+                dd += d[i] * d[i];
+                ed += e * d[i];
+            }
+        }
+        let t = if dd > 0.0 {
+            (-ed / dd).clamp(t0, t1)
+        } else {
+            t1
+        };
+        for t in [t, t1] {
+            let g = gap2(t);
+            if g < best {
+                (best_t, best) = (t, g);
+            }
+        }
+    }
+    // Apart by clearly more than rounding: the closed form holds.
+    if best <= 1e-18 {
+        return None;
+    }
+    let on_core = a + d * best_t;
+    let on_box = Vector3::new(
+        on_core.x.clamp(-half.x, half.x),
+        on_core.y.clamp(-half.y, half.y),
+        on_core.z.clamp(-half.z, half.z),
+    );
+    let gap = best.sqrt();
+    let towards = (on_box - on_core) / gap;
+    let on_robot = on_core + towards * capsule.radius;
+    Some((
+        gap - capsule.radius,
+        pose * Point3::from(on_robot),
+        pose * Point3::from(on_box),
+    ))
+}
+
 /// Far enough to always get the closest points back from the contact query.
 const UNBOUNDED: f64 = 1.0e6;
 
@@ -157,4 +252,79 @@ fn segment_convex_distance(
         on_core + normal * capsule.radius,
         convert::to_point(contact.point2),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Rotation3, Translation3};
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The closed form against the engine's GJK/EPA query on random boxes and capsules:
+    /// the same signed distance wherever the core segment stays outside the box, closest
+    /// points that are on their shapes and that distance apart, and the engine's answer
+    /// itself where the segment touches or enters the box.
+    #[test]
+    fn the_closed_form_capsule_box_distance_matches_the_engine() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut r = |lo: f64, hi: f64| rng.random_range(lo..hi);
+        let (mut apart, mut overlapping) = (0, 0);
+        for k in 0..4000 {
+            let half = Vector3::new(r(0.01, 0.5), r(0.01, 0.5), r(0.01, 0.5));
+            let rotation = Rotation3::from_euler_angles(r(-3.2, 3.2), r(-1.6, 1.6), r(-3.2, 3.2));
+            let pose = Pose::from_parts(
+                Translation3::new(r(-1.0, 1.0), r(-1.0, 1.0), r(0.0, 1.0)),
+                rotation,
+            );
+            let centre = pose.translation.vector;
+            // Around the box, from touching to well away; every tenth segment is axis-aligned
+            // with the box (parallel to faces: a line of closest points).
+            let a = Point3::from(centre + Vector3::new(r(-0.8, 0.8), r(-0.8, 0.8), r(-0.8, 0.8)));
+            let direction = if k % 10 == 0 {
+                pose.rotation * (Vector3::x() * r(-0.6, 0.6))
+            } else {
+                Vector3::new(r(-0.6, 0.6), r(-0.6, 0.6), r(-0.6, 0.6))
+            };
+            let capsule = PosedCapsule {
+                body: BodyId(1),
+                a,
+                b: a + direction,
+                radius: r(0.0, 0.1),
+            };
+            let shape = Shape::Box { half_extents: half };
+            let (d, on_robot, on_box) = capsule_shape_distance(&capsule, &shape, &pose);
+            let cuboid = Cuboid::new(convert::vector(&half));
+            let (engine, _, _) = segment_convex_distance(&capsule, &cuboid, &convert::pose(&pose));
+            if capsule_box_apart(&capsule, &half, &pose).is_none() {
+                overlapping += 1;
+                assert_eq!(d, engine, "case {k}: the engine answers when touching");
+                continue;
+            }
+            apart += 1;
+            assert!(
+                (d - engine).abs() < 1e-9,
+                "case {k}: {d} against the engine's {engine}"
+            );
+            // The box point is on the box; the robot point is on the capsule's surface;
+            // they are the distance apart.
+            let local = pose.inverse() * on_box;
+            for i in 0..3 {
+                assert!(local[i].abs() <= half[i] + 1e-12, "case {k}: off the box");
+            }
+            assert!(
+                ((on_box - on_robot).norm() - d.abs()).abs() < 1e-9,
+                "case {k}: points"
+            );
+            let core = closest_on_segment(&capsule.a, &capsule.b, &on_robot);
+            assert!(
+                ((on_robot - core).norm() - capsule.radius).abs() < 1e-9,
+                "case {k}: surface"
+            );
+        }
+        assert!(
+            apart > 3000 && overlapping > 50,
+            "{apart} apart, {overlapping} overlapping"
+        );
+    }
 }
