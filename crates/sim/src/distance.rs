@@ -61,32 +61,85 @@ pub fn capsule_shape_distance(
     shape: &Shape,
     pose: &Pose,
 ) -> (f64, Point3<f64>, Point3<f64>) {
-    match *shape {
-        Shape::Sphere { radius } => {
-            let centre = pose * Point3::origin();
-            let on_axis = closest_on_segment(&capsule.a, &capsule.b, &centre);
-            spheres_apart(&on_axis, capsule.radius, &centre, radius)
+    PosedPart::new(shape, pose).distance(capsule)
+}
+
+/// A shape posed once for the distances of many capsules.
+pub(crate) enum PosedPart {
+    Sphere {
+        centre: Point3<f64>,
+        radius: f64,
+    },
+    Capsule {
+        a: Point3<f64>,
+        b: Point3<f64>,
+        radius: f64,
+    },
+    Box {
+        half_extents: Vector3<f64>,
+        pose: Pose,
+        to_box: Pose,
+    },
+    Cylinder {
+        cylinder: Cylinder,
+        pose: rapier3d_f64::math::Pose,
+    },
+}
+
+impl PosedPart {
+    pub(crate) fn new(shape: &Shape, pose: &Pose) -> PosedPart {
+        match *shape {
+            Shape::Sphere { radius } => PosedPart::Sphere {
+                centre: pose * Point3::origin(),
+                radius,
+            },
+            Shape::Capsule { a, b, radius } => PosedPart::Capsule {
+                a: pose * a,
+                b: pose * b,
+                radius,
+            },
+            Shape::Box { half_extents } => PosedPart::Box {
+                half_extents,
+                pose: *pose,
+                to_box: pose.inverse(),
+            },
+            Shape::Cylinder {
+                radius,
+                half_length,
+            } => PosedPart::Cylinder {
+                cylinder: Cylinder::new(half_length, radius),
+                pose: convert::pose(&(pose * convert::cylinder_along_z())),
+            },
         }
-        Shape::Capsule { a, b, radius } => {
-            let (a2, b2) = (pose * a, pose * b);
-            let (p1, p2) = closest_between_segments(&capsule.a, &capsule.b, &a2, &b2);
-            spheres_apart(&p1, capsule.radius, &p2, radius)
-        }
-        Shape::Box { half_extents } => {
-            // Apart: in closed form. Touching or overlapping: the engine's penetration query.
-            if let Some(apart) = capsule_box_apart(capsule, &half_extents, pose) {
-                return apart;
+    }
+
+    /// Signed distance from `capsule`, and the closest points on the capsule and the part.
+    pub(crate) fn distance(&self, capsule: &PosedCapsule) -> (f64, Point3<f64>, Point3<f64>) {
+        match self {
+            PosedPart::Sphere { centre, radius } => {
+                let on_axis = closest_on_segment(&capsule.a, &capsule.b, centre);
+                spheres_apart(&on_axis, capsule.radius, centre, *radius)
             }
-            let cuboid = Cuboid::new(convert::vector(&half_extents));
-            segment_convex_distance(capsule, &cuboid, &convert::pose(pose))
-        }
-        Shape::Cylinder {
-            radius,
-            half_length,
-        } => {
-            let cylinder = Cylinder::new(half_length, radius);
-            let engine_pose = convert::pose(&(pose * convert::cylinder_along_z()));
-            segment_convex_distance(capsule, &cylinder, &engine_pose)
+            PosedPart::Capsule { a, b, radius } => {
+                let (p1, p2) = closest_between_segments(&capsule.a, &capsule.b, a, b);
+                spheres_apart(&p1, capsule.radius, &p2, *radius)
+            }
+            PosedPart::Box {
+                half_extents,
+                pose,
+                to_box,
+            } => {
+                // Apart: in closed form. Touching or overlapping: the engine's penetration
+                // query.
+                if let Some(apart) = capsule_box_apart(capsule, half_extents, pose, to_box) {
+                    return apart;
+                }
+                let cuboid = Cuboid::new(convert::vector(half_extents));
+                segment_convex_distance(capsule, &cuboid, &convert::pose(pose))
+            }
+            PosedPart::Cylinder { cylinder, pose } => {
+                segment_convex_distance(capsule, cylinder, pose)
+            }
         }
     }
 }
@@ -154,8 +207,8 @@ fn capsule_box_apart(
     capsule: &PosedCapsule,
     half: &Vector3<f64>,
     pose: &Pose,
+    to_box: &Pose,
 ) -> Option<(f64, Point3<f64>, Point3<f64>)> {
-    let to_box = pose.inverse();
     let a = (to_box * capsule.a).coords;
     let d = (to_box * capsule.b).coords - a;
     let mut cuts = [0.0f64; 8];
@@ -296,7 +349,7 @@ mod tests {
             let (d, on_robot, on_box) = capsule_shape_distance(&capsule, &shape, &pose);
             let cuboid = Cuboid::new(convert::vector(&half));
             let (engine, _, _) = segment_convex_distance(&capsule, &cuboid, &convert::pose(&pose));
-            if capsule_box_apart(&capsule, &half, &pose).is_none() {
+            if capsule_box_apart(&capsule, &half, &pose, &pose.inverse()).is_none() {
                 overlapping += 1;
                 assert_eq!(d, engine, "case {k}: the engine answers when touching");
                 continue;

@@ -8,7 +8,7 @@ use workcell_model::{BodyId, Capsule, JointKind, Model, Pose, PosedCapsule};
 use workcell_scene::{BodyPart, ObjectId, PART_NAMES, PosedShape, Scene, Shape, Snapshot};
 
 use crate::convert;
-use crate::distance::{Distances, PairDistance, capsule_shape_distance};
+use crate::distance::{Distances, PairDistance, PosedPart, capsule_shape_distance};
 use crate::self_collision::excluded_pairs;
 
 /// What went wrong while stepping.
@@ -638,9 +638,9 @@ impl Simulation {
         let pairs = &mut self.distances.pairs;
         pairs.clear();
         for (object, part) in posed_objects(&self.scene, &self.person_parts, t) {
+            let posed = PosedPart::new(&object.shape, &object.pose);
             for (k, capsule) in self.capsules.iter().enumerate() {
-                let (distance, on_robot, on_object) =
-                    capsule_shape_distance(capsule, &object.shape, &object.pose);
+                let (distance, on_robot, on_object) = posed.distance(capsule);
                 pairs.push(PairDistance {
                     capsule: k,
                     body: capsule.body,
