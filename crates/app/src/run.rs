@@ -746,7 +746,8 @@ pub fn run_scene_observed(
                 }
                 let read = c == perception_camera
                     && (frames.ee_point.is_some() || stick_detector.is_some());
-                let ee_truth = frames.ee_point.and_then(|p| {
+                // The ground truth perception's EE estimate is scored against, taken now.
+                let ee_truth = frames.ee_point.filter(|_| read).and_then(|p| {
                     let point = sim.link_pose(p.body) * p.offset;
                     sim.obstacle_distance(&point).map(|(d, _)| d)
                 });
