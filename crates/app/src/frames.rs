@@ -15,6 +15,8 @@ use workcell_perception::{Bone, Perception, PerceptionOutput, Stick, StickDetect
 use workcell_scene::Snapshot;
 use workcell_sensor::{CameraModel, DepthSensor, Frame};
 
+use crate::record::Recorder;
+
 /// What reads a camera's frames when they are exposed.
 pub(crate) enum Reader<'a> {
     /// Nothing: the frame is only counted and recorded.
@@ -37,6 +39,8 @@ pub(crate) struct Exposure {
     pub ee_truth: Option<f64>,
     /// The skeleton at the joints measured at exposure (stick detection only).
     pub bones: Vec<Bone>,
+    /// The frame's depth image goes into the recording (then it is encoded with the frame).
+    pub record_depth: bool,
 }
 
 /// What a reader made of a frame.
@@ -54,6 +58,8 @@ pub(crate) struct Developed<'a> {
     pub frame: Frame,
     pub reader: Reader<'a>,
     pub seen: Seen,
+    /// The encoded depth image, when the frame was captured and is recorded.
+    pub depth_png: Option<Result<Vec<u8>, String>>,
     /// Seconds spent in the sensor model and in the reader.
     pub sensor_s: f64,
     pub reader_s: Option<f64>,
@@ -81,12 +87,14 @@ fn develop<'a>(
         _ => Seen::Nothing,
     };
     let reader_s = (!matches!(seen, Seen::Nothing)).then(|| start.elapsed().as_secs_f64());
+    let depth_png = (captured && exposure.record_depth).then(|| Recorder::encode_depth(&frame));
     Developed {
         exposure,
         captured,
         frame,
         reader,
         seen,
+        depth_png,
         sensor_s,
         reader_s,
     }
@@ -198,6 +206,7 @@ mod tests {
             due,
             ee_truth: None,
             bones: Vec::new(),
+            record_depth: false,
         }
     }
 

@@ -452,10 +452,9 @@ impl Recorder {
             .map_err(error)
     }
 
-    /// Logs a frame of camera `camera` (its index in the scene): the depth image in
-    /// millimetres, PNG-compressed losslessly, and the decimated label-coloured cloud.
-    pub fn log_frame(&self, camera: usize, time: f64, frame: &Frame) -> Result<(), String> {
-        let (name, model) = &self.cameras[camera];
+    /// A frame's depth image in millimetres as the recording holds it: PNG, lossless. Needs
+    /// no recorder, so it can be made wherever the frame is.
+    pub fn encode_depth(frame: &Frame) -> Result<Vec<u8>, String> {
         let mut png = Vec::new();
         let image = image::ImageBuffer::<image::Luma<u16>, _>::from_raw(
             frame.width as u32,
@@ -466,6 +465,25 @@ impl Recorder {
         image
             .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
             .map_err(error)?;
+        Ok(png)
+    }
+
+    /// Logs a frame of camera `camera` (its index in the scene): the depth image in
+    /// millimetres, PNG-compressed losslessly, and the decimated label-coloured cloud.
+    pub fn log_frame(&self, camera: usize, time: f64, frame: &Frame) -> Result<(), String> {
+        self.log_encoded_frame(camera, time, frame, Self::encode_depth(frame)?)
+    }
+
+    /// [`Recorder::log_frame`] with the depth image already encoded
+    /// ([`Recorder::encode_depth`]).
+    pub fn log_encoded_frame(
+        &self,
+        camera: usize,
+        time: f64,
+        frame: &Frame,
+        png: Vec<u8>,
+    ) -> Result<(), String> {
+        let (name, model) = &self.cameras[camera];
         self.stream.set_duration_secs("sim_time", time);
         self.stream
             .log(

@@ -506,7 +506,7 @@ struct FrameOutputs<'s> {
 impl FrameOutputs<'_> {
     /// Takes in a developed frame: counts and records it, scores its reader's output and
     /// queues that for the controller.
-    fn take(&mut self, developed: &Developed, recording: &mut Stopwatch) -> Result<(), String> {
+    fn take(&mut self, developed: &mut Developed, recording: &mut Stopwatch) -> Result<(), String> {
         let exposure = &developed.exposure;
         let (c, time) = (exposure.camera, exposure.time);
         self.sensing.add(developed.sensor_s);
@@ -569,13 +569,19 @@ impl FrameOutputs<'_> {
                 self.sticks_in_flight.push_back((exposure.due, time, stick));
             }
         }
-        if let (Some(recorder), Some(interval)) = (self.recorder, self.depth_every)
-            && exposure.tick >= self.next_depth[c]
+        if let (Some(recorder), Some(interval), Some(png)) =
+            (self.recorder, self.depth_every, developed.depth_png.take())
         {
-            recording.time(|| recorder.log_frame(c, time, &developed.frame))?;
+            let png = png?;
+            recording.time(|| recorder.log_encoded_frame(c, time, &developed.frame, png))?;
             self.next_depth[c] = exposure.tick + interval;
         }
         Ok(())
+    }
+
+    /// Whether camera `c`'s frame exposed at `tick` goes into the recording.
+    fn records_depth(&self, c: usize, tick: u64) -> bool {
+        self.recorder.is_some() && self.depth_every.is_some() && tick >= self.next_depth[c]
     }
 }
 
@@ -740,8 +746,10 @@ pub fn run_scene_observed(
                     continue;
                 }
                 // The camera's previous frame is finished first: its buffers are reused.
-                if let Some(done) = darkrooms[c].collect(tick, true) {
-                    frames.take(&done, &mut recording).map_err(failed(tick))?;
+                if let Some(mut done) = darkrooms[c].collect(tick, true) {
+                    frames
+                        .take(&mut done, &mut recording)
+                        .map_err(failed(tick))?;
                     darkrooms[c].give_back(done.frame, done.reader);
                 }
                 let read = c == perception_camera
@@ -761,6 +769,7 @@ pub fn run_scene_observed(
                         u64::MAX
                     },
                     ee_truth,
+                    record_depth: frames.records_depth(c, tick),
                     bones: if stick_detector.is_some() {
                         bones.clone()
                     } else {
@@ -779,8 +788,10 @@ pub fn run_scene_observed(
             }
             // Outputs due now (with no latency, the frame just exposed).
             for darkroom in &mut darkrooms {
-                if let Some(done) = darkroom.collect(tick, false) {
-                    frames.take(&done, &mut recording).map_err(failed(tick))?;
+                if let Some(mut done) = darkroom.collect(tick, false) {
+                    frames
+                        .take(&mut done, &mut recording)
+                        .map_err(failed(tick))?;
                     darkroom.give_back(done.frame, done.reader);
                 }
             }
@@ -903,9 +914,9 @@ pub fn run_scene_observed(
         }
         // Frames still developing when the run ends are counted and recorded too.
         for darkroom in &mut darkrooms {
-            if let Some(done) = darkroom.collect(ticks_done, true) {
+            if let Some(mut done) = darkroom.collect(ticks_done, true) {
                 frames
-                    .take(&done, &mut recording)
+                    .take(&mut done, &mut recording)
                     .map_err(failed(ticks_done))?;
             }
         }

@@ -126,9 +126,11 @@ impl Frame {
 
     /// The sensor's output format: depth in whole millimetres, 0 = no reading.
     pub fn depth_mm(&self) -> Vec<u16> {
+        // Rounded half away from zero: adding ½ to the f32 product is exact in f64, and the
+        // cast truncates and saturates (negative and NaN to 0), with no libm call.
         self.depth
             .iter()
-            .map(|&z| (z * 1000.0).round().clamp(0.0, u16::MAX as f32) as u16)
+            .map(|&z| ((z * 1000.0) as f64 + 0.5) as u16)
             .collect()
     }
 
@@ -731,6 +733,36 @@ pub fn render_ideal_into(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn millimetre_depths_round_half_away_from_zero_and_saturate() {
+        let mut depth = vec![
+            f32::NAN,
+            -0.2,
+            0.0,
+            0.000_499_9,
+            0.0005,
+            0.000_500_1,
+            1.2345,
+            4.499_5,
+            65.535,
+            70.0,
+            f32::INFINITY,
+        ];
+        // And a sweep of ordinary depths, ties among them.
+        depth.extend((0..200_000).map(|k| k as f32 * 2.5e-5));
+        let frame = Frame {
+            width: depth.len(),
+            height: 1,
+            depth: depth.clone(),
+            ..Frame::default()
+        };
+        let expected: Vec<u16> = depth
+            .iter()
+            .map(|&z| (z * 1000.0).round().clamp(0.0, u16::MAX as f32) as u16)
+            .collect();
+        assert_eq!(frame.depth_mm(), expected);
+    }
 
     /// The benchmark cell after one step, and its camera.
     fn bench_cell() -> (Snapshot, CameraModel) {
