@@ -103,6 +103,18 @@ impl Draws {
         self.table[level as usize] as f64
     }
 
+    /// Two standard normals from one word: the same as two calls of [`Draws::normal`] when
+    /// no half word is left over, without the bookkeeping.
+    #[inline]
+    pub(crate) fn normal_pair(&mut self) -> (f64, f64) {
+        debug_assert!(self.spare.is_none(), "a half word is left over");
+        let word = self.rng.next_u32();
+        (
+            self.table[(word & 0xffff) as usize] as f64,
+            self.table[(word >> 16) as usize] as f64,
+        )
+    }
+
     /// True with probability `p` (to 2⁻³²).
     #[inline]
     pub(crate) fn chance(&mut self, p: f64) -> bool {

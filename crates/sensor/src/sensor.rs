@@ -121,9 +121,10 @@ impl DepthSensor {
                 for (z, offset) in depth.iter().zip(offsets.iter_mut()) {
                     *offset = if z.is_finite() {
                         let sigma = noise.lateral_mm * 1e-3 / z;
+                        let (nx, ny) = draws.normal_pair();
                         [
-                            (draws.normal() * sigma).clamp(-limit[0], limit[0]),
-                            (draws.normal() * sigma).clamp(-limit[1], limit[1]),
+                            (nx * sigma).clamp(-limit[0], limit[0]),
+                            (ny * sigma).clamp(-limit[1], limit[1]),
                         ]
                     } else {
                         [0.0; 2]
