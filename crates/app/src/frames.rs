@@ -137,8 +137,8 @@ impl<'scope, 'a: 'scope> Darkroom<'scope, 'a> {
     }
 
     /// Starts developing frame `index` of `sensor` from `snapshot`, with the joints `q`
-    /// measured at exposure. A frame whose output is due at once is developed on the spot;
-    /// any other on a thread of `scope`. Either way the sensor model spreads its rows over
+    /// measured at exposure. A frame whose output is due at once is developed on the spot,
+    /// as is every frame of a run inside rayon's pool; any other on a thread of `scope`. Either way the sensor model spreads its rows over
     /// rayon's threads, which share the cores with the loop. The darkroom must be idle.
     #[allow(clippy::too_many_arguments)]
     pub fn expose<'env>(
@@ -154,7 +154,10 @@ impl<'scope, 'a: 'scope> Darkroom<'scope, 'a> {
             panic!("a camera exposes again before its last frame was collected");
         };
         let due = exposure.due;
-        *self = if due <= exposure.tick {
+        // Inside rayon's pool (runs in parallel, say) a frame is developed on the spot too:
+        // a pool thread waiting for a frame whose work waits in that same pool could wait
+        // for ever, and the other runs keep the cores busy anyway.
+        *self = if due <= exposure.tick || rayon::current_thread_index().is_some() {
             let developed =
                 in_pool(|| develop(sensor, &snapshot, index, frame, reader, q, exposure));
             Darkroom::Developed(Box::new(developed))

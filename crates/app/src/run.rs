@@ -747,9 +747,11 @@ pub fn run_scene_observed(
                 }
                 // The camera's previous frame is finished first: its buffers are reused.
                 if let Some(mut done) = darkrooms[c].collect(tick, true) {
+                    // A recording error names the tick of the frame's exposure.
+                    let exposed = done.exposure.tick;
                     frames
                         .take(&mut done, &mut recording)
-                        .map_err(failed(tick))?;
+                        .map_err(failed(exposed))?;
                     darkrooms[c].give_back(done.frame, done.reader);
                 }
                 let read = c == perception_camera
@@ -789,9 +791,11 @@ pub fn run_scene_observed(
             // Outputs due now (with no latency, the frame just exposed).
             for darkroom in &mut darkrooms {
                 if let Some(mut done) = darkroom.collect(tick, false) {
+                    // A recording error names the tick of the frame's exposure.
+                    let exposed = done.exposure.tick;
                     frames
                         .take(&mut done, &mut recording)
-                        .map_err(failed(tick))?;
+                        .map_err(failed(exposed))?;
                     darkroom.give_back(done.frame, done.reader);
                 }
             }
@@ -915,9 +919,10 @@ pub fn run_scene_observed(
         // Frames still developing when the run ends are counted and recorded too.
         for darkroom in &mut darkrooms {
             if let Some(mut done) = darkroom.collect(ticks_done, true) {
+                let exposed = done.exposure.tick;
                 frames
                     .take(&mut done, &mut recording)
-                    .map_err(failed(ticks_done))?;
+                    .map_err(failed(exposed))?;
             }
         }
         Ok(())

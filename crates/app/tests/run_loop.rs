@@ -72,3 +72,25 @@ fn perception_reaches_the_controller_after_the_latency_and_runs_repeat_exactly()
         "the latency changes the estimates used"
     );
 }
+
+#[test]
+fn frames_developed_beside_the_physics_give_the_run_of_frames_developed_on_the_spot() {
+    // Inside rayon's pool a run develops every frame on the spot, in the loop; outside it,
+    // frames perception reads 33 ticks late develop on another thread meanwhile. The two
+    // runs must be the same, bit for bit.
+    let scene = scene("s002_occluded_box.toml", &["scene.duration=2.6"]);
+    let beside = run_scene(&scene, None).expect("runs");
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("a pool");
+    let mut on_the_spot = pool.install(|| run_scene(&scene, None)).expect("runs");
+    on_the_spot.wall_time_s = beside.wall_time_s;
+    on_the_spot.real_time_factor = beside.real_time_factor;
+    on_the_spot.timing_us = beside.timing_us;
+    assert!(
+        beside.perception_error_m.is_some(),
+        "perception read the frames"
+    );
+    assert_eq!(beside, on_the_spot);
+}

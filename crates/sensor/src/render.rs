@@ -126,8 +126,9 @@ impl Frame {
 
     /// The sensor's output format: depth in whole millimetres, 0 = no reading.
     pub fn depth_mm(&self) -> Vec<u16> {
-        // Rounded half away from zero: adding ½ to the f32 product is exact in f64, and the
-        // cast truncates and saturates (negative and NaN to 0), with no libm call.
+        // Rounded half away from zero with no libm call: in f64, x + ½ is exact wherever it
+        // decides the result (a tiny x stays below 1, a huge one saturates), and the cast
+        // truncates and saturates (negatives and NaN to 0).
         self.depth
             .iter()
             .map(|&z| ((z * 1000.0) as f64 + 0.5) as u16)
