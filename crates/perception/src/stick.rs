@@ -19,6 +19,7 @@
 //! 6. transform the endpoints into the world with the camera pose perception believes.
 
 use nalgebra::{Matrix3, Point3, SymmetricEigen, Vector3};
+use rayon::prelude::*;
 use workcell_model::{BodyId, Data, Model};
 use workcell_sensor::{CameraModel, Frame};
 
@@ -113,6 +114,18 @@ pub struct Stick {
     pub points: usize,
 }
 
+/// `x.round() as usize` for x ≥ 0 (and 0 for anything below or NaN, as that cast gives),
+/// without a libm call: the fraction left by truncation is exact.
+#[inline]
+fn round_non_negative(x: f64) -> usize {
+    let whole = x as usize;
+    if x - whole as f64 >= 0.5 {
+        whole + 1
+    } else {
+        whole
+    }
+}
+
 /// The strongest line r = x cos θ + y sin θ through 2-D points: (θ, r, votes).
 fn hough(points: &[[f64; 2]], angle_step: f64, distance_step: f64) -> (f64, f64, u32) {
     let angles = (std::f64::consts::PI / angle_step).ceil() as usize;
@@ -125,13 +138,18 @@ fn hough(points: &[[f64; 2]], angle_step: f64, distance_step: f64) -> (f64, f64,
             (theta.cos(), theta.sin())
         })
         .collect();
-    for p in points {
-        for (k, (c, s)) in trig.iter().enumerate() {
-            let r = p[0] * c + p[1] * s;
-            let bin = ((r + radius) / distance_step).round() as usize;
-            votes[k * bins + bin.min(bins - 1)] += 1;
-        }
-    }
+    // One row of bins per angle, filled in parallel (the counts do not depend on the order).
+    votes
+        .par_chunks_mut(bins)
+        .zip(trig.par_iter())
+        .with_min_len(16)
+        .for_each(|(row, (c, s))| {
+            for p in points {
+                let r = p[0] * c + p[1] * s;
+                let bin = round_non_negative((r + radius) / distance_step);
+                row[bin.min(bins - 1)] += 1;
+            }
+        });
     let (best, &count) = votes
         .iter()
         .enumerate()
@@ -364,4 +382,29 @@ pub fn stick_to_bones(
             (*body, on_robot, on_stick, (on_robot - on_stick).norm())
         })
         .min_by(|x, y| x.3.total_cmp(&y.3))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hough_bins_round_as_the_library_does() {
+        let mut values = vec![
+            f64::NAN,
+            -3.0,
+            -1e-17,
+            0.0,
+            0.499_999_999_999_999_94,
+            0.5,
+            1.5,
+            2.5,
+            799.5,
+            1e6 + 0.5,
+        ];
+        values.extend((0..100_000).map(|k| k as f64 * 0.012_5));
+        for x in values {
+            assert_eq!(round_non_negative(x), x.round() as usize, "{x}");
+        }
+    }
 }
