@@ -504,6 +504,28 @@ struct FrameOutputs<'s> {
 }
 
 impl FrameOutputs<'_> {
+    /// Takes in the frame `darkroom` develops, if it is due at `tick` (any frame with
+    /// `force`), and makes the darkroom idle again. A recording error names the tick of the
+    /// frame's exposure.
+    fn collect<'scope, 'a: 'scope>(
+        &mut self,
+        darkroom: &mut Darkroom<'scope, 'a>,
+        tick: u64,
+        force: bool,
+        recording: &mut Stopwatch,
+    ) -> Result<(), RunError> {
+        if let Some(mut done) = darkroom.collect(tick, force) {
+            let exposed = done.exposure.tick;
+            self.take(&mut done, recording)
+                .map_err(|message| RunError::Failed {
+                    tick: exposed,
+                    message,
+                })?;
+            darkroom.give_back(done.frame, done.reader);
+        }
+        Ok(())
+    }
+
     /// Takes in a developed frame: counts and records it, scores its reader's output and
     /// queues that for the controller.
     fn take(&mut self, developed: &mut Developed, recording: &mut Stopwatch) -> Result<(), String> {
@@ -746,14 +768,7 @@ pub fn run_scene_observed(
                     continue;
                 }
                 // The camera's previous frame is finished first: its buffers are reused.
-                if let Some(mut done) = darkrooms[c].collect(tick, true) {
-                    // A recording error names the tick of the frame's exposure.
-                    let exposed = done.exposure.tick;
-                    frames
-                        .take(&mut done, &mut recording)
-                        .map_err(failed(exposed))?;
-                    darkrooms[c].give_back(done.frame, done.reader);
-                }
+                frames.collect(&mut darkrooms[c], tick, true, &mut recording)?;
                 let read = c == perception_camera
                     && (frames.ee_point.is_some() || stick_detector.is_some());
                 // The ground truth perception's EE estimate is scored against, taken now.
@@ -790,14 +805,7 @@ pub fn run_scene_observed(
             }
             // Outputs due now (with no latency, the frame just exposed).
             for darkroom in &mut darkrooms {
-                if let Some(mut done) = darkroom.collect(tick, false) {
-                    // A recording error names the tick of the frame's exposure.
-                    let exposed = done.exposure.tick;
-                    frames
-                        .take(&mut done, &mut recording)
-                        .map_err(failed(exposed))?;
-                    darkroom.give_back(done.frame, done.reader);
-                }
+                frames.collect(darkroom, tick, false, &mut recording)?;
             }
             while frames
                 .in_flight
@@ -918,12 +926,7 @@ pub fn run_scene_observed(
         }
         // Frames still developing when the run ends are counted and recorded too.
         for darkroom in &mut darkrooms {
-            if let Some(mut done) = darkroom.collect(ticks_done, true) {
-                let exposed = done.exposure.tick;
-                frames
-                    .take(&mut done, &mut recording)
-                    .map_err(failed(exposed))?;
-            }
+            frames.collect(darkroom, ticks_done, true, &mut recording)?;
         }
         Ok(())
     })?;
