@@ -67,7 +67,6 @@ pub(crate) struct Developed<'a> {
 
 /// Renders frame `index` of `sensor` from `snapshot` into `frame` and lets `reader` read
 /// it, with the joints `q` measured at exposure.
-#[allow(clippy::too_many_arguments)]
 fn develop<'a>(
     sensor: &DepthSensor,
     snapshot: &Snapshot,
@@ -138,9 +137,9 @@ impl<'scope, 'a: 'scope> Darkroom<'scope, 'a> {
 
     /// Starts developing frame `index` of `sensor` from `snapshot`, with the joints `q`
     /// measured at exposure. A frame whose output is due at once is developed on the spot,
-    /// as is every frame of a run inside rayon's pool; any other on a thread of `scope`. Either way the sensor model spreads its rows over
-    /// rayon's threads, which share the cores with the loop. The darkroom must be idle.
-    #[allow(clippy::too_many_arguments)]
+    /// as is every frame of a run inside rayon's pool; any other on a thread of `scope`.
+    /// Either way the sensor model spreads its rows over rayon's threads, which share the
+    /// cores with the loop. The darkroom must be idle.
     pub fn expose<'env>(
         &mut self,
         scope: &'scope Scope<'scope, 'env>,
@@ -186,6 +185,11 @@ impl<'scope, 'a: 'scope> Darkroom<'scope, 'a> {
             Darkroom::Developed(developed) => Some(*developed),
             _ => unreachable!("matched above"),
         }
+    }
+
+    /// True when something reads the frames of an idle darkroom.
+    pub fn has_reader(&self) -> bool {
+        matches!(self, Darkroom::Idle { reader, .. } if !matches!(reader, Reader::Nobody))
     }
 
     /// Makes the darkroom idle again with the buffers of a collected frame.

@@ -408,18 +408,34 @@ impl Thing {
 }
 
 /// The smallest distance seen per robot body and object, kept per entry of the tick's
-/// distance list (whose order does not change from tick to tick) and merged at the end.
-#[derive(Default)]
+/// distance list (whose order does not change from tick to tick) and merged at the end;
+/// and the smallest of all, with when it was seen.
 struct PairMinima {
     /// Per entry: its (body, object) and the smallest distance so far.
     entries: Vec<((BodyId, Thing), f64)>,
     /// Entries whose place in the list was taken by another pair.
     displaced: Vec<((BodyId, Thing), f64)>,
+    /// The smallest distance (+∞ before any) and its time (s).
+    overall: (f64, f64),
+}
+
+impl Default for PairMinima {
+    fn default() -> Self {
+        PairMinima {
+            entries: Vec::new(),
+            displaced: Vec::new(),
+            overall: (f64::INFINITY, 0.0),
+        }
+    }
 }
 
 impl PairMinima {
-    fn observe(&mut self, pairs: &[workcell_sim::PairDistance]) {
+    /// Takes in the distances of the tick at `time`.
+    fn observe(&mut self, pairs: &[workcell_sim::PairDistance], time: f64) {
         for (i, pair) in pairs.iter().enumerate() {
+            if pair.distance < self.overall.0 {
+                self.overall = (pair.distance, time);
+            }
             let key = (pair.body, Thing::of(pair.object));
             match self.entries.get_mut(i) {
                 Some((k, d)) if *k == key => *d = d.min(pair.distance),
@@ -724,7 +740,6 @@ pub fn run_scene_observed(
     let mut tau = DVector::zeros(n);
     let mut max_torque = (0.0, None);
     let mut pair_minima = PairMinima::default();
-    let mut overall = (f64::INFINITY, 0.0);
     let mut contacts: Vec<ContactEvent> = Vec::new();
     // (robot body, object) of each contact event.
     let mut contact_keys: Vec<(BodyId, Thing)> = Vec::new();
@@ -769,8 +784,7 @@ pub fn run_scene_observed(
                 }
                 // The camera's previous frame is finished first: its buffers are reused.
                 frames.collect(&mut darkrooms[c], tick, true, &mut recording)?;
-                let read = c == perception_camera
-                    && (frames.ee_point.is_some() || stick_detector.is_some());
+                let read = darkrooms[c].has_reader();
                 // The ground truth perception's EE estimate is scored against, taken now.
                 let ee_truth = frames.ee_point.filter(|_| read).and_then(|p| {
                     let point = sim.link_pose(p.body) * p.offset;
@@ -869,12 +883,7 @@ pub fn run_scene_observed(
 
             // Metrics at the new tick.
             let now = sim.time();
-            pair_minima.observe(&sim.distances().pairs);
-            for pair in &sim.distances().pairs {
-                if pair.distance < overall.0 {
-                    overall = (pair.distance, now);
-                }
-            }
+            pair_minima.observe(&sim.distances().pairs, now);
             let mut still: BTreeMap<(BodyId, Thing), usize> = BTreeMap::new();
             for contact in sim.contacts() {
                 let key = (contact.body, Thing::of(contact.other));
@@ -932,6 +941,7 @@ pub fn run_scene_observed(
     })?;
 
     let min_by_pair = pair_minima.by_pair();
+    let overall = pair_minima.overall;
     let wall_time_s = wall.elapsed().as_secs_f64();
     let max_torque_ratio = max_torque.0;
     let sim_time_s = ticks_done as f64 * scene.step;

@@ -303,11 +303,14 @@ impl Prepared {
                 centre: *centre,
                 inverse_radius: 1.0 / radius,
             },
-            Prepared::Capsule { a, b, radius } if (b - a).norm_squared() > EPS => {
+            Prepared::Capsule { a, b, radius } => {
+                let axis = b - a;
+                // A capsule of no length is a sphere about a: every point projects onto it.
+                let length2 = axis.norm_squared();
                 SurfaceNormals::Capsule {
                     a: *a,
-                    axis: b - a,
-                    inverse_length2: 1.0 / (b - a).norm_squared(),
+                    axis,
+                    inverse_length2: if length2 > EPS { 1.0 / length2 } else { 0.0 },
                     inverse_radius: 1.0 / radius,
                 }
             }
@@ -355,16 +358,8 @@ impl Prepared {
     pub(crate) fn normal(&self, p: &Point3<f64>) -> Vector3<f64> {
         let n = match self {
             Prepared::Face(face) => return face.normal,
-            // A hit lies on the surface: its offset from the core has length r.
-            Prepared::Sphere { centre, radius } => return (p.coords - centre) / *radius,
-            Prepared::Capsule { a, b, radius } => {
-                let ab = b - a;
-                let t = if ab.norm_squared() > EPS {
-                    ((p.coords - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                return (p.coords - (a + ab * t)) / *radius;
+            Prepared::Sphere { .. } | Prepared::Capsule { .. } => {
+                return self.normals().at(&p.coords);
             }
             Prepared::Enclosing {
                 to_local,

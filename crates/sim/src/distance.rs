@@ -211,9 +211,9 @@ fn capsule_box_apart(
 ) -> Option<(f64, Point3<f64>, Point3<f64>)> {
     let a = (to_box * capsule.a).coords;
     let d = (to_box * capsule.b).coords - a;
+    // The segment's ends (t = 0 first) and where it crosses a face plane.
     let mut cuts = [0.0f64; 8];
     let mut count = 1;
-    cuts[0] = 0.0;
     for i in 0..3 {
         if d[i] != 0.0 {
             for plane in [-half[i], half[i]] {
