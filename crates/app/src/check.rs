@@ -5,7 +5,8 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 use workcell_app::run::Assembly;
 use workcell_scene::{
-    ControllerSettings, InnerLoop, RedundancyStrategy, Scene, TaskSpace, load_scene_with,
+    ControllerSettings, InnerLoop, ObstacleSetting, RedundancyStrategy, Scene, TaskSpace,
+    load_scene_with,
 };
 
 #[derive(Debug, Args)]
@@ -66,10 +67,7 @@ fn summary(scene: &Scene) -> String {
             p.reaches.len()
         ));
     }
-    lines.push(format!(
-        "  controller: {}",
-        describe_controller(&scene.controller)
-    ));
+    lines.push(format!("  controller: {}", describe_controller(scene)));
     let assembly = Assembly::new(scene);
     lines.push(format!(
         "  obstacle estimates: {}",
@@ -83,8 +81,8 @@ fn summary(scene: &Scene) -> String {
 }
 
 /// One line on the controller: its kind and the settings that matter most.
-fn describe_controller(controller: &ControllerSettings) -> String {
-    match controller {
+fn describe_controller(scene: &Scene) -> String {
+    match &scene.controller {
         ControllerSettings::RedundancyResolution(r) => {
             let strategy = match &r.strategy {
                 RedundancyStrategy::Tracking => "tracking".to_string(),
@@ -130,7 +128,7 @@ fn describe_controller(controller: &ControllerSettings) -> String {
                     } else {
                         "EE only"
                     },
-                    c.stale_after
+                    scene.stale_after(c.stale_after)
                 )
             } else {
                 "no avoidance".to_string()
@@ -168,9 +166,48 @@ pub fn load(path: &Path, settings: &[String]) -> Result<Scene, String> {
     })
 }
 
+/// What a valid scene sets that will not work as meant: a `stale_after` below the age the
+/// perception camera's newest frame reaches between two frames (the arm then stops and
+/// resumes with every frame).
+pub fn warnings(scene: &Scene) -> Vec<String> {
+    let stale_after = match &scene.controller {
+        ControllerSettings::CartesianImpedance(c) if c.avoidance.enabled => c.stale_after,
+        ControllerSettings::RedundancyResolution(r)
+            if r.obstacles != ObstacleSetting::GroundTruth =>
+        {
+            r.stale_after
+        }
+        _ => None,
+    };
+    let (Some(limit), Some(camera)) = (stale_after, scene.cameras.get(scene.perception.camera))
+    else {
+        return Vec::new();
+    };
+    let latency = camera.latency_ticks as f64 * scene.step;
+    let age = 1.0 / camera.rate_hz + latency;
+    if limit >= age {
+        return Vec::new();
+    }
+    vec![format!(
+        "warning: {}: stale_after = {limit} s is below what camera \"{}\" can deliver: a \
+         frame every {:.3} s plus {:.3} s latency leaves the newest estimate up to {:.3} s \
+         old, so the arm stops before each frame arrives; leave stale_after out to use the \
+         camera's limit ({:.3} s)",
+        scene.source.display(),
+        camera.name,
+        1.0 / camera.rate_hz,
+        latency,
+        age,
+        camera.stale_limit(scene.step)
+    )]
+}
+
 pub fn run(args: &CheckArgs) -> Result<(), String> {
     let scene = load(&args.scene, &args.settings)?;
     say!("{}", summary(&scene));
+    for warning in warnings(&scene) {
+        eprintln!("{warning}");
+    }
     say!("ok");
     Ok(())
 }

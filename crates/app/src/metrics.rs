@@ -52,6 +52,31 @@ pub struct SignalStats {
     pub last: f64,
 }
 
+/// How the camera perception reads fared (docs/metrics.md, "sensor_health").
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SensorHealth {
+    pub camera: String,
+    /// Frames perception read, and exposures the sensor dropped.
+    pub frames: u64,
+    pub frames_dropped: u64,
+    /// The longest time between two frames perception read (s).
+    pub longest_frame_gap_s: f64,
+    /// Sampled pixels with a reading: the least and the mean over the frames.
+    pub valid_fraction_min: f64,
+    pub valid_fraction_mean: f64,
+    /// The largest fraction of background pixels without a reading or reading behind it.
+    pub background_mismatch_max: f64,
+    /// The largest unknown fraction of a zone's footprint (0 when not measured).
+    pub unknown_fraction_max: f64,
+    /// Frames per fault found (`blinded`, `frozen`).
+    pub fault_frames: BTreeMap<String, u64>,
+    /// The calibration check: the median residual (m) over the frames it measured, the
+    /// newest offset of the robot's image against the model (m), and whether it failed.
+    pub calibration_residual_m: Option<f64>,
+    pub calibration_offset_m: Option<f64>,
+    pub calibration_fault: bool,
+}
+
 /// The outcome of one `[[expect]]` check.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ExpectationResult {
@@ -95,6 +120,10 @@ pub struct Metrics {
     /// Simulated time the controller spent in a safe stop, and why it stopped.
     pub safe_stop_s: f64,
     pub safe_stop_reasons: Vec<String>,
+    /// Simulated time (s) in a safe stop per reason.
+    pub safe_stop_by_reason_s: BTreeMap<String, f64>,
+    /// The perception camera's health (`None` without perception frames).
+    pub sensor_health: Option<SensorHealth>,
     /// The joint and time of that largest ratio.
     pub max_torque_at: Option<(String, f64)>,
     pub timing_us: Timing,
@@ -136,6 +165,8 @@ impl Metrics {
             "controller_signals": self.signals,
             "safe_stop_s": self.safe_stop_s,
             "safe_stop_reasons": self.safe_stop_reasons,
+            "safe_stop_by_reason_s": self.safe_stop_by_reason_s,
+            "sensor_health": self.sensor_health,
             "timing_us": self.timing_us,
             "expectations": self.expectations,
         })

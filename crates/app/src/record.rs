@@ -595,6 +595,30 @@ impl Recorder {
                 )
                 .map_err(error)?;
         }
+        // Sensor health: what fraction of the image reads, how much of the background is
+        // missing, how much of the zones is unknown, and the calibration residual.
+        let health = &output.health;
+        let mut figures = vec![
+            ("plots/sensor/valid_fraction", health.valid_fraction),
+            (
+                "plots/sensor/background_mismatch",
+                health.background_mismatch,
+            ),
+            ("plots/sensor/unknown_fraction", output.max_unknown()),
+        ];
+        if let Some(c) = &output.calibration {
+            figures.push(("plots/sensor/calibration_residual_m", c.residual));
+        }
+        for (entity, value) in figures {
+            stream
+                .log(entity, &rr::Scalars::single(value))
+                .map_err(error)?;
+        }
+        // 1 while perception asks for a stop (the metrics name the reasons).
+        let stop = if output.stop.is_some() { 1.0 } else { 0.0 };
+        stream
+            .log("plots/sensor/stop_requested", &rr::Scalars::single(stop))
+            .map_err(error)?;
         Ok(())
     }
 

@@ -51,10 +51,13 @@ pub struct ObstacleEstimate {
     pub frame_time: f64,
     /// One entry per control point that has an obstacle in its zone.
     pub points: Vec<ControlPointEstimate>,
+    /// Perception's own request to stop the arm (it cannot trust or see enough), if any.
+    pub stop: Option<SafeStopReason>,
 }
 
 /// Why a controller that depends on perception must stop at `input`: no estimate or one
-/// older than `stale_after` (s, from its frame's exposure), or one holding a non-finite value.
+/// older than `stale_after` (s, from its frame's exposure), one holding a non-finite value,
+/// or one that asks for a stop itself.
 pub(crate) fn estimate_stop_reason(
     input: &ControlInput<'_>,
     stale_after: f64,
@@ -73,7 +76,7 @@ pub(crate) fn estimate_stop_reason(
     } else if input.time - estimate.frame_time > stale_after {
         Some(SafeStopReason::StalePerception)
     } else {
-        None
+        estimate.stop
     }
 }
 

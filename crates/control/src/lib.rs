@@ -131,6 +131,12 @@ pub enum SafeStopReason {
     InvalidEstimate,
     /// The task torques came out non-finite (numerical trouble).
     NonFiniteTorque,
+    /// Perception found its camera blinded or frozen.
+    SensorFault,
+    /// Perception cannot see enough of a supervised zone.
+    UnknownZone,
+    /// The robot's image does not fit the camera pose perception believes.
+    Calibration,
 }
 
 impl SafeStopReason {
@@ -139,6 +145,9 @@ impl SafeStopReason {
             SafeStopReason::StalePerception => "stale_perception",
             SafeStopReason::InvalidEstimate => "invalid_estimate",
             SafeStopReason::NonFiniteTorque => "non_finite_torque",
+            SafeStopReason::SensorFault => "sensor_fault",
+            SafeStopReason::UnknownZone => "unknown_zone",
+            SafeStopReason::Calibration => "calibration",
         }
     }
 }

@@ -168,6 +168,7 @@ fn avoiding(sim: &Simulation) -> (CartesianImpedance, Point3<f64>, ObstacleEstim
             obstacle: home + Vector3::new(0.0, 0.15, 0.0),
             distance: 0.15,
         }],
+        stop: None,
     };
     (controller, home, estimate)
 }
@@ -259,6 +260,27 @@ fn stale_or_invalid_perception_stops_the_arm_where_it_is() {
         true,
     );
     assert_eq!(out.safe_stop, Some(SafeStopReason::InvalidEstimate));
+    // A fresh estimate in which perception asks for a stop gives that stop, with its reason.
+    for reason in [
+        SafeStopReason::SensorFault,
+        SafeStopReason::UnknownZone,
+        SafeStopReason::Calibration,
+    ] {
+        let asking = ObstacleEstimate {
+            stop: Some(reason),
+            ..estimate.clone()
+        };
+        let (_, out) = run(
+            &mut sim,
+            &mut controller,
+            10,
+            Vector3::zeros(),
+            Some(&asking),
+            true,
+        );
+        assert_eq!(out.safe_stop, Some(reason));
+        assert!(out.applied_forces.is_empty());
+    }
     // A fresh valid estimate resumes the task.
     let (_, out) = run(
         &mut sim,

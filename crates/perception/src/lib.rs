@@ -6,20 +6,35 @@
 //! using the measured joint angles; [`SupervisedZone`] finds the nearest point to the end
 //! effector that a cluster of points supports; [`ConstantVelocityKalman`] smooths it and
 //! estimates its velocity; [`occlusion_distance`] turns it into a distance that allows for what
-//! the camera cannot see. The [`StickDetector`] of Wang et al. (seed 000) finds a coloured
+//! the camera cannot see. Beyond the paper: a [`Background`] (declared and learned) keeps the
+//! static cell out of the obstacles, [`unknown_zone`] measures what the camera cannot see of
+//! a zone (and the [`UnknownPolicy`] acts on it), a [`HealthMonitor`] watches for a blinded or
+//! frozen camera, and [`calibration_estimate`] checks the believed camera pose against the
+//! robot's own image. The [`StickDetector`] of Wang et al. (seed 000) finds a coloured
 //! stick in the registered colour image and [`stick_to_skeleton`] measures it against the
 //! robot's skeleton.
 //!
 //! Frames: everything is in the model's world frame (the frame of forward kinematics and the
 //! controller's Jacobians), which is the robot base frame when the base sits at the origin.
 
+mod background;
+mod calibration;
 mod cloud;
 mod distance;
+mod health;
 mod kalman;
 mod pipeline;
 mod self_filter;
 mod stick;
+mod unknown;
 mod zone;
+
+pub use background::{Background, BackgroundPixel, BackgroundSettings, Comparison};
+pub use calibration::{
+    CalibrationCheck, CalibrationEstimate, CalibrationSettings, calibration_estimate,
+};
+pub use health::{FrameHealth, HealthMonitor, HealthSettings, SensorFault};
+pub use unknown::{PixelState, SampledImage, UnknownZone, unknown_zone};
 
 pub use cloud::Cloud;
 pub use distance::{
@@ -27,8 +42,8 @@ pub use distance::{
 };
 pub use kalman::{ConstantVelocityKalman, KalmanSettings};
 pub use pipeline::{
-    ControlPoint, DistanceMode, Perception, PerceptionOutput, PerceptionSettings, PointEstimate,
-    control_points,
+    ControlPoint, DistanceMode, Perception, PerceptionOutput, PerceptionSettings, PerceptionStop,
+    PointEstimate, UnknownPolicy, control_points,
 };
 pub use self_filter::SelfFilter;
 pub use stick::{

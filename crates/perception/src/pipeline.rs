@@ -4,6 +4,12 @@ use nalgebra::{DVector, Point3, Vector3};
 use workcell_model::{BodyId, Data, Model, PosedCapsule};
 use workcell_sensor::{CameraModel, Frame};
 
+use crate::background::{Background, BackgroundPixel, BackgroundSettings, Comparison};
+use crate::calibration::{
+    CalibrationCheck, CalibrationEstimate, CalibrationSettings, calibration_estimate,
+};
+use crate::health::{FrameHealth, HealthMonitor, HealthSettings, SensorFault};
+use crate::unknown::{PixelState, SampledImage, unknown_zone};
 use crate::{
     Cloud, ConstantVelocityKalman, ContourRadius, DistanceEstimate, KalmanSettings, Occlusion,
     SelfFilter, SupervisedZone, gray_area_distance, occlusion_distance,
@@ -21,6 +27,27 @@ pub struct PerceptionSettings {
     /// Control points along every link (capsule ends and midpoints), not only the EE.
     pub whole_arm: bool,
     pub mode: DistanceMode,
+    pub background: BackgroundSettings,
+    pub unknown: UnknownPolicy,
+    pub health: HealthSettings,
+    pub calibration: CalibrationSettings,
+}
+
+/// What perception does with the parts of a zone the camera cannot see.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum UnknownPolicy {
+    /// Nothing: unseen space is taken for free (the method of the papers).
+    Off,
+    /// Every unknown ray of a zone's footprint stands for an obstacle point where the ray
+    /// enters the zone.
+    Conservative,
+    /// A zone whose footprint is unknown beyond this fraction stops the arm.
+    Stop { fraction: f64 },
+}
+
+impl UnknownPolicy {
+    /// The stop policy's fraction when none is given.
+    pub const DEFAULT_STOP_FRACTION: f64 = 0.5;
 }
 
 /// Closer than this to the gray area (m) counts as inside it.
@@ -47,6 +74,12 @@ impl Default for PerceptionSettings {
             contour: ContourRadius::Fixed(0.15),
             whole_arm: false,
             mode: DistanceMode::OcclusionCases,
+            background: BackgroundSettings::default(),
+            unknown: UnknownPolicy::Stop {
+                fraction: UnknownPolicy::DEFAULT_STOP_FRACTION,
+            },
+            health: HealthSettings::default(),
+            calibration: CalibrationSettings::default(),
         }
     }
 }
@@ -72,6 +105,17 @@ pub struct PointEstimate {
     pub distance: DistanceEstimate,
 }
 
+/// Why perception asks the controller to stop the arm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PerceptionStop {
+    /// The camera's image cannot be trusted (blinded or frozen).
+    SensorFault(SensorFault),
+    /// A zone is unknown beyond the stop policy's fraction.
+    UnknownZone,
+    /// The robot's image does not fit the believed camera pose.
+    Calibration,
+}
+
 /// What one frame gave.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct PerceptionOutput {
@@ -79,12 +123,30 @@ pub struct PerceptionOutput {
     pub frame_time: f64,
     /// Control points with an obstacle in their zone.
     pub points: Vec<PointEstimate>,
-    /// Points back-projected, and how many the self-filter removed.
+    /// Points back-projected; how many the self-filter removed, and how many lay on the
+    /// background.
     pub cloud_points: usize,
     pub robot_points: usize,
+    pub background_points: usize,
+    /// True while the background is still being learned.
+    pub learning: bool,
+    pub health: FrameHealth,
+    /// Per control point (in [`Perception::control_points`] order), the unknown fraction of
+    /// its zone's footprint; empty when the unknown policy is off.
+    pub unknown: Vec<f64>,
+    /// This frame's calibration measurement, when the check made one.
+    pub calibration: Option<CalibrationEstimate>,
+    /// Whether the calibration check has found the believed pose wrong.
+    pub calibration_fault: bool,
+    pub stop: Option<PerceptionStop>,
 }
 
 impl PerceptionOutput {
+    /// The largest unknown fraction over the control points (0 when not measured).
+    pub fn max_unknown(&self) -> f64 {
+        self.unknown.iter().copied().fold(0.0, f64::max)
+    }
+
     /// The estimate with the smallest distance.
     pub fn nearest(&self) -> Option<&PointEstimate> {
         self.points
@@ -103,7 +165,17 @@ pub struct Perception {
     camera: CameraModel,
     control_points: Vec<ControlPoint>,
     tracks: Vec<ConstantVelocityKalman>,
+    background: Background,
+    health: HealthMonitor,
+    /// The start check's residuals so far, and its verdict once given.
+    calibration_residuals: Vec<f64>,
+    calibration_verdict: Option<bool>,
+    /// Work buffers: the foreground cloud, the robot's readings, the sampled pixel states,
+    /// one zone's stand-in points.
     cloud: Cloud,
+    robot_readings: Vec<Point3<f64>>,
+    image: SampledImage,
+    entries: Vec<Point3<f64>>,
     capsules: Vec<PosedCapsule>,
 }
 
@@ -134,8 +206,26 @@ pub fn control_points(model: &Model, whole_arm: bool) -> Vec<ControlPoint> {
 }
 
 impl Perception {
+    /// A pipeline without a declared background (it may still learn one).
     pub fn new(model: &Model, camera: CameraModel, settings: PerceptionSettings) -> Self {
+        Self::with_background(model, camera, settings, Vec::new())
+    }
+
+    /// A pipeline with a declared background: the depth (m) per pixel of the static cell as
+    /// seen through `camera`, 0 where nothing static is seen.
+    pub fn with_background(
+        model: &Model,
+        camera: CameraModel,
+        settings: PerceptionSettings,
+        declared: Vec<f32>,
+    ) -> Self {
         let control_points = control_points(model, settings.whole_arm);
+        let background = Background::new(
+            camera.width(),
+            camera.height(),
+            declared,
+            settings.background,
+        );
         Perception {
             settings,
             model: model.clone(),
@@ -143,9 +233,21 @@ impl Perception {
             camera,
             tracks: vec![ConstantVelocityKalman::new(settings.kalman); control_points.len()],
             control_points,
+            background,
+            health: HealthMonitor::default(),
+            calibration_residuals: Vec::new(),
+            calibration_verdict: None,
             cloud: Cloud::default(),
+            robot_readings: Vec::new(),
+            image: SampledImage::default(),
+            entries: Vec::new(),
             capsules: Vec::new(),
         }
+    }
+
+    /// The background model as it stands.
+    pub fn background(&self) -> &Background {
+        &self.background
     }
 
     pub fn control_points(&self) -> &[ControlPoint] {
@@ -160,30 +262,54 @@ impl Perception {
         frame_time: f64,
     ) -> PerceptionOutput {
         let s = self.settings;
-        self.cloud
-            .fill_from_frame(frame, &self.camera, s.stride.max(1));
-        let cloud_points = self.cloud.len();
         self.model.forward_kinematics(&mut self.data, q);
         self.model.posed_capsules(&self.data, &mut self.capsules);
-        let robot_points = s.self_filter.apply(&self.capsules, &mut self.cloud);
+        let learning = self.background.learning();
+        let counts = self.classify(frame, learning);
+        if learning {
+            self.background.end_frame();
+        }
+        let health = self.health.assess(
+            &s.health,
+            &frame.depth,
+            counts.sampled,
+            counts.valid,
+            counts.known,
+            counts.mismatched,
+        );
+        let (calibration, calibration_fault) = self.check_calibration();
+
+        let radius = s.zone.diameter / 2.0;
+        let origin = Point3::from(self.camera.pose.translation.vector);
         let mut points = Vec::new();
+        let mut unknown = Vec::new();
         for (point, track) in self.control_points.iter().zip(&mut self.tracks) {
             let position = self.data.body_pose(point.body) * point.offset;
-            let Some(nearest) = s.zone.nearest(&position, &self.cloud) else {
+            self.entries.clear();
+            if s.unknown != UnknownPolicy::Off {
+                let entries =
+                    (s.unknown == UnknownPolicy::Conservative).then_some(&mut self.entries);
+                let zone = unknown_zone(&self.camera, &self.image, &position, radius, entries);
+                unknown.push(zone.fraction());
+                // Nothing can stand inside the robot itself.
+                let (filter, capsules) = (&s.self_filter, &self.capsules);
+                self.entries.retain(|p| !filter.is_robot(capsules, p));
+            }
+            let candidates = self.cloud.points.iter().chain(&self.entries);
+            let Some(nearest) = s.zone.nearest_among(&position, candidates) else {
                 track.reset();
                 continue;
             };
             if s.mode == DistanceMode::GrayArea {
                 // The visible points of the zone cast their shadows; no filtering, no contour.
-                let radius = s.zone.diameter / 2.0;
                 let zone: Vec<Point3<f64>> = self
                     .cloud
                     .points
                     .iter()
+                    .chain(&self.entries)
                     .filter(|p| (*p - position).norm() <= radius)
                     .copied()
                     .collect();
-                let origin = Point3::from(self.camera.pose.translation.vector);
                 let axis = self.camera.pose.rotation * Vector3::z();
                 let far = self.camera.range.1;
                 if let Some((d, occupied, source)) =
@@ -218,11 +344,175 @@ impl Perception {
                 distance: occlusion_distance(&position, &obstacle, &self.camera.pose, contour),
             });
         }
+        let stop = match (health.fault, s.unknown) {
+            (Some(fault), _) if s.health.stop => Some(PerceptionStop::SensorFault(fault)),
+            _ if calibration_fault => Some(PerceptionStop::Calibration),
+            (_, UnknownPolicy::Stop { fraction }) if unknown.iter().any(|&u| u > fraction) => {
+                Some(PerceptionStop::UnknownZone)
+            }
+            _ => None,
+        };
         PerceptionOutput {
             frame_time,
             points,
-            cloud_points,
-            robot_points,
+            cloud_points: counts.valid,
+            robot_points: counts.robot,
+            background_points: counts.background,
+            learning,
+            health,
+            unknown,
+            calibration,
+            calibration_fault,
+            stop,
         }
     }
+
+    /// Sorts every sampled pixel of `frame`: no reading, robot, background or foreground
+    /// (into the cloud); learns the background while `learning`.
+    fn classify(&mut self, frame: &Frame, learning: bool) -> Counts {
+        let s = self.settings;
+        let stride = s.stride.max(1);
+        assert_eq!(
+            (frame.width, frame.height),
+            (self.camera.width(), self.camera.height()),
+            "the frame comes from this camera"
+        );
+        self.image.reset(frame.width, frame.height, stride);
+        self.cloud.points.clear();
+        self.cloud.pixels.clear();
+        self.robot_readings.clear();
+        // Most points are far from the arm: one box test first.
+        let reach = s.self_filter.margin.max(if learning {
+            s.background.learn_margin
+        } else {
+            0.0
+        });
+        let (lo, hi) = capsule_bounds(&self.capsules, reach);
+        let learn_filter = SelfFilter {
+            margin: s.background.learn_margin,
+        };
+        let mut counts = Counts::default();
+        for v in (0..frame.height).step_by(stride) {
+            for u in (0..frame.width).step_by(stride) {
+                let i = frame.index(u, v);
+                let z = frame.depth[i];
+                counts.sampled += 1;
+                let background = self.background.pixel(i);
+                let length = self.camera.ray(u, v).norm();
+                if let BackgroundPixel::Surface(_) = background {
+                    counts.known += 1;
+                }
+                if z <= 0.0 {
+                    let (state, range) = match background {
+                        BackgroundPixel::NeverValid => (PixelState::Silent, 0.0),
+                        BackgroundPixel::Surface(b) => {
+                            counts.mismatched += 1;
+                            (PixelState::Blind, b as f64 * length)
+                        }
+                        BackgroundPixel::Unknown => (PixelState::Blind, 0.0),
+                    };
+                    self.image.set(u, v, state, range as f32);
+                    continue;
+                }
+                counts.valid += 1;
+                let p = self.camera.back_project(u as f64, v as f64, z as f64);
+                let range = (z as f64 * length) as f32;
+                let near_robot = (0..3).all(|k| p[k] >= lo[k] && p[k] <= hi[k]);
+                if learning {
+                    let robot = near_robot && learn_filter.is_robot(&self.capsules, &p);
+                    self.background.learn(i, z, robot);
+                }
+                if near_robot && s.self_filter.is_robot(&self.capsules, &p) {
+                    counts.robot += 1;
+                    self.robot_readings.push(p);
+                    self.image.set(u, v, PixelState::Robot, range);
+                    continue;
+                }
+                let comparison = self.background.compare(i, z);
+                self.background.observe(i, z, comparison);
+                match comparison {
+                    Comparison::Background => {
+                        counts.background += 1;
+                        self.image.set(u, v, PixelState::Background, range);
+                    }
+                    Comparison::Behind => {
+                        counts.background += 1;
+                        counts.mismatched += 1;
+                        self.image.set(u, v, PixelState::Background, range);
+                    }
+                    Comparison::InFront | Comparison::NoBackground => {
+                        self.cloud.points.push(p);
+                        self.cloud.pixels.push(i);
+                        self.image.set(u, v, PixelState::Foreground, range);
+                    }
+                }
+            }
+        }
+        counts
+    }
+
+    /// This frame's calibration measurement (when the check wants one) and whether the
+    /// believed pose is found wrong.
+    fn check_calibration(&mut self) -> (Option<CalibrationEstimate>, bool) {
+        let c = self.settings.calibration;
+        let measure = match c.mode {
+            CalibrationCheck::Off => false,
+            CalibrationCheck::Start => self.calibration_verdict.is_none(),
+            CalibrationCheck::Continuous => true,
+        };
+        let estimate = if measure {
+            // The robot's readings and the foreground near it: with a pose error some of
+            // the robot's image escapes the self-filter.
+            self.robot_readings.extend_from_slice(&self.cloud.points);
+            calibration_estimate(&c, &self.capsules, &self.robot_readings)
+        } else {
+            None
+        };
+        let fault = match c.mode {
+            CalibrationCheck::Off => false,
+            CalibrationCheck::Continuous => estimate.is_some_and(|e| e.residual > c.threshold),
+            // Until the verdict, a frame that fails stops the arm at once.
+            CalibrationCheck::Start => match (&estimate, self.calibration_verdict) {
+                (_, Some(verdict)) => verdict,
+                (Some(e), None) => {
+                    self.calibration_residuals.push(e.residual);
+                    if self.calibration_residuals.len() >= c.start_frames.max(1) {
+                        let mut r = self.calibration_residuals.clone();
+                        r.sort_by(f64::total_cmp);
+                        self.calibration_verdict = Some(r[r.len() / 2] > c.threshold);
+                    }
+                    self.calibration_verdict.unwrap_or(e.residual > c.threshold)
+                }
+                (None, None) => false,
+            },
+        };
+        (estimate, fault)
+    }
+}
+
+/// A frame's pixel counts.
+#[derive(Debug, Clone, Copy, Default)]
+struct Counts {
+    sampled: usize,
+    valid: usize,
+    robot: usize,
+    background: usize,
+    /// Pixels with a known background surface, and those of them without a reading or
+    /// reading behind it.
+    known: usize,
+    mismatched: usize,
+}
+
+/// The box around `capsules` inflated by `margin`.
+fn capsule_bounds(capsules: &[PosedCapsule], margin: f64) -> (Vector3<f64>, Vector3<f64>) {
+    let (mut lo, mut hi) = (
+        Vector3::repeat(f64::INFINITY),
+        Vector3::repeat(f64::NEG_INFINITY),
+    );
+    for c in capsules {
+        let r = c.radius + margin;
+        lo = lo.inf(&c.a.coords.inf(&c.b.coords).add_scalar(-r));
+        hi = hi.sup(&c.a.coords.sup(&c.b.coords).add_scalar(r));
+    }
+    (lo, hi)
 }

@@ -40,10 +40,17 @@ impl SupervisedZone {
     /// The nearest point of `cloud` to `centre` inside the zone that a cluster supports, or
     /// `None` when the zone holds no such point.
     pub fn nearest(&self, centre: &Point3<f64>, cloud: &Cloud) -> Option<Nearest> {
+        self.nearest_among(centre, cloud.points.iter())
+    }
+
+    /// [`SupervisedZone::nearest`] among any `points`.
+    pub fn nearest_among<'a>(
+        &self,
+        centre: &Point3<f64>,
+        points: impl Iterator<Item = &'a Point3<f64>>,
+    ) -> Option<Nearest> {
         let radius = self.diameter / 2.0;
-        let mut inside: Vec<(f64, Point3<f64>)> = cloud
-            .points
-            .iter()
+        let mut inside: Vec<(f64, Point3<f64>)> = points
             .filter_map(|p| {
                 let d = (p - centre).norm();
                 (d <= radius).then_some((d, *p))

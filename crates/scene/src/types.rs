@@ -230,9 +230,59 @@ pub struct Camera {
     /// Valid depth range (m).
     pub range: (f64, f64),
     pub noise: NoiseSettings,
+    /// Faults scheduled during the run (`[[camera.fault]]`).
+    pub faults: Vec<CameraFault>,
+}
+
+/// A camera fault over an interval of simulated time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CameraFault {
+    pub kind: CameraFaultKind,
+    /// Start and end (s); frames exposed in [start, end) are affected.
+    pub start: f64,
+    pub end: f64,
+}
+
+/// What a camera fault does to the frames.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CameraFaultKind {
+    /// The lens is covered: no pixel gives a reading.
+    Covered,
+    /// The camera keeps sending the last frame it took before the fault.
+    Frozen,
+}
+
+impl Scene {
+    /// The largest age (s) of an obstacle estimate before a safe stop: `setting`, else the
+    /// limit of the camera perception reads, else [`Camera::MIN_STALE_LIMIT`].
+    pub fn stale_after(&self, setting: Option<f64>) -> f64 {
+        setting.unwrap_or_else(|| {
+            self.cameras
+                .get(self.perception.camera)
+                .map_or(Camera::MIN_STALE_LIMIT, |c| c.stale_limit(self.step))
+        })
+    }
 }
 
 impl Camera {
+    /// The fault affecting a frame exposed at `time`, if any.
+    pub fn fault_at(&self, time: f64) -> Option<CameraFaultKind> {
+        self.faults
+            .iter()
+            .find(|f| f.start <= time && time < f.end)
+            .map(|f| f.kind)
+    }
+
+    /// The longest age (s) of a camera's newest frame in normal operation: two frame
+    /// intervals (one frame may be lost) plus the latency, at least 0.2 s. The default of
+    /// the controllers' `stale_after`.
+    pub fn stale_limit(&self, step: f64) -> f64 {
+        (2.0 / self.rate_hz + self.latency_ticks as f64 * step).max(Self::MIN_STALE_LIMIT)
+    }
+
+    /// The least [`Camera::stale_limit`] (s).
+    pub const MIN_STALE_LIMIT: f64 = 0.2;
+
     /// Frames per second (the Kinect V2's depth stream).
     pub const DEFAULT_RATE_HZ: f64 = 30.0;
     /// Exposure to delivery, in ticks.
@@ -323,6 +373,8 @@ pub struct Obstacle {
     /// Fraction of infrared light returned, 0..1 (low values give no depth reading).
     pub reflectivity: f64,
     pub motion: MotionScript,
+    /// Part of the static cell (`static = true`): perception's declared background.
+    pub is_static: bool,
 }
 
 impl Obstacle {
@@ -366,9 +418,10 @@ pub struct CartesianSettings {
     /// N·m/rad per joint towards the initial posture, in the task's null space.
     pub null_stiffness: f64,
     pub avoidance: AvoidanceSettings,
-    /// Safe stop: largest age (s) of perception's estimate, and the joint stiffness
-    /// (N·m/rad) that holds the arm while stopped.
-    pub stale_after: f64,
+    /// Safe stop: largest age (s) of perception's estimate (`None`: the camera's
+    /// [`Camera::stale_limit`]), and the joint stiffness (N·m/rad) that holds the arm while
+    /// stopped.
+    pub stale_after: Option<f64>,
     pub stop_stiffness: f64,
     /// A scripted EE reference (world); `None` holds the initial EE pose. Waypoints
     /// without `rpy_deg` keep the initial EE orientation.
@@ -384,7 +437,7 @@ impl Default for CartesianSettings {
             damping_ratio: 1.0,
             null_stiffness: 10.0,
             avoidance: AvoidanceSettings::default(),
-            stale_after: 0.2,
+            stale_after: None,
             stop_stiffness: 200.0,
             trajectory: None,
         }
@@ -411,8 +464,9 @@ pub struct RedundancySettings {
     /// singularity.
     pub singular_threshold: f64,
     pub max_damping: f64,
-    /// With perception as the source: the largest age (s) of an estimate before a safe stop.
-    pub stale_after: f64,
+    /// With perception as the source: the largest age (s) of an estimate before a safe stop
+    /// (`None`: the camera's [`Camera::stale_limit`]).
+    pub stale_after: Option<f64>,
     /// The EE reference (world); `None` holds the initial EE pose.
     pub trajectory: Option<MotionScript>,
 }
@@ -432,7 +486,7 @@ impl RedundancySettings {
             soft_min: 0.01,
             singular_threshold: 0.05,
             max_damping: 0.05,
-            stale_after: 0.2,
+            stale_after: None,
             trajectory: None,
         }
     }
@@ -634,6 +688,24 @@ pub struct PerceptionConfig {
     pub contour_max: f64,
     /// The gray-area baseline instead of the occlusion cases.
     pub gray_area: bool,
+    /// The background model: where it comes from, the seconds learned at the start when it
+    /// is learned, and the tolerance (m, plus a multiple of the sensor's σ_z) in front of it
+    /// within which a reading is background.
+    pub background: BackgroundSource,
+    pub background_learn_s: f64,
+    pub background_tolerance: f64,
+    pub background_sigma_factor: f64,
+    /// What unseen parts of a zone mean, and the unknown fraction that stops the arm.
+    pub unknown: UnknownSetting,
+    pub unknown_stop_fraction: f64,
+    /// Sensor health: whether a fault stops the arm, the background mismatch that makes a
+    /// camera blinded, and the identical frames in a row that make it frozen (0: unchecked).
+    pub sensor_fault_stop: bool,
+    pub mismatch_limit: f64,
+    pub frozen_frames: usize,
+    /// The calibration check and the residual (m) above which it fails.
+    pub calibration_check: CalibrationSetting,
+    pub calibration_threshold: f64,
     /// The stick detector of Wang et al. (seed 000; `[perception.stick]`).
     pub stick: StickConfig,
 }
@@ -685,9 +757,65 @@ impl Default for PerceptionConfig {
             contour_horizon: 0.1,
             contour_max: 0.4,
             gray_area: false,
+            background: BackgroundSource::Declared,
+            background_learn_s: 1.0,
+            background_tolerance: 0.02,
+            background_sigma_factor: 4.0,
+            unknown: UnknownSetting::Stop,
+            unknown_stop_fraction: 0.5,
+            sensor_fault_stop: true,
+            mismatch_limit: 0.5,
+            frozen_frames: 2,
+            calibration_check: CalibrationSetting::Start,
+            calibration_threshold: 0.01,
             stick: StickConfig::default(),
         }
     }
+}
+
+/// `[perception] background`: what perception takes for the static cell.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BackgroundSource {
+    /// No background: every reading off the robot is an obstacle point (the papers' method).
+    Off,
+    /// The floor and the `static` obstacles, as the scene declares them.
+    Declared,
+    /// What the camera sees in the first `background_learn_s` seconds (everything standing
+    /// in view then becomes background, also what moves later).
+    Learned,
+    /// The declared background, refined by learning.
+    Both,
+}
+
+impl BackgroundSource {
+    pub fn declared(self) -> bool {
+        matches!(self, BackgroundSource::Declared | BackgroundSource::Both)
+    }
+
+    pub fn learned(self) -> bool {
+        matches!(self, BackgroundSource::Learned | BackgroundSource::Both)
+    }
+}
+
+/// `[perception] unknown`: what the parts of a zone the camera cannot see count as.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum UnknownSetting {
+    /// Free space (the papers' method).
+    Off,
+    /// Obstacle points where the unseen rays enter the zone.
+    Conservative,
+    /// A safe stop above `unknown_stop_fraction`.
+    Stop,
+}
+
+/// `[perception] calibration_check`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CalibrationSetting {
+    Off,
+    /// Over the first frames; the verdict holds for the run.
+    Start,
+    /// On every frame.
+    Continuous,
 }
 
 /// What the recorder logs and how often.
@@ -749,7 +877,26 @@ pub enum Check {
     MaxEeError { at_most: f64 },
     /// The largest |τ| / effort limit over the run is at most this.
     MaxTorqueRatio { at_most: f64 },
+    /// The largest repulsive force applied at one point over the run is at most this (N).
+    MaxRepulsiveForce { at_most: f64 },
+    /// The time (s) spent in a safe stop for `reason` (any reason when `None`; one of
+    /// [`SAFE_STOP_REASONS`]) is within bounds.
+    SafeStopTime {
+        reason: Option<String>,
+        at_least: Option<f64>,
+        at_most: Option<f64>,
+    },
 }
+
+/// The reasons a controller gives for a safe stop, as the metrics name them.
+pub const SAFE_STOP_REASONS: [&str; 6] = [
+    "stale_perception",
+    "invalid_estimate",
+    "non_finite_torque",
+    "sensor_fault",
+    "unknown_zone",
+    "calibration",
+];
 
 /// A named outcome check.
 #[derive(Debug, Clone, PartialEq)]

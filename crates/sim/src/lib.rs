@@ -14,4 +14,4 @@ mod world;
 
 pub use distance::{Distances, PairDistance, capsule_shape_distance};
 pub use self_collision::{excluded_pairs, inseparable_pairs, neighbour_pairs};
-pub use world::{Contact, SimError, Simulation};
+pub use world::{Contact, SimError, Simulation, static_snapshot};

@@ -692,16 +692,7 @@ impl Simulation {
     pub fn snapshot(&self) -> Snapshot {
         let mut shapes = Vec::new();
         if self.scene.floor {
-            let [x, y, z] = FLOOR_HALF_EXTENTS;
-            shapes.push(PosedShape {
-                object: ObjectId::Floor,
-                shape: Shape::Box {
-                    half_extents: Vector3::new(x, y, z),
-                },
-                pose: Pose::translation(0.0, 0.0, -z),
-                colour: FLOOR_COLOUR,
-                reflectivity: FLOOR_REFLECTIVITY,
-            });
+            shapes.push(floor_shape());
         }
         let model = self.model();
         for capsule in model.capsules() {
@@ -729,6 +720,39 @@ impl Simulation {
             shapes,
         }
     }
+}
+
+/// The floor as the sensor sees it: a thin box whose top face is z = 0.
+fn floor_shape() -> PosedShape {
+    let [x, y, z] = FLOOR_HALF_EXTENTS;
+    PosedShape {
+        object: ObjectId::Floor,
+        shape: Shape::Box {
+            half_extents: Vector3::new(x, y, z),
+        },
+        pose: Pose::translation(0.0, 0.0, -z),
+        colour: FLOOR_COLOUR,
+        reflectivity: FLOOR_REFLECTIVITY,
+    }
+}
+
+/// The static part of a scene's cell: the floor (when the scene has one) and every obstacle
+/// marked `static`, posed where they stand. Perception's declared background is this,
+/// rendered.
+pub fn static_snapshot(scene: &Scene) -> Snapshot {
+    let mut shapes = Vec::new();
+    if scene.floor {
+        shapes.push(floor_shape());
+    }
+    shapes.extend(
+        posed_objects(scene, &[], 0.0)
+            .map(|(shape, _)| shape)
+            .filter(|shape| match shape.object {
+                ObjectId::Obstacle(i) => scene.obstacles[i].is_static,
+                _ => false,
+            }),
+    );
+    Snapshot { tick: 0, shapes }
 }
 
 /// Every obstacle part and person part at time `t` (people posed as `person_parts`), with

@@ -12,9 +12,10 @@ use workcell_control::{
 };
 use workcell_model::{Data, Model};
 use workcell_perception::{Perception, StickDetector};
+use workcell_scene::NoiseSettings;
 use workcell_scene::{ControllerSettings, MotionScript, ObstacleSetting, Scene};
-use workcell_sensor::CameraModel;
-use workcell_sim::Simulation;
+use workcell_sensor::{CameraModel, DepthSensor};
+use workcell_sim::{Simulation, static_snapshot};
 
 use super::frames::FrameReader;
 use super::ground_truth::GroundTruth;
@@ -223,7 +224,7 @@ impl Assembly {
                     initial.clone(),
                     impedance_gains(settings),
                     repulsion,
-                    safe_stop(settings),
+                    safe_stop(settings, scene.stale_after(settings.stale_after)),
                 );
                 if let Some(script) = &settings.trajectory {
                     controller = controller.with_reference(reference_of(script));
@@ -236,7 +237,9 @@ impl Assembly {
                 assembly.applies_forces = avoidance.enabled;
             }
             ControllerSettings::RedundancyResolution(settings) => {
-                assembly.controller = Box::new(kinematic_control(model, &initial, settings));
+                let stale_after = scene.stale_after(settings.stale_after);
+                assembly.controller =
+                    Box::new(kinematic_control(model, &initial, settings, stale_after));
                 assembly.ee_reference = scripted(&settings.trajectory);
                 assembly.obstacles = match settings.obstacles {
                     ObstacleSetting::GroundTruth => ObstacleSource::GroundTruth,
@@ -273,11 +276,58 @@ fn perception_source(scene: &Scene, whole_arm: bool) -> ObstacleSource {
     let Some((camera, believed)) = believed_camera(scene) else {
         return ObstacleSource::None;
     };
-    let settings = perception_settings(&scene.perception, whole_arm);
+    let c = &scene.cameras[camera];
+    let n = &c.noise;
+    let noisy = n.axial || n.lateral_mm > 0.0 || n.pixel_dropout > 0.0;
+    let settings = perception_settings(&scene.perception, whole_arm, c.rate_hz, noisy);
+    let declared = if scene.perception.background.declared() {
+        declared_background(scene, camera)
+    } else {
+        Vec::new()
+    };
     ObstacleSource::Perception {
         camera,
-        pipeline: Box::new(Perception::new(&scene.robot.model, believed, settings)),
+        pipeline: Box::new(Perception::with_background(
+            &scene.robot.model,
+            believed,
+            settings,
+            declared,
+        )),
     }
+}
+
+/// The declared background of camera `index`: the static cell (the floor and the `static`
+/// obstacles) rendered through the pose perception believes, with the sensor's cut-offs
+/// (range, grazing, reflectivity) but no noise. Per pixel the depth (m), 0 where nothing
+/// static is seen, -1 where a static surface gives no reading.
+fn declared_background(scene: &Scene, index: usize) -> Vec<f32> {
+    let camera = &scene.cameras[index];
+    let sensor = DepthSensor {
+        camera: CameraModel::from_scene(camera).with_pose(camera.believed_pose),
+        noise: NoiseSettings {
+            axial: false,
+            lateral_mm: 0.0,
+            flying_pixels: false,
+            edge_filter: false,
+            offset_m: 0.0,
+            pixel_dropout: 0.0,
+            frame_drop: 0.0,
+            quantize: false,
+            ..camera.noise
+        },
+        seed: 0,
+        parallel: true,
+    };
+    let Some(frame) = sensor.capture(&static_snapshot(scene), 0) else {
+        return Vec::new();
+    };
+    (0..frame.depth.len())
+        .map(|i| match (frame.depth[i], frame.label(i)) {
+            (z, _) if z > 0.0 => z,
+            (_, Some(_)) => -1.0,
+            (_, None) => 0.0,
+        })
+        .collect()
 }
 
 /// The stick detector of `[perception.stick]` on the `[perception]` camera.

@@ -6,7 +6,7 @@ use std::thread::{Scope, ScopedJoinHandle};
 use std::time::Instant;
 
 use nalgebra::DVector;
-use workcell_scene::Snapshot;
+use workcell_scene::{CameraFaultKind, Snapshot};
 use workcell_sensor::{DepthSensor, Frame};
 
 use super::frames::{FrameReader, Reading};
@@ -23,6 +23,8 @@ pub(crate) struct Exposure {
     pub truth: Option<f64>,
     /// The frame's depth image goes into the recording (then it is encoded with the frame).
     pub record_depth: bool,
+    /// The scene's camera fault at this exposure, if any.
+    pub fault: Option<CameraFaultKind>,
 }
 
 /// A developed frame, with the reader and frame buffer handed back for the next one.
@@ -52,7 +54,18 @@ fn develop(
     exposure: Exposure,
 ) -> Developed {
     let start = Instant::now();
-    let captured = sensor.capture_into(snapshot, index, &mut frame);
+    let captured = match exposure.fault {
+        None => sensor.capture_into(snapshot, index, &mut frame),
+        Some(CameraFaultKind::Covered) => {
+            // A covered lens returns nothing anywhere.
+            let captured = sensor.capture_into(snapshot, index, &mut frame);
+            frame.depth.fill(0.0);
+            captured
+        }
+        // A frozen camera sends its last frame again (the buffer still holds it); before
+        // its first frame there is nothing to send.
+        Some(CameraFaultKind::Frozen) => !frame.depth.is_empty(),
+    };
     let sensor_s = start.elapsed().as_secs_f64();
     let start = Instant::now();
     let reading = match (&mut reader, captured) {

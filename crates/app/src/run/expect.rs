@@ -16,6 +16,10 @@ pub(crate) struct Outcome<'a> {
     pub contacts: &'a [(BodyId, Thing)],
     pub ee_error: &'a EeError,
     pub max_torque_ratio: f64,
+    pub max_repulsive_force: f64,
+    /// Ticks in a safe stop per reason, and the step (s).
+    pub safe_stop_ticks: &'a BTreeMap<&'static str, u64>,
+    pub step: f64,
 }
 
 /// Every `[[expect]]` check of `scene` against `outcome`, in the scene's order.
@@ -75,6 +79,26 @@ pub(crate) fn evaluate(scene: &Scene, outcome: &Outcome<'_>) -> Vec<ExpectationR
                 Check::MaxTorqueRatio { at_most } => {
                     let ratio = outcome.max_torque_ratio;
                     (ratio <= *at_most, ratio, *at_most)
+                }
+                Check::MaxRepulsiveForce { at_most } => {
+                    let force = outcome.max_repulsive_force;
+                    (force <= *at_most, force, *at_most)
+                }
+                Check::SafeStopTime {
+                    reason,
+                    at_least,
+                    at_most,
+                } => {
+                    let ticks: u64 = outcome
+                        .safe_stop_ticks
+                        .iter()
+                        .filter(|(r, _)| reason.as_deref().is_none_or(|want| want == **r))
+                        .map(|(_, t)| t)
+                        .sum();
+                    let value = ticks as f64 * outcome.step;
+                    let ok =
+                        at_least.is_none_or(|l| value >= l) && at_most.is_none_or(|m| value <= m);
+                    (ok, value, at_least.or(*at_most).unwrap_or(f64::NAN))
                 }
             };
             ExpectationResult {

@@ -14,13 +14,13 @@ use std::thread::Scope;
 use nalgebra::DVector;
 use workcell_control::ObstacleEstimate;
 use workcell_model::Model;
-use workcell_scene::Scene;
+use workcell_scene::{Camera, Scene};
 use workcell_sensor::{DepthSensor, Frame};
 use workcell_sim::Simulation;
 
 use super::RunError;
 use super::darkroom::{Darkroom, Developed, Exposure};
-use super::tally::{ErrorStats, Stopwatch};
+use super::tally::{ErrorStats, HealthSample, HealthStats, Stopwatch};
 use crate::record::Recorder;
 
 /// Reads one camera's frames for the controller.
@@ -53,6 +53,11 @@ pub(crate) trait Reading: Send {
     /// The controller's obstacle estimate at a tick whose measured joints are `q`, written
     /// into `out`.
     fn estimate(&mut self, model: &Model, q: &DVector<f64>, out: &mut ObstacleEstimate);
+
+    /// The camera's health as the reader judged it from this frame, if it judges it.
+    fn health(&self) -> Option<HealthSample> {
+        None
+    }
 }
 
 /// The scene's cameras as sensors, each with its own random streams.
@@ -77,6 +82,7 @@ struct Channel<'scope> {
     next_frame: u64,
     /// The first tick whose exposure is recorded with its depth image.
     next_depth: u64,
+    camera: &'scope Camera,
 }
 
 /// What the pipeline counted and timed, for the metrics.
@@ -88,6 +94,8 @@ pub(crate) struct FrameStats {
     pub reading: Stopwatch,
     /// |estimated − true distance| over the frames that had both.
     pub error: ErrorStats,
+    /// The read camera's health over its frames.
+    pub health: HealthStats,
 }
 
 /// Every camera's frames, from exposure (at the ticks the camera's rate fixes) through
@@ -110,7 +118,7 @@ impl<'scope, 'env> FramePipeline<'scope, 'env> {
     /// frames develop on threads of `scope`.
     pub fn new(
         scope: &'scope Scope<'scope, 'env>,
-        scene: &Scene,
+        scene: &'scope Scene,
         sensors: &'scope [DepthSensor],
         mut reader: Option<(usize, Box<dyn FrameReader>)>,
         recorder: Option<&'scope Recorder>,
@@ -132,6 +140,7 @@ impl<'scope, 'env> FramePipeline<'scope, 'env> {
                     frames_per_tick: camera.rate_hz * scene.step,
                     next_frame: 0,
                     next_depth: 0,
+                    camera,
                 }
             })
             .collect();
@@ -186,6 +195,7 @@ impl<'scope, 'env> FramePipeline<'scope, 'env> {
                 record_depth: self.recorder.is_some()
                     && self.depth_every.is_some()
                     && tick >= channel.next_depth,
+                fault: channel.camera.fault_at(time),
             };
             let index = channel.next_frame;
             channel.darkroom.expose(
@@ -252,12 +262,18 @@ impl<'scope, 'env> FramePipeline<'scope, 'env> {
             self.stats.reading.add(seconds);
         }
         if !developed.captured {
+            if self.channels[c].read {
+                self.stats.health.dropped += 1;
+            }
             return Ok(());
         }
         self.stats.captured += 1;
         if let Some(reading) = developed.reading.take() {
             if let Some(error) = reading.error() {
                 self.stats.error.add(error);
+            }
+            if let Some(sample) = reading.health() {
+                self.stats.health.add(time, &sample);
             }
             if let Some(recorder) = self.recorder {
                 recording.time(|| reading.record(recorder, time))?;

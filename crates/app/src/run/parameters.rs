@@ -10,13 +10,14 @@ use workcell_control::{
 use workcell_model::linalg::Damping;
 use workcell_model::{Data, Model};
 use workcell_perception::{
-    ContourRadius, DistanceMode, HsvBand, KalmanSettings, PerceptionSettings, SelfFilter,
-    StickDetector, SupervisedZone,
+    BackgroundSettings, CalibrationCheck, CalibrationSettings, ContourRadius, DistanceMode,
+    HealthSettings, HsvBand, KalmanSettings, PerceptionSettings, SelfFilter, StickDetector,
+    SupervisedZone, UnknownPolicy,
 };
 use workcell_scene::{
-    AvoidanceSettings, AvoidanceStrategy, CartesianSettings, InnerLoop, MotionScript,
-    ObstacleSetting, ParallelSettings, PerceptionConfig, RedundancySettings, RedundancyStrategy,
-    StickConfig, TaskSpace, TransitionSettings,
+    AvoidanceSettings, AvoidanceStrategy, CalibrationSetting, CartesianSettings, InnerLoop,
+    MotionScript, ObstacleSetting, ParallelSettings, PerceptionConfig, RedundancySettings,
+    RedundancyStrategy, StickConfig, TaskSpace, TransitionSettings, UnknownSetting,
 };
 
 /// The EE reference a script gives the controller: pose, linear and angular velocity.
@@ -39,9 +40,10 @@ pub(crate) fn impedance_gains(c: &CartesianSettings) -> ImpedanceGains {
 }
 
 /// The safe stop of `kind = "cartesian_impedance"`.
-pub(crate) fn safe_stop(c: &CartesianSettings) -> SafeStop {
+/// `stale_after` is the scene's resolved limit ([`workcell_scene::Scene::stale_after`]).
+pub(crate) fn safe_stop(c: &CartesianSettings, stale_after: f64) -> SafeStop {
     SafeStop {
-        stale_after: c.stale_after,
+        stale_after,
         stiffness: c.stop_stiffness,
     }
 }
@@ -74,6 +76,7 @@ pub(crate) fn kinematic_control(
     model: &Model,
     initial: &DVector<f64>,
     settings: &RedundancySettings,
+    stale_after: f64,
 ) -> KinematicControl {
     let method = match &settings.strategy {
         RedundancyStrategy::Tracking => Method::Tracking,
@@ -121,8 +124,7 @@ pub(crate) fn kinematic_control(
         limit_margin: settings.limit_margin,
         max_acceleration: settings.max_acceleration,
         soft_min: settings.soft_min,
-        stale_after: (settings.obstacles != ObstacleSetting::GroundTruth)
-            .then_some(settings.stale_after),
+        stale_after: (settings.obstacles != ObstacleSetting::GroundTruth).then_some(stale_after),
     };
     KinematicControl::new(
         model,
@@ -168,7 +170,14 @@ fn motion_plane(model: &Model, posture: &DVector<f64>) -> [Vector3<f64>; 2] {
 
 /// The pipeline settings of `[perception]`; `whole_arm` puts control points along every
 /// link, not only at the EE.
-pub(crate) fn perception_settings(p: &PerceptionConfig, whole_arm: bool) -> PerceptionSettings {
+/// The pipeline of `[perception]` on a camera of `rate_hz` frames per second, `noisy` when
+/// its frames differ even of a still cell (then identical frames mean a frozen camera).
+pub(crate) fn perception_settings(
+    p: &PerceptionConfig,
+    whole_arm: bool,
+    rate_hz: f64,
+    noisy: bool,
+) -> PerceptionSettings {
     PerceptionSettings {
         stride: p.stride,
         self_filter: SelfFilter {
@@ -199,6 +208,37 @@ pub(crate) fn perception_settings(p: &PerceptionConfig, whole_arm: bool) -> Perc
         } else {
             DistanceMode::OcclusionCases
         },
+        background: BackgroundSettings {
+            learn_frames: if p.background.learned() {
+                ((p.background_learn_s * rate_hz).round() as usize).max(1)
+            } else {
+                0
+            },
+            tolerance: p.background_tolerance,
+            sigma_factor: p.background_sigma_factor,
+            ..BackgroundSettings::default()
+        },
+        unknown: match p.unknown {
+            UnknownSetting::Off => UnknownPolicy::Off,
+            UnknownSetting::Conservative => UnknownPolicy::Conservative,
+            UnknownSetting::Stop => UnknownPolicy::Stop {
+                fraction: p.unknown_stop_fraction,
+            },
+        },
+        health: HealthSettings {
+            mismatch_limit: p.mismatch_limit,
+            frozen_frames: if noisy { p.frozen_frames } else { 0 },
+            stop: p.sensor_fault_stop,
+        },
+        calibration: CalibrationSettings {
+            mode: match p.calibration_check {
+                CalibrationSetting::Off => CalibrationCheck::Off,
+                CalibrationSetting::Start => CalibrationCheck::Start,
+                CalibrationSetting::Continuous => CalibrationCheck::Continuous,
+            },
+            threshold: p.calibration_threshold,
+            ..CalibrationSettings::default()
+        },
     }
 }
 
@@ -220,6 +260,7 @@ pub(crate) fn stick_detector(s: &StickConfig) -> StickDetector {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use workcell_scene::Camera;
 
     /// The scene format's defaults are the crates' defaults: a scene that sets nothing
     /// assembles into exactly the parameters the control and perception crates default to.
@@ -227,7 +268,7 @@ mod tests {
     fn a_default_scene_assembles_into_the_crates_defaults() {
         let p = PerceptionConfig::default();
         assert_eq!(
-            perception_settings(&p, false),
+            perception_settings(&p, false, Camera::DEFAULT_RATE_HZ, true),
             PerceptionSettings::default()
         );
         assert_eq!(stick_detector(&p.stick), StickDetector::default());
@@ -241,7 +282,10 @@ mod tests {
         );
         let cartesian = CartesianSettings::default();
         assert_eq!(impedance_gains(&cartesian), ImpedanceGains::default());
-        assert_eq!(safe_stop(&cartesian), SafeStop::default());
+        assert_eq!(
+            safe_stop(&cartesian, Camera::MIN_STALE_LIMIT),
+            SafeStop::default()
+        );
         let model = Model::from_robot_name("planar3").expect("a robot of the assets");
         let parallel = ParallelSettings::defaults_for(&model).expect("planar3 has joints");
         assert_eq!(fuzzy_blend(&parallel), FuzzyBlend::default());

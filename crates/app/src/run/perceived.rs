@@ -3,13 +3,14 @@
 //! exposure.
 
 use nalgebra::DVector;
-use workcell_control::{ControlPointEstimate, ObstacleEstimate};
+use workcell_control::{ControlPointEstimate, ObstacleEstimate, SafeStopReason};
 use workcell_model::Model;
-use workcell_perception::{ControlPoint, Perception, PerceptionOutput};
+use workcell_perception::{ControlPoint, Perception, PerceptionOutput, PerceptionStop};
 use workcell_sensor::Frame;
 use workcell_sim::Simulation;
 
 use super::frames::{FrameReader, Reading};
+use super::tally::HealthSample;
 use crate::record::Recorder;
 
 /// Perception reading a camera's frames (it keeps its Kalman tracks from frame to frame).
@@ -74,11 +75,24 @@ impl Reading for Perceived {
         recorder.log_perception(time, &self.output)
     }
 
+    fn health(&self) -> Option<HealthSample> {
+        let o = &self.output;
+        Some(HealthSample {
+            valid_fraction: o.health.valid_fraction,
+            background_mismatch: o.health.background_mismatch,
+            fault: o.health.fault.map(|f| f.as_str()),
+            unknown_max: o.max_unknown(),
+            calibration: o.calibration.map(|c| (c.residual, c.offset.norm())),
+            calibration_fault: o.calibration_fault,
+        })
+    }
+
     /// The estimate as perception made it at exposure (its points move with their bodies),
     /// copied into `out`'s memory.
     fn estimate(&mut self, _model: &Model, _q: &DVector<f64>, out: &mut ObstacleEstimate) {
         out.frame_time = self.estimate.frame_time;
         out.points.clone_from(&self.estimate.points);
+        out.stop = self.estimate.stop;
     }
 }
 
@@ -96,5 +110,10 @@ fn estimate_of(output: &PerceptionOutput) -> ObstacleEstimate {
                 distance: p.distance.distance,
             })
             .collect(),
+        stop: output.stop.map(|stop| match stop {
+            PerceptionStop::SensorFault(_) => SafeStopReason::SensorFault,
+            PerceptionStop::UnknownZone => SafeStopReason::UnknownZone,
+            PerceptionStop::Calibration => SafeStopReason::Calibration,
+        }),
     }
 }

@@ -14,7 +14,9 @@ use workcell_sim::{PairDistance, Simulation};
 use super::assemble::EeReference;
 use super::expect;
 use super::frames::FrameStats;
-use crate::metrics::{ContactEvent, EeError, Metrics, PerceptionError, SignalStats, Timing};
+use crate::metrics::{
+    ContactEvent, EeError, Metrics, PerceptionError, SensorHealth, SignalStats, Timing,
+};
 
 /// An obstacle, a person, the floor or a robot body: the unit distances and contacts are
 /// reported for.
@@ -101,6 +103,91 @@ impl ErrorStats {
             mean: self.sum / self.count as f64,
             max: self.max,
             frames: self.count,
+        })
+    }
+}
+
+/// One frame's health, as the camera's reader judged it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct HealthSample {
+    pub valid_fraction: f64,
+    pub background_mismatch: f64,
+    /// The fault found in this frame (`blinded`, `frozen`), if any.
+    pub fault: Option<&'static str>,
+    /// The largest unknown fraction over the control points (0 when not measured).
+    pub unknown_max: f64,
+    /// The calibration residual and the image offset (m) this frame measured.
+    pub calibration: Option<(f64, f64)>,
+    pub calibration_fault: bool,
+}
+
+/// A camera's health over the run.
+#[derive(Debug, Default)]
+pub(crate) struct HealthStats {
+    frames: u64,
+    /// Exposures the sensor dropped.
+    pub dropped: u64,
+    valid_min: f64,
+    valid_sum: f64,
+    mismatch_max: f64,
+    unknown_max: f64,
+    faults: BTreeMap<&'static str, u64>,
+    residuals: Vec<f64>,
+    /// The newest offset of the robot's image (m).
+    offset: Option<f64>,
+    calibration_fault: bool,
+    /// The previous frame's exposure time and the longest gap between two frames (s).
+    last_time: Option<f64>,
+    longest_gap: f64,
+}
+
+impl HealthStats {
+    pub fn add(&mut self, time: f64, sample: &HealthSample) {
+        self.valid_min = if self.frames == 0 {
+            sample.valid_fraction
+        } else {
+            self.valid_min.min(sample.valid_fraction)
+        };
+        self.frames += 1;
+        self.valid_sum += sample.valid_fraction;
+        self.mismatch_max = self.mismatch_max.max(sample.background_mismatch);
+        self.unknown_max = self.unknown_max.max(sample.unknown_max);
+        if let Some(fault) = sample.fault {
+            *self.faults.entry(fault).or_insert(0) += 1;
+        }
+        if let Some((residual, offset)) = sample.calibration {
+            self.residuals.push(residual);
+            self.offset = Some(offset);
+        }
+        self.calibration_fault |= sample.calibration_fault;
+        if let Some(last) = self.last_time {
+            self.longest_gap = self.longest_gap.max(time - last);
+        }
+        self.last_time = Some(time);
+    }
+
+    fn summary(&self, camera: &str) -> Option<SensorHealth> {
+        (self.frames > 0).then(|| {
+            let mut residuals = self.residuals.clone();
+            residuals.sort_by(f64::total_cmp);
+            SensorHealth {
+                camera: camera.to_string(),
+                frames: self.frames,
+                frames_dropped: self.dropped,
+                longest_frame_gap_s: self.longest_gap,
+                valid_fraction_min: self.valid_min,
+                valid_fraction_mean: self.valid_sum / self.frames as f64,
+                background_mismatch_max: self.mismatch_max,
+                unknown_fraction_max: self.unknown_max,
+                fault_frames: self
+                    .faults
+                    .iter()
+                    .map(|(k, v)| (k.to_string(), *v))
+                    .collect(),
+                calibration_residual_m: residuals.get(residuals.len() / 2).copied(),
+                calibration_offset_m: self.offset,
+                calibration_fault: self.calibration_fault,
+            }
         })
     }
 }
@@ -307,6 +394,9 @@ impl<'s> Tally<'s> {
                 contacts: &self.contacts.keys,
                 ee_error: &ee_error,
                 max_torque_ratio: self.max_torque.0,
+                max_repulsive_force: self.max_repulsive_force,
+                safe_stop_ticks: &self.safe_stops,
+                step: scene.step,
             },
         );
         let mut min_distance = BTreeMap::new();
@@ -342,6 +432,15 @@ impl<'s> Tally<'s> {
                 .collect(),
             safe_stop_s: self.safe_stop_ticks as f64 * scene.step,
             safe_stop_reasons: self.safe_stops.keys().map(|k| k.to_string()).collect(),
+            safe_stop_by_reason_s: self
+                .safe_stops
+                .iter()
+                .map(|(k, ticks)| (k.to_string(), *ticks as f64 * scene.step))
+                .collect(),
+            sensor_health: scene
+                .cameras
+                .get(scene.perception.camera)
+                .and_then(|c| frames.health.summary(&c.name)),
             max_torque_at: self
                 .max_torque
                 .1

@@ -7,7 +7,7 @@ use nalgebra::{Rotation3, Translation3, Vector3};
 use workcell_model::Pose;
 
 use crate::reader::{Table, rotation_from_rpy_deg, shown};
-use crate::types::{Camera, Intrinsics, NoiseSettings};
+use crate::types::{Camera, CameraFault, CameraFaultKind, Intrinsics, NoiseSettings};
 
 /// Every `[[camera]]` (with unique names: `camera1`, `camera2`, … when unnamed), and the
 /// names of all the tables, also of those in error (which are left out of the cameras);
@@ -201,7 +201,19 @@ fn camera(t: &Table<'_, '_>, index: usize, step: Option<f64>) -> Option<Camera> 
         }
         None => NoiseSettings::default(),
     };
+    let mut faults = Vec::new();
+    let mut faults_valid = true;
+    for f in t.tables("fault", &format!("camera \"{name}\" fault")) {
+        match fault(&f) {
+            Some(fault) => faults.push(fault),
+            None => faults_valid = false,
+        }
+        f.finish();
+    }
     let pose = pose?;
+    if !faults_valid {
+        return None;
+    }
     Some(Camera {
         name,
         intrinsics,
@@ -211,6 +223,26 @@ fn camera(t: &Table<'_, '_>, index: usize, step: Option<f64>) -> Option<Camera> 
         latency_ticks,
         range: (range_min?, range_max?),
         noise,
+        faults,
+    })
+}
+
+/// `[[camera.fault]]`: what goes wrong with the camera, from when and for how long.
+fn fault(f: &Table<'_, '_>) -> Option<CameraFault> {
+    let kind = f.choice(
+        "kind",
+        None,
+        &[
+            ("covered", CameraFaultKind::Covered),
+            ("frozen", CameraFaultKind::Frozen),
+        ],
+    );
+    let start = f.non_negative("start", 0.0);
+    let duration = f.positive("duration", None);
+    Some(CameraFault {
+        kind: kind?,
+        start: start?,
+        end: start? + duration?,
     })
 }
 

@@ -134,7 +134,7 @@ fn cartesian(
     let trajectory = t.sub_table("trajectory", "[controller.trajectory]", |m| {
         waypoint_list(m, ee_start)
     });
-    let stale_after = t.positive("stale_after", Some(d.stale_after));
+    let stale_after = optional_positive(t, "stale_after");
     let stop_stiffness = t.positive("stop_stiffness", Some(d.stop_stiffness));
     let avoidance = t
         .sub_table("avoidance", "[controller.avoidance]", avoidance)
@@ -272,7 +272,7 @@ fn redundancy(
     let max_acceleration = t.positive("max_acceleration", Some(d.max_acceleration));
     let singular_threshold = t.non_negative("singular_threshold", d.singular_threshold);
     let max_damping = t.non_negative("max_damping", d.max_damping);
-    let stale_after = t.positive("stale_after", Some(d.stale_after));
+    let stale_after = optional_positive(t, "stale_after");
     let trajectory = t.sub_table("trajectory", "[controller.trajectory]", |m| {
         waypoint_list(m, ee_start)
     });
@@ -480,4 +480,13 @@ fn parallel(p: &Table<'_, '_>, model: Option<&Model>) -> Option<ParallelSettings
         far_approaching: far_approaching?,
         rate_filter: rate_filter?,
     })
+}
+
+/// An optional positive number: `Some(None)` when absent, `None` when in error.
+fn optional_positive(t: &Table<'_, '_>, key: &str) -> Option<Option<f64>> {
+    if t.contains(key) {
+        t.positive(key, None).map(Some)
+    } else {
+        Some(None)
+    }
 }

@@ -6,7 +6,7 @@ use workcell_model::Model;
 
 use crate::person::Person;
 use crate::reader::Table;
-use crate::types::{Check, Expectation, ObjectRef, Obstacle, RobotPart};
+use crate::types::{Check, Expectation, ObjectRef, Obstacle, RobotPart, SAFE_STOP_REASONS};
 
 /// Every `[[expect]]`, with unique names; `object` names an obstacle or a person.
 /// `declared` holds the names of every obstacle and person table, also of those in error.
@@ -118,6 +118,8 @@ fn expectation(t: &Table<'_, '_>, model: Option<&Model>, objects: &Objects<'_>) 
         FinalEeError,
         MaxEeError,
         MaxTorqueRatio,
+        MaxRepulsiveForce,
+        SafeStopTime,
     }
     let kind = t.kind_choice(
         "kind",
@@ -128,6 +130,8 @@ fn expectation(t: &Table<'_, '_>, model: Option<&Model>, objects: &Objects<'_>) 
             ("final_ee_error", Kind::FinalEeError),
             ("max_ee_error", Kind::MaxEeError),
             ("max_torque_ratio", Kind::MaxTorqueRatio),
+            ("max_repulsive_force", Kind::MaxRepulsiveForce),
+            ("safe_stop_time", Kind::SafeStopTime),
         ],
     )?;
     match kind {
@@ -163,5 +167,27 @@ fn expectation(t: &Table<'_, '_>, model: Option<&Model>, objects: &Objects<'_>) 
         Kind::MaxTorqueRatio => Some(Check::MaxTorqueRatio {
             at_most: t.positive("at_most", None)?,
         }),
+        Kind::MaxRepulsiveForce => Some(Check::MaxRepulsiveForce {
+            at_most: t.checked_f64("at_most", None, |v| v >= 0.0, "must be >= 0")?,
+        }),
+        Kind::SafeStopTime => {
+            let mut choices: Vec<(&str, Option<&str>)> = vec![("any", None)];
+            choices.extend(SAFE_STOP_REASONS.iter().map(|r| (*r, Some(*r))));
+            let reason = t.choice("reason", Some(None), &choices);
+            let at_least = t.opt_f64("at_least").map(|v| v.0);
+            let at_most = t.opt_f64("at_most").map(|v| v.0);
+            if at_least.is_none() && at_most.is_none() {
+                t.error(
+                    &t.span(),
+                    "a safe_stop_time check needs `at_least` or `at_most` (s)",
+                );
+                return None;
+            }
+            Some(Check::SafeStopTime {
+                reason: reason?.map(str::to_string),
+                at_least,
+                at_most,
+            })
+        }
     }
 }

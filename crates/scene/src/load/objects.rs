@@ -19,8 +19,16 @@ pub(super) fn obstacle(t: &Table<'_, '_>, name: &str) -> Option<Obstacle> {
     );
     let has_pose = t.contains("position") || t.contains("rpy_deg");
     let pose = t.pose();
+    let is_static = t.bool_or("static", false);
     let motion = match t.opt_table("motion", format!("obstacle \"{name}\" motion")) {
         Some(m) => {
+            if is_static {
+                m.error(
+                    &m.span(),
+                    "a `static` obstacle is part of the cell's background and cannot move: \
+                     remove `static` or the `motion`",
+                );
+            }
             if has_pose {
                 m.error(&m.span(), "an obstacle with a `motion` takes its pose from the waypoints: remove `position`/`rpy_deg`");
             }
@@ -41,6 +49,7 @@ pub(super) fn obstacle(t: &Table<'_, '_>, name: &str) -> Option<Obstacle> {
         colour,
         reflectivity: reflectivity?,
         motion: motion?,
+        is_static,
     })
 }
 

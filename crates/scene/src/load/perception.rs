@@ -2,7 +2,9 @@
 //! pipeline's parameters, and the stick detector's.
 
 use crate::reader::Table;
-use crate::types::{Camera, PerceptionConfig, StickConfig};
+use crate::types::{
+    BackgroundSource, CalibrationSetting, Camera, PerceptionConfig, StickConfig, UnknownSetting,
+};
 
 /// `[perception]` (every key at its default when absent); `declared` names every
 /// `[[camera]]` table, also those in error.
@@ -75,6 +77,51 @@ fn perception(
         Some(d.gray_area),
         &[("occlusion_cases", false), ("gray_area", true)],
     );
+    let background = t.choice(
+        "background",
+        Some(d.background),
+        &[
+            ("declared", BackgroundSource::Declared),
+            ("learned", BackgroundSource::Learned),
+            ("both", BackgroundSource::Both),
+            ("off", BackgroundSource::Off),
+        ],
+    );
+    let background_learn_s = t.positive("background_learn_s", Some(d.background_learn_s));
+    let background_tolerance = t.non_negative("background_tolerance", d.background_tolerance);
+    let background_sigma_factor =
+        t.non_negative("background_sigma_factor", d.background_sigma_factor);
+    let unknown = t.choice(
+        "unknown",
+        Some(d.unknown),
+        &[
+            ("stop", UnknownSetting::Stop),
+            ("conservative", UnknownSetting::Conservative),
+            ("off", UnknownSetting::Off),
+        ],
+    );
+    let unknown_stop_fraction = t.in_range(
+        "unknown_stop_fraction",
+        Some(d.unknown_stop_fraction),
+        0.0,
+        1.0,
+    );
+    let sensor_fault_stop = t.bool_or("sensor_fault_stop", d.sensor_fault_stop);
+    let mismatch_limit = t.in_range("mismatch_limit", Some(d.mismatch_limit), 0.0, 1.0);
+    let frozen_frames = match t.opt_u64("frozen_frames") {
+        Some((v, _)) => Some(v as usize),
+        None => (!t.contains("frozen_frames")).then_some(d.frozen_frames),
+    };
+    let calibration_check = t.choice(
+        "calibration_check",
+        Some(d.calibration_check),
+        &[
+            ("start", CalibrationSetting::Start),
+            ("continuous", CalibrationSetting::Continuous),
+            ("off", CalibrationSetting::Off),
+        ],
+    );
+    let calibration_threshold = t.positive("calibration_threshold", Some(d.calibration_threshold));
     let stick = t
         .sub_table("stick", "[perception.stick]", stick_config)
         .map(|s| s.unwrap_or(d.stick));
@@ -92,6 +139,17 @@ fn perception(
         contour_horizon: contour_horizon?,
         contour_max: contour_max?,
         gray_area: gray_area?,
+        background: background?,
+        background_learn_s: background_learn_s?,
+        background_tolerance: background_tolerance?,
+        background_sigma_factor: background_sigma_factor?,
+        unknown: unknown?,
+        unknown_stop_fraction: unknown_stop_fraction?,
+        sensor_fault_stop,
+        mismatch_limit: mismatch_limit?,
+        frozen_frames: frozen_frames?,
+        calibration_check: calibration_check?,
+        calibration_threshold: calibration_threshold?,
         stick: stick?,
     })
 }
