@@ -30,6 +30,12 @@ const SCENES: &[(&str, Option<f64>)] = &[
     ("s003_planar.toml", None),
     ("s004_container.toml", None),
     ("s004_spheres.toml", None),
+    ("s017_calibration_2deg_person.toml", Some(1.0)),
+    ("s017_calibration_5cm.toml", Some(1.0)),
+    ("s017_camera_5hz.toml", Some(3.0)),
+    ("s017_covered_camera.toml", Some(4.0)),
+    ("s017_dark_worker.toml", Some(2.0)),
+    ("s017_empty_cell_floor.toml", Some(1.0)),
 ];
 
 /// Golden runs of a scene with `--set` settings: the name of the golden file, the scene,

@@ -1,7 +1,7 @@
 //! The whole perception step for one depth frame, with its state between frames.
 
 use nalgebra::{DVector, Point3, Vector3};
-use workcell_model::{BodyId, Data, Model, PosedCapsule};
+use workcell_model::{BodyId, Data, Model, PosedCapsule, closest_between_segments};
 use workcell_sensor::{CameraModel, Frame};
 
 use crate::background::{Background, BackgroundPixel, BackgroundSettings, Comparison};
@@ -75,9 +75,7 @@ impl Default for PerceptionSettings {
             whole_arm: false,
             mode: DistanceMode::OcclusionCases,
             background: BackgroundSettings::default(),
-            unknown: UnknownPolicy::Stop {
-                fraction: UnknownPolicy::DEFAULT_STOP_FRACTION,
-            },
+            unknown: UnknownPolicy::Conservative,
             health: HealthSettings::default(),
             calibration: CalibrationSettings::default(),
         }
@@ -403,6 +401,19 @@ impl Perception {
                     counts.known += 1;
                 }
                 if z <= 0.0 {
+                    // A silent pixel at the robot's silhouette (the edge filter and grazing
+                    // angles drop those) is the robot's own shadow, not missing data.
+                    let origin = Point3::from(self.camera.pose.translation.vector);
+                    let far = origin
+                        + self.camera.pose.rotation * (self.camera.ray(u, v) * self.camera.range.1);
+                    if self.capsules.iter().any(|c| {
+                        let (on_ray, on_axis) = closest_between_segments(&origin, &far, &c.a, &c.b);
+                        let r = c.radius + s.self_filter.margin + ROBOT_EDGE;
+                        (on_ray - on_axis).norm_squared() <= r * r
+                    }) {
+                        self.image.set(u, v, PixelState::Robot, 0.0);
+                        continue;
+                    }
                     let (state, range) = match background {
                         BackgroundPixel::NeverValid => (PixelState::Silent, 0.0),
                         BackgroundPixel::Surface(b) => {
@@ -489,6 +500,10 @@ impl Perception {
         (estimate, fault)
     }
 }
+
+/// How far beyond the self-filter's capsules (m) a pixel without a reading still counts as
+/// the robot's silhouette edge.
+const ROBOT_EDGE: f64 = 0.0;
 
 /// A frame's pixel counts.
 #[derive(Debug, Clone, Copy, Default)]

@@ -85,9 +85,8 @@ impl UnknownZone {
 /// `camera` (the believed model). With `stand_ins`, every unknown ray also gives a stand-in
 /// obstacle point (the conservative policy): the point of its unknown stretch inside the
 /// zone nearest the centre, as if that stretch were occupied (the gray area of Flacco et al.
-/// applied to missing data). Rays in the robot's own shadow count as unknown but give no
-/// stand-in. Rays outside the image count as unknown; a zone reaching behind the camera is
-/// wholly unknown.
+/// applied to missing data). Rays in the robot's own shadow and rays outside the image count
+/// as unknown but give no stand-in; a zone reaching behind the camera is wholly unknown.
 pub fn unknown_zone(
     camera: &CameraModel,
     image: &SampledImage,
@@ -167,7 +166,9 @@ pub fn unknown_zone(
                         PixelState::Foreground | PixelState::Robot => None,
                     }
                 } else {
-                    Some((exit, true))
+                    // Outside the field of view: unknown, but where to place the cameras is
+                    // a question of the cell's layout, not of this frame (no stand-in).
+                    Some((exit, false))
                 };
                 if let Some((end, stand_in)) = unknown {
                     zone.unknown += 1;

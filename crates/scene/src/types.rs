@@ -761,7 +761,7 @@ impl Default for PerceptionConfig {
             background_learn_s: 1.0,
             background_tolerance: 0.02,
             background_sigma_factor: 4.0,
-            unknown: UnknownSetting::Stop,
+            unknown: UnknownSetting::Conservative,
             unknown_stop_fraction: 0.5,
             sensor_fault_stop: true,
             mismatch_limit: 0.5,

@@ -4,10 +4,11 @@
 use std::path::Path;
 
 use workcell_scene::{
-    AfterEnd, AvoidanceSettings, AvoidanceStrategy, Camera, CartesianSettings, EncoderNoise,
-    InnerLoop, Interpolation, JointDynamics, MotionScript, NoiseSettings, Obstacle,
-    ParallelSettings, PerceptionConfig, Person, Reach, RecordSettings, RedundancySettings,
-    RedundancyStrategy, Scene, Shape, ShapePart, TransitionSettings, load_scene,
+    AfterEnd, AvoidanceSettings, AvoidanceStrategy, BackgroundSource, CalibrationSetting, Camera,
+    CartesianSettings, EncoderNoise, InnerLoop, Interpolation, JointDynamics, MotionScript,
+    NoiseSettings, Obstacle, ParallelSettings, PerceptionConfig, Person, Reach, RecordSettings,
+    RedundancySettings, RedundancyStrategy, Scene, Shape, ShapePart, TransitionSettings,
+    UnknownSetting, load_scene,
 };
 
 fn docs() -> String {
@@ -128,7 +129,8 @@ fn the_documented_defaults_are_the_scene_types_defaults() {
     );
     c.number(row, kind, "damping_ratio", cartesian.damping_ratio);
     c.number(row, kind, "null_stiffness", cartesian.null_stiffness);
-    c.number(row, kind, "stale_after", cartesian.stale_after);
+    assert_eq!(cartesian.stale_after, None, "from the camera by default");
+    c.number(row, kind, "stale_after", Camera::MIN_STALE_LIMIT);
     c.number(row, kind, "stop_stiffness", cartesian.stop_stiffness);
 
     let redundancy = RedundancySettings::new(RedundancyStrategy::Tracking, 1);
@@ -147,7 +149,8 @@ fn the_documented_defaults_are_the_scene_types_defaults() {
     c.number(row, "", "soft_min", redundancy.soft_min);
     c.number(row, "", "singular_threshold", redundancy.singular_threshold);
     c.number(row, "", "max_damping", redundancy.max_damping);
-    c.number(row, "", "stale_after", redundancy.stale_after);
+    assert_eq!(redundancy.stale_after, None, "from the camera by default");
+    c.number(row, "", "stale_after", Camera::MIN_STALE_LIMIT);
     c.number(
         "| `[controller.gradient]`",
         "",
@@ -203,10 +206,25 @@ fn the_documented_defaults_are_the_scene_types_defaults() {
         ("contour_radius", p.contour_radius),
         ("contour_horizon", p.contour_horizon),
         ("contour_max", p.contour_max),
+        ("background_learn_s", p.background_learn_s),
+        ("background_tolerance", p.background_tolerance),
+        ("background_sigma_factor", p.background_sigma_factor),
+        ("unknown_stop_fraction", p.unknown_stop_fraction),
+        ("mismatch_limit", p.mismatch_limit),
+        ("frozen_frames", p.frozen_frames as f64),
+        ("calibration_threshold", p.calibration_threshold),
     ] {
         c.number(row, "", key, value);
     }
     c.flag(row, "", "adaptive_contour", p.adaptive_contour);
+    c.flag(row, "", "sensor_fault_stop", p.sensor_fault_stop);
+    assert_eq!(p.background, BackgroundSource::Declared);
+    assert!(docs.contains("`background` (`declared` (default)"));
+    assert_eq!(p.unknown, UnknownSetting::Conservative);
+    assert!(docs.contains("`unknown` (`conservative` (default)"));
+    assert!(docs.contains("`calibration_check` (`start` (default)"));
+    assert_eq!(p.calibration_check, CalibrationSetting::Start);
+    c.flag("| `[[obstacle]]`", "", "static", false);
     let s = p.stick;
     let row = "| `[perception.stick]`";
     c.number(row, "", "hue", s.hue[0]);
