@@ -184,5 +184,11 @@ golden! {
     s003_planar: "s003_planar",
     s004_container: "s004_container",
     s004_spheres: "s004_spheres",
+    s017_calibration_2deg_person: "s017_calibration_2deg_person",
+    s017_calibration_5cm: "s017_calibration_5cm",
+    s017_camera_5hz: "s017_camera_5hz",
+    s017_covered_camera: "s017_covered_camera",
+    s017_dark_worker: "s017_dark_worker",
+    s017_empty_cell_floor: "s017_empty_cell_floor",
     s002_occluded_box_faults: "s002_occluded_box_faults",
 }

@@ -201,14 +201,18 @@ fn perception_is_recorded_with_each_frame() {
     assert_eq!(code, 0, "{stdout}{stderr}");
     let contents = read(&out);
     let rows = |entity: &str| contents.rows.get(entity).copied().unwrap_or(0);
-    // Frames at 0, 1/30, ..., 89/30 s: 90 of them, the last ones with an estimate.
+    // Frames at 0, 1/30, ..., 89/30 s: 90 of them, the later ones with an estimate (the
+    // box itself, and before it the unknown space it hides, which the conservative policy
+    // counts as occupied).
     assert_eq!(rows("/perception/nearest"), 90);
     assert_eq!(rows("/perception/segments"), 90);
     let estimated = rows("/plots/distance/estimated");
     assert!(
-        (5..60).contains(&estimated),
+        (5..90).contains(&estimated),
         "{estimated} frames with an estimate"
     );
+    assert_eq!(rows("/plots/sensor/valid_fraction"), 90);
+    assert_eq!(rows("/plots/sensor/stop_requested"), 90);
     // The repulsive forces at every recorded step (30 Hz), present once the box is near.
     assert_eq!(rows("/world/repulsion"), 90);
     assert_eq!(rows("/plots/repulsive_force_n"), 90);

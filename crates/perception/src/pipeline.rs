@@ -101,6 +101,9 @@ pub struct PointEstimate {
     /// Its estimated velocity (m/s).
     pub velocity: Vector3<f64>,
     pub distance: DistanceEstimate,
+    /// The nearest point is a stand-in for unknown space, not a reading (the conservative
+    /// policy).
+    pub unseen: bool,
 }
 
 /// Why perception asks the controller to stop the arm.
@@ -298,6 +301,7 @@ impl Perception {
                 track.reset();
                 continue;
             };
+            let unseen = self.entries.contains(&nearest.point);
             if s.mode == DistanceMode::GrayArea {
                 // The visible points of the zone cast their shadows; no filtering, no contour.
                 let zone: Vec<Point3<f64>> = self
@@ -327,6 +331,7 @@ impl Perception {
                             case: Occlusion::InFront,
                             contour: 0.0,
                         },
+                        unseen,
                     });
                 }
                 continue;
@@ -340,6 +345,7 @@ impl Perception {
                 obstacle,
                 velocity,
                 distance: occlusion_distance(&position, &obstacle, &self.camera.pose, contour),
+                unseen,
             });
         }
         let stop = match (health.fault, s.unknown) {

@@ -422,3 +422,40 @@ fn joint_dynamics_and_floor() {
     let text = VALID.replace("duration = 2.0", "duration = 2.0\nfloor = \"yes\"");
     assert_one(&text, "\"yes\"", &["[scene]", "`floor`", "true or false"]);
 }
+
+#[test]
+fn a_static_obstacle_cannot_move() {
+    let text = VALID.replace("position = [0.5, 0.0, 0.5]\n", "")
+        + "static = true\n\n[obstacle.motion]\nwaypoints = [{ t = 0.0, position = [0.5, 0.0, 0.5] }]\n";
+    assert_one(&text, "[obstacle.motion]", &["static", "cannot move"]);
+}
+
+#[test]
+fn camera_faults_and_perception_choices_are_checked() {
+    let camera = r#"
+[[camera]]
+name = "k"
+position = [0.0, 0.0, 2.0]
+look_at = [0.5, 0.0, 0.0]
+"#;
+    let fault = format!("{VALID}{camera}\n[[camera.fault]]\nkind = \"smudged\"\nduration = 1.0\n");
+    assert_one(&fault, "\"smudged\"", &["`kind`", "covered, frozen"]);
+    let no_duration = format!("{VALID}{camera}\n[[camera.fault]]\nkind = \"covered\"\n");
+    assert_one(&no_duration, "[[camera.fault]]", &["duration"]);
+    let policy = format!("{VALID}{camera}\n[perception]\nunknown = \"ignore\"\n");
+    assert_one(&policy, "\"ignore\"", &["conservative", "stop", "off"]);
+    let fraction = format!("{VALID}{camera}\n[perception]\nunknown_stop_fraction = 1.5\n");
+    assert_one(&fraction, "1.5", &["unknown_stop_fraction"]);
+    let stale = format!(
+        "{VALID}{camera}\n[controller]\nkind = \"cartesian_impedance\"\nstale_after = -0.1\n"
+    );
+    assert_one(&stale, "-0.1", &["stale_after"]);
+    let reason = format!(
+        "{VALID}\n[[expect]]\nname = \"r\"\nkind = \"safe_stop_time\"\nreason = \"tired\"\nat_most = 0.0\n"
+    );
+    assert_one(
+        &reason,
+        "\"tired\"",
+        &["sensor_fault", "unknown_zone", "calibration"],
+    );
+}

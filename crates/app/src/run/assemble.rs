@@ -298,8 +298,9 @@ fn perception_source(scene: &Scene, whole_arm: bool) -> ObstacleSource {
 
 /// The declared background of camera `index`: the static cell (the floor and the `static`
 /// obstacles) rendered through the pose perception believes, with the sensor's cut-offs
-/// (range, grazing, reflectivity) but no noise. Per pixel the depth (m), 0 where nothing
-/// static is seen, -1 where a static surface gives no reading.
+/// (range, grazing, reflectivity) but no noise. Per pixel the depth (m), or -1 where the
+/// static cell gives no reading (nothing static there, or a surface out of range, too dark
+/// or seen at a grazing angle).
 fn declared_background(scene: &Scene, index: usize) -> Vec<f32> {
     let camera = &scene.cameras[index];
     let sensor = DepthSensor {
@@ -321,12 +322,12 @@ fn declared_background(scene: &Scene, index: usize) -> Vec<f32> {
     let Some(frame) = sensor.capture(&static_snapshot(scene), 0) else {
         return Vec::new();
     };
-    (0..frame.depth.len())
-        .map(|i| match (frame.depth[i], frame.label(i)) {
-            (z, _) if z > 0.0 => z,
-            (_, Some(_)) => -1.0,
-            (_, None) => 0.0,
-        })
+    // Where no static surface gives a reading, none is expected: silence there is not
+    // missing data (a cell without a floor looks into the void).
+    frame
+        .depth
+        .iter()
+        .map(|&z| if z > 0.0 { z } else { -1.0 })
         .collect()
 }
 

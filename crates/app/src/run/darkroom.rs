@@ -197,6 +197,7 @@ mod tests {
             due,
             truth: None,
             record_depth: false,
+            fault: None,
         }
     }
 

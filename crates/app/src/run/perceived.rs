@@ -43,11 +43,12 @@ impl FrameReader for PerceptionReader {
     ) -> Box<dyn Reading> {
         let output = self.pipeline.process(frame, q, time);
         // Accuracy: the EE's estimated distance (the direct one, before any safety
-        // contour) against the ground truth from the same EE point at exposure.
+        // contour) against the ground truth from the same EE point at exposure, when it
+        // comes from a reading (not a stand-in for unknown space).
         let error = output
             .points
             .iter()
-            .find(|p| p.control_point == self.ee_point)
+            .find(|p| p.control_point == self.ee_point && !p.unseen)
             .zip(truth)
             .map(|(ee, truth)| (ee.distance.direct - truth).abs());
         Box::new(Perceived {
