@@ -133,3 +133,17 @@ fn a_5_hz_camera_gets_a_stale_limit_it_can_meet() {
         fixed.safe_stop_by_reason_s
     );
 }
+
+#[test]
+fn a_frozen_camera_is_a_sensor_fault_too() {
+    let frozen = run_with(
+        "s017_covered_camera.toml",
+        &["camera.kinect.fault.0.kind=\"frozen\""],
+    );
+    assert_expectations_passed(&frozen);
+    let health = frozen.sensor_health.as_ref().unwrap();
+    // 30 frames of the fault: the first is one repeat of the last frame before it, every
+    // later one is the second or more in a row, a frozen camera.
+    assert_eq!(health.fault_frames.get("frozen"), Some(&29));
+    assert!(stop_time(&frozen, "sensor_fault") > 0.9);
+}

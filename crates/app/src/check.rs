@@ -128,7 +128,7 @@ fn describe_controller(scene: &Scene) -> String {
                     } else {
                         "EE only"
                     },
-                    scene.stale_after(c.stale_after)
+                    rounded(scene.stale_after(c.stale_after))
                 )
             } else {
                 "no avoidance".to_string()
@@ -164,6 +164,11 @@ pub fn load(path: &Path, settings: &[String]) -> Result<Scene, String> {
             path.display()
         )
     })
+}
+
+/// `x` without the last bits of rounding noise (0.433, not 0.43300000000000005).
+fn rounded(x: f64) -> f64 {
+    (x * 1e9).round() / 1e9
 }
 
 /// What a valid scene sets that will not work as meant: a `stale_after` below the age the
@@ -205,6 +210,8 @@ pub fn warnings(scene: &Scene) -> Vec<String> {
 pub fn run(args: &CheckArgs) -> Result<(), String> {
     let scene = load(&args.scene, &args.settings)?;
     say!("{}", summary(&scene));
+    // The summary first, then its warnings, also when both streams go to one file.
+    let _ = std::io::Write::flush(&mut std::io::stdout());
     for warning in warnings(&scene) {
         eprintln!("{warning}");
     }

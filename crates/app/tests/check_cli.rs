@@ -119,3 +119,25 @@ fn a_folder_with_a_rigid_robot_scene_is_still_listed() {
     assert_eq!(code, 2);
     assert!(stderr.contains("has no movable joints"), "{stderr}");
 }
+
+#[test]
+fn a_stale_limit_the_camera_cannot_meet_is_warned_about() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/s017_camera_5hz.toml"
+    );
+    // Left to the camera: 2 frame intervals + the latency, and no warning.
+    let (code, stdout, stderr) = workcell(&["check", path]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("stop after 0.433 s"), "{stdout}");
+    assert!(!stderr.contains("warning"), "{stderr}");
+    // 0.2 s is less than one frame interval plus the latency (0.233 s).
+    let (code, _, stderr) = workcell(&["check", path, "--set", "controller.stale_after=0.2"]);
+    assert_eq!(code, 0, "a warning is no error");
+    assert!(
+        stderr.contains("warning: ")
+            && stderr.contains("stale_after = 0.2 s is below what camera \"kinect\" can deliver")
+            && stderr.contains("up to 0.233 s old"),
+        "{stderr}"
+    );
+}
