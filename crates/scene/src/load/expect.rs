@@ -138,15 +138,7 @@ fn expectation(t: &Table<'_, '_>, model: Option<&Model>, objects: &Objects<'_>) 
         Kind::MinDistance => {
             let part = robot_part(t, model);
             let object = object_ref(t, objects);
-            let at_least = t.opt_f64("at_least").map(|v| v.0);
-            let at_most = t.opt_f64("at_most").map(|v| v.0);
-            if at_least.is_none() && at_most.is_none() {
-                t.error(
-                    &t.span(),
-                    "a min_distance check needs `at_least` or `at_most` (m)",
-                );
-                return None;
-            }
+            let (at_least, at_most) = bounds(t, "min_distance", "m")?;
             Some(Check::MinDistance {
                 part: part?,
                 object: object?,
@@ -174,15 +166,7 @@ fn expectation(t: &Table<'_, '_>, model: Option<&Model>, objects: &Objects<'_>) 
             let mut choices: Vec<(&str, Option<&str>)> = vec![("any", None)];
             choices.extend(SAFE_STOP_REASONS.iter().map(|r| (*r, Some(*r))));
             let reason = t.choice("reason", Some(None), &choices);
-            let at_least = t.opt_f64("at_least").map(|v| v.0);
-            let at_most = t.opt_f64("at_most").map(|v| v.0);
-            if at_least.is_none() && at_most.is_none() {
-                t.error(
-                    &t.span(),
-                    "a safe_stop_time check needs `at_least` or `at_most` (s)",
-                );
-                return None;
-            }
+            let (at_least, at_most) = bounds(t, "safe_stop_time", "s")?;
             Some(Check::SafeStopTime {
                 reason: reason?.map(str::to_string),
                 at_least,
@@ -190,4 +174,18 @@ fn expectation(t: &Table<'_, '_>, model: Option<&Model>, objects: &Objects<'_>) 
             })
         }
     }
+}
+
+/// The `at_least` and `at_most` of a `kind` check, at least one of them, in `unit`.
+fn bounds(t: &Table<'_, '_>, kind: &str, unit: &str) -> Option<(Option<f64>, Option<f64>)> {
+    let at_least = t.opt_f64("at_least").map(|v| v.0);
+    let at_most = t.opt_f64("at_most").map(|v| v.0);
+    if at_least.is_none() && at_most.is_none() {
+        t.error(
+            &t.span(),
+            format!("a {kind} check needs `at_least` or `at_most` ({unit})"),
+        );
+        return None;
+    }
+    Some((at_least, at_most))
 }
