@@ -117,6 +117,24 @@ fn a_rotated_camera_with_a_person_in_the_cell_stops_for_calibration() {
     assert_expectations_passed(&on);
     assert!(stop_time(&on, "calibration") > 2.5);
     assert!(on.contacts.is_empty(), "{:?}", on.contacts);
+    // The other pairs: 5 cm with the person walking past, 2 degrees in the empty cell.
+    let shifted = run_with(
+        "s017_calibration_2deg_person.toml",
+        &[
+            "camera.kinect.calibration_error.rpy_deg=[0.0, 0.0, 0.0]",
+            "camera.kinect.calibration_error.position=[0.05, 0.0, 0.0]",
+        ],
+    );
+    assert_expectations_passed(&shifted);
+    let turned = run_with(
+        "s017_calibration_5cm.toml",
+        &[
+            "camera.kinect.calibration_error.position=[0.0, 0.0, 0.0]",
+            "camera.kinect.calibration_error.rpy_deg=[2.0, 0.0, 0.0]",
+        ],
+    );
+    assert_expectations_passed(&turned);
+    assert!(stop_time(&turned, "calibration") > 2.5);
 }
 
 #[test]
