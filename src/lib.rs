@@ -6,6 +6,7 @@
 pub use workcell_control as control;
 pub use workcell_model as model;
 pub use workcell_perception as perception;
+pub use workcell_safety as safety;
 pub use workcell_scene as scene;
 pub use workcell_sensor as sensor;
 pub use workcell_sim as sim;

@@ -13,7 +13,10 @@ use workcell_control::{
 use workcell_model::{Data, Model};
 use workcell_perception::{Perception, StickDetector};
 use workcell_scene::NoiseSettings;
-use workcell_scene::{ControllerSettings, MotionScript, ObstacleSetting, Scene};
+use workcell_scene::{
+    BackgroundSource, CalibrationSetting, ControllerSettings, MotionScript, ObstacleSetting, Scene,
+    UnknownSetting,
+};
 use workcell_sensor::{CameraModel, DepthSensor};
 use workcell_sim::{Simulation, static_snapshot};
 
@@ -122,10 +125,34 @@ impl ObstacleSource {
                 pipeline,
             } => {
                 let points = pipeline.control_points().len();
+                let p = &scene.perception;
+                let unknown = match p.unknown {
+                    UnknownSetting::Conservative => "conservative".to_string(),
+                    UnknownSetting::Stop => format!("stop above {}", p.unknown_stop_fraction),
+                    UnknownSetting::Off => "free".to_string(),
+                };
+                let background = match p.background {
+                    BackgroundSource::Declared => "declared",
+                    BackgroundSource::Learned => "learned",
+                    BackgroundSource::Both => "declared and learned",
+                    BackgroundSource::Off => "none",
+                };
+                let calibration = match p.calibration_check {
+                    CalibrationSetting::Start => "at the start",
+                    CalibrationSetting::Continuous => "on every frame",
+                    CalibrationSetting::Off => "off",
+                };
                 format!(
-                    "the depth perception pipeline on {}, {points} control point{}",
+                    "the depth perception pipeline on {}, {points} control point{}; \
+                     background {background}, unknown space {unknown}, calibration check \
+                     {calibration}, sensor faults {}",
                     camera(c),
-                    if points == 1 { "" } else { "s" }
+                    if points == 1 { "" } else { "s" },
+                    if p.sensor_fault_stop {
+                        "stop the arm"
+                    } else {
+                        "reported"
+                    }
                 )
             }
             ObstacleSource::Stick {

@@ -1,0 +1,229 @@
+//! The safety layer's pure parts against hand-computed cases and an independent
+//! computation of the effective mass.
+
+use nalgebra::{DMatrix, DVector, Matrix3xX, Vector3};
+use workcell_model::{Data, Model};
+use workcell_safety::{
+    BodyRegion, HumanSpeed, ProtectiveStop, SsmParameters, TimeScaling, effective_mass,
+    protective_distance, quasi_static_contact, speed_scale, transient_contact,
+};
+
+fn nothing() -> SsmParameters {
+    SsmParameters {
+        human_speed: HumanSpeed {
+            walking: 0.0,
+            reaching: 0.0,
+            reach_range: 0.5,
+            measured: false,
+        },
+        reaction_time: 0.0,
+        stopping_time: 0.0,
+        stopping_distance: Some(0.0),
+        intrusion: 0.0,
+        sensing_uncertainty: 0.0,
+        robot_uncertainty: 0.0,
+    }
+}
+
+#[test]
+fn each_term_of_the_protective_distance_alone() {
+    let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+    // S_h = v_h (T_r + T_s): walking 1.6 m/s, 0.1 + 0.3 s.
+    let p = SsmParameters {
+        human_speed: HumanSpeed::default(),
+        reaction_time: 0.1,
+        stopping_time: 0.3,
+        ..nothing()
+    };
+    let far = protective_distance(&p, 2.0, None, 0.0);
+    assert!(
+        close(far.human, 1.6 * 0.4) && close(far.total, 0.64),
+        "{far:?}"
+    );
+    // Within reach range the hand's 2.0 m/s.
+    let near = protective_distance(&p, 0.4, None, 0.0);
+    assert!(close(near.human, 2.0 * 0.4), "{near:?}");
+    // Directed speed: a measured 2.5 m/s is larger and used; a measured 1 m/s is not.
+    let directed = SsmParameters {
+        human_speed: HumanSpeed {
+            measured: true,
+            ..HumanSpeed::default()
+        },
+        ..p
+    };
+    assert!(close(
+        protective_distance(&directed, 2.0, Some(2.5), 0.0).human,
+        1.0
+    ));
+    assert!(close(
+        protective_distance(&directed, 2.0, Some(1.0), 0.0).human,
+        0.64
+    ));
+    // S_r = v_r T_r, and S_s = v_r T_s / 2 by default: 0.5 m/s, T_r 0.1 s, T_s 0.3 s.
+    let robot = SsmParameters {
+        reaction_time: 0.1,
+        stopping_time: 0.3,
+        stopping_distance: None,
+        ..nothing()
+    };
+    let t = protective_distance(&robot, 1.0, None, 0.5);
+    assert!(
+        close(t.robot_reaction, 0.05) && close(t.robot_stopping, 0.075),
+        "{t:?}"
+    );
+    assert!(close(t.total, 0.125));
+    // Moving away adds nothing.
+    assert!(close(
+        protective_distance(&robot, 1.0, None, -0.5).total,
+        0.0
+    ));
+    // A measured stopping distance replaces the linear deceleration.
+    let measured = SsmParameters {
+        stopping_distance: Some(0.2),
+        ..robot
+    };
+    assert!(close(
+        protective_distance(&measured, 1.0, None, 0.5).robot_stopping,
+        0.2
+    ));
+    // C, Z_d and Z_r add as they are.
+    let constant = SsmParameters {
+        intrusion: 0.2,
+        sensing_uncertainty: 0.03,
+        robot_uncertainty: 0.001,
+        ..nothing()
+    };
+    assert!(close(
+        protective_distance(&constant, 1.0, None, 0.0).total,
+        0.231
+    ));
+}
+
+#[test]
+fn the_hand_tolerates_about_1_5_m_per_s_against_a_2_kg_robot_mass() {
+    // μ = (1/0.6 + 1/2)⁻¹ = 0.4615 kg, k = 75 000 N/m, F_max = 280 N:
+    // v_max = 280 / √(0.4615 · 75 000) = 1.505 m/s.
+    let score = transient_contact(BodyRegion::HandAndFingers, 1.0, 2.0);
+    let mu: f64 = 1.0 / (1.0 / 0.6 + 1.0 / 2.0);
+    assert!((score.reduced_mass - mu).abs() < 1e-12);
+    assert!((score.max_speed - 280.0 / (mu * 75_000.0).sqrt()).abs() < 1e-9);
+    assert!(
+        (score.max_speed - 1.505).abs() < 1e-3,
+        "{}",
+        score.max_speed
+    );
+    assert!((score.force - (mu * 75_000.0).sqrt()).abs() < 1e-9);
+    assert!((score.energy - 0.5 * mu).abs() < 1e-12);
+    assert!(score.passed);
+    assert!(!transient_contact(BodyRegion::HandAndFingers, 1.6, 2.0).passed);
+    // No transient contact with the face at any speed; a standstill touch passes.
+    assert!(!transient_contact(BodyRegion::Face, 0.01, 2.0).passed);
+    assert!(transient_contact(BodyRegion::Face, 0.0, 2.0).passed);
+    // Clamping: the quasi-static column.
+    assert!(quasi_static_contact(BodyRegion::Chest, 139.0, 5.0).passed);
+    assert!(!quasi_static_contact(BodyRegion::Chest, 141.0, 5.0).passed);
+}
+
+#[test]
+fn the_effective_mass_of_a_point_on_one_free_link_is_the_analytic_one() {
+    // A point mass m at the end of a massless link of length l about a revolute joint:
+    // along the tangent the point feels m + I_joint / l²; with one joint, M = m l² (+ rotor),
+    // J = l along the tangent, so m_R = M / l².
+    let (m, l) = (3.0, 0.8);
+    let mass = DMatrix::from_element(1, 1, m * l * l);
+    let jacobian = Matrix3xX::from_columns(&[Vector3::new(0.0, l, 0.0)]);
+    let along = effective_mass(&jacobian, &mass, &Vector3::y()).unwrap();
+    assert!((along - m).abs() < 1e-12, "{along}");
+    // At 60° off the tangent the point moves half as much along n: four times the mass.
+    let n = Vector3::new(60f64.to_radians().sin(), 60f64.to_radians().cos(), 0.0);
+    let oblique = effective_mass(&jacobian, &mass, &n).unwrap();
+    assert!((oblique - 4.0 * m).abs() < 1e-9, "{oblique}");
+    // Along the link the point cannot move: no finite effective mass.
+    assert_eq!(effective_mass(&jacobian, &mass, &Vector3::x()), None);
+}
+
+#[test]
+fn the_effective_mass_on_the_iiwa14_equals_the_explicit_inverse() {
+    let model = Model::from_robot_name("iiwa14").unwrap();
+    let n = model.dof();
+    let mut data = Data::new(&model);
+    let q = DVector::from_column_slice(&[0.3, 0.6, -0.2, -1.2, 0.4, 0.9, 0.1]);
+    let mut mass = DMatrix::zeros(n, n);
+    model.mass_matrix(&mut data, &q, &mut mass);
+    model.forward_kinematics(&mut data, &q);
+    let ee = model.frame(model.ee_frame());
+    let point = data.body_pose(ee.body) * nalgebra::Point3::from(ee.offset.translation.vector);
+    let mut jacobian = nalgebra::Matrix6xX::zeros(n);
+    model.point_jacobian(&data, ee.body, &point, &mut jacobian);
+    // Rows 0–2 are the point's linear velocity.
+    let positional = Matrix3xX::from_fn(n, |r, c| jacobian[(r, c)]);
+    let inverse = mass.clone().try_inverse().unwrap();
+    for normal in [
+        Vector3::x(),
+        Vector3::y(),
+        Vector3::z(),
+        Vector3::new(1.0, -2.0, 0.5).normalize(),
+    ] {
+        let explicit = 1.0
+            / (normal.transpose() * &positional * &inverse * positional.transpose() * normal)
+                [(0, 0)];
+        let m = effective_mass(&positional, &mass, &normal).unwrap();
+        assert!((m - explicit).abs() < 1e-9 * explicit, "{m} vs {explicit}");
+        assert!(m > 0.5 && m < 50.0, "{m} kg at the EE");
+    }
+}
+
+#[test]
+fn the_scale_is_smooth_and_the_phase_never_runs_backwards() {
+    assert_eq!(speed_scale(-0.1, 0.3), 0.0);
+    assert_eq!(speed_scale(0.0, 0.3), 0.0);
+    assert_eq!(speed_scale(0.3, 0.3), 1.0);
+    assert_eq!(speed_scale(f64::NAN, 0.3), 0.0);
+    assert!((speed_scale(0.15, 0.3) - 0.5).abs() < 1e-12);
+    let mut last = 0.0;
+    for i in 0..=300 {
+        let s = speed_scale(i as f64 * 0.001, 0.3);
+        assert!(s >= last);
+        last = s;
+    }
+    // The phase: rate limited, monotone, whatever the targets.
+    let mut scaling = TimeScaling::new(5.0);
+    let mut phase = 0.0;
+    for i in 0..2000 {
+        let target = [1.0, -3.0, 0.2, f64::NAN, 2.0][i / 400];
+        let before = scaling.rate;
+        let now = scaling.advance(0.001, target);
+        assert!(now >= phase);
+        assert!((scaling.rate - before).abs() <= 5.0 * 0.001 + 1e-12);
+        assert!((0.0..=1.0).contains(&scaling.rate));
+        phase = now;
+    }
+    // From full rate to standstill takes 1 / max_rate_change = 0.2 s.
+    let mut scaling = TimeScaling::new(5.0);
+    let mut ticks = 0;
+    while scaling.rate > 0.0 {
+        scaling.advance(0.001, 0.0);
+        ticks += 1;
+    }
+    assert_eq!(ticks, 200);
+}
+
+#[test]
+fn the_protective_stop_engages_at_zero_margin_and_resumes_after_the_hold() {
+    let mut stop = ProtectiveStop::new(0.05, 0.5);
+    assert!(!stop.update(0.0, 0.2));
+    assert!(stop.update(0.1, 0.0), "at S = S_p");
+    assert_eq!(stop.stops, 1);
+    // Clear, but within the hysteresis: still stopped however long.
+    assert!(stop.update(0.2, 0.04));
+    assert!(stop.update(2.0, 0.04));
+    // Above it for less than the hold: stopped; a dip restarts the hold.
+    assert!(stop.update(2.1, 0.1));
+    assert!(stop.update(2.4, 0.1));
+    assert!(stop.update(2.5, 0.01));
+    assert!(stop.update(2.6, 0.1));
+    assert!(stop.update(3.0, 0.1));
+    assert!(!stop.update(3.1, 0.1), "0.5 s clear");
+    assert!(stop.update(3.2, f64::NAN), "no margin is no margin");
+    assert_eq!(stop.stops, 2);
+}
