@@ -125,36 +125,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn every_figure_part_has_a_region() {
-        let parts = [
-            "left_shank",
-            "right_shank",
-            "left_thigh",
-            "right_thigh",
-            "torso",
-            "neck",
-            "head",
-            "left_upper_arm",
-            "left_forearm",
-            "left_hand",
-            "right_upper_arm",
-            "right_forearm",
-            "right_hand",
-        ];
-        for part in parts {
-            for (front, upper) in [(true, true), (true, false), (false, true), (false, false)] {
-                assert!(region_of_part(part, front, upper).is_some(), "{part}");
-            }
-        }
-        assert_eq!(region_of_part("tail", true, true), None);
-        assert_eq!(
-            region_of_part("torso", true, false),
-            Some(BodyRegion::Abdomen)
-        );
-        assert_eq!(region_of_part("head", true, true), Some(BodyRegion::Face));
-    }
-
-    #[test]
     fn no_transient_contact_on_the_head_and_twice_the_clamping_force_elsewhere() {
         for region in BodyRegion::ALL {
             let l = region.limits();

@@ -5,7 +5,7 @@ use nalgebra::{DMatrix, DVector, Matrix3xX, Vector3};
 use workcell_model::{Data, Model};
 use workcell_safety::{
     BodyRegion, HumanSpeed, ProtectiveStop, SsmParameters, TimeScaling, effective_mass,
-    protective_distance, quasi_static_contact, speed_scale, transient_contact,
+    protective_distance, quasi_static_contact, region_of_part, speed_scale, transient_contact,
 };
 
 fn nothing() -> SsmParameters {
@@ -226,4 +226,27 @@ fn the_protective_stop_engages_at_zero_margin_and_resumes_after_the_hold() {
     assert!(!stop.update(3.1, 0.1), "0.5 s clear");
     assert!(stop.update(3.2, f64::NAN), "no margin is no margin");
     assert_eq!(stop.stops, 2);
+}
+
+#[test]
+fn every_part_of_the_capsule_figure_has_a_region() {
+    for part in workcell_scene::PART_NAMES {
+        for (front, upper) in [(true, true), (true, false), (false, true), (false, false)] {
+            assert!(region_of_part(part, front, upper).is_some(), "{part}");
+        }
+    }
+    assert_eq!(region_of_part("tail", true, true), None);
+    assert_eq!(
+        region_of_part("torso", true, false),
+        Some(BodyRegion::Abdomen)
+    );
+    assert_eq!(
+        region_of_part("torso", false, true),
+        Some(BodyRegion::BackAndShoulders)
+    );
+    assert_eq!(region_of_part("head", true, true), Some(BodyRegion::Face));
+    assert_eq!(
+        region_of_part("right_forearm", true, true),
+        Some(BodyRegion::LowerArmAndWrist)
+    );
 }
