@@ -13,6 +13,7 @@ mod check;
 mod inspect;
 mod list;
 mod run_command;
+mod stop_test;
 
 use std::process::ExitCode;
 
@@ -41,6 +42,9 @@ enum Command {
     /// Time one camera frame of a scene: the renderer, ideal and with the scene's noise,
     /// on 1 and 2 threads, against a per-pixel ray cast through the physics engine.
     BenchSensor(bench_sensor::BenchSensorArgs),
+    /// Measure a robot's stopping times and distances at a scene's posture (ISO 10218-1
+    /// Annex B): the three joints that move the EE most, at 33, 66 and 100 % of their speed.
+    StopTest(stop_test::StopTestArgs),
 }
 
 /// How a command ended, when its input was good.
@@ -66,6 +70,7 @@ fn main() -> ExitCode {
         Command::List(args) => list::run(&args).map(|()| Outcome::Passed),
         Command::Run(args) => run_command::run(&args),
         Command::BenchSensor(args) => bench_sensor::run(&args).map(|()| Outcome::Passed),
+        Command::StopTest(args) => stop_test::run(&args).map(|()| Outcome::Passed),
     };
     match result {
         Ok(Outcome::Passed) => ExitCode::SUCCESS,
