@@ -175,6 +175,45 @@ fn rounded(x: f64) -> f64 {
 /// perception camera's newest frame reaches between two frames (the arm then stops and
 /// resumes with every frame).
 pub fn warnings(scene: &Scene) -> Vec<String> {
+    let mut warnings = Vec::new();
+    warnings.extend(stale_warning(scene));
+    warnings.extend(learning_warning(scene));
+    warnings
+}
+
+/// A learned background takes whatever stands in view while it learns for the static cell:
+/// the scene's moving obstacles and people could be among it.
+fn learning_warning(scene: &Scene) -> Option<String> {
+    if !scene.perception.background.learned() || scene.cameras.is_empty() {
+        return None;
+    }
+    let movers: Vec<String> = scene
+        .obstacles
+        .iter()
+        .filter(|o| !o.is_static)
+        .map(|o| format!("obstacle \"{}\"", o.name))
+        .chain(
+            scene
+                .people
+                .iter()
+                .map(|p| format!("person \"{}\"", p.name)),
+        )
+        .collect();
+    (!movers.is_empty()).then(|| {
+        format!(
+            "warning: {}: the background is learned from the first {} s, and whatever stands in \
+             view then becomes background, to be missed where it later moves away from the \
+             camera; this scene has {} in the cell (mark fixtures `static = true` and use \
+             background = \"declared\" to be safe)",
+            scene.source.display(),
+            rounded(scene.perception.background_learn_s),
+            movers.join(", ")
+        )
+    })
+}
+
+/// A `stale_after` below what the perception camera can deliver.
+fn stale_warning(scene: &Scene) -> Option<String> {
     let stale_after = match &scene.controller {
         ControllerSettings::CartesianImpedance(c) if c.avoidance.enabled => c.stale_after,
         ControllerSettings::RedundancyResolution(r)
@@ -186,14 +225,14 @@ pub fn warnings(scene: &Scene) -> Vec<String> {
     };
     let (Some(limit), Some(camera)) = (stale_after, scene.cameras.get(scene.perception.camera))
     else {
-        return Vec::new();
+        return None;
     };
     let latency = camera.latency_ticks as f64 * scene.step;
     let age = 1.0 / camera.rate_hz + latency;
     if limit >= age {
-        return Vec::new();
+        return None;
     }
-    vec![format!(
+    Some(format!(
         "warning: {}: stale_after = {limit} s is below what camera \"{}\" can deliver: a \
          frame every {:.3} s plus {:.3} s latency leaves the newest estimate up to {:.3} s \
          old, so the arm stops before each frame arrives; leave stale_after out to use the \
@@ -204,7 +243,7 @@ pub fn warnings(scene: &Scene) -> Vec<String> {
         latency,
         age,
         camera.stale_limit(scene.step)
-    )]
+    ))
 }
 
 pub fn run(args: &CheckArgs) -> Result<(), String> {

@@ -141,3 +141,22 @@ fn a_stale_limit_the_camera_cannot_meet_is_warned_about() {
         "{stderr}"
     );
 }
+
+#[test]
+fn learning_the_background_with_movers_in_the_cell_is_warned_about() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/s002_occluded_box.toml"
+    );
+    let (code, _, stderr) = workcell(&["check", path]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(!stderr.contains("warning"), "declared by default: {stderr}");
+    let (code, _, stderr) =
+        workcell(&["check", path, "--set", "perception.background=\"learned\""]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        stderr.contains("the background is learned from the first 1 s")
+            && stderr.contains("obstacle \"box\""),
+        "{stderr}"
+    );
+}
