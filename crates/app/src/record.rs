@@ -23,7 +23,7 @@ use workcell_scene::{ObjectId, Scene, Shape, Snapshot};
 use workcell_sensor::{CameraModel, Frame};
 use workcell_sim::{Distances, Simulation};
 
-use crate::run::Assembly;
+use crate::run::{Assembly, ObstacleSource};
 
 /// The rerun types a recording is made of.
 mod rr {
@@ -147,6 +147,13 @@ fn blueprint(scene: &Scene, assembly: &Assembly) -> Blueprint {
         side.push(
             TimeSeriesView::new("largest repulsive force (N)")
                 .with_contents(["plots/repulsive_force_n"])
+                .into(),
+        );
+    }
+    if matches!(assembly.obstacles, ObstacleSource::Perception { .. }) {
+        side.push(
+            TimeSeriesView::new("sensor health: readings, mismatch, unknown, stop")
+                .with_origin("plots/sensor")
                 .into(),
         );
     }
