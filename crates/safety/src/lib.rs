@@ -7,7 +7,8 @@
 //! - [`ProtectiveStop`]: the protective stop (category 2) with hysteresis and a hold time;
 //! - [`BodyRegion`] and [`transient_contact`]: the body regions with their force limits,
 //!   effective masses and spring constants, and the score of a contact against them;
-//! - [`effective_mass`]: the robot's mass felt at a point along a direction.
+//! - [`effective_mass`]: the robot's mass felt at a point along a direction;
+//! - [`StoppingTable`]: the stopping time and distance at any speed, from stop-test figures.
 //!
 //! No I/O, no engine and no robot model: the callers hand in speeds, distances, Jacobians
 //! and mass matrices.
@@ -15,6 +16,7 @@
 mod pfl;
 mod regions;
 mod ssm;
+mod stopping;
 
 pub use pfl::{ContactScore, effective_mass, quasi_static_contact, transient_contact};
 pub use regions::{BodyRegion, RegionLimits, region_of_part};
@@ -22,3 +24,4 @@ pub use ssm::{
     HumanSpeed, ProtectiveStop, SeparationTerms, SsmParameters, StopState, TimeScaling,
     protective_distance, speed_scale,
 };
+pub use stopping::{MeasuredStop, StoppingTable};

@@ -4,8 +4,9 @@
 use nalgebra::{DMatrix, DVector, Matrix3xX, Vector3};
 use workcell_model::{Data, Model};
 use workcell_safety::{
-    BodyRegion, HumanSpeed, ProtectiveStop, SsmParameters, TimeScaling, effective_mass,
-    protective_distance, quasi_static_contact, region_of_part, speed_scale, transient_contact,
+    BodyRegion, HumanSpeed, MeasuredStop, ProtectiveStop, SsmParameters, StoppingTable,
+    TimeScaling, effective_mass, protective_distance, quasi_static_contact, region_of_part,
+    speed_scale, transient_contact,
 };
 
 fn nothing() -> SsmParameters {
@@ -249,4 +250,47 @@ fn every_part_of_the_capsule_figure_has_a_region() {
         region_of_part("right_forearm", true, true),
         Some(BodyRegion::LowerArmAndWrist)
     );
+}
+
+#[test]
+fn stopping_figures_are_interpolated_in_speed() {
+    let stop = |speed, time, distance| MeasuredStop {
+        speed,
+        time,
+        distance,
+    };
+    // The iiwa14's joint 2 at the s002 posture (docs/safety.md): speed (rad/s), time (s) and
+    // angle (rad), given out of order.
+    let table = StoppingTable::new(vec![
+        stop(0.979, 0.023, 0.0162),
+        stop(0.490, 0.014, 0.0040),
+        stop(1.484, 0.032, 0.0382),
+    ])
+    .unwrap();
+    let close =
+        |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12;
+    assert!(close(table.at(0.490), (0.014, 0.0040)));
+    assert!(close(table.at(1.484), (0.032, 0.0382)));
+    // Halfway between two measured speeds, halfway between their figures.
+    let mid = (0.490 + 0.979) / 2.0;
+    assert!(close(
+        table.at(mid),
+        ((0.014 + 0.023) / 2.0, (0.0040 + 0.0162) / 2.0)
+    ));
+    // From standstill below the slowest; a constant deceleration beyond the fastest.
+    assert!(close(table.at(0.0), (0.0, 0.0)));
+    assert!(close(table.at(-1.0), (0.0, 0.0)));
+    assert!(close(table.at(0.245), (0.007, 0.0020)));
+    let (t, d) = table.at(2.968);
+    assert!((t - 0.064).abs() < 1e-12 && (d - 4.0 * 0.0382).abs() < 1e-12);
+    // Monotone in speed.
+    let mut last = (0.0, 0.0);
+    for i in 0..400 {
+        let now = table.at(i as f64 * 0.01);
+        assert!(now.0 >= last.0 && now.1 >= last.1);
+        last = now;
+    }
+    assert_eq!(StoppingTable::new(Vec::new()), None);
+    assert_eq!(StoppingTable::new(vec![stop(1.0, f64::NAN, 0.1)]), None);
+    assert_eq!(StoppingTable::new(vec![stop(1.0, 0.1, -0.1)]), None);
 }
