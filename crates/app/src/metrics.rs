@@ -14,6 +14,27 @@ pub struct ContactEvent {
     pub depth_m: f64,
 }
 
+/// One contact of the robot with a person, scored at its onset against the body region it
+/// hits after ISO/TS 15066 (docs/safety.md, "Power and force limiting").
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PflEvent {
+    pub time_s: f64,
+    pub robot_link: String,
+    pub person: String,
+    /// The figure's part and the body region it stands for.
+    pub part: String,
+    pub region: String,
+    /// Approach speed along the contact normal (m/s), the robot's effective mass along it
+    /// (kg; `null` when the robot cannot move that way), the energy transferred (J) and the
+    /// estimated peak force (N) against the transient limit (N).
+    pub relative_speed_m_s: f64,
+    pub robot_mass_kg: f64,
+    pub energy_j: f64,
+    pub force_n: f64,
+    pub limit_n: f64,
+    pub passed: bool,
+}
+
 /// End-effector position error against the posture the controller holds.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct EeError {
@@ -107,6 +128,8 @@ pub struct Metrics {
     pub min_distance_m: BTreeMap<String, f64>,
     pub min_distance_time_s: Option<f64>,
     pub contacts: Vec<ContactEvent>,
+    /// The contacts with people, scored for power and force limiting.
+    pub pfl: Vec<PflEvent>,
     pub ee_error_m: EeError,
     /// Largest |q − q_held| over the joints and the run (rad or m).
     pub joint_error_max_rad: f64,
@@ -155,6 +178,7 @@ impl Metrics {
             "min_distance_m": min_distance,
             "min_distance_time_s": self.min_distance_time_s,
             "contacts": self.contacts,
+            "pfl": self.pfl,
             "ee_error_m": self.ee_error_m,
             "joint_error_max_rad": self.joint_error_max_rad,
             "max_torque_ratio": self.max_torque_ratio,

@@ -879,6 +879,9 @@ pub enum Check {
     MaxTorqueRatio { at_most: f64 },
     /// The largest repulsive force applied at one point over the run is at most this (N).
     MaxRepulsiveForce { at_most: f64 },
+    /// Every contact with a person stays under its body region's transient force limit
+    /// (power and force limiting, docs/safety.md).
+    PflOk,
     /// The time (s) spent in a safe stop for `reason` (any reason when `None`; one of
     /// [`SAFE_STOP_REASONS`]) is within bounds.
     SafeStopTime {

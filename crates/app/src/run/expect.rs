@@ -6,7 +6,7 @@ use workcell_model::BodyId;
 use workcell_scene::{Check, ObjectRef, RobotPart, Scene};
 
 use super::tally::Thing;
-use crate::metrics::{EeError, ExpectationResult};
+use crate::metrics::{EeError, ExpectationResult, PflEvent};
 
 /// What the checks are judged on.
 pub(crate) struct Outcome<'a> {
@@ -17,6 +17,8 @@ pub(crate) struct Outcome<'a> {
     pub ee_error: &'a EeError,
     pub max_torque_ratio: f64,
     pub max_repulsive_force: f64,
+    /// The person contacts' PFL scores.
+    pub pfl: &'a [PflEvent],
     /// Ticks in a safe stop per reason, and the step (s).
     pub safe_stop_ticks: &'a BTreeMap<&'static str, u64>,
     pub step: f64,
@@ -79,6 +81,24 @@ pub(crate) fn evaluate(scene: &Scene, outcome: &Outcome<'_>) -> Vec<ExpectationR
                 Check::MaxTorqueRatio { at_most } => {
                     let ratio = outcome.max_torque_ratio;
                     (ratio <= *at_most, ratio, *at_most)
+                }
+                // The value is the largest force as a fraction of its limit (0 without
+                // contact; infinite for a contact where none is acceptable).
+                Check::PflOk => {
+                    let worst = outcome
+                        .pfl
+                        .iter()
+                        .map(|e| {
+                            if e.limit_n > 0.0 {
+                                e.force_n / e.limit_n
+                            } else if e.passed {
+                                0.0
+                            } else {
+                                f64::INFINITY
+                            }
+                        })
+                        .fold(0.0, f64::max);
+                    (outcome.pfl.iter().all(|e| e.passed), worst, 1.0)
                 }
                 Check::MaxRepulsiveForce { at_most } => {
                     let force = outcome.max_repulsive_force;

@@ -12,6 +12,7 @@ mod frames;
 mod ground_truth;
 mod parameters;
 mod perceived;
+mod pfl;
 mod stick;
 mod tally;
 

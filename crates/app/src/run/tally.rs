@@ -9,11 +9,12 @@ use nalgebra::{DVector, Vector3};
 use workcell_control::ControlOutput;
 use workcell_model::{BodyId, Data, Model};
 use workcell_scene::{ObjectId, Scene};
-use workcell_sim::{PairDistance, Simulation};
+use workcell_sim::{Contact, PairDistance, Simulation};
 
 use super::assemble::EeReference;
 use super::expect;
 use super::frames::FrameStats;
+use super::pfl::PflAssessment;
 use crate::metrics::{
     ContactEvent, EeError, Metrics, PerceptionError, SensorHealth, SignalStats, Timing,
 };
@@ -253,7 +254,8 @@ struct Contacts {
 }
 
 impl Contacts {
-    fn observe(&mut self, sim: &Simulation, scene: &Scene, now: f64) {
+    /// Takes in the step's contacts; `onsets` gets those that began at this step.
+    fn observe(&mut self, sim: &Simulation, scene: &Scene, now: f64, onsets: &mut Vec<Contact>) {
         let model = &scene.robot.model;
         let mut still: BTreeMap<(BodyId, Thing), usize> = BTreeMap::new();
         for contact in sim.contacts() {
@@ -262,6 +264,7 @@ impl Contacts {
                 self.events[event].depth_m = self.events[event].depth_m.max(contact.depth);
                 still.insert(key, event);
             } else {
+                onsets.push(*contact);
                 self.events.push(ContactEvent {
                     time_s: now,
                     robot_link: model.bodies()[contact.body.0].name.clone(),
@@ -285,6 +288,9 @@ pub(crate) struct Tally<'s> {
     data: Data,
     pair_minima: PairMinima,
     contacts: Contacts,
+    /// The contacts that began at the current step, and their PFL scores.
+    onsets: Vec<Contact>,
+    pfl: PflAssessment,
     ee_max: f64,
     ee_sum_sq: f64,
     ee_last: f64,
@@ -307,6 +313,8 @@ impl<'s> Tally<'s> {
             data: Data::new(&scene.robot.model),
             pair_minima: PairMinima::new(),
             contacts: Contacts::default(),
+            onsets: Vec::new(),
+            pfl: PflAssessment::new(&scene.robot.model),
             ee_max: 0.0,
             ee_sum_sq: 0.0,
             ee_last: 0.0,
@@ -354,7 +362,12 @@ impl<'s> Tally<'s> {
         let model: &Model = &self.scene.robot.model;
         let now = sim.time();
         self.pair_minima.observe(&sim.distances().pairs, now);
-        self.contacts.observe(sim, self.scene, now);
+        self.onsets.clear();
+        self.contacts
+            .observe(sim, self.scene, now, &mut self.onsets);
+        for contact in &self.onsets {
+            self.pfl.onset(self.scene, sim, contact, now);
+        }
         self.joint_error_max = self.joint_error_max.max((sim.q() - &self.posture).amax());
         model.forward_kinematics(&mut self.data, sim.q());
         self.ee_offset =
@@ -395,6 +408,7 @@ impl<'s> Tally<'s> {
                 ee_error: &ee_error,
                 max_torque_ratio: self.max_torque.0,
                 max_repulsive_force: self.max_repulsive_force,
+                pfl: &self.pfl.events,
                 safe_stop_ticks: &self.safe_stops,
                 step: scene.step,
             },
@@ -420,6 +434,7 @@ impl<'s> Tally<'s> {
             min_distance_m: min_distance,
             min_distance_time_s: overall.0.is_finite().then_some(overall.1),
             contacts: self.contacts.events,
+            pfl: self.pfl.events,
             ee_error_m: ee_error,
             joint_error_max_rad: self.joint_error_max,
             max_torque_ratio: self.max_torque.0,

@@ -120,6 +120,7 @@ fn expectation(t: &Table<'_, '_>, model: Option<&Model>, objects: &Objects<'_>) 
         MaxTorqueRatio,
         MaxRepulsiveForce,
         SafeStopTime,
+        PflOk,
     }
     let kind = t.kind_choice(
         "kind",
@@ -132,6 +133,7 @@ fn expectation(t: &Table<'_, '_>, model: Option<&Model>, objects: &Objects<'_>) 
             ("max_torque_ratio", Kind::MaxTorqueRatio),
             ("max_repulsive_force", Kind::MaxRepulsiveForce),
             ("safe_stop_time", Kind::SafeStopTime),
+            ("pfl_ok", Kind::PflOk),
         ],
     )?;
     match kind {
@@ -162,6 +164,7 @@ fn expectation(t: &Table<'_, '_>, model: Option<&Model>, objects: &Objects<'_>) 
         Kind::MaxRepulsiveForce => Some(Check::MaxRepulsiveForce {
             at_most: t.checked_f64("at_most", None, |v| v >= 0.0, "must be >= 0")?,
         }),
+        Kind::PflOk => Some(Check::PflOk),
         Kind::SafeStopTime => {
             let mut choices: Vec<(&str, Option<&str>)> = vec![("any", None)];
             choices.extend(SAFE_STOP_REASONS.iter().map(|r| (*r, Some(*r))));
