@@ -19,6 +19,8 @@ pub struct ContactEvent {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PflEvent {
     pub time_s: f64,
+    /// Where the contact began (world, on the robot; m).
+    pub point_m: [f64; 3],
     pub robot_link: String,
     pub person: String,
     /// The figure's part and the body region it stands for.

@@ -23,6 +23,7 @@ use workcell_scene::{ObjectId, Scene, Shape, Snapshot};
 use workcell_sensor::{CameraModel, Frame};
 use workcell_sim::{Distances, Simulation};
 
+use crate::metrics::PflEvent;
 use crate::run::{Assembly, ObstacleSource};
 
 /// The rerun types a recording is made of.
@@ -627,6 +628,30 @@ impl Recorder {
             .log("plots/sensor/stop_requested", &rr::Scalars::single(stop))
             .map_err(error)?;
         Ok(())
+    }
+
+    /// Logs a contact with a person as a marker where it began: green when its PFL score
+    /// passed, red when not, labelled with the body region and the force against its limit.
+    pub fn log_pfl(&self, event: &PflEvent) -> Result<(), String> {
+        self.stream.set_duration_secs("sim_time", event.time_s);
+        let colour = if event.passed {
+            rr::Color::from_rgb(40, 200, 80)
+        } else {
+            rr::Color::from_rgb(230, 30, 30)
+        };
+        let [x, y, z] = event.point_m;
+        self.stream
+            .log(
+                "world/pfl",
+                &rr::Points3D::new([[x as f32, y as f32, z as f32]])
+                    .with_colors([colour])
+                    .with_radii([0.02])
+                    .with_labels([format!(
+                        "{}: {:.0} N of {:.0} N at {:.2} m/s",
+                        event.region, event.force_n, event.limit_n, event.relative_speed_m_s
+                    )]),
+            )
+            .map_err(error)
     }
 
     /// Logs the stick detected in a frame exposed at `time` (red, as Wang et al., seed 000,

@@ -224,3 +224,31 @@ fn perception_is_recorded_with_each_frame() {
         "largest repulsive force {force} N"
     );
 }
+
+#[test]
+fn each_contact_with_a_person_is_marked_with_its_pfl_score() {
+    let scene = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/s002_hand_approach.toml"
+    );
+    let out = std::env::temp_dir().join(format!("workcell-rec-{}-pfl.rrd", std::process::id()));
+    let metrics = out.with_extension("json");
+    // Without avoidance the hand reaches the EE: exit 1, the checks fail.
+    let (code, stdout, stderr) = workcell(&[
+        "run",
+        scene,
+        "--set",
+        "controller.avoidance.enabled=false",
+        "--out",
+        out.to_str().unwrap(),
+        "--metrics",
+        metrics.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{stdout}{stderr}");
+    let contents = read(&out);
+    let metrics: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&metrics).unwrap()).unwrap();
+    let scored = metrics["pfl"].as_array().unwrap().len();
+    assert!(scored > 0);
+    assert_eq!(contents.rows.get("/world/pfl").copied(), Some(scored));
+}

@@ -228,6 +228,13 @@ impl<'s> Run<'s> {
                 message: e.to_string(),
             })?;
         tally.step(&self.sim);
+        if let Some(recorder) = self.recorder {
+            for event in tally.pfl_onsets() {
+                self.recording
+                    .time(|| recorder.log_pfl(event))
+                    .map_err(|message| RunError::Failed { tick, message })?;
+            }
+        }
         self.record(tick, tally.ee_error())
     }
 

@@ -80,6 +80,7 @@ impl PflAssessment {
         let score = transient_contact(region, approach, robot_mass);
         self.events.push(PflEvent {
             time_s: now,
+            point_m: contact.point.coords.into(),
             robot_link: model.bodies()[contact.body.0].name.clone(),
             person: figure.name.clone(),
             part: name.to_string(),

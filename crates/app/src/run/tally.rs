@@ -16,7 +16,7 @@ use super::expect;
 use super::frames::FrameStats;
 use super::pfl::PflAssessment;
 use crate::metrics::{
-    ContactEvent, EeError, Metrics, PerceptionError, SensorHealth, SignalStats, Timing,
+    ContactEvent, EeError, Metrics, PerceptionError, PflEvent, SensorHealth, SignalStats, Timing,
 };
 
 /// An obstacle, a person, the floor or a robot body: the unit distances and contacts are
@@ -375,6 +375,18 @@ impl<'s> Tally<'s> {
         self.ee_last = self.ee_offset.norm();
         self.ee_max = self.ee_max.max(self.ee_last);
         self.ee_sum_sq += self.ee_last * self.ee_last;
+    }
+
+    /// The PFL scores of the contacts that began at the last step.
+    pub fn pfl_onsets(&self) -> &[PflEvent] {
+        let scored = self.pfl.events.len();
+        let new = self
+            .onsets
+            .iter()
+            .filter(|c| matches!(c.other, ObjectId::Person { .. }))
+            .count()
+            .min(scored);
+        &self.pfl.events[scored - new..]
     }
 
     /// The EE position error after the last step (m).
