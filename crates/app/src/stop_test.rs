@@ -115,8 +115,7 @@ pub fn stop_test(scene: &Scene) -> Result<Vec<StopRow>, String> {
                 }
                 deceleration.copy_from(sim.qd());
                 deceleration /= -BRAKE_STEPS * scene.step;
-                let (q, qd) = (sim.q().clone(), sim.qd().clone());
-                model.inverse_dynamics(&mut data, &q, &qd, &deceleration, &mut tau);
+                model.inverse_dynamics(&mut data, sim.q(), sim.qd(), &deceleration, &mut tau);
                 saturate(model, &mut tau);
                 sim.step(&tau).map_err(|e| e.to_string())?;
             }

@@ -87,20 +87,21 @@ pub fn calibration_estimate(
     capsules: &[PosedCapsule],
     points: &[Point3<f64>],
 ) -> Option<CalibrationEstimate> {
-    let near: Vec<Point3<f64>> = points
+    // Each reading near the robot with its distance from the surface, measured once.
+    let near: Vec<(Point3<f64>, f64)> = points
         .iter()
-        .filter(|p| surface_distance(capsules, p).is_some_and(|(d, _)| d.abs() <= settings.band))
-        .copied()
+        .filter_map(|p| {
+            surface_distance(capsules, p)
+                .map(|(d, _)| (*p, d.abs()))
+                .filter(|(_, d)| *d <= settings.band)
+        })
         .collect();
     if near.len() < settings.min_points.max(1) {
         return None;
     }
     let every = near.len().div_ceil(MAX_FIT_POINTS);
-    let sample: Vec<Point3<f64>> = near.iter().step_by(every).copied().collect();
-    let mut residuals: Vec<f64> = sample
-        .iter()
-        .filter_map(|p| surface_distance(capsules, p).map(|(d, _)| d.abs()))
-        .collect();
+    let sample: Vec<Point3<f64>> = near.iter().step_by(every).map(|(p, _)| *p).collect();
+    let mut residuals: Vec<f64> = near.iter().step_by(every).map(|(_, d)| *d).collect();
     residuals.sort_by(f64::total_cmp);
     let residual = residuals[residuals.len() / 2];
     // Gauss–Newton on the shift t that moves every reading to p + t, with Huber weights

@@ -9,6 +9,7 @@ use crate::calibration::{
     CalibrationCheck, CalibrationEstimate, CalibrationSettings, calibration_estimate,
 };
 use crate::health::{FrameHealth, HealthMonitor, HealthSettings, SensorFault};
+use crate::self_filter::capsule_bounds;
 use crate::unknown::{PixelState, SampledImage, unknown_zone};
 use crate::{
     Cloud, ConstantVelocityKalman, ContourRadius, DistanceEstimate, KalmanSettings, Occlusion,
@@ -395,6 +396,7 @@ impl Perception {
         let learn_filter = SelfFilter {
             margin: s.background.learn_margin,
         };
+        let origin = Point3::from(self.camera.pose.translation.vector);
         let mut counts = Counts::default();
         for v in (0..frame.height).step_by(stride) {
             for u in (0..frame.width).step_by(stride) {
@@ -409,7 +411,6 @@ impl Perception {
                 if z <= 0.0 {
                     // A silent pixel at the robot's silhouette (the edge filter and grazing
                     // angles drop those) is the robot's own shadow, not missing data.
-                    let origin = Point3::from(self.camera.pose.translation.vector);
                     let far = origin
                         + self.camera.pose.rotation * (self.camera.ray(u, v) * self.camera.range.1);
                     if self.capsules.iter().any(|c| {
@@ -522,18 +523,4 @@ struct Counts {
     /// reading behind it.
     known: usize,
     mismatched: usize,
-}
-
-/// The box around `capsules` inflated by `margin`.
-fn capsule_bounds(capsules: &[PosedCapsule], margin: f64) -> (Vector3<f64>, Vector3<f64>) {
-    let (mut lo, mut hi) = (
-        Vector3::repeat(f64::INFINITY),
-        Vector3::repeat(f64::NEG_INFINITY),
-    );
-    for c in capsules {
-        let r = c.radius + margin;
-        lo = lo.inf(&c.a.coords.inf(&c.b.coords).add_scalar(-r));
-        hi = hi.sup(&c.a.coords.sup(&c.b.coords).add_scalar(r));
-    }
-    (lo, hi)
 }

@@ -40,15 +40,7 @@ impl SelfFilter {
             return 0;
         }
         // Most points are far from the arm: one box test first.
-        let (mut lo, mut hi) = (
-            Vector3::repeat(f64::INFINITY),
-            Vector3::repeat(f64::NEG_INFINITY),
-        );
-        for c in capsules {
-            let r = c.radius + self.margin;
-            lo = lo.inf(&c.a.coords.inf(&c.b.coords).add_scalar(-r));
-            hi = hi.sup(&c.a.coords.sup(&c.b.coords).add_scalar(r));
-        }
+        let (lo, hi) = capsule_bounds(capsules, self.margin);
         let before = cloud.len();
         cloud.retain(|p| {
             let outside_box = (0..3).any(|k| p[k] < lo[k] || p[k] > hi[k]);
@@ -56,4 +48,21 @@ impl SelfFilter {
         });
         before - cloud.len()
     }
+}
+
+/// The axis-aligned box around `capsules` inflated by `margin`.
+pub(crate) fn capsule_bounds(
+    capsules: &[PosedCapsule],
+    margin: f64,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let (mut lo, mut hi) = (
+        Vector3::repeat(f64::INFINITY),
+        Vector3::repeat(f64::NEG_INFINITY),
+    );
+    for c in capsules {
+        let r = c.radius + margin;
+        lo = lo.inf(&c.a.coords.inf(&c.b.coords).add_scalar(-r));
+        hi = hi.sup(&c.a.coords.sup(&c.b.coords).add_scalar(r));
+    }
+    (lo, hi)
 }

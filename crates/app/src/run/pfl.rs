@@ -61,8 +61,7 @@ impl PflAssessment {
         // The robot's velocity at the contact point.
         model.forward_kinematics(&mut self.data, sim.q());
         model.point_jacobian(&self.data, contact.body, &contact.point, &mut self.jacobian);
-        let n = model.dof();
-        let positional = Matrix3xX::from_fn(n, |r, c| self.jacobian[(r, c)]);
+        let positional: Matrix3xX<f64> = self.jacobian.fixed_rows::<3>(0).into_owned();
         let qd: &DVector<f64> = sim.qd();
         let robot_velocity = &positional * qd;
         // Approaching: the robot moves against the normal relative to the part.

@@ -291,6 +291,8 @@ pub(crate) struct Tally<'s> {
     /// The contacts that began at the current step, and their PFL scores.
     onsets: Vec<Contact>,
     pfl: PflAssessment,
+    /// PFL scores made before the current step.
+    pfl_scored_before: usize,
     ee_max: f64,
     ee_sum_sq: f64,
     ee_last: f64,
@@ -315,6 +317,7 @@ impl<'s> Tally<'s> {
             contacts: Contacts::default(),
             onsets: Vec::new(),
             pfl: PflAssessment::new(&scene.robot.model),
+            pfl_scored_before: 0,
             ee_max: 0.0,
             ee_sum_sq: 0.0,
             ee_last: 0.0,
@@ -363,6 +366,7 @@ impl<'s> Tally<'s> {
         let now = sim.time();
         self.pair_minima.observe(&sim.distances().pairs, now);
         self.onsets.clear();
+        self.pfl_scored_before = self.pfl.events.len();
         self.contacts
             .observe(sim, self.scene, now, &mut self.onsets);
         for contact in &self.onsets {
@@ -379,14 +383,7 @@ impl<'s> Tally<'s> {
 
     /// The PFL scores of the contacts that began at the last step.
     pub fn pfl_onsets(&self) -> &[PflEvent] {
-        let scored = self.pfl.events.len();
-        let new = self
-            .onsets
-            .iter()
-            .filter(|c| matches!(c.other, ObjectId::Person { .. }))
-            .count()
-            .min(scored);
-        &self.pfl.events[scored - new..]
+        &self.pfl.events[self.pfl_scored_before..]
     }
 
     /// The EE position error after the last step (m).
