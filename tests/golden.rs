@@ -36,6 +36,9 @@ const SCENES: &[(&str, Option<f64>)] = &[
     ("s017_covered_camera.toml", Some(4.0)),
     ("s017_dark_worker.toml", Some(2.0)),
     ("s017_empty_cell_floor.toml", Some(1.0)),
+    ("s018_hand_approach_ssm.toml", Some(2.0)),
+    ("s018_person_present.toml", Some(3.0)),
+    ("s018_walk_in.toml", Some(3.0)),
 ];
 
 /// Golden runs of a scene with `--set` settings: the name of the golden file, the scene,
@@ -190,5 +193,8 @@ golden! {
     s017_covered_camera: "s017_covered_camera",
     s017_dark_worker: "s017_dark_worker",
     s017_empty_cell_floor: "s017_empty_cell_floor",
+    s018_hand_approach_ssm: "s018_hand_approach_ssm",
+    s018_person_present: "s018_person_present",
+    s018_walk_in: "s018_walk_in",
     s002_occluded_box_faults: "s002_occluded_box_faults",
 }

@@ -74,6 +74,11 @@ fn summary(scene: &Scene) -> String {
         assembly.obstacles.describe(scene)
     ));
     lines.push(format!("  EE: {}", assembly.ee_reference.describe()));
+    match &assembly.ssm {
+        Ok(Some(plan)) => lines.push(format!("  SSM: {}", plan.describe())),
+        Ok(None) => {}
+        Err(e) => lines.push(format!("  SSM: cannot run: {e}")),
+    }
     for e in &scene.expectations {
         lines.push(format!("  expect \"{}\": {:?}", e.name, e.check));
     }

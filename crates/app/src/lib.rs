@@ -7,3 +7,4 @@ pub mod metrics;
 pub mod output;
 pub mod record;
 pub mod run;
+pub mod stopping;

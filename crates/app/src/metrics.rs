@@ -37,6 +37,37 @@ pub struct PflEvent {
     pub passed: bool,
 }
 
+/// Speed and separation monitoring over a run, judged on the ground truth
+/// (docs/metrics.md, "ssm").
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SsmMetrics {
+    /// The supervisor acted on the robot (else the figures say what it would have flagged).
+    pub enabled: bool,
+    /// The terms of S_p used: T_r (s), where T_s and S_s came from (`stop_test` or
+    /// `scene`), C, Z_d and Z_r (m).
+    pub reaction_time_s: f64,
+    pub stopping_from: String,
+    pub intrusion_m: f64,
+    pub sensing_uncertainty_m: f64,
+    pub robot_uncertainty_m: f64,
+    /// Time a robot point moved towards a person faster than the violation speed while
+    /// closer than S_p (s).
+    pub violation_s: f64,
+    /// The smallest S − S_p over robot points and person parts, and when (`null` without a
+    /// person).
+    pub min_margin_m: Option<f64>,
+    pub min_margin_time_s: Option<f64>,
+    /// Protective stops engaged, and the time spent in them (s).
+    pub stops: u64,
+    pub stopped_s: f64,
+    /// The mean rate of the reference trajectory (1 without the supervisor).
+    pub mean_speed_scale: f64,
+    /// When the reference trajectory ends (its own time, s) and when the run got there
+    /// (`null` when it did not, or without a trajectory).
+    pub task_end_s: Option<f64>,
+    pub task_completed_s: Option<f64>,
+}
+
 /// End-effector position error against the posture the controller holds.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct EeError {
@@ -132,6 +163,8 @@ pub struct Metrics {
     pub contacts: Vec<ContactEvent>,
     /// The contacts with people, scored for power and force limiting.
     pub pfl: Vec<PflEvent>,
+    /// Speed and separation monitoring (`None` without the supervisor and without people).
+    pub ssm: Option<SsmMetrics>,
     pub ee_error_m: EeError,
     /// Largest |q − q_held| over the joints and the run (rad or m).
     pub joint_error_max_rad: f64,
@@ -181,6 +214,7 @@ impl Metrics {
             "min_distance_time_s": self.min_distance_time_s,
             "contacts": self.contacts,
             "pfl": self.pfl,
+            "ssm": self.ssm,
             "ee_error_m": self.ee_error_m,
             "joint_error_max_rad": self.joint_error_max_rad,
             "max_torque_ratio": self.max_torque_ratio,
@@ -247,6 +281,35 @@ impl Metrics {
                 "  safe stop             {:.3} s ({})",
                 self.safe_stop_s,
                 self.safe_stop_reasons.join(", ")
+            ));
+        }
+        if let Some(s) = &self.ssm {
+            let margin = s
+                .min_margin_m
+                .map_or("-".to_string(), |m| format!("{m:.3} m"));
+            lines.push(format!(
+                "  SSM ({})  violation {:.3} s, min S − S_p {margin}, {} stops ({:.3} s), mean speed scale {:.3}",
+                if s.enabled { "on" } else { "off" },
+                s.violation_s,
+                s.stops,
+                s.stopped_s,
+                s.mean_speed_scale
+            ));
+            if let Some(end) = s.task_end_s {
+                lines.push(format!(
+                    "  task                  ends at {end:.3} s of its time; {}",
+                    s.task_completed_s
+                        .map_or("not reached".to_string(), |t| format!(
+                            "reached at {t:.3} s"
+                        ))
+                ));
+            }
+        }
+        if !self.pfl.is_empty() {
+            let failed = self.pfl.iter().filter(|e| !e.passed).count();
+            lines.push(format!(
+                "  PFL                   {} contacts with people scored, {failed} over the limit",
+                self.pfl.len()
             ));
         }
         for e in &self.expectations {

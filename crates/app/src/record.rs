@@ -19,6 +19,7 @@ use re_sdk::{RecordingStream, RecordingStreamBuilder};
 use workcell_control::{AppliedForce, ControlOutput};
 use workcell_model::{Model, Pose};
 use workcell_perception::{Cloud, Occlusion, PerceptionOutput, PointEstimate, Stick};
+use workcell_safety::Verdict;
 use workcell_scene::{ObjectId, Scene, Shape, Snapshot};
 use workcell_sensor::{CameraModel, Frame};
 use workcell_sim::{Distances, Simulation};
@@ -148,6 +149,13 @@ fn blueprint(scene: &Scene, assembly: &Assembly) -> Blueprint {
         side.push(
             TimeSeriesView::new("largest repulsive force (N)")
                 .with_contents(["plots/repulsive_force_n"])
+                .into(),
+        );
+    }
+    if matches!(assembly.ssm, Ok(Some(_))) {
+        side.push(
+            TimeSeriesView::new("SSM: S and S_p per person, speed scale, protective stop")
+                .with_origin("plots/ssm")
                 .into(),
         );
     }
@@ -628,6 +636,50 @@ impl Recorder {
             .log("plots/sensor/stop_requested", &rr::Scalars::single(stop))
             .map_err(error)?;
         Ok(())
+    }
+
+    /// Logs speed and separation monitoring at `time`: per person the true separation S
+    /// and S_p (`plots/ssm/<person>/separation_m`, `…/protective_m`), and, with the
+    /// supervisor on, the margin it saw, the reference's rate and the protective stop.
+    pub fn log_ssm(
+        &self,
+        time: f64,
+        people: &[(&str, f64, f64)],
+        verdict: Option<&Verdict>,
+    ) -> Result<(), String> {
+        let stream = &self.stream;
+        stream.set_duration_secs("sim_time", time);
+        for (name, separation, protective) in people {
+            stream
+                .log(
+                    format!("plots/ssm/{name}/separation_m"),
+                    &rr::Scalars::single(*separation),
+                )
+                .map_err(error)?;
+            stream
+                .log(
+                    format!("plots/ssm/{name}/protective_m"),
+                    &rr::Scalars::single(*protective),
+                )
+                .map_err(error)?;
+        }
+        let Some(v) = verdict else {
+            return Ok(());
+        };
+        if v.margin.is_finite() {
+            stream
+                .log("plots/ssm/seen_margin_m", &rr::Scalars::single(v.margin))
+                .map_err(error)?;
+        }
+        stream
+            .log("plots/ssm/speed_scale", &rr::Scalars::single(v.rate))
+            .map_err(error)?;
+        stream
+            .log(
+                "plots/ssm/protective_stop",
+                &rr::Scalars::single(if v.stopped { 1.0 } else { 0.0 }),
+            )
+            .map_err(error)
     }
 
     /// Logs a contact with a person as a marker where it began: green when its PFL score

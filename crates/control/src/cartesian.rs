@@ -42,6 +42,8 @@ pub struct ControlPointEstimate {
     pub obstacle: Point3<f64>,
     /// The distance to use (occlusion handling included; may be below the direct distance).
     pub distance: f64,
+    /// The obstacle point's estimated velocity (m/s, world; zero when not estimated).
+    pub obstacle_velocity: Vector3<f64>,
 }
 
 /// What perception last told the controller.
@@ -338,7 +340,7 @@ impl CartesianImpedance {
         let inertia = task_space_inertia(&self.jacobian, &self.mass, Damping::default())
             .map_err(|e| ControlError::Numerical(e.to_string()))?;
         let (target, linear, angular) = match &self.reference {
-            Some(reference) => reference(input.time),
+            Some(reference) => input.reference.sample(reference),
             None => (self.target, Vector3::zeros(), Vector3::zeros()),
         };
         let mut velocity: Vector6<f64> = &self.jacobian * qd;

@@ -19,7 +19,8 @@ use crate::redundancy::{
 };
 use crate::{
     ControlError, ControlInput, ControlOutput, Controller, ObstacleEstimate, Reference,
-    SafeStopReason, Signal, check_torques, critical_joint_damping, orientation_error,
+    ReferencePhase, SafeStopReason, Signal, check_torques, critical_joint_damping,
+    orientation_error,
 };
 
 /// What the EE task controls.
@@ -310,9 +311,9 @@ impl KinematicControl {
         &self.q_d
     }
 
-    fn target_at(&self, time: f64) -> (Pose, Vector3<f64>, Vector3<f64>) {
+    fn target_at(&self, phase: &ReferencePhase) -> (Pose, Vector3<f64>, Vector3<f64>) {
         match &self.reference {
-            Some(reference) => reference(time),
+            Some(reference) => phase.sample(reference),
             None => (self.home, Vector3::zeros(), Vector3::zeros()),
         }
     }
@@ -383,7 +384,7 @@ impl KinematicControl {
 
     /// q̇_d at q_d for the current task and obstacles.
     fn resolve(&mut self, input: &ControlInput<'_>, dt: f64) -> Result<DVector<f64>, ControlError> {
-        let target = self.target_at(input.time);
+        let target = self.target_at(&input.reference);
         let s = &self.settings;
         let (task, gain, damping) = (s.task, s.task_gain, s.damping);
         let (jacobian, velocity) = task_at(

@@ -9,10 +9,13 @@
 //! et al. (seeds 000, 003 and 004; [`redundancy`]) over a joint-level inner loop. The crate
 //! does no I/O and knows neither the physics engine nor the recorder.
 
+mod brake;
 mod cartesian;
 mod fuzzy;
 mod kinematic;
 pub mod redundancy;
+
+pub use brake::ProtectiveBrake;
 
 pub use cartesian::{
     CartesianImpedance, ControlPointEstimate, ImpedanceGains, ObstacleEstimate, Reference,
@@ -38,6 +41,35 @@ pub struct ControlInput<'a> {
     pub qd: &'a DVector<f64>,
     /// Perception's latest obstacle estimate, if any has arrived.
     pub obstacles: Option<&'a ObstacleEstimate>,
+    /// Where along its reference trajectory the controller is (a safety supervisor may run
+    /// it slower than real time).
+    pub reference: ReferencePhase,
+}
+
+/// The point of a reference trajectory to follow: the trajectory's own time, and the rate
+/// at which that time advances per second of real time (its velocities scale with it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReferencePhase {
+    /// The trajectory's time (s).
+    pub time: f64,
+    /// d(time)/dt, in [0, 1].
+    pub rate: f64,
+}
+
+impl ReferencePhase {
+    /// The reference followed in real time: its time is the simulated time, its rate 1.
+    pub fn real_time(time: f64) -> Self {
+        ReferencePhase { time, rate: 1.0 }
+    }
+
+    /// The pose and velocities of `reference` at this phase, velocities scaled by the rate.
+    pub fn sample(
+        &self,
+        reference: &Reference,
+    ) -> (workcell_model::Pose, Vector3<f64>, Vector3<f64>) {
+        let (pose, linear, angular) = reference(self.time);
+        (pose, linear * self.rate, angular * self.rate)
+    }
 }
 
 /// Why a controller produced no torques.

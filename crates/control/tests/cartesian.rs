@@ -4,7 +4,8 @@
 use nalgebra::{DVector, Matrix6xX, Point3, Vector3};
 use workcell_control::{
     CartesianImpedance, ControlInput, ControlOutput, ControlPointEstimate, Controller,
-    ImpedanceGains, ObstacleEstimate, Repulsion, SafeStopReason, Strategy, saturate,
+    ImpedanceGains, ObstacleEstimate, ReferencePhase, Repulsion, SafeStopReason, Strategy,
+    saturate,
 };
 use workcell_model::{Data, Model};
 use workcell_scene::parse_scene;
@@ -48,6 +49,7 @@ fn run(
             q: &q,
             qd: &qd,
             obstacles: estimate.as_ref(),
+            reference: ReferencePhase::real_time(sim.time()),
         };
         controller.step(&input, &mut out).unwrap();
         let mut tau = out.torques.clone();
@@ -167,6 +169,7 @@ fn avoiding(sim: &Simulation) -> (CartesianImpedance, Point3<f64>, ObstacleEstim
             offset: Point3::from(ee.offset.translation.vector),
             obstacle: home + Vector3::new(0.0, 0.15, 0.0),
             distance: 0.15,
+            obstacle_velocity: Vector3::zeros(),
         }],
         stop: None,
     };

@@ -3,7 +3,7 @@
 use nalgebra::{DMatrix, DVector};
 use workcell_control::{
     ControlError, ControlInput, ControlOutput, Controller, GravityCompensation, JointImpedance,
-    saturate,
+    ReferencePhase, saturate,
 };
 use workcell_model::{Data, Model};
 use workcell_scene::parse_scene;
@@ -30,6 +30,7 @@ fn run(sim: &mut Simulation, controller: &mut dyn Controller, ticks: u64) -> Vec
             q: &q,
             qd: &qd,
             obstacles: None,
+            reference: ReferencePhase::real_time(sim.time()),
         };
         controller.step(&input, &mut out).unwrap();
         saturate(&model, &mut out.torques);
@@ -120,6 +121,7 @@ fn a_non_finite_state_gets_no_torques() {
         q: &q,
         qd: &qd,
         obstacles: None,
+        reference: ReferencePhase::real_time(0.0),
     };
     let mut out = ControlOutput::new(7);
     assert_eq!(

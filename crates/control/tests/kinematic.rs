@@ -5,7 +5,7 @@
 use nalgebra::{DVector, Point3, UnitQuaternion, Vector3};
 use workcell_control::{
     ControlInput, ControlOutput, Controller, EeTask, JointTracking, KinematicControl,
-    KinematicSettings, Method, ObstacleEstimate, SafeStopReason, saturate,
+    KinematicSettings, Method, ObstacleEstimate, ReferencePhase, SafeStopReason, saturate,
 };
 use workcell_model::linalg::Damping;
 use workcell_model::{Data, Pose};
@@ -57,6 +57,7 @@ fn run(
             q: &q,
             qd: &qd,
             obstacles: estimate,
+            reference: ReferencePhase::real_time(sim.time()),
         };
         controller.step(&input, &mut out).unwrap();
         each(controller, &out);

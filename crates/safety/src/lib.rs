@@ -8,7 +8,9 @@
 //! - [`BodyRegion`] and [`transient_contact`]: the body regions with their force limits,
 //!   effective masses and spring constants, and the score of a contact against them;
 //! - [`effective_mass`]: the robot's mass felt at a point along a direction;
-//! - [`StoppingTable`]: the stopping time and distance at any speed, from stop-test figures.
+//! - [`StoppingTable`]: the stopping time and distance at any speed, from stop-test figures;
+//! - [`Supervisor`]: speed and separation monitoring of one tick's separations, giving the
+//!   reference trajectory's rate and the protective stop.
 //!
 //! No I/O, no engine and no robot model: the callers hand in speeds, distances, Jacobians
 //! and mass matrices.
@@ -17,6 +19,7 @@ mod pfl;
 mod regions;
 mod ssm;
 mod stopping;
+mod supervisor;
 
 pub use pfl::{ContactScore, effective_mass, quasi_static_contact, transient_contact};
 pub use regions::{BodyRegion, RegionLimits, region_of_part};
@@ -25,3 +28,4 @@ pub use ssm::{
     protective_distance, speed_scale,
 };
 pub use stopping::{MeasuredStop, StoppingTable};
+pub use supervisor::{Separation, Stopping, Supervisor, SupervisorSettings, Verdict};

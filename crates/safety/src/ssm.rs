@@ -159,6 +159,12 @@ impl TimeScaling {
         self.phase += self.rate * dt.max(0.0);
         self.phase
     }
+
+    /// Stops the phase at once (a protective stop): the rate drops to 0, and a later
+    /// [`TimeScaling::advance`] ramps it up again from there.
+    pub fn halt(&mut self) {
+        self.rate = 0.0;
+    }
 }
 
 /// Whether the protective stop holds the robot.

@@ -27,6 +27,7 @@ use super::parameters::{
     stick_detector,
 };
 use super::perceived::PerceptionReader;
+use super::ssm::SsmPlan;
 use super::stick::StickReader;
 
 /// A scene's run, assembled.
@@ -41,6 +42,9 @@ pub struct Assembly {
     pub applies_forces: bool,
     /// The controller reports signals (plotted and summarised).
     pub reports_signals: bool,
+    /// Speed and separation monitoring (`Ok(None)`: nothing to monitor), or why its plan
+    /// cannot be made.
+    pub ssm: Result<Option<SsmPlan>, String>,
 }
 
 /// What the EE follows.
@@ -168,7 +172,7 @@ impl ObstacleSource {
     pub(crate) fn into_feed(self, scene: &Scene) -> Feed {
         match self {
             ObstacleSource::None => Feed::None,
-            ObstacleSource::GroundTruth => Feed::EveryTick(Box::new(GroundTruth)),
+            ObstacleSource::GroundTruth => Feed::EveryTick(Box::new(GroundTruth::default())),
             ObstacleSource::Perception { camera, pipeline } => {
                 Feed::Frames(camera, Box::new(PerceptionReader::new(pipeline)))
             }
@@ -214,6 +218,7 @@ impl Assembly {
             obstacles: ObstacleSource::None,
             applies_forces: false,
             reports_signals: false,
+            ssm: Ok(None),
         };
         let scripted = |script: &Option<MotionScript>| {
             script.as_ref().map_or_else(
@@ -276,6 +281,12 @@ impl Assembly {
                 assembly.reports_signals = true;
             }
         }
+        // The supervisor sees what the controller sees; a controller that sees nothing
+        // gets the ground truth to be supervised on.
+        if scene.ssm.enabled && matches!(assembly.obstacles, ObstacleSource::None) {
+            assembly.obstacles = ObstacleSource::GroundTruth;
+        }
+        assembly.ssm = SsmPlan::new(scene, assembly.obstacles.camera());
         assembly
     }
 }

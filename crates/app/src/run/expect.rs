@@ -6,7 +6,7 @@ use workcell_model::BodyId;
 use workcell_scene::{Check, ObjectRef, RobotPart, Scene};
 
 use super::tally::Thing;
-use crate::metrics::{EeError, ExpectationResult, PflEvent};
+use crate::metrics::{EeError, ExpectationResult, PflEvent, SsmMetrics};
 
 /// What the checks are judged on.
 pub(crate) struct Outcome<'a> {
@@ -19,6 +19,8 @@ pub(crate) struct Outcome<'a> {
     pub max_repulsive_force: f64,
     /// The person contacts' PFL scores.
     pub pfl: &'a [PflEvent],
+    /// Speed and separation monitoring, when measured.
+    pub ssm: Option<&'a SsmMetrics>,
     /// Ticks in a safe stop per reason, and the step (s).
     pub safe_stop_ticks: &'a BTreeMap<&'static str, u64>,
     pub step: f64,
@@ -99,6 +101,11 @@ pub(crate) fn evaluate(scene: &Scene, outcome: &Outcome<'_>) -> Vec<ExpectationR
                         })
                         .fold(0.0, f64::max);
                     (outcome.pfl.iter().all(|e| e.passed), worst, 1.0)
+                }
+                // Without a person there is nothing to violate.
+                Check::SsmOk { at_most } => {
+                    let violation = outcome.ssm.map_or(0.0, |s| s.violation_s);
+                    (violation <= *at_most, violation, *at_most)
                 }
                 Check::MaxRepulsiveForce { at_most } => {
                     let force = outcome.max_repulsive_force;

@@ -13,6 +13,7 @@ mod ground_truth;
 mod parameters;
 mod perceived;
 mod pfl;
+mod ssm;
 mod stick;
 mod tally;
 
@@ -23,19 +24,21 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use workcell_control::{
-    ControlInput, ControlOutput, Controller, ObstacleEstimate, Signal, saturate,
+    ControlInput, ControlOutput, Controller, ObstacleEstimate, ReferencePhase, Signal, saturate,
 };
 use workcell_model::Model;
 use workcell_scene::{Scene, Stream, stream_seed};
 use workcell_sim::Simulation;
 
 pub use assemble::{Assembly, EeReference, ObstacleSource};
+pub use ssm::SsmPlan;
 
 use assemble::{Feed, SimulationReader};
 
 use crate::metrics::Metrics;
 use crate::record::Recorder;
 use frames::FramePipeline;
+use ssm::Supervision;
 use tally::{Stopwatch, Tally};
 
 /// Why a run stopped before its end.
@@ -93,8 +96,14 @@ pub fn run_assembled(
         posture,
         ee_reference,
         obstacles,
+        ssm,
         ..
     } = assembly;
+    let ssm = ssm.map_err(|message| RunError::Failed { tick: 0, message })?;
+    let supervision = ssm
+        .as_ref()
+        .filter(|plan| plan.enabled)
+        .map(|plan| Supervision::new(&scene.robot.model, scene.step, plan));
     let (every_tick, reader) = match obstacles.into_feed(scene) {
         Feed::None => (None, None),
         Feed::EveryTick(source) => (Some(source), None),
@@ -108,6 +117,7 @@ pub fn run_assembled(
         scene,
         controller,
         every_tick,
+        supervision,
         recorder,
         every(scene.record.rate_hz),
     );
@@ -116,7 +126,7 @@ pub fn run_assembled(
             .log_cell(&run.sim)
             .map_err(|message| RunError::Failed { tick: 0, message })?;
     }
-    let mut tally = Tally::new(scene, posture, ee_reference);
+    let mut tally = Tally::new(scene, posture, ee_reference, ssm);
     // Frames develop on worker threads of this scope while the loop steps on.
     let (ticks_done, stats) = std::thread::scope(|scope| -> Result<_, RunError> {
         let mut frames = FramePipeline::new(
@@ -146,6 +156,7 @@ pub fn run_assembled(
         wall_time_s,
         &stats,
         (&run.physics, &run.control, &run.recording),
+        run.supervision.as_ref().map_or(0, Supervision::stops),
     ))
 }
 
@@ -165,6 +176,8 @@ struct Run<'s> {
     every_tick: Option<Box<dyn SimulationReader>>,
     /// The latest obstacle estimate (none before the first arrives).
     estimate: Option<ObstacleEstimate>,
+    /// Speed and separation monitoring acting on the robot, if enabled.
+    supervision: Option<Supervision>,
     recorder: Option<&'s Recorder>,
     record_every: Option<u64>,
     physics: Stopwatch,
@@ -177,6 +190,7 @@ impl<'s> Run<'s> {
         scene: &'s Scene,
         controller: Box<dyn Controller>,
         every_tick: Option<Box<dyn SimulationReader>>,
+        supervision: Option<Supervision>,
         recorder: Option<&'s Recorder>,
         record_every: Option<u64>,
     ) -> Self {
@@ -199,6 +213,7 @@ impl<'s> Run<'s> {
             qd_measured: DVector::zeros(n),
             every_tick,
             estimate: None,
+            supervision,
             recorder,
             record_every,
             physics: Stopwatch::default(),
@@ -218,7 +233,31 @@ impl<'s> Run<'s> {
         self.measure();
         frames.expose(tick, time, &self.sim, &self.q_measured, &mut self.recording)?;
         self.estimate_obstacles(tick, time, frames);
-        self.control(tick, time)?;
+        let verdict = self.supervision.as_mut().map(|s| {
+            s.supervise(
+                self.model,
+                &self.q_measured,
+                &self.qd_measured,
+                self.estimate.as_ref(),
+                time,
+            )
+        });
+        let phase = verdict
+            .as_ref()
+            .map_or(ReferencePhase::real_time(time), ssm::phase_of);
+        self.control(tick, time, phase)?;
+        if let (Some(supervision), Some(verdict)) = (&mut self.supervision, &verdict) {
+            supervision.act(
+                verdict,
+                &self.q_measured,
+                &self.qd_measured,
+                &mut self.output,
+            );
+        }
+        if let Some(ssm) = &mut tally.ssm {
+            ssm.verdict(time, verdict);
+            ssm.judge(self.model, &self.sim);
+        }
         tally.control(&self.output);
         tally.saturation(saturate(self.model, &mut self.output.torques), time);
         self.physics
@@ -235,7 +274,7 @@ impl<'s> Run<'s> {
                     .map_err(|message| RunError::Failed { tick, message })?;
             }
         }
-        self.record(tick, tally.ee_error())
+        self.record(tick, tally)
     }
 
     /// The measured joint state: the simulation's with encoder noise.
@@ -259,14 +298,16 @@ impl<'s> Run<'s> {
         }
     }
 
-    /// The controller's output for the measured state and the estimate.
-    fn control(&mut self, tick: u64, time: f64) -> Result<(), RunError> {
+    /// The controller's output for the measured state, the estimate and the reference's
+    /// phase.
+    fn control(&mut self, tick: u64, time: f64, reference: ReferencePhase) -> Result<(), RunError> {
         let input = ControlInput {
             tick,
             time,
             q: &self.q_measured,
             qd: &self.qd_measured,
             obstacles: self.estimate.as_ref(),
+            reference,
         };
         let (controller, output) = (&mut self.controller, &mut self.output);
         self.control
@@ -278,7 +319,7 @@ impl<'s> Run<'s> {
     }
 
     /// Logs the state after the step, at the scene's recording rate.
-    fn record(&mut self, tick: u64, ee_error: f64) -> Result<(), RunError> {
+    fn record(&mut self, tick: u64, tally: &Tally<'_>) -> Result<(), RunError> {
         let (Some(recorder), Some(interval)) = (self.recorder, self.record_every) else {
             return Ok(());
         };
@@ -287,7 +328,19 @@ impl<'s> Run<'s> {
         }
         let (sim, output) = (&self.sim, &self.output);
         self.recording
-            .time(|| recorder.log_state(sim, ee_error, output))
+            .time(|| {
+                recorder.log_state(sim, tally.ee_error(), output)?;
+                let Some(ssm) = &tally.ssm else {
+                    return Ok(());
+                };
+                let people = sim.scene().people.iter().zip(&ssm.people);
+                let separations: Vec<(&str, f64, f64)> = people
+                    .filter_map(|(person, s)| {
+                        s.map(|s| (person.name.as_str(), s.separation, s.protective))
+                    })
+                    .collect();
+                recorder.log_ssm(sim.time(), &separations, ssm.verdict.as_ref())
+            })
             .map_err(|message| RunError::Failed { tick, message })
     }
 }

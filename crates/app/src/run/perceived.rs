@@ -109,6 +109,7 @@ fn estimate_of(output: &PerceptionOutput) -> ObstacleEstimate {
                 offset: p.control_point.offset,
                 obstacle: p.obstacle,
                 distance: p.distance.distance,
+                obstacle_velocity: p.velocity,
             })
             .collect(),
         stop: output.stop.map(|stop| match stop {

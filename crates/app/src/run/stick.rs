@@ -139,6 +139,7 @@ impl Reading for SeenStick {
                 offset: self.data.body_pose(body).inverse() * on_robot,
                 obstacle: on_stick,
                 distance,
+                obstacle_velocity: nalgebra::Vector3::zeros(),
             });
         }
     }

@@ -15,6 +15,7 @@ use super::assemble::EeReference;
 use super::expect;
 use super::frames::FrameStats;
 use super::pfl::PflAssessment;
+use super::ssm::{SsmPlan, SsmTally};
 use crate::metrics::{
     ContactEvent, EeError, Metrics, PerceptionError, PflEvent, SensorHealth, SignalStats, Timing,
 };
@@ -304,10 +305,17 @@ pub(crate) struct Tally<'s> {
     safe_stop_ticks: u64,
     safe_stops: BTreeMap<&'static str, u64>,
     signals: BTreeMap<&'static str, SignalStats>,
+    /// Speed and separation monitoring on the ground truth, when there is a plan.
+    pub ssm: Option<SsmTally>,
 }
 
 impl<'s> Tally<'s> {
-    pub fn new(scene: &'s Scene, posture: DVector<f64>, ee_reference: EeReference) -> Self {
+    pub fn new(
+        scene: &'s Scene,
+        posture: DVector<f64>,
+        ee_reference: EeReference,
+        ssm: Option<SsmPlan>,
+    ) -> Self {
         Tally {
             scene,
             posture,
@@ -328,6 +336,7 @@ impl<'s> Tally<'s> {
             safe_stop_ticks: 0,
             safe_stops: BTreeMap::new(),
             signals: BTreeMap::new(),
+            ssm: ssm.map(|plan| SsmTally::new(&scene.robot.model, scene.people.len(), plan)),
         }
     }
 
@@ -391,13 +400,15 @@ impl<'s> Tally<'s> {
         self.ee_last
     }
 
-    /// The metrics of a run that did `ticks` ticks in `wall_time_s` seconds.
+    /// The metrics of a run that did `ticks` ticks in `wall_time_s` seconds, with the
+    /// protective stops the supervisor engaged.
     pub fn metrics(
         self,
         ticks: u64,
         wall_time_s: f64,
         frames: &FrameStats,
         timing: (&Stopwatch, &Stopwatch, &Stopwatch),
+        protective_stops: u64,
     ) -> Metrics {
         let scene = self.scene;
         let model = &scene.robot.model;
@@ -409,6 +420,10 @@ impl<'s> Tally<'s> {
             last: self.ee_last,
             last_offset: self.ee_offset.into(),
         };
+        let ssm = self
+            .ssm
+            .as_ref()
+            .map(|s| s.metrics(scene.step, protective_stops));
         let expectations = expect::evaluate(
             scene,
             &expect::Outcome {
@@ -418,6 +433,7 @@ impl<'s> Tally<'s> {
                 max_torque_ratio: self.max_torque.0,
                 max_repulsive_force: self.max_repulsive_force,
                 pfl: &self.pfl.events,
+                ssm: ssm.as_ref(),
                 safe_stop_ticks: &self.safe_stops,
                 step: scene.step,
             },
@@ -444,6 +460,7 @@ impl<'s> Tally<'s> {
             min_distance_time_s: overall.0.is_finite().then_some(overall.1),
             contacts: self.contacts.events,
             pfl: self.pfl.events,
+            ssm,
             ee_error_m: ee_error,
             joint_error_max_rad: self.joint_error_max,
             max_torque_ratio: self.max_torque.0,

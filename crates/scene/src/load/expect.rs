@@ -121,6 +121,7 @@ fn expectation(t: &Table<'_, '_>, model: Option<&Model>, objects: &Objects<'_>) 
         MaxRepulsiveForce,
         SafeStopTime,
         PflOk,
+        SsmOk,
     }
     let kind = t.kind_choice(
         "kind",
@@ -134,6 +135,7 @@ fn expectation(t: &Table<'_, '_>, model: Option<&Model>, objects: &Objects<'_>) 
             ("max_repulsive_force", Kind::MaxRepulsiveForce),
             ("safe_stop_time", Kind::SafeStopTime),
             ("pfl_ok", Kind::PflOk),
+            ("ssm_ok", Kind::SsmOk),
         ],
     )?;
     match kind {
@@ -165,6 +167,9 @@ fn expectation(t: &Table<'_, '_>, model: Option<&Model>, objects: &Objects<'_>) 
             at_most: t.checked_f64("at_most", None, |v| v >= 0.0, "must be >= 0")?,
         }),
         Kind::PflOk => Some(Check::PflOk),
+        Kind::SsmOk => Some(Check::SsmOk {
+            at_most: t.non_negative("at_most", 0.0)?,
+        }),
         Kind::SafeStopTime => {
             let mut choices: Vec<(&str, Option<&str>)> = vec![("any", None)];
             choices.extend(SAFE_STOP_REASONS.iter().map(|r| (*r, Some(*r))));

@@ -11,6 +11,7 @@ mod people;
 mod perception;
 mod record;
 mod robot;
+mod ssm;
 
 use std::collections::HashSet;
 use std::path::Path;
@@ -137,6 +138,7 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Scene> {
     let controller = controller::section(root, robot.as_ref(), &camera_names);
     let perception = perception::section(root, &cameras, &camera_names);
     let record = record::section(root);
+    let ssm = ssm::section(root);
     let model = robot.as_ref().map(|r| &r.model);
     let expectations = expect::section(root, model, &obstacles, &people, &names);
     let header = header?;
@@ -155,6 +157,7 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Scene> {
         controller: controller?,
         perception: perception?,
         record,
+        ssm: ssm?,
         expectations,
     })
 }

@@ -1,0 +1,428 @@
+//! Speed and separation monitoring in the run loop (docs/safety.md, "The supervisor"): the
+//! plan built from the scene once, the supervisor that slows and stops the robot from the
+//! obstacle estimate the controller sees, and the ground-truth tally of the metrics.
+
+use nalgebra::{DVector, Matrix6xX, Point3, Vector3};
+use workcell_control::{ControlOutput, ObstacleEstimate, ProtectiveBrake, ReferencePhase};
+use workcell_model::{BodyId, Data, Model};
+use workcell_safety::{
+    HumanSpeed, Separation, SsmParameters, Stopping, Supervisor, SupervisorSettings, Verdict,
+};
+use workcell_scene::{ControllerSettings, ObjectId, Scene, SsmSettings};
+use workcell_sim::Simulation;
+
+use crate::metrics::SsmMetrics;
+use crate::stopping::{stop_test, stopping_table};
+
+/// What speed and separation monitoring is made of in one scene, resolved once.
+#[derive(Debug, Clone)]
+pub struct SsmPlan {
+    pub settings: SupervisorSettings,
+    /// The supervisor acts on the robot (else only the metrics are measured).
+    pub enabled: bool,
+    pub measured_speed: bool,
+    pub violation_speed: f64,
+    /// Where T_s and S_s come from: `stop_test` or `scene`.
+    pub stopping_from: &'static str,
+    /// When the reference trajectory ends (s of its own time), if there is one.
+    pub task_end: Option<f64>,
+}
+
+impl SsmPlan {
+    /// The plan of `scene` whose obstacle estimates come from camera `camera` (none: the
+    /// ground truth). `Ok(None)` when there is nothing to monitor (SSM off and no person);
+    /// an error when T_s and S_s are needed from a stop test that cannot run.
+    pub fn new(scene: &Scene, camera: Option<usize>) -> Result<Option<SsmPlan>, String> {
+        let s: &SsmSettings = &scene.ssm;
+        if !s.enabled && scene.people.is_empty() {
+            return Ok(None);
+        }
+        let camera = camera.map(|c| &scene.cameras[c]);
+        let reaction_time = s.reaction_time.unwrap_or_else(|| {
+            scene.step
+                + camera.map_or(0.0, |c| {
+                    1.0 / c.rate_hz + c.latency_ticks as f64 * scene.step
+                })
+        });
+        let (stopping, stopping_from) = match s.stopping_time {
+            Some(time) => (
+                Stopping::Given {
+                    time,
+                    distance: s.stopping_distance,
+                },
+                "scene",
+            ),
+            None => {
+                let table = stop_test(scene).and_then(|rows| {
+                    stopping_table(&rows).ok_or_else(|| "it gave no figures".to_string())
+                });
+                match table {
+                    Ok(table) => (Stopping::Measured(table), "stop_test"),
+                    // Only measuring, a scene whose robot cannot be stop-tested goes without.
+                    Err(_) if !s.enabled => return Ok(None),
+                    Err(e) => {
+                        return Err(format!(
+                            "[ssm]: the stop test for T_s and S_s cannot run ({e}); give \
+                             `stopping_time` (and `stopping_distance`)"
+                        ));
+                    }
+                }
+            }
+        };
+        let intrusion = s
+            .intrusion
+            .unwrap_or_else(|| camera.map_or(0.0, |c| intrusion_distance(scene, c)));
+        let sensing_uncertainty = s.sensing_uncertainty.unwrap_or(if camera.is_some() {
+            SsmSettings::CAMERA_SENSING_UNCERTAINTY
+        } else {
+            0.0
+        });
+        let task_end = match &scene.controller {
+            ControllerSettings::CartesianImpedance(c) => c.trajectory.as_ref(),
+            ControllerSettings::RedundancyResolution(r) => r.trajectory.as_ref(),
+            _ => None,
+        }
+        .and_then(|script| script.waypoints().last().map(|w| w.time));
+        Ok(Some(SsmPlan {
+            settings: SupervisorSettings {
+                parameters: SsmParameters {
+                    human_speed: HumanSpeed {
+                        walking: s.walking_speed,
+                        reaching: s.reaching_speed,
+                        reach_range: s.reach_range,
+                        measured: s.measured_speed,
+                    },
+                    reaction_time,
+                    stopping_time: 0.0,
+                    stopping_distance: None,
+                    intrusion,
+                    sensing_uncertainty,
+                    robot_uncertainty: s.robot_uncertainty,
+                },
+                stopping,
+                slow_band: s.slow_band,
+                rate_change: s.rate_change,
+                hysteresis: s.hysteresis,
+                hold: s.hold,
+            },
+            enabled: s.enabled,
+            measured_speed: s.measured_speed,
+            violation_speed: s.violation_speed,
+            stopping_from,
+            task_end,
+        }))
+    }
+
+    /// One line for summaries.
+    pub fn describe(&self) -> String {
+        let p = &self.settings.parameters;
+        format!(
+            "{}: T_r {:.3} s, T_s and S_s from the {}, C {:.3} m, Z_d {:.3} m, Z_r {:.3} m, \
+             person at {} / {} m/s{}",
+            if self.enabled {
+                "slows and stops the robot"
+            } else {
+                "measured only"
+            },
+            p.reaction_time,
+            if self.stopping_from == "scene" {
+                "scene"
+            } else {
+                "stop test"
+            },
+            p.intrusion,
+            p.sensing_uncertainty,
+            p.robot_uncertainty,
+            p.human_speed.walking,
+            p.human_speed.reaching,
+            if self.measured_speed {
+                " or as measured"
+            } else {
+                ""
+            }
+        )
+    }
+}
+
+/// C after ISO 13855 from the camera's detection capability d at the range of the EE at
+/// the start: an object must cover `cluster_min` sampled pixels to be seen, so
+/// d = footprint · √cluster_min, with the footprint of one sampled pixel (range / f_x times
+/// the stride); C = 8 (d − 14) mm up to d = 40 mm, 850 mm beyond (only a body is detected).
+fn intrusion_distance(scene: &Scene, camera: &workcell_scene::Camera) -> f64 {
+    let model = &scene.robot.model;
+    let mut data = Data::new(model);
+    model.forward_kinematics(&mut data, &scene.robot.initial_q);
+    let ee = model.ee_pose(&data).translation.vector;
+    let range = (ee - camera.pose.translation.vector).norm();
+    let p = &scene.perception;
+    let footprint = range / camera.intrinsics.fx * p.stride as f64;
+    let d_mm = footprint * (p.cluster_min as f64).sqrt() * 1000.0;
+    if d_mm <= 40.0 {
+        (8.0 * (d_mm - 14.0)).max(0.0) / 1000.0
+    } else {
+        0.85
+    }
+}
+
+/// The robot point's velocity (world) at `point` on `body`, at the poses in `data`.
+fn point_velocity(
+    model: &Model,
+    data: &Data,
+    jacobian: &mut Matrix6xX<f64>,
+    body: BodyId,
+    point: &Point3<f64>,
+    qd: &DVector<f64>,
+) -> Vector3<f64> {
+    model.point_jacobian(data, body, point, jacobian);
+    jacobian.fixed_rows::<3>(0) * qd
+}
+
+/// The speed of a point moving at `velocity` along `direction` (towards the other point),
+/// or its whole speed when the direction is undefined (the points coincide).
+fn speed_towards(velocity: &Vector3<f64>, direction: &Vector3<f64>) -> f64 {
+    let length = direction.norm();
+    if length > 1e-9 {
+        velocity.dot(direction) / length
+    } else {
+        velocity.norm()
+    }
+}
+
+/// The supervisor acting on the run: the reference's phase for the controller, and the
+/// protective stop's brake in place of the controller's torques.
+pub(crate) struct Supervision {
+    supervisor: Supervisor,
+    measured_speed: bool,
+    brake: ProtectiveBrake,
+    data: Data,
+    jacobian: Matrix6xX<f64>,
+    separations: Vec<Separation>,
+}
+
+impl Supervision {
+    pub fn new(model: &Model, step: f64, plan: &SsmPlan) -> Self {
+        Supervision {
+            supervisor: Supervisor::new(plan.settings.clone()),
+            measured_speed: plan.measured_speed,
+            brake: ProtectiveBrake::new(model, step),
+            data: Data::new(model),
+            jacobian: Matrix6xX::zeros(model.dof()),
+            separations: Vec::new(),
+        }
+    }
+
+    /// The verdict at `time` for the estimate seen from the measured joints: every control
+    /// point's separation, its speed towards its obstacle point and, when measured, the
+    /// obstacle's speed towards it.
+    pub fn supervise(
+        &mut self,
+        model: &Model,
+        q: &DVector<f64>,
+        qd: &DVector<f64>,
+        estimate: Option<&ObstacleEstimate>,
+        time: f64,
+    ) -> Verdict {
+        self.separations.clear();
+        if let Some(estimate) = estimate {
+            model.forward_kinematics(&mut self.data, q);
+            for p in &estimate.points {
+                let point = self.data.body_pose(p.body) * p.offset;
+                let v = point_velocity(model, &self.data, &mut self.jacobian, p.body, &point, qd);
+                let towards = p.obstacle - point;
+                self.separations.push(Separation {
+                    distance: p.distance,
+                    robot_speed: speed_towards(&v, &towards),
+                    human_speed: self
+                        .measured_speed
+                        .then(|| speed_towards(&p.obstacle_velocity, &-towards)),
+                });
+            }
+        }
+        self.supervisor.update(time, &self.separations)
+    }
+
+    /// Acts on the controller's `output` for `verdict`: while the protective stop holds,
+    /// the brake's torques replace the controller's (no force of its own is applied).
+    pub fn act(
+        &mut self,
+        verdict: &Verdict,
+        q: &DVector<f64>,
+        qd: &DVector<f64>,
+        output: &mut ControlOutput,
+    ) {
+        if verdict.stopped {
+            self.brake.torques(q, qd, &mut output.torques);
+            output.applied_forces.clear();
+        } else {
+            self.brake.release();
+        }
+    }
+
+    pub fn stops(&self) -> u64 {
+        self.supervisor.stops()
+    }
+}
+
+/// The phase for the controller from a verdict.
+pub(crate) fn phase_of(verdict: &Verdict) -> ReferencePhase {
+    ReferencePhase {
+        time: verdict.phase,
+        rate: verdict.rate,
+    }
+}
+
+/// One person's separation at a tick from the ground truth: S and S_p of the pair with the
+/// smallest margin.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct PersonSeparation {
+    pub separation: f64,
+    pub protective: f64,
+}
+
+/// What the `ssm` metrics count, from the ground truth after every step.
+pub(crate) struct SsmTally {
+    plan: SsmPlan,
+    /// The plan's S_p, evaluated with the standard's speeds of the person.
+    judge: Supervisor,
+    data: Data,
+    jacobian: Matrix6xX<f64>,
+    /// Per person, this tick's S and S_p (none when not measured).
+    pub people: Vec<Option<PersonSeparation>>,
+    violation_ticks: u64,
+    min_margin: Option<(f64, f64)>,
+    stopped_ticks: u64,
+    rate_sum: f64,
+    ticks: u64,
+    task_completed: Option<f64>,
+    /// When the protective stop in force began (s).
+    stopped_since: Option<f64>,
+    /// The supervisor's last verdict, for the recording.
+    pub verdict: Option<Verdict>,
+}
+
+impl SsmTally {
+    pub fn new(model: &Model, people: usize, plan: SsmPlan) -> Self {
+        let mut settings = plan.settings.clone();
+        settings.parameters.human_speed.measured = false;
+        SsmTally {
+            judge: Supervisor::new(settings),
+            plan,
+            data: Data::new(model),
+            jacobian: Matrix6xX::zeros(model.dof()),
+            people: vec![None; people],
+            violation_ticks: 0,
+            min_margin: None,
+            stopped_ticks: 0,
+            rate_sum: 0.0,
+            ticks: 0,
+            task_completed: None,
+            stopped_since: None,
+            verdict: None,
+        }
+    }
+
+    /// Takes in the supervisor's verdict of the tick that started at `time` (`None` when
+    /// the supervisor is off).
+    pub fn verdict(&mut self, time: f64, verdict: Option<Verdict>) {
+        self.ticks += 1;
+        let (phase, rate, stopped) =
+            verdict.map_or((time, 1.0, false), |v| (v.phase, v.rate, v.stopped));
+        self.rate_sum += rate;
+        self.stopped_ticks += u64::from(stopped);
+        self.stopped_since = match (stopped, self.stopped_since) {
+            (true, None) => Some(time),
+            (true, since) => since,
+            (false, _) => None,
+        };
+        if let Some(end) = self.plan.task_end
+            && self.task_completed.is_none()
+            && phase >= end
+        {
+            self.task_completed = Some(time);
+        }
+        self.verdict = verdict;
+    }
+
+    /// Judges the state of `sim` at the start of a tick, after the tick's
+    /// [`SsmTally::verdict`]: per robot point and person part, the true separation against
+    /// S_p for the robot point's speed towards the part. A robot point that still moves
+    /// towards a person within T_s of a protective stop's start is braking, as S_p allows
+    /// for (its S_s), and is no violation.
+    pub fn judge(&mut self, model: &Model, sim: &Simulation) {
+        let now = sim.time();
+        self.people.fill(None);
+        let mut violated = false;
+        let mut posed = false;
+        for pair in &sim.distances().pairs {
+            let ObjectId::Person { person, .. } = pair.object else {
+                continue;
+            };
+            if !posed {
+                model.forward_kinematics(&mut self.data, sim.q());
+                posed = true;
+            }
+            let v = point_velocity(
+                model,
+                &self.data,
+                &mut self.jacobian,
+                pair.body,
+                &pair.on_robot,
+                sim.qd(),
+            );
+            // Overlapping shapes have their closest points the other way round.
+            let mut towards = pair.on_object - pair.on_robot;
+            if pair.distance < 0.0 {
+                towards = -towards;
+            }
+            let robot_speed = speed_towards(&v, &towards);
+            let terms = self.judge.terms(&Separation {
+                distance: pair.distance,
+                robot_speed,
+                human_speed: None,
+            });
+            let margin = pair.distance - terms.total;
+            let braking = self
+                .stopped_since
+                .is_some_and(|since| now - since <= self.judge.settings.stopping.at(robot_speed).0);
+            if margin < 0.0 && robot_speed > self.plan.violation_speed && !braking {
+                violated = true;
+            }
+            if self.min_margin.is_none_or(|(m, _)| margin < m) {
+                self.min_margin = Some((margin, now));
+            }
+            let entry = &mut self.people[person];
+            if entry.is_none_or(|e| margin < e.separation - e.protective) {
+                *entry = Some(PersonSeparation {
+                    separation: pair.distance,
+                    protective: terms.total,
+                });
+            }
+        }
+        self.violation_ticks += u64::from(violated);
+    }
+
+    /// The `ssm` metrics, with the protective stops the supervisor engaged.
+    pub fn metrics(&self, step: f64, stops: u64) -> SsmMetrics {
+        let p = &self.plan.settings.parameters;
+        SsmMetrics {
+            enabled: self.plan.enabled,
+            reaction_time_s: p.reaction_time,
+            stopping_from: self.plan.stopping_from.to_string(),
+            intrusion_m: p.intrusion,
+            sensing_uncertainty_m: p.sensing_uncertainty,
+            robot_uncertainty_m: p.robot_uncertainty,
+            violation_s: self.violation_ticks as f64 * step,
+            min_margin_m: self.min_margin.map(|m| m.0),
+            min_margin_time_s: self.min_margin.map(|m| m.1),
+            stops,
+            stopped_s: self.stopped_ticks as f64 * step,
+            mean_speed_scale: if self.ticks > 0 {
+                self.rate_sum / self.ticks as f64
+            } else {
+                1.0
+            },
+            task_end_s: self.plan.task_end,
+            task_completed_s: self.task_completed,
+        }
+    }
+}

@@ -1,0 +1,150 @@
+//! The speed and separation supervisor: the separations of one tick in, the rate of the
+//! reference trajectory and the protective stop out (docs/safety.md, "The supervisor").
+
+use crate::ssm::{
+    ProtectiveStop, SeparationTerms, SsmParameters, TimeScaling, protective_distance, speed_scale,
+};
+use crate::stopping::StoppingTable;
+
+/// Where T_s and S_s come from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Stopping {
+    /// A stop test's figures, interpolated in the robot's speed.
+    Measured(StoppingTable),
+    /// Given figures: T_s (s) and S_s (m; `None` for a linear deceleration, v_r T_s / 2).
+    Given { time: f64, distance: Option<f64> },
+}
+
+impl Stopping {
+    /// (T_s, S_s) for a robot moving at `speed` (m/s).
+    pub fn at(&self, speed: f64) -> (f64, Option<f64>) {
+        match self {
+            Stopping::Measured(table) => {
+                let (time, distance) = table.at(speed);
+                (time, Some(distance))
+            }
+            Stopping::Given { time, distance } => (*time, *distance),
+        }
+    }
+}
+
+/// One robot point and one obstacle point of a tick: their separation S (m), the robot
+/// point's speed towards the obstacle (m/s; negative when moving away) and, when measured,
+/// the obstacle's speed towards the robot (m/s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Separation {
+    pub distance: f64,
+    pub robot_speed: f64,
+    pub human_speed: Option<f64>,
+}
+
+/// What the supervisor is made of.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SupervisorSettings {
+    /// The terms of S_p; its `stopping_time` and `stopping_distance` are replaced, per
+    /// separation, by `stopping` at the robot's speed.
+    pub parameters: SsmParameters,
+    pub stopping: Stopping,
+    /// The margin S − S_p (m) below which the reference slows down (a smooth step to 0).
+    pub slow_band: f64,
+    /// The largest change of the reference's rate per second (1/s²).
+    pub rate_change: f64,
+    /// The protective stop releases once the margin has stayed above `hysteresis` (m) for
+    /// `hold` (s).
+    pub hysteresis: f64,
+    pub hold: f64,
+}
+
+/// The supervisor's answer for one tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Verdict {
+    /// The smallest margin S − S_p (m; infinite with nothing in sight), and the separation
+    /// and S_p of the pair that gave it.
+    pub margin: f64,
+    pub separation: f64,
+    pub protective: Option<SeparationTerms>,
+    /// The reference's time and rate.
+    pub phase: f64,
+    pub rate: f64,
+    /// The protective stop holds the robot.
+    pub stopped: bool,
+}
+
+/// Speed and separation monitoring over any controller: slows the reference as the margin
+/// shrinks, and stops the robot when it is gone.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Supervisor {
+    pub settings: SupervisorSettings,
+    scaling: TimeScaling,
+    stop: ProtectiveStop,
+    last_time: Option<f64>,
+}
+
+impl Supervisor {
+    pub fn new(settings: SupervisorSettings) -> Self {
+        let scaling = TimeScaling::new(settings.rate_change);
+        let stop = ProtectiveStop::new(settings.hysteresis, settings.hold);
+        Supervisor {
+            settings,
+            scaling,
+            stop,
+            last_time: None,
+        }
+    }
+
+    /// S_p for one separation, with T_s and S_s at the robot's speed.
+    pub fn terms(&self, s: &Separation) -> SeparationTerms {
+        let (time, distance) = self.settings.stopping.at(s.robot_speed.max(0.0));
+        let parameters = SsmParameters {
+            stopping_time: time,
+            stopping_distance: distance,
+            ..self.settings.parameters
+        };
+        protective_distance(&parameters, s.distance, s.human_speed, s.robot_speed)
+    }
+
+    /// The verdict at `time` (s) for the tick's `separations`: the reference advances by
+    /// the time since the last update at the rate the margin allows (none while stopped).
+    pub fn update(&mut self, time: f64, separations: &[Separation]) -> Verdict {
+        let mut worst: Option<(f64, f64, SeparationTerms)> = None;
+        for s in separations {
+            let terms = self.terms(s);
+            let margin = s.distance - terms.total;
+            // A margin that is not a number is the worst of all.
+            let margin = if margin.is_nan() {
+                f64::NEG_INFINITY
+            } else {
+                margin
+            };
+            if worst.is_none_or(|w| margin < w.0) {
+                worst = Some((margin, s.distance, terms));
+            }
+        }
+        let (margin, separation, protective) = match worst {
+            Some((m, s, t)) => (m, s, Some(t)),
+            None => (f64::INFINITY, f64::INFINITY, None),
+        };
+        let dt = self.last_time.map_or(0.0, |last| (time - last).max(0.0));
+        self.last_time = Some(time);
+        let stopped = self.stop.update(time, margin);
+        if stopped {
+            self.scaling.halt();
+        } else {
+            self.scaling
+                .advance(dt, speed_scale(margin, self.settings.slow_band));
+        }
+        Verdict {
+            margin,
+            separation,
+            protective,
+            phase: self.scaling.phase,
+            rate: self.scaling.rate,
+            stopped,
+        }
+    }
+
+    /// Protective stops engaged so far.
+    pub fn stops(&self) -> u64 {
+        self.stop.stops
+    }
+}
