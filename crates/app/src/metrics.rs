@@ -28,12 +28,18 @@ pub struct PflEvent {
     pub region: String,
     /// Approach speed along the contact normal (m/s), the robot's effective mass along it
     /// (kg; `null` when the robot cannot move that way), the energy transferred (J) and the
-    /// estimated peak force (N) against the transient limit (N).
+    /// estimated peak force (N) against the transient limit (N), and whether it is within.
     pub relative_speed_m_s: f64,
     pub robot_mass_kg: f64,
     pub energy_j: f64,
     pub force_n: f64,
     pub limit_n: f64,
+    pub transient_passed: bool,
+    /// The largest contact force the engine reported, averaged over 20 ms, once the touch
+    /// lasted that long (`null` for a shorter touch), against the quasi-static limit (N).
+    pub sustained_force_n: Option<f64>,
+    pub quasi_static_limit_n: f64,
+    /// Both scores passed.
     pub passed: bool,
 }
 

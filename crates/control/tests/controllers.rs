@@ -3,7 +3,7 @@
 use nalgebra::{DMatrix, DVector};
 use workcell_control::{
     ControlError, ControlInput, ControlOutput, Controller, GravityCompensation, JointImpedance,
-    ReferencePhase, saturate,
+    ProtectiveBrake, ReferencePhase, saturate,
 };
 use workcell_model::{Data, Model};
 use workcell_scene::parse_scene;
@@ -128,4 +128,60 @@ fn a_non_finite_state_gets_no_torques() {
         controller.step(&input, &mut out),
         Err(ControlError::NonFiniteState { joint: 4 })
     );
+}
+
+#[test]
+fn the_protective_brake_stops_a_fast_arm_within_the_effort_limits_and_holds_it() {
+    let start = [0.0, 0.6, 0.0, -0.6, 0.0, 0.5, 0.0];
+    let mut sim = simulation(&start);
+    let model = sim.model().clone();
+    // Joint 2 at its speed limit, every other joint still.
+    let mut qd = DVector::zeros(7);
+    qd[1] = model.joint(1).velocity_limit;
+    sim.set_state(&DVector::from_row_slice(&start), &qd);
+    let mut brake = ProtectiveBrake::new(&model, 0.001);
+    let mut tau = DVector::zeros(7);
+    let mut stood_at = None;
+    let mut worst_ratio = 0.0_f64;
+    for _ in 0..1000 {
+        let (q, qd) = (sim.q().clone(), sim.qd().clone());
+        brake.torques(&q, &qd, &mut tau);
+        // The brake's torques are already within the limits.
+        let (ratio, _) = saturate(&model, &mut tau);
+        worst_ratio = worst_ratio.max(ratio);
+        sim.step(&tau).unwrap();
+        if stood_at.is_none() && brake.held().is_some() {
+            stood_at = Some(sim.time());
+        }
+    }
+    assert!(worst_ratio <= 1.0 + 1e-12, "{worst_ratio}");
+    // The stop test's figure for this joint at full speed: 32 ms.
+    let stood_at = stood_at.expect("the arm comes to stand");
+    assert!(stood_at < 0.05, "stood after {stood_at} s");
+    // Then it holds where it stood, against gravity.
+    let held = brake.held().unwrap().clone();
+    assert!(
+        (sim.q() - &held).amax() < 1e-3,
+        "drifted {}",
+        (sim.q() - &held).amax()
+    );
+    assert!(sim.qd().amax() < ProtectiveBrake::STANDING);
+    // Pushed into motion, it brakes and holds where it comes to stand again.
+    let mut pushed = sim.qd().clone();
+    pushed[0] = 0.5;
+    sim.set_state(&sim.q().clone(), &pushed);
+    let (q, qd) = (sim.q().clone(), sim.qd().clone());
+    brake.torques(&q, &qd, &mut tau);
+    assert!(brake.held().is_none(), "braking again");
+    for _ in 0..500 {
+        let (q, qd) = (sim.q().clone(), sim.qd().clone());
+        brake.torques(&q, &qd, &mut tau);
+        sim.step(&tau).unwrap();
+    }
+    let again = brake.held().expect("held again");
+    assert!(
+        again[0] > held[0],
+        "held where it was pushed to, not pulled back"
+    );
+    assert!((sim.q() - again).amax() < 1e-3);
 }

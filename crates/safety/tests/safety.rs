@@ -4,9 +4,9 @@
 use nalgebra::{DMatrix, DVector, Matrix3xX, Vector3};
 use workcell_model::{Data, Model};
 use workcell_safety::{
-    BodyRegion, HumanSpeed, MeasuredStop, ProtectiveStop, SsmParameters, StoppingTable,
-    TimeScaling, effective_mass, protective_distance, quasi_static_contact, region_of_part,
-    speed_scale, transient_contact,
+    BodyRegion, HumanSpeed, MeasuredStop, ProtectiveStop, Separation, SsmParameters, Stopping,
+    StoppingTable, Supervisor, SupervisorSettings, TimeScaling, effective_mass,
+    protective_distance, quasi_static_contact, region_of_part, speed_scale, transient_contact,
 };
 
 fn nothing() -> SsmParameters {
@@ -293,4 +293,132 @@ fn stopping_figures_are_interpolated_in_speed() {
     assert_eq!(StoppingTable::new(Vec::new()), None);
     assert_eq!(StoppingTable::new(vec![stop(1.0, f64::NAN, 0.1)]), None);
     assert_eq!(StoppingTable::new(vec![stop(1.0, 0.1, -0.1)]), None);
+}
+
+/// A supervisor with the standard's walking speed, T_r 0.1 s and the stop-test table of a
+/// robot that stops in 0.02 s and 5 mm from 1 m/s.
+fn supervisor() -> Supervisor {
+    Supervisor::new(SupervisorSettings {
+        parameters: SsmParameters {
+            human_speed: HumanSpeed::default(),
+            reaction_time: 0.1,
+            ..nothing()
+        },
+        stopping: Stopping::Measured(
+            StoppingTable::new(vec![MeasuredStop {
+                speed: 1.0,
+                time: 0.02,
+                distance: 0.005,
+            }])
+            .unwrap(),
+        ),
+        slow_band: 0.2,
+        rate_change: 5.0,
+        hysteresis: 0.05,
+        hold: 0.5,
+    })
+}
+
+#[test]
+fn the_supervisor_takes_t_s_and_s_s_from_the_stop_test_at_the_robot_speed() {
+    let s = supervisor();
+    // At 0.5 m/s: T_s 0.01 s, S_s 2.5 mm; S_h = 1.6 (0.1 + 0.01), S_r = 0.5 · 0.1.
+    let terms = s.terms(&Separation {
+        distance: 1.0,
+        robot_speed: 0.5,
+        human_speed: None,
+    });
+    assert!((terms.robot_stopping - 0.0025).abs() < 1e-12, "{terms:?}");
+    assert!((terms.human - 1.6 * 0.11).abs() < 1e-12, "{terms:?}");
+    assert!((terms.robot_reaction - 0.05).abs() < 1e-12, "{terms:?}");
+    // Moving away: no robot terms, T_s of a standstill.
+    let away = s.terms(&Separation {
+        distance: 1.0,
+        robot_speed: -0.5,
+        human_speed: None,
+    });
+    assert_eq!(away.total, 1.6 * 0.1);
+    // Given figures: a linear deceleration when S_s is not given.
+    let given = Stopping::Given {
+        time: 0.3,
+        distance: None,
+    };
+    assert_eq!(given.at(2.0), (0.3, None));
+}
+
+#[test]
+fn the_supervisor_slows_stops_and_resumes_with_a_phase_that_never_runs_backwards() {
+    let mut s = supervisor();
+    let dt = 0.001;
+    let still = |distance: f64| Separation {
+        distance,
+        robot_speed: 0.0,
+        human_speed: None,
+    };
+    // S_p for a robot standing: 1.6 m/s · 0.1 s, or 2.0 m/s · 0.1 s within reach (0.5 m).
+    let mut last_phase = 0.0;
+    let mut stopped_at = None;
+    let mut resumed_at = None;
+    let mut slowest_running = 1.0_f64;
+    for k in 0..4000 {
+        let t = k as f64 * dt;
+        // A person walks in from 1 m to 0.1 m in 1.8 s (0.5 m/s), stays 0.2 s, leaves.
+        let distance = if t < 1.8 {
+            1.0 - 0.5 * t
+        } else if t < 2.0 {
+            0.1
+        } else {
+            (0.1 + 0.5 * (t - 2.0)).min(1.0)
+        };
+        let verdict = s.update(t, &[still(distance)]);
+        assert!(
+            verdict.phase >= last_phase,
+            "the phase ran backwards at {t}"
+        );
+        assert!((0.0..=1.0).contains(&verdict.rate));
+        last_phase = verdict.phase;
+        let margin = distance - if distance <= 0.5 { 0.2 } else { 0.16 };
+        assert!((verdict.margin - margin).abs() < 1e-12, "at {t}");
+        if k == 0 {
+            assert_eq!(verdict.rate, 1.0);
+        }
+        if verdict.stopped {
+            // The reference stands at once: its phase does not move while stopped.
+            assert_eq!(verdict.rate, 0.0, "at {t}");
+            stopped_at.get_or_insert(t);
+        } else {
+            slowest_running = slowest_running.min(verdict.rate);
+            if stopped_at.is_some() {
+                resumed_at.get_or_insert(t);
+            }
+        }
+    }
+    // The stop engages where the margin reaches 0 (0.2 m, at 1.6 s) and resumes once it has
+    // stayed above the hysteresis (0.05 m, passed at 2.3 s) for the hold (0.5 s).
+    let stopped_at = stopped_at.expect("stopped");
+    assert!((stopped_at - 1.6).abs() < 2e-3, "stopped at {stopped_at}");
+    let resumed_at = resumed_at.expect("resumed");
+    assert!((resumed_at - 2.8).abs() < 3e-3, "resumed at {resumed_at}");
+    assert_eq!(s.stops(), 1);
+    // Before the stop the rate had come down smoothly, below a fifth of full speed.
+    assert!(slowest_running < 0.2, "{slowest_running}");
+    // After resuming the rate ramps up at 5 /s: full speed 0.2 s later.
+    let verdict = s.update(4.0, &[still(1.0)]);
+    assert_eq!(verdict.rate, 1.0);
+}
+
+#[test]
+fn a_margin_that_is_not_a_number_stops_and_nothing_in_sight_runs_at_full_speed() {
+    let mut s = supervisor();
+    let free = s.update(0.0, &[]);
+    assert!(!free.stopped && free.rate == 1.0 && free.margin == f64::INFINITY);
+    let nan = s.update(
+        0.001,
+        &[Separation {
+            distance: f64::NAN,
+            robot_speed: 0.0,
+            human_speed: None,
+        }],
+    );
+    assert!(nan.stopped && nan.rate == 0.0);
 }

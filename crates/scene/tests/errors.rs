@@ -459,3 +459,53 @@ look_at = [0.5, 0.0, 0.0]
         &["sensor_fault", "unknown_zone", "calibration"],
     );
 }
+
+#[test]
+fn ssm_keys_load_with_their_defaults_and_refuse_bad_values_at_their_place() {
+    let scene = parse_scene(VALID, Path::new("scenes/x.toml")).unwrap();
+    assert_eq!(scene.ssm, workcell_scene::SsmSettings::default());
+    assert!(!scene.ssm.enabled);
+    let text = format!(
+        "{VALID}\n[ssm]\nenabled = true\nhuman_speed = \"measured\"\nstopping_time = 0.3\n\
+         stopping_distance = 0.1\nintrusion = 0.2\n"
+    );
+    let s = parse_scene(&text, Path::new("scenes/x.toml")).unwrap().ssm;
+    assert!(s.enabled && s.measured_speed);
+    assert_eq!(
+        (
+            s.stopping_time,
+            s.stopping_distance,
+            s.intrusion,
+            s.reaction_time
+        ),
+        (Some(0.3), Some(0.1), Some(0.2), None)
+    );
+    // Each bad key on its own line, all reported together.
+    let text = format!(
+        "{VALID}\n[ssm]\nwalking_speed = -1.0\nhuman_speed = \"fast\"\nhold = -0.5\nsnooze = 1\n"
+    );
+    let all = errors(&text);
+    assert_eq!(all.len(), 4, "{all:#?}");
+    for (needle, part) in [
+        ("-1.0", "walking_speed must be > 0"),
+        ("\"fast\"", "is not one of: standard, measured"),
+        ("-0.5", "hold must be >= 0"),
+        ("snooze", "unknown key `snooze`"),
+    ] {
+        assert!(
+            all.iter()
+                .any(|m| m.starts_with(&at(&text, needle)) && m.contains(part)),
+            "no error at {needle} with {part:?}: {all:#?}"
+        );
+    }
+    // S_s without T_s.
+    let text = format!("{VALID}\n[ssm]\nstopping_distance = 0.1\n");
+    assert_one(
+        &text,
+        "0.1\n",
+        &["`stopping_distance` needs `stopping_time`"],
+    );
+    // The check kind, with an optional tolerance.
+    let text = format!("{VALID}\n[[expect]]\nname = \"s\"\nkind = \"ssm_ok\"\nat_most = -1.0\n");
+    assert_one(&text, "-1.0", &["at_most must be >= 0"]);
+}

@@ -38,6 +38,9 @@ pub struct Contact {
     pub depth: f64,
     /// The deepest contact point in the world, on the robot.
     pub point: Point3<f64>,
+    /// The force the engine applied at this step (N): its normal impulses over the pair's
+    /// contact points, summed as vectors, per second of step (0 where it computes none).
+    pub force: f64,
 }
 
 /// Half extents of the floor slab; its top face is the plane z = 0.
@@ -617,6 +620,7 @@ impl Simulation {
                 other,
                 depth: -deepest.dist,
                 point: convert::to_point(point),
+                force: pair.total_impulse().length() / self.scene.step,
             });
         }
         self.contacts.sort_by_key(|c| (c.body, c.other));

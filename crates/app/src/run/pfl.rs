@@ -1,21 +1,85 @@
 //! Power and force limiting from the physics: every contact of the robot with a person,
-//! scored at its onset against the body region it hits (docs/safety.md, "Power and force
+//! scored at its onset against the body region it hits, and, while it lasts, the engine's
+//! contact force against the region's quasi-static limit (docs/safety.md, "Power and force
 //! limiting").
 
-use nalgebra::{DMatrix, DVector, Matrix3xX, Matrix6xX, Vector3};
-use workcell_model::{Data, Model, closest_on_segment};
-use workcell_safety::{effective_mass, region_of_part, transient_contact};
-use workcell_scene::{ObjectId, PART_NAMES, Scene};
+use std::collections::{BTreeMap, VecDeque};
+
+use nalgebra::{DMatrix, DVector, Matrix3xX, Matrix6xX, Point3, Vector3};
+use workcell_model::{BodyId, Data, Model, closest_on_segment};
+use workcell_safety::{BodyRegion, effective_mass, region_of_part, transient_contact};
+use workcell_scene::{BodyPart, ObjectId, PART_NAMES, Scene};
 use workcell_sim::{Contact, Simulation};
 
 use crate::metrics::PflEvent;
 
-/// Scores contact onsets with people; keeps its own model buffers.
+/// The window (s) over which the engine's contact force is averaged before it is held to
+/// the quasi-static limit: long enough to smooth the solver's step-to-step impulses, short
+/// against a clamping contact.
+pub(crate) const FORCE_WINDOW: f64 = 0.02;
+
+/// Where a contact touches a person part: the part's capsule, the point of its axis
+/// nearest the contact, the normal from there to the contact point on the robot, and the
+/// part's velocity at that point from its motion over the last step.
+struct PartContact {
+    capsule: BodyPart,
+    axis_point: Point3<f64>,
+    normal: Vector3<f64>,
+    part_velocity: Vector3<f64>,
+}
+
+fn part_contact(
+    scene: &Scene,
+    person: usize,
+    part: usize,
+    contact: &Contact,
+    now: f64,
+) -> PartContact {
+    let figure = &scene.people[person];
+    let capsule = figure.parts_at(now)[part];
+    let before = figure.parts_at(now - scene.step)[part];
+    let axis_point = closest_on_segment(&contact.point, &capsule.a, &capsule.b);
+    let offset = contact.point - axis_point;
+    let length = (capsule.b - capsule.a).norm();
+    let along = if length > 1e-12 {
+        (axis_point - capsule.a).norm() / length
+    } else {
+        0.0
+    };
+    let normal = if offset.norm() > 1e-9 {
+        offset.normalize()
+    } else {
+        Vector3::z()
+    };
+    let earlier = before.a + (before.b - before.a) * along;
+    PartContact {
+        capsule,
+        axis_point,
+        normal,
+        part_velocity: (axis_point - earlier) / scene.step,
+    }
+}
+
+/// A person part moving into the robot faster than this (m/s) drives the contact itself.
+const PERSON_PUSHING: f64 = 0.01;
+
+/// A contact with a person that goes on: its event, region, and the forces of the last
+/// window.
+struct Touch {
+    event: usize,
+    region: BodyRegion,
+    forces: VecDeque<f64>,
+}
+
+/// Scores contact onsets with people and the forces of the contacts that last; keeps its
+/// own model buffers.
 pub(crate) struct PflAssessment {
     data: Data,
     jacobian: Matrix6xX<f64>,
     mass: DMatrix<f64>,
     pub events: Vec<PflEvent>,
+    /// The touches going on, per robot body and person.
+    touching: BTreeMap<(BodyId, usize), Touch>,
 }
 
 impl PflAssessment {
@@ -26,6 +90,53 @@ impl PflAssessment {
             jacobian: Matrix6xX::zeros(n),
             mass: DMatrix::zeros(n, n),
             events: Vec::new(),
+            touching: BTreeMap::new(),
+        }
+    }
+
+    /// Takes in the contact forces of the step at `now`: per robot body and person
+    /// touching, the force summed over the person's parts, averaged over [`FORCE_WINDOW`];
+    /// once a touch has lasted a window, its largest average is its sustained force, held
+    /// to the region's quasi-static limit. A scripted person does not yield: while one of
+    /// its parts moves into the robot the force is the script's push, not the robot's, and
+    /// the window starts again.
+    pub fn forces(&mut self, scene: &Scene, sim: &Simulation, now: f64) {
+        // Per (body, person): the summed force, and whether the person pushes.
+        let mut forces: BTreeMap<(BodyId, usize), (f64, bool)> = BTreeMap::new();
+        for contact in sim.contacts() {
+            if let ObjectId::Person { person, part } = contact.other {
+                let touch = part_contact(scene, person, part, contact, now);
+                let pushing = touch.part_velocity.dot(&touch.normal) > PERSON_PUSHING;
+                let entry = forces.entry((contact.body, person)).or_insert((0.0, false));
+                entry.0 += contact.force;
+                entry.1 |= pushing;
+            }
+        }
+        self.touching.retain(|key, _| forces.contains_key(key));
+        let window = ((FORCE_WINDOW / scene.step).round() as usize).max(1);
+        for (key, (force, pushing)) in forces {
+            let Some(touch) = self.touching.get_mut(&key) else {
+                continue;
+            };
+            if pushing {
+                touch.forces.clear();
+                continue;
+            }
+            touch.forces.push_back(force);
+            if touch.forces.len() > window {
+                touch.forces.pop_front();
+            }
+            if touch.forces.len() < window {
+                continue;
+            }
+            let mean = touch.forces.iter().sum::<f64>() / window as f64;
+            let event = &mut self.events[touch.event];
+            if event.sustained_force_n.is_none_or(|f| mean > f) {
+                let limit = touch.region.limits().quasi_static_force;
+                event.sustained_force_n = Some(mean);
+                event.quasi_static_limit_n = limit;
+                event.passed = event.transient_passed && mean <= limit;
+            }
         }
     }
 
@@ -39,25 +150,12 @@ impl PflAssessment {
         };
         let model = &scene.robot.model;
         let figure = &scene.people[person];
-        let capsule = figure.parts_at(now)[part];
-        let before = figure.parts_at(now - scene.step)[part];
-        // The normal from the person part's axis to the contact point on the robot.
-        let axis_point = closest_on_segment(&contact.point, &capsule.a, &capsule.b);
-        let offset = contact.point - axis_point;
-        let length = (capsule.b - capsule.a).norm();
-        let along = if length > 1e-12 {
-            (axis_point - capsule.a).norm() / length
-        } else {
-            0.0
-        };
-        let normal = if offset.norm() > 1e-9 {
-            offset.normalize()
-        } else {
-            Vector3::z()
-        };
-        // The part's velocity at that point, from its motion over the last step.
-        let earlier = before.a + (before.b - before.a) * along;
-        let part_velocity = (axis_point - earlier) / scene.step;
+        let PartContact {
+            capsule,
+            axis_point,
+            normal,
+            part_velocity,
+        } = part_contact(scene, person, part, contact, now);
         // The robot's velocity at the contact point.
         model.forward_kinematics(&mut self.data, sim.q());
         model.point_jacobian(&self.data, contact.body, &contact.point, &mut self.jacobian);
@@ -77,6 +175,14 @@ impl PflAssessment {
             return;
         };
         let score = transient_contact(region, approach, robot_mass);
+        self.touching.insert(
+            (contact.body, person),
+            Touch {
+                event: self.events.len(),
+                region,
+                forces: VecDeque::new(),
+            },
+        );
         self.events.push(PflEvent {
             time_s: now,
             point_m: contact.point.coords.into(),
@@ -89,6 +195,9 @@ impl PflAssessment {
             energy_j: score.energy,
             force_n: score.force,
             limit_n: score.limit,
+            transient_passed: score.passed,
+            sustained_force_n: None,
+            quasi_static_limit_n: region.limits().quasi_static_force,
             passed: score.passed,
         });
     }

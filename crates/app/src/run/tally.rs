@@ -381,6 +381,7 @@ impl<'s> Tally<'s> {
         for contact in &self.onsets {
             self.pfl.onset(self.scene, sim, contact, now);
         }
+        self.pfl.forces(self.scene, sim, now);
         self.joint_error_max = self.joint_error_max.max((sim.q() - &self.posture).amax());
         model.forward_kinematics(&mut self.data, sim.q());
         self.ee_offset =

@@ -14,6 +14,8 @@ pub(super) fn section(root: &Table<'_, '_>) -> Option<SsmSettings> {
         if t.contains(key) {
             t.non_negative(key, 0.0).map(Some)
         } else {
+            // Marks the key as one this table knows, for the list of unknown keys.
+            t.raw(key);
             Some(None)
         }
     };

@@ -1,0 +1,102 @@
+//! Speed and separation monitoring (docs/safety.md, "The supervisor"): each scene with the
+//! supervisor on passes `ssm_ok` and `pfl_ok`; its twin without the supervisor moves towards
+//! the person inside S_p.
+
+mod common;
+
+use common::*;
+use workcell_app::metrics::{Metrics, SsmMetrics};
+
+fn ssm(metrics: &Metrics) -> &SsmMetrics {
+    metrics
+        .ssm
+        .as_ref()
+        .expect("a scene with a person measures SSM")
+}
+
+#[test]
+fn the_hand_reaches_an_arm_held_in_a_protective_stop_and_every_touch_passes_pfl() {
+    let on = run("s018_hand_approach_ssm.toml");
+    assert_expectations_passed(&on);
+    let s = ssm(&on);
+    assert!(s.enabled && s.stopping_from == "stop_test");
+    assert_eq!(s.violation_s, 0.0);
+    // The worker stands within reach from the start: stopped at the first frame, for good.
+    assert_eq!(s.stops, 1);
+    assert!(s.stopped_s > 2.9, "{s:?}");
+    // Seen through the camera: T_r is the frame interval, the latency and one step.
+    assert!((s.reaction_time_s - (1.0 / 30.0 + 0.033 + 0.001)).abs() < 1e-12);
+    assert!(s.intrusion_m > 0.0 && s.sensing_uncertainty_m == 0.05);
+    // The hand still touches the standing arm: each touch is scored, none over the limits.
+    assert!(!on.pfl.is_empty());
+    for e in &on.pfl {
+        assert_eq!(e.region, "hand_and_fingers");
+        assert!(e.passed && e.force_n < e.limit_n, "{e:?}");
+        if let Some(f) = e.sustained_force_n {
+            assert!(f < e.quasi_static_limit_n, "{e:?}");
+        }
+    }
+    // The twin is s002_hand_approach: whole-arm distancing alone moves the arm towards the
+    // hand inside S_p.
+    let off = run("s002_hand_approach.toml");
+    let s = ssm(&off);
+    assert!(!s.enabled && s.stops == 0 && s.stopped_s == 0.0);
+    assert!(s.violation_s > 0.3, "{s:?}");
+    // With the EE as the only control point the hand touches the moving arm, and the
+    // supervisor still holds it.
+    let ee_only = ["controller.avoidance.whole_arm=false"];
+    let off = run_with("s002_hand_approach.toml", &ee_only);
+    assert!(!off.contacts.is_empty() && ssm(&off).violation_s > 0.3);
+    let on = run_with("s018_hand_approach_ssm.toml", &ee_only);
+    assert_expectations_passed(&on);
+}
+
+#[test]
+fn a_worker_walking_in_slows_and_stops_the_arm_which_resumes_and_finishes_later() {
+    let on = run("s018_walk_in.toml");
+    assert_expectations_passed(&on);
+    let s = ssm(&on);
+    assert_eq!(s.violation_s, 0.0);
+    assert_eq!(s.stops, 1, "{s:?}");
+    // Stopped while the worker passes, at least the hold; then the loop goes on.
+    assert!((0.5..2.0).contains(&s.stopped_s), "{s:?}");
+    assert!(s.mean_speed_scale < 0.95, "{s:?}");
+    let done = s.task_completed_s.expect("the loop ends");
+    assert!(done > 5.0 + s.stopped_s, "done at {done} s: {s:?}");
+    assert!(on.contacts.is_empty());
+    // Ground truth: T_r is the controller period, C and Z_d are 0.
+    assert_eq!(
+        (s.reaction_time_s, s.intrusion_m, s.sensing_uncertainty_m),
+        (0.001, 0.0, 0.0)
+    );
+    assert_eq!(s.stopping_from, "scene");
+    // The twin keeps its pace, on time, and moves towards the worker inside S_p.
+    let off = run_with("s018_walk_in.toml", &["ssm.enabled=false"]);
+    let s = ssm(&off);
+    assert_eq!(s.task_completed_s, Some(5.0));
+    assert!(s.violation_s > 0.05, "{s:?}");
+    let check = off
+        .expectations
+        .iter()
+        .find(|e| e.name == "no SSM violation");
+    assert!(!check.unwrap().passed);
+}
+
+#[test]
+fn a_worker_present_the_whole_time_slows_the_arm_without_a_stop() {
+    let on = run("s018_person_present.toml");
+    assert_expectations_passed(&on);
+    let s = ssm(&on);
+    assert_eq!((s.violation_s, s.stops, s.stopped_s), (0.0, 0, 0.0));
+    assert!(s.min_margin_m.unwrap() > 0.0, "{s:?}");
+    assert!(s.mean_speed_scale < 0.8, "{s:?}");
+    let done = s.task_completed_s.expect("the loop ends");
+    assert!(done > 7.0, "done at {done} s");
+    let off = run_with("s018_person_present.toml", &["ssm.enabled=false"]);
+    let s = ssm(&off);
+    assert!(
+        s.min_margin_m.unwrap() < 0.0 && s.violation_s > 0.1,
+        "{s:?}"
+    );
+    assert_eq!(s.task_completed_s, Some(5.0));
+}
