@@ -7,8 +7,8 @@ use workcell_scene::{
     AfterEnd, AvoidanceSettings, AvoidanceStrategy, BackgroundSource, CalibrationSetting, Camera,
     CartesianSettings, EncoderNoise, InnerLoop, Interpolation, JointDynamics, MotionScript,
     NoiseSettings, Obstacle, ParallelSettings, PerceptionConfig, Person, Reach, RecordSettings,
-    RedundancySettings, RedundancyStrategy, Scene, Shape, ShapePart, TransitionSettings,
-    UnknownSetting, load_scene,
+    RedundancySettings, RedundancyStrategy, Scene, Shape, ShapePart, SsmSettings,
+    TransitionSettings, UnknownSetting, load_scene,
 };
 
 fn docs() -> String {
@@ -241,6 +241,25 @@ fn the_documented_defaults_are_the_scene_types_defaults() {
     c.number(row, "", "rate_hz", r.rate_hz);
     c.number(row, "", "depth_rate_hz", r.depth_rate_hz);
     c.number(row, "", "cloud_stride", r.cloud_stride as f64);
+
+    let s = SsmSettings::default();
+    let row = "| `[ssm]`";
+    c.flag(row, "", "enabled", s.enabled);
+    c.number(row, "", "walking_speed", s.walking_speed);
+    c.number(row, "", "reaching_speed", s.reaching_speed);
+    c.number(row, "", "reach_range", s.reach_range);
+    c.number(row, "", "robot_uncertainty", s.robot_uncertainty);
+    c.number(row, "", "slow_band", s.slow_band);
+    c.number(row, "", "rate_change", s.rate_change);
+    c.number(row, "", "hysteresis", s.hysteresis);
+    c.number(row, "", "hold", s.hold);
+    c.number(row, "", "violation_speed", s.violation_speed);
+    c.number(
+        row,
+        "",
+        "sensing_uncertainty",
+        SsmSettings::CAMERA_SENSING_UNCERTAINTY,
+    );
 
     c.number("| `stick`", "", "radius", Shape::DEFAULT_STICK_RADIUS);
     c.number(
