@@ -10,7 +10,8 @@ use workcell_model::{Data, Model};
 /// how hard it brakes. Once every joint moves slower than
 /// [`ProtectiveBrake::STANDING`] the posture is latched and held by a critically damped
 /// computed-torque spring of natural frequency [`ProtectiveBrake::HOLD_FREQUENCY`]; pushed
-/// into motion again, it brakes and latches anew where it stands.
+/// into motion again (faster than [`ProtectiveBrake::PUSHED`]), it brakes and latches anew
+/// where it stands.
 pub struct ProtectiveBrake {
     model: Model,
     data: Data,
@@ -23,6 +24,9 @@ pub struct ProtectiveBrake {
 impl ProtectiveBrake {
     /// A joint counts as standing below this speed (rad/s or m/s).
     pub const STANDING: f64 = 0.01;
+    /// A held joint moving faster than this (rad/s or m/s) has been pushed: the brake acts
+    /// again.
+    pub const PUSHED: f64 = 0.1;
     /// The holding spring's natural frequency (rad/s).
     pub const HOLD_FREQUENCY: f64 = 30.0;
     /// T_b in control steps: every joint is asked to stand within two steps.
@@ -43,13 +47,12 @@ impl ProtectiveBrake {
     /// stands, written into `tau`.
     pub fn torques(&mut self, q: &DVector<f64>, qd: &DVector<f64>, tau: &mut DVector<f64>) {
         // A held arm that something pushes into motion brakes again and is held where it
-        // comes to stand, rather than pulled back towards what pushed it.
-        if qd.iter().all(|v| v.abs() < Self::STANDING) {
-            if self.held.is_none() {
-                self.held = Some(q.clone());
-            }
-        } else {
-            self.held = None;
+        // comes to stand, rather than pulled back towards what pushed it; the hold's own
+        // settling (slower than `PUSHED`) does not count as a push.
+        match self.held {
+            None if qd.iter().all(|v| v.abs() < Self::STANDING) => self.held = Some(q.clone()),
+            Some(_) if qd.iter().any(|v| v.abs() > Self::PUSHED) => self.held = None,
+            _ => {}
         }
         match &self.held {
             None => {

@@ -958,6 +958,9 @@ pub enum Check {
     /// closer than S_p for more than `at_most` seconds (speed and separation monitoring,
     /// docs/safety.md).
     SsmOk { at_most: f64 },
+    /// The reference trajectory reached its end, by `at_most` seconds of the run if given
+    /// (with the supervisor, its phase, which may lag the clock).
+    TaskCompleted { at_most: Option<f64> },
     /// The time (s) spent in a safe stop for `reason` (any reason when `None`; one of
     /// [`SAFE_STOP_REASONS`]) is within bounds.
     SafeStopTime {

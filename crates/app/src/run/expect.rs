@@ -21,6 +21,8 @@ pub(crate) struct Outcome<'a> {
     pub pfl: &'a [PflEvent],
     /// Speed and separation monitoring, when measured.
     pub ssm: Option<&'a SsmMetrics>,
+    /// When the reference trajectory reached its end (none without one, or not reached).
+    pub task_completed: Option<f64>,
     /// Ticks in a safe stop per reason, and the step (s).
     pub safe_stop_ticks: &'a BTreeMap<&'static str, u64>,
     pub step: f64,
@@ -108,6 +110,12 @@ pub(crate) fn evaluate(scene: &Scene, outcome: &Outcome<'_>) -> Vec<ExpectationR
                         })
                         .fold(0.0, f64::max);
                     (outcome.pfl.iter().all(|e| e.passed), worst, 1.0)
+                }
+                // The value is the time the task was done (infinite when it was not).
+                Check::TaskCompleted { at_most } => {
+                    let done = outcome.task_completed.unwrap_or(f64::INFINITY);
+                    let ok = done.is_finite() && at_most.is_none_or(|m| done <= m);
+                    (ok, done, at_most.unwrap_or(scene.duration()))
                 }
                 // Without a person there is nothing to violate.
                 Check::SsmOk { at_most } => {

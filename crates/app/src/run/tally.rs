@@ -384,8 +384,13 @@ impl<'s> Tally<'s> {
         self.pfl.forces(self.scene, sim, now);
         self.joint_error_max = self.joint_error_max.max((sim.q() - &self.posture).amax());
         model.forward_kinematics(&mut self.data, sim.q());
-        self.ee_offset =
-            model.ee_pose(&self.data).translation.vector - self.ee_reference.position_at(now);
+        // A supervised reference is where its phase has got to, not where the clock is.
+        let reference_time = match self.ssm.as_ref().and_then(|s| s.verdict) {
+            Some(v) => v.phase + v.rate * self.scene.step,
+            None => now,
+        };
+        self.ee_offset = model.ee_pose(&self.data).translation.vector
+            - self.ee_reference.position_at(reference_time);
         self.ee_last = self.ee_offset.norm();
         self.ee_max = self.ee_max.max(self.ee_last);
         self.ee_sum_sq += self.ee_last * self.ee_last;
@@ -425,6 +430,16 @@ impl<'s> Tally<'s> {
             .ssm
             .as_ref()
             .map(|s| s.metrics(scene.step, protective_stops));
+        // Without the supervisor's tally a trajectory runs on the clock.
+        let task_completed = match (&ssm, &self.ee_reference) {
+            (Some(s), _) => s.task_completed_s,
+            (None, EeReference::Scripted(script)) => script
+                .waypoints()
+                .last()
+                .map(|w| w.time)
+                .filter(|end| *end <= ticks as f64 * scene.step),
+            (None, EeReference::Held(_)) => None,
+        };
         let expectations = expect::evaluate(
             scene,
             &expect::Outcome {
@@ -435,6 +450,7 @@ impl<'s> Tally<'s> {
                 max_repulsive_force: self.max_repulsive_force,
                 pfl: &self.pfl.events,
                 ssm: ssm.as_ref(),
+                task_completed,
                 safe_stop_ticks: &self.safe_stops,
                 step: scene.step,
             },

@@ -122,6 +122,7 @@ fn expectation(t: &Table<'_, '_>, model: Option<&Model>, objects: &Objects<'_>) 
         SafeStopTime,
         PflOk,
         SsmOk,
+        TaskCompleted,
     }
     let kind = t.kind_choice(
         "kind",
@@ -136,6 +137,7 @@ fn expectation(t: &Table<'_, '_>, model: Option<&Model>, objects: &Objects<'_>) 
             ("safe_stop_time", Kind::SafeStopTime),
             ("pfl_ok", Kind::PflOk),
             ("ssm_ok", Kind::SsmOk),
+            ("task_completed", Kind::TaskCompleted),
         ],
     )?;
     match kind {
@@ -167,6 +169,15 @@ fn expectation(t: &Table<'_, '_>, model: Option<&Model>, objects: &Objects<'_>) 
             at_most: t.checked_f64("at_most", None, |v| v >= 0.0, "must be >= 0")?,
         }),
         Kind::PflOk => Some(Check::PflOk),
+        Kind::TaskCompleted => {
+            let at_most = t.contains("at_most").then(|| t.positive("at_most", None));
+            Some(Check::TaskCompleted {
+                at_most: match at_most {
+                    Some(v) => Some(v?),
+                    None => None,
+                },
+            })
+        }
         Kind::SsmOk => Some(Check::SsmOk {
             at_most: t.non_negative("at_most", 0.0)?,
         }),
