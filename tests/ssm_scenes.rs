@@ -21,9 +21,9 @@ fn the_hand_reaches_an_arm_held_in_a_protective_stop_and_every_touch_passes_pfl(
     let s = ssm(&on);
     assert!(s.enabled && s.stopping_from == "stop_test");
     assert_eq!(s.violation_s, 0.0);
-    // The worker stands within reach from the start: stopped at the first frame, for good.
+    // Blind until the first reading, then the worker within reach: stopped for good.
     assert_eq!(s.stops, 1);
-    assert!(s.stopped_s > 2.9, "{s:?}");
+    assert_eq!(s.stopped_s, 3.0, "{s:?}");
     // Seen through the camera: T_r is the frame interval, the latency and one step.
     assert!((s.reaction_time_s - (1.0 / 30.0 + 0.033 + 0.001)).abs() < 1e-12);
     assert!(s.intrusion_m > 0.0 && s.sensing_uncertainty_m == 0.05);

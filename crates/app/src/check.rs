@@ -18,7 +18,7 @@ pub struct CheckArgs {
     pub settings: Vec<String>,
 }
 
-fn summary(scene: &Scene) -> String {
+fn summary(scene: &Scene, assembly: &Assembly) -> String {
     let robot = &scene.robot;
     let base = robot.model.base_pose.translation.vector;
     let mut lines = vec![
@@ -68,16 +68,13 @@ fn summary(scene: &Scene) -> String {
         ));
     }
     lines.push(format!("  controller: {}", describe_controller(scene)));
-    let assembly = Assembly::new(scene);
     lines.push(format!(
         "  obstacle estimates: {}",
         assembly.obstacles.describe(scene)
     ));
     lines.push(format!("  EE: {}", assembly.ee_reference.describe()));
-    match &assembly.ssm {
-        Ok(Some(plan)) => lines.push(format!("  SSM: {}", plan.describe())),
-        Ok(None) => {}
-        Err(e) => lines.push(format!("  SSM: cannot run: {e}")),
+    if let Ok(Some(plan)) = &assembly.ssm {
+        lines.push(format!("  SSM: {}", plan.describe()));
     }
     for e in &scene.expectations {
         lines.push(format!("  expect \"{}\": {:?}", e.name, e.check));
@@ -253,7 +250,11 @@ fn stale_warning(scene: &Scene) -> Option<String> {
 
 pub fn run(args: &CheckArgs) -> Result<(), String> {
     let scene = load(&args.scene, &args.settings)?;
-    say!("{}", summary(&scene));
+    let assembly = Assembly::new(&scene);
+    if let Err(e) = &assembly.ssm {
+        return Err(format!("{}: {e}", args.scene.display()));
+    }
+    say!("{}", summary(&scene, &assembly));
     // The summary first, then its warnings, also when both streams go to one file.
     let _ = std::io::Write::flush(&mut std::io::stdout());
     for warning in warnings(&scene) {

@@ -182,8 +182,11 @@ pub fn run(args: &RunArgs) -> Result<Outcome, String> {
     }
     // Every output is opened before the first tick: a path that cannot be written fails
     // now, not after the run.
-    let metrics_file = args.metrics.as_deref().map(create_file).transpose()?;
     let assembly = Assembly::new(&scene);
+    if let Err(e) = &assembly.ssm {
+        return Err(format!("{}: {e}", args.scene.display()));
+    }
+    let metrics_file = args.metrics.as_deref().map(create_file).transpose()?;
     let recorder = if args.no_record {
         None
     } else if args.spawn {

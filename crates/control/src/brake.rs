@@ -43,8 +43,8 @@ impl ProtectiveBrake {
         }
     }
 
-    /// The torques (before saturation) that brake the arm at `q`, `qd`, or hold it once it
-    /// stands, written into `tau`.
+    /// The torques, within the effort limits, that brake the arm at `q`, `qd`, or hold it
+    /// once it stands, written into `tau`.
     pub fn torques(&mut self, q: &DVector<f64>, qd: &DVector<f64>, tau: &mut DVector<f64>) {
         // A held arm that something pushes into motion brakes again and is held where it
         // comes to stand, rather than pulled back towards what pushed it; the hold's own

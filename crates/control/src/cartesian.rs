@@ -44,6 +44,18 @@ pub struct ControlPointEstimate {
     pub distance: f64,
     /// The obstacle point's estimated velocity (m/s, world; zero when not estimated).
     pub obstacle_velocity: Vector3<f64>,
+    /// What the obstacle point belongs to, as far as the source knows.
+    pub kind: ObstacleKind,
+}
+
+/// What an estimated obstacle point belongs to: a depth camera cannot tell, the
+/// simulation's ground truth can.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ObstacleKind {
+    Unknown,
+    Person,
+    /// An object that is not a person (a box, a fixture, a tool).
+    Object,
 }
 
 /// What perception last told the controller.

@@ -18,8 +18,8 @@ pub mod redundancy;
 pub use brake::ProtectiveBrake;
 
 pub use cartesian::{
-    CartesianImpedance, ControlPointEstimate, ImpedanceGains, ObstacleEstimate, Reference,
-    Repulsion, RepulsiveForce, SafeStop, Strategy,
+    CartesianImpedance, ControlPointEstimate, ImpedanceGains, ObstacleEstimate, ObstacleKind,
+    Reference, Repulsion, RepulsiveForce, SafeStop, Strategy,
 };
 pub use fuzzy::FuzzyBlend;
 pub use kinematic::{

@@ -4,8 +4,8 @@
 use nalgebra::{DVector, Matrix6xX, Point3, Vector3};
 use workcell_control::{
     CartesianImpedance, ControlInput, ControlOutput, ControlPointEstimate, Controller,
-    ImpedanceGains, ObstacleEstimate, ReferencePhase, Repulsion, SafeStopReason, Strategy,
-    saturate,
+    ImpedanceGains, ObstacleEstimate, ObstacleKind, ReferencePhase, Repulsion, SafeStopReason,
+    Strategy, saturate,
 };
 use workcell_model::{Data, Model};
 use workcell_scene::parse_scene;
@@ -170,6 +170,7 @@ fn avoiding(sim: &Simulation) -> (CartesianImpedance, Point3<f64>, ObstacleEstim
             obstacle: home + Vector3::new(0.0, 0.15, 0.0),
             distance: 0.15,
             obstacle_velocity: Vector3::zeros(),
+            kind: ObstacleKind::Unknown,
         }],
         stop: None,
     };

@@ -29,13 +29,24 @@ impl Stopping {
 }
 
 /// One robot point and one obstacle point of a tick: their separation S (m), the robot
-/// point's speed towards the obstacle (m/s; negative when moving away) and, when measured,
-/// the obstacle's speed towards the robot (m/s).
+/// point's speed (m/s) and its part towards the obstacle (negative when moving away), and,
+/// when measured, the obstacle's speed towards the robot (m/s).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Separation {
     pub distance: f64,
     pub robot_speed: f64,
+    pub robot_speed_towards: f64,
     pub human_speed: Option<f64>,
+}
+
+impl Separation {
+    /// A separation that stops the robot: nothing is known (no estimate, or a stale one).
+    pub const BLIND: Separation = Separation {
+        distance: f64::NEG_INFINITY,
+        robot_speed: 0.0,
+        robot_speed_towards: 0.0,
+        human_speed: None,
+    };
 }
 
 /// What the supervisor is made of.
@@ -47,7 +58,7 @@ pub struct SupervisorSettings {
     pub stopping: Stopping,
     /// The margin S − S_p (m) below which the reference slows down (a smooth step to 0).
     pub slow_band: f64,
-    /// The largest change of the reference's rate per second (1/s²).
+    /// The largest change of the reference's rate per second (1/s).
     pub rate_change: f64,
     /// The protective stop releases once the margin has stayed above `hysteresis` (m) for
     /// `hold` (s).
@@ -58,11 +69,8 @@ pub struct SupervisorSettings {
 /// The supervisor's answer for one tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Verdict {
-    /// The smallest margin S − S_p (m; infinite with nothing in sight), and the separation
-    /// and S_p of the pair that gave it.
+    /// The smallest margin S − S_p (m; infinite with nothing in sight).
     pub margin: f64,
-    pub separation: f64,
-    pub protective: Option<SeparationTerms>,
     /// The reference's time and rate.
     pub phase: f64,
     pub rate: f64,
@@ -92,38 +100,40 @@ impl Supervisor {
         }
     }
 
-    /// S_p for one separation, with T_s and S_s at the robot's speed.
+    /// S_p for one separation: T_s at the robot point's speed, whatever its direction (the
+    /// person comes on while the robot stops), and S_s its stopping distance's part towards
+    /// the obstacle.
     pub fn terms(&self, s: &Separation) -> SeparationTerms {
-        let (time, distance) = self.settings.stopping.at(s.robot_speed.max(0.0));
+        let speed = s.robot_speed.max(0.0);
+        let towards = s.robot_speed_towards.max(0.0);
+        let (time, distance) = self.settings.stopping.at(speed);
+        let share = if speed > 0.0 {
+            (towards / speed).min(1.0)
+        } else {
+            0.0
+        };
         let parameters = SsmParameters {
             stopping_time: time,
-            stopping_distance: distance,
+            stopping_distance: distance.map(|d| d * share),
             ..self.settings.parameters
         };
-        protective_distance(&parameters, s.distance, s.human_speed, s.robot_speed)
+        protective_distance(&parameters, s.distance, s.human_speed, towards)
+    }
+
+    /// T_s (s) for a robot point moving at `speed` (m/s).
+    pub fn stopping_time(&self, speed: f64) -> f64 {
+        self.settings.stopping.at(speed.max(0.0)).0
     }
 
     /// The verdict at `time` (s) for the tick's `separations`: the reference advances by
     /// the time since the last update at the rate the margin allows (none while stopped).
     pub fn update(&mut self, time: f64, separations: &[Separation]) -> Verdict {
-        let mut worst: Option<(f64, f64, SeparationTerms)> = None;
+        let mut margin = f64::INFINITY;
         for s in separations {
-            let terms = self.terms(s);
-            let margin = s.distance - terms.total;
+            let m = s.distance - self.terms(s).total;
             // A margin that is not a number is the worst of all.
-            let margin = if margin.is_nan() {
-                f64::NEG_INFINITY
-            } else {
-                margin
-            };
-            if worst.is_none_or(|w| margin < w.0) {
-                worst = Some((margin, s.distance, terms));
-            }
+            margin = margin.min(if m.is_nan() { f64::NEG_INFINITY } else { m });
         }
-        let (margin, separation, protective) = match worst {
-            Some((m, s, t)) => (m, s, Some(t)),
-            None => (f64::INFINITY, f64::INFINITY, None),
-        };
         let dt = self.last_time.map_or(0.0, |last| (time - last).max(0.0));
         self.last_time = Some(time);
         let stopped = self.stop.update(time, margin);
@@ -135,8 +145,6 @@ impl Supervisor {
         }
         Verdict {
             margin,
-            separation,
-            protective,
             phase: self.scaling.phase,
             rate: self.scaling.rate,
             stopped,

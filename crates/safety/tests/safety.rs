@@ -322,22 +322,30 @@ fn supervisor() -> Supervisor {
 #[test]
 fn the_supervisor_takes_t_s_and_s_s_from_the_stop_test_at_the_robot_speed() {
     let s = supervisor();
-    // At 0.5 m/s: T_s 0.01 s, S_s 2.5 mm; S_h = 1.6 (0.1 + 0.01), S_r = 0.5 · 0.1.
-    let terms = s.terms(&Separation {
+    let moving = |towards: f64| Separation {
         distance: 1.0,
         robot_speed: 0.5,
+        robot_speed_towards: towards,
         human_speed: None,
-    });
+    };
+    // Straight at the person at 0.5 m/s: T_s 0.01 s, S_s 2.5 mm; S_h = 1.6 (0.1 + 0.01),
+    // S_r = 0.5 · 0.1.
+    let terms = s.terms(&moving(0.5));
     assert!((terms.robot_stopping - 0.0025).abs() < 1e-12, "{terms:?}");
     assert!((terms.human - 1.6 * 0.11).abs() < 1e-12, "{terms:?}");
     assert!((terms.robot_reaction - 0.05).abs() < 1e-12, "{terms:?}");
-    // Moving away: no robot terms, T_s of a standstill.
-    let away = s.terms(&Separation {
-        distance: 1.0,
-        robot_speed: -0.5,
-        human_speed: None,
-    });
-    assert_eq!(away.total, 1.6 * 0.1);
+    // At 0.5 m/s with 0.3 m/s of it towards the person: the same T_s, three fifths of S_s.
+    let oblique = s.terms(&moving(0.3));
+    assert!((oblique.human - 1.6 * 0.11).abs() < 1e-12, "{oblique:?}");
+    assert!(
+        (oblique.robot_stopping - 0.0015).abs() < 1e-12,
+        "{oblique:?}"
+    );
+    assert!((oblique.robot_reaction - 0.03).abs() < 1e-12, "{oblique:?}");
+    // Moving away: no robot terms, but the person still comes on while the robot stops.
+    let away = s.terms(&moving(-0.5));
+    assert!((away.total - 1.6 * 0.11).abs() < 1e-12, "{away:?}");
+    assert_eq!(s.stopping_time(0.5), 0.01);
     // Given figures: a linear deceleration when S_s is not given.
     let given = Stopping::Given {
         time: 0.3,
@@ -353,6 +361,7 @@ fn the_supervisor_slows_stops_and_resumes_with_a_phase_that_never_runs_backwards
     let still = |distance: f64| Separation {
         distance,
         robot_speed: 0.0,
+        robot_speed_towards: 0.0,
         human_speed: None,
     };
     // S_p for a robot standing: 1.6 m/s · 0.1 s, or 2.0 m/s · 0.1 s within reach (0.5 m).
@@ -408,7 +417,7 @@ fn the_supervisor_slows_stops_and_resumes_with_a_phase_that_never_runs_backwards
 }
 
 #[test]
-fn a_margin_that_is_not_a_number_stops_and_nothing_in_sight_runs_at_full_speed() {
+fn a_margin_that_is_not_a_number_or_a_blind_supervisor_stops_and_nothing_in_sight_runs_free() {
     let mut s = supervisor();
     let free = s.update(0.0, &[]);
     assert!(!free.stopped && free.rate == 1.0 && free.margin == f64::INFINITY);
@@ -417,8 +426,12 @@ fn a_margin_that_is_not_a_number_stops_and_nothing_in_sight_runs_at_full_speed()
         &[Separation {
             distance: f64::NAN,
             robot_speed: 0.0,
+            robot_speed_towards: 0.0,
             human_speed: None,
         }],
     );
     assert!(nan.stopped && nan.rate == 0.0);
+    let mut s = supervisor();
+    let blind = s.update(0.0, &[Separation::BLIND]);
+    assert!(blind.stopped && blind.margin == f64::NEG_INFINITY);
 }

@@ -872,7 +872,7 @@ pub struct SsmSettings {
     pub robot_uncertainty: f64,
     /// The margin S − S_p (m) below which the reference slows down.
     pub slow_band: f64,
-    /// The largest change of the reference's rate per second (1/s²).
+    /// The largest change of the reference's rate per second (1/s).
     pub rate_change: f64,
     /// The protective stop releases after the margin has stayed above `hysteresis` (m) for
     /// `hold` (s).

@@ -508,8 +508,7 @@ fn ssm_keys_load_with_their_defaults_and_refuse_bad_values_at_their_place() {
     // The check kind, with an optional tolerance.
     let text = format!("{VALID}\n[[expect]]\nname = \"s\"\nkind = \"ssm_ok\"\nat_most = -1.0\n");
     assert_one(&text, "-1.0", &["at_most must be >= 0"]);
-    let text = format!(
-        "{VALID}\n[[expect]]\nname = \"t\"\nkind = \"task_completed\"\nat_most = 0.0\n"
-    );
+    let text =
+        format!("{VALID}\n[[expect]]\nname = \"t\"\nkind = \"task_completed\"\nat_most = 0.0\n");
     assert_one(&text, "0.0\n", &["at_most must be > 0"]);
 }

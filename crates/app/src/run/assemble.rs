@@ -172,7 +172,7 @@ impl ObstacleSource {
     pub(crate) fn into_feed(self, scene: &Scene) -> Feed {
         match self {
             ObstacleSource::None => Feed::None,
-            ObstacleSource::GroundTruth => Feed::EveryTick(Box::new(GroundTruth::default())),
+            ObstacleSource::GroundTruth => Feed::EveryTick(Box::new(GroundTruth)),
             ObstacleSource::Perception { camera, pipeline } => {
                 Feed::Frames(camera, Box::new(PerceptionReader::new(pipeline)))
             }
@@ -281,12 +281,15 @@ impl Assembly {
                 assembly.reports_signals = true;
             }
         }
-        // The supervisor sees what the controller sees; a controller that sees nothing
-        // gets the ground truth to be supervised on.
-        if scene.ssm.enabled && matches!(assembly.obstacles, ObstacleSource::None) {
-            assembly.obstacles = ObstacleSource::GroundTruth;
-        }
-        assembly.ssm = SsmPlan::new(scene, assembly.obstacles.camera());
+        // The supervisor sees what the controller sees (a controller that sees nothing is
+        // supervised on the ground truth, which the loop reads for the supervisor alone), and
+        // a camera's estimate goes stale for it when it does for the controller.
+        let stale_after = scene.stale_after(match &scene.controller {
+            ControllerSettings::CartesianImpedance(c) => c.stale_after,
+            ControllerSettings::RedundancyResolution(r) => r.stale_after,
+            _ => None,
+        });
+        assembly.ssm = SsmPlan::new(scene, assembly.obstacles.camera(), stale_after);
         assembly
     }
 }

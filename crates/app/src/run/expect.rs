@@ -117,9 +117,14 @@ pub(crate) fn evaluate(scene: &Scene, outcome: &Outcome<'_>) -> Vec<ExpectationR
                     let ok = done.is_finite() && at_most.is_none_or(|m| done <= m);
                     (ok, done, at_most.unwrap_or(scene.duration()))
                 }
-                // Without a person there is nothing to violate.
+                // Without a person there is nothing to violate; with people but nothing
+                // measured (a robot the stop test cannot brake), nothing passes.
                 Check::SsmOk { at_most } => {
-                    let violation = outcome.ssm.map_or(0.0, |s| s.violation_s);
+                    let violation = match outcome.ssm {
+                        Some(s) => s.violation_s,
+                        None if scene.people.is_empty() => 0.0,
+                        None => f64::NAN,
+                    };
                     (violation <= *at_most, violation, *at_most)
                 }
                 Check::MaxRepulsiveForce { at_most } => {

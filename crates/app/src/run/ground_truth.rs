@@ -2,8 +2,8 @@
 
 use std::collections::BTreeMap;
 
-use nalgebra::{Point3, Vector3};
-use workcell_control::{ControlPointEstimate, ObstacleEstimate};
+use nalgebra::Vector3;
+use workcell_control::{ControlPointEstimate, ObstacleEstimate, ObstacleKind};
 use workcell_model::closest_on_segment;
 use workcell_scene::ObjectId;
 use workcell_sim::{PairDistance, Simulation};
@@ -12,13 +12,8 @@ use super::assemble::SimulationReader;
 
 /// The simulation's geometry as the obstacle estimate: for every obstacle part and person
 /// part, the nearest robot point (on its capsule's core segment) and the nearest point of
-/// the part, with that point's velocity from its motion since the last tick.
-#[derive(Default)]
-pub(crate) struct GroundTruth {
-    /// The nearest point of every part at the last tick, and that tick's time.
-    previous: BTreeMap<(ObjectId, usize), Point3<f64>>,
-    previous_time: Option<f64>,
-}
+/// the part; a person part's point carries the part's scripted velocity there.
+pub(crate) struct GroundTruth;
 
 impl SimulationReader for GroundTruth {
     fn estimate(&mut self, sim: &Simulation, time: f64, estimate: &mut ObstacleEstimate) {
@@ -32,13 +27,15 @@ impl SimulationReader for GroundTruth {
                 *entry = pair;
             }
         }
-        let dt = self.previous_time.map(|t| time - t).filter(|dt| *dt > 0.0);
-        for (key, pair) in &nearest {
+        for pair in nearest.values() {
             let capsule = &capsules[pair.capsule];
             let local = sim.link_pose(pair.body).inverse() * pair.on_robot;
-            let velocity = match (dt, self.previous.get(key)) {
-                (Some(dt), Some(before)) => (pair.on_object - before) / dt,
-                _ => Vector3::zeros(),
+            let (kind, velocity) = match pair.object {
+                ObjectId::Person { person, part } => (
+                    ObstacleKind::Person,
+                    part_velocity(sim, time, person, part, pair),
+                ),
+                _ => (ObstacleKind::Object, Vector3::zeros()),
             };
             estimate.points.push(ControlPointEstimate {
                 body: pair.body,
@@ -46,12 +43,35 @@ impl SimulationReader for GroundTruth {
                 obstacle: pair.on_object,
                 distance: pair.distance,
                 obstacle_velocity: velocity,
+                kind,
             });
         }
-        self.previous = nearest
-            .into_iter()
-            .map(|(key, pair)| (key, pair.on_object))
-            .collect();
-        self.previous_time = Some(time);
     }
+}
+
+/// The velocity of person `person`'s part `part` at the point of its axis nearest to the
+/// pair's point on it, from the script's motion over the last step.
+fn part_velocity(
+    sim: &Simulation,
+    now: f64,
+    person: usize,
+    part: usize,
+    pair: &PairDistance,
+) -> Vector3<f64> {
+    let scene = sim.scene();
+    let step = scene.step;
+    let figure = &scene.people[person];
+    let (capsule, before) = (
+        figure.parts_at(now)[part],
+        figure.parts_at(now - step)[part],
+    );
+    let on_axis = closest_on_segment(&pair.on_object, &capsule.a, &capsule.b);
+    let length = (capsule.b - capsule.a).norm();
+    let along = if length > 1e-12 {
+        (on_axis - capsule.a).norm() / length
+    } else {
+        0.0
+    };
+    let earlier = before.a + (before.b - before.a) * along;
+    (on_axis - earlier) / step
 }

@@ -34,6 +34,7 @@ pub use assemble::{Assembly, EeReference, ObstacleSource};
 pub use ssm::SsmPlan;
 
 use assemble::{Feed, SimulationReader};
+use ground_truth::GroundTruth;
 
 use crate::metrics::Metrics;
 use crate::record::Recorder;
@@ -109,6 +110,9 @@ pub fn run_assembled(
         Feed::EveryTick(source) => (Some(source), None),
         Feed::Frames(camera, reader) => (None, Some((camera, reader))),
     };
+    // A supervisor over a controller that sees no obstacles reads the ground truth itself.
+    let supervised_truth = (supervision.is_some() && every_tick.is_none() && reader.is_none())
+        .then(|| (GroundTruth, ObstacleEstimate::default()));
     let sensors = frames::sensors(scene);
     // Record every `record_every` ticks; depth images no more often than `depth_every`.
     let every =
@@ -117,7 +121,7 @@ pub fn run_assembled(
         scene,
         controller,
         every_tick,
-        supervision,
+        (supervision, supervised_truth),
         recorder,
         every(scene.record.rate_hz),
     );
@@ -176,8 +180,10 @@ struct Run<'s> {
     every_tick: Option<Box<dyn SimulationReader>>,
     /// The latest obstacle estimate (none before the first arrives).
     estimate: Option<ObstacleEstimate>,
-    /// Speed and separation monitoring acting on the robot, if enabled.
+    /// Speed and separation monitoring acting on the robot, if enabled, and the ground
+    /// truth it reads when the controller has no obstacle source.
     supervision: Option<Supervision>,
+    supervised_truth: Option<(GroundTruth, ObstacleEstimate)>,
     recorder: Option<&'s Recorder>,
     record_every: Option<u64>,
     physics: Stopwatch,
@@ -190,7 +196,10 @@ impl<'s> Run<'s> {
         scene: &'s Scene,
         controller: Box<dyn Controller>,
         every_tick: Option<Box<dyn SimulationReader>>,
-        supervision: Option<Supervision>,
+        (supervision, supervised_truth): (
+            Option<Supervision>,
+            Option<(GroundTruth, ObstacleEstimate)>,
+        ),
         recorder: Option<&'s Recorder>,
         record_every: Option<u64>,
     ) -> Self {
@@ -214,6 +223,7 @@ impl<'s> Run<'s> {
             every_tick,
             estimate: None,
             supervision,
+            supervised_truth,
             recorder,
             record_every,
             physics: Stopwatch::default(),
@@ -233,15 +243,17 @@ impl<'s> Run<'s> {
         self.measure();
         frames.expose(tick, time, &self.sim, &self.q_measured, &mut self.recording)?;
         self.estimate_obstacles(tick, time, frames);
-        let verdict = self.supervision.as_mut().map(|s| {
-            s.supervise(
-                self.model,
-                &self.q_measured,
-                &self.qd_measured,
-                self.estimate.as_ref(),
-                time,
-            )
-        });
+        if let Some((truth, estimate)) = &mut self.supervised_truth {
+            truth.estimate(&self.sim, time, estimate);
+        }
+        let seen = match &self.supervised_truth {
+            Some((_, estimate)) => Some(estimate),
+            None => self.estimate.as_ref(),
+        };
+        let verdict = self
+            .supervision
+            .as_mut()
+            .map(|s| s.supervise(self.model, &self.q_measured, &self.qd_measured, seen, time));
         let phase = verdict
             .as_ref()
             .map_or(ReferencePhase::real_time(time), ssm::phase_of);
@@ -255,7 +267,7 @@ impl<'s> Run<'s> {
             );
         }
         if let Some(ssm) = &mut tally.ssm {
-            ssm.verdict(time, verdict);
+            ssm.verdict(time, self.scene.step, verdict);
             ssm.judge(self.model, &self.sim);
         }
         tally.control(&self.output);
@@ -339,7 +351,7 @@ impl<'s> Run<'s> {
                         s.map(|s| (person.name.as_str(), s.separation, s.protective))
                     })
                     .collect();
-                recorder.log_ssm(sim.time(), &separations, ssm.verdict.as_ref())
+                recorder.log_ssm(ssm.judged_at, &separations, ssm.verdict.as_ref())
             })
             .map_err(|message| RunError::Failed { tick, message })
     }

@@ -3,7 +3,7 @@
 //! exposure.
 
 use nalgebra::DVector;
-use workcell_control::{ControlPointEstimate, ObstacleEstimate, SafeStopReason};
+use workcell_control::{ControlPointEstimate, ObstacleEstimate, ObstacleKind, SafeStopReason};
 use workcell_model::Model;
 use workcell_perception::{ControlPoint, Perception, PerceptionOutput, PerceptionStop};
 use workcell_sensor::Frame;
@@ -110,6 +110,7 @@ fn estimate_of(output: &PerceptionOutput) -> ObstacleEstimate {
                 obstacle: p.obstacle,
                 distance: p.distance.distance,
                 obstacle_velocity: p.velocity,
+                kind: ObstacleKind::Unknown,
             })
             .collect(),
         stop: output.stop.map(|stop| match stop {

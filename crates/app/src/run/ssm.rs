@@ -3,7 +3,9 @@
 //! obstacle estimate the controller sees, and the ground-truth tally of the metrics.
 
 use nalgebra::{DVector, Matrix6xX, Point3, Vector3};
-use workcell_control::{ControlOutput, ObstacleEstimate, ProtectiveBrake, ReferencePhase};
+use workcell_control::{
+    ControlOutput, ObstacleEstimate, ObstacleKind, ProtectiveBrake, ReferencePhase,
+};
 use workcell_model::{BodyId, Data, Model};
 use workcell_safety::{
     HumanSpeed, Separation, SsmParameters, Stopping, Supervisor, SupervisorSettings, Verdict,
@@ -14,6 +16,25 @@ use workcell_sim::Simulation;
 use crate::metrics::SsmMetrics;
 use crate::stopping::{stop_test, stopping_table};
 
+/// Where the supervisor's T_s and S_s come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StoppingSource {
+    /// The stop test at the scene's posture.
+    StopTest,
+    /// `[ssm] stopping_time` (and `stopping_distance`).
+    Scene,
+}
+
+impl StoppingSource {
+    /// As the metrics name it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            StoppingSource::StopTest => "stop_test",
+            StoppingSource::Scene => "scene",
+        }
+    }
+}
+
 /// What speed and separation monitoring is made of in one scene, resolved once.
 #[derive(Debug, Clone)]
 pub struct SsmPlan {
@@ -22,17 +43,24 @@ pub struct SsmPlan {
     pub enabled: bool,
     pub measured_speed: bool,
     pub violation_speed: f64,
-    /// Where T_s and S_s come from: `stop_test` or `scene`.
-    pub stopping_from: &'static str,
+    /// Where T_s and S_s come from.
+    pub stopping_from: StoppingSource,
+    /// With a camera: the age (s) beyond which an estimate is stale, and none at all means
+    /// the supervisor is blind (the robot stops). `None` for the ground truth.
+    pub stale_after: Option<f64>,
     /// When the reference trajectory ends (s of its own time), if there is one.
     pub task_end: Option<f64>,
 }
 
 impl SsmPlan {
     /// The plan of `scene` whose obstacle estimates come from camera `camera` (none: the
-    /// ground truth). `Ok(None)` when there is nothing to monitor (SSM off and no person);
+    /// ground truth), stale after `stale_after` seconds. `Ok(None)` when there is nothing to monitor (SSM off and no person);
     /// an error when T_s and S_s are needed from a stop test that cannot run.
-    pub fn new(scene: &Scene, camera: Option<usize>) -> Result<Option<SsmPlan>, String> {
+    pub fn new(
+        scene: &Scene,
+        camera: Option<usize>,
+        stale_after: f64,
+    ) -> Result<Option<SsmPlan>, String> {
         let s: &SsmSettings = &scene.ssm;
         if !s.enabled && scene.people.is_empty() {
             return Ok(None);
@@ -50,14 +78,14 @@ impl SsmPlan {
                     time,
                     distance: s.stopping_distance,
                 },
-                "scene",
+                StoppingSource::Scene,
             ),
             None => {
                 let table = stop_test(scene).and_then(|rows| {
                     stopping_table(&rows).ok_or_else(|| "it gave no figures".to_string())
                 });
                 match table {
-                    Ok(table) => (Stopping::Measured(table), "stop_test"),
+                    Ok(table) => (Stopping::Measured(table), StoppingSource::StopTest),
                     // Only measuring, a scene whose robot cannot be stop-tested goes without.
                     Err(_) if !s.enabled => return Ok(None),
                     Err(e) => {
@@ -109,6 +137,7 @@ impl SsmPlan {
             measured_speed: s.measured_speed,
             violation_speed: s.violation_speed,
             stopping_from,
+            stale_after: camera.is_some().then_some(stale_after),
             task_end,
         }))
     }
@@ -125,10 +154,9 @@ impl SsmPlan {
                 "measured only"
             },
             p.reaction_time,
-            if self.stopping_from == "scene" {
-                "scene"
-            } else {
-                "stop test"
+            match self.stopping_from {
+                StoppingSource::Scene => "scene",
+                StoppingSource::StopTest => "stop test",
             },
             p.intrusion,
             p.sensing_uncertainty,
@@ -193,6 +221,7 @@ fn speed_towards(velocity: &Vector3<f64>, direction: &Vector3<f64>) -> f64 {
 pub(crate) struct Supervision {
     supervisor: Supervisor,
     measured_speed: bool,
+    stale_after: Option<f64>,
     brake: ProtectiveBrake,
     data: Data,
     jacobian: Matrix6xX<f64>,
@@ -204,6 +233,7 @@ impl Supervision {
         Supervision {
             supervisor: Supervisor::new(plan.settings.clone()),
             measured_speed: plan.measured_speed,
+            stale_after: plan.stale_after,
             brake: ProtectiveBrake::new(model, step),
             data: Data::new(model),
             jacobian: Matrix6xX::zeros(model.dof()),
@@ -212,8 +242,10 @@ impl Supervision {
     }
 
     /// The verdict at `time` for the estimate seen from the measured joints: every control
-    /// point's separation, its speed towards its obstacle point and, when measured, the
-    /// obstacle's speed towards it.
+    /// point's separation from an obstacle point that may be a person, its speed and its
+    /// speed towards that point and, when measured, the obstacle's speed towards it. A
+    /// camera's estimate that has not arrived yet or is stale leaves the supervisor blind,
+    /// and the robot stops.
     pub fn supervise(
         &mut self,
         model: &Model,
@@ -223,15 +255,29 @@ impl Supervision {
         time: f64,
     ) -> Verdict {
         self.separations.clear();
-        if let Some(estimate) = estimate {
+        let blind = self.stale_after.is_some_and(|limit| {
+            estimate.is_none_or(|e| {
+                // An age that is not a number is stale too.
+                let age = time - e.frame_time;
+                age.is_nan() || age > limit
+            })
+        });
+        if blind {
+            self.separations.push(Separation::BLIND);
+        } else if let Some(estimate) = estimate {
             model.forward_kinematics(&mut self.data, q);
-            for p in &estimate.points {
+            for p in estimate
+                .points
+                .iter()
+                .filter(|p| p.kind != ObstacleKind::Object)
+            {
                 let point = self.data.body_pose(p.body) * p.offset;
                 let v = point_velocity(model, &self.data, &mut self.jacobian, p.body, &point, qd);
                 let towards = p.obstacle - point;
                 self.separations.push(Separation {
                     distance: p.distance,
-                    robot_speed: speed_towards(&v, &towards),
+                    robot_speed: v.norm(),
+                    robot_speed_towards: speed_towards(&v, &towards),
                     human_speed: self
                         .measured_speed
                         .then(|| speed_towards(&p.obstacle_velocity, &-towards)),
@@ -282,8 +328,8 @@ pub(crate) struct PersonSeparation {
 /// What the `ssm` metrics count, from the ground truth after every step.
 pub(crate) struct SsmTally {
     plan: SsmPlan,
-    /// The plan's S_p, evaluated with the standard's speeds of the person.
-    judge: Supervisor,
+    /// The plan's S_p with the standard's speeds of the person.
+    standard: Supervisor,
     data: Data,
     jacobian: Matrix6xX<f64>,
     /// Per person, this tick's S and S_p (none when not measured).
@@ -294,10 +340,14 @@ pub(crate) struct SsmTally {
     rate_sum: f64,
     ticks: u64,
     task_completed: Option<f64>,
-    /// When the protective stop in force began (s).
+    /// When the protective stop in force began (s), and the T_s its braking may take (at
+    /// the fastest person-facing robot point's speed when it began).
     stopped_since: Option<f64>,
-    /// The supervisor's last verdict, for the recording.
+    braking_allowance: Option<f64>,
+    /// The supervisor's last verdict, for the recording, and the time the last judgement
+    /// was made at.
     pub verdict: Option<Verdict>,
+    pub judged_at: f64,
 }
 
 impl SsmTally {
@@ -305,7 +355,7 @@ impl SsmTally {
         let mut settings = plan.settings.clone();
         settings.parameters.human_speed.measured = false;
         SsmTally {
-            judge: Supervisor::new(settings),
+            standard: Supervisor::new(settings),
             plan,
             data: Data::new(model),
             jacobian: Matrix6xX::zeros(model.dof()),
@@ -317,13 +367,16 @@ impl SsmTally {
             ticks: 0,
             task_completed: None,
             stopped_since: None,
+            braking_allowance: None,
             verdict: None,
+            judged_at: 0.0,
         }
     }
 
     /// Takes in the supervisor's verdict of the tick that started at `time` (`None` when
-    /// the supervisor is off).
-    pub fn verdict(&mut self, time: f64, verdict: Option<Verdict>) {
+    /// the supervisor is off); the task is done once the reference's phase at the end of
+    /// the tick's step has reached its end.
+    pub fn verdict(&mut self, time: f64, step: f64, verdict: Option<Verdict>) {
         self.ticks += 1;
         let (phase, rate, stopped) =
             verdict.map_or((time, 1.0, false), |v| (v.phase, v.rate, v.stopped));
@@ -334,11 +387,15 @@ impl SsmTally {
             (true, since) => since,
             (false, _) => None,
         };
+        if self.stopped_since.is_none() {
+            self.braking_allowance = None;
+        }
+        // A tolerance for the sum of many steps against a waypoint's time.
         if let Some(end) = self.plan.task_end
             && self.task_completed.is_none()
-            && phase >= end
+            && phase + rate * step >= end - 1e-9
         {
-            self.task_completed = Some(time);
+            self.task_completed = Some(time + step);
         }
         self.verdict = verdict;
     }
@@ -350,6 +407,9 @@ impl SsmTally {
     /// for (its S_s), and is no violation.
     pub fn judge(&mut self, model: &Model, sim: &Simulation) {
         let now = sim.time();
+        self.judged_at = now;
+        let stop_begins = self.stopped_since.is_some() && self.braking_allowance.is_none();
+        let mut allowance: f64 = 0.0;
         self.people.fill(None);
         let mut violated = false;
         let mut posed = false;
@@ -375,15 +435,22 @@ impl SsmTally {
                 towards = -towards;
             }
             let robot_speed = speed_towards(&v, &towards);
-            let terms = self.judge.terms(&Separation {
+            let terms = self.standard.terms(&Separation {
                 distance: pair.distance,
-                robot_speed,
+                robot_speed: v.norm(),
+                robot_speed_towards: robot_speed,
                 human_speed: None,
             });
+            if stop_begins {
+                allowance = allowance.max(self.standard.stopping_time(v.norm()));
+            }
             let margin = pair.distance - terms.total;
-            let braking = self
-                .stopped_since
-                .is_some_and(|since| now - since <= self.judge.settings.stopping.at(robot_speed).0);
+            let braking = match (self.stopped_since, self.braking_allowance) {
+                (Some(since), Some(allowance)) => now - since <= allowance,
+                // The stop begins at this tick: its allowance is being measured.
+                (Some(_), None) => true,
+                (None, _) => false,
+            };
             if margin < 0.0 && robot_speed > self.plan.violation_speed && !braking {
                 violated = true;
             }
@@ -399,6 +466,9 @@ impl SsmTally {
             }
         }
         self.violation_ticks += u64::from(violated);
+        if stop_begins {
+            self.braking_allowance = Some(allowance);
+        }
     }
 
     /// The `ssm` metrics, with the protective stops the supervisor engaged.
@@ -407,7 +477,7 @@ impl SsmTally {
         SsmMetrics {
             enabled: self.plan.enabled,
             reaction_time_s: p.reaction_time,
-            stopping_from: self.plan.stopping_from.to_string(),
+            stopping_from: self.plan.stopping_from.as_str().to_string(),
             intrusion_m: p.intrusion,
             sensing_uncertainty_m: p.sensing_uncertainty,
             robot_uncertainty_m: p.robot_uncertainty,

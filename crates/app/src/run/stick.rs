@@ -140,6 +140,7 @@ impl Reading for SeenStick {
                 obstacle: on_stick,
                 distance,
                 obstacle_velocity: nalgebra::Vector3::zeros(),
+                kind: workcell_control::ObstacleKind::Object,
             });
         }
     }

@@ -170,12 +170,13 @@ fn expectation(t: &Table<'_, '_>, model: Option<&Model>, objects: &Objects<'_>) 
         }),
         Kind::PflOk => Some(Check::PflOk),
         Kind::TaskCompleted => {
-            let at_most = t.contains("at_most").then(|| t.positive("at_most", None));
+            if !t.contains("at_most") {
+                // Known to the table, for the list of unknown keys.
+                t.raw("at_most");
+                return Some(Check::TaskCompleted { at_most: None });
+            }
             Some(Check::TaskCompleted {
-                at_most: match at_most {
-                    Some(v) => Some(v?),
-                    None => None,
-                },
+                at_most: Some(t.positive("at_most", None)?),
             })
         }
         Kind::SsmOk => Some(Check::SsmOk {
