@@ -8,6 +8,7 @@ macro_rules! say {
     }};
 }
 
+mod bench;
 mod bench_sensor;
 mod check;
 mod inspect;
@@ -42,6 +43,10 @@ enum Command {
     /// Time one camera frame of a scene: the renderer, ideal and with the scene's noise,
     /// on 1 and 2 threads, against a per-pixel ray cast through the physics engine.
     BenchSensor(bench_sensor::BenchSensorArgs),
+    /// Measure what sets the pace on this machine: the camera frame (ideal and noisy, 1 and
+    /// all threads), the physics step (arm alone, in the cell), whole runs, and two runs
+    /// side by side.
+    Bench(bench::BenchArgs),
     /// Measure a robot's stopping times and distances at a scene's posture (ISO 10218-1
     /// Annex B): the three joints that move the EE most, at 33, 66 and 100 % of their speed.
     StopTest(stop_test::StopTestArgs),
@@ -70,6 +75,7 @@ fn main() -> ExitCode {
         Command::List(args) => list::run(&args).map(|()| Outcome::Passed),
         Command::Run(args) => run_command::run(&args),
         Command::BenchSensor(args) => bench_sensor::run(&args).map(|()| Outcome::Passed),
+        Command::Bench(args) => bench::run(&args).map(|()| Outcome::Passed),
         Command::StopTest(args) => stop_test::run(&args).map(|()| Outcome::Passed),
     };
     match result {

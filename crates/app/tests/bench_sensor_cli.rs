@@ -67,3 +67,29 @@ fn a_scene_without_a_camera_is_refused() {
     assert_eq!(code, 2);
     assert!(stderr.contains("--frames"), "{stderr}");
 }
+
+#[test]
+fn workcell_bench_measures_the_frame_the_step_and_whole_runs() {
+    let scene = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/bench_workcell.toml"
+    );
+    let (code, stdout, stderr) = workcell(&["bench", scene, "--frames", "1", "--seconds", "0.05"]);
+    assert_eq!(code, 0, "{stderr}");
+    for part in [
+        "scene \"bench_workcell\"",
+        "cores",
+        "frame, camera kinect (512x424)",
+        "1 thread   ideal",
+        "noisy / ideal",
+        "physics step, held by gravity compensation (µs): arm alone",
+        "whole runs of 0.05 s",
+        "no camera",
+        "two single-threaded runs side by side",
+    ] {
+        assert!(stdout.contains(part), "{part:?} missing from:\n{stdout}");
+    }
+    let (code, _, stderr) = workcell(&["bench", scene, "--seconds=-1"]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("not a number of seconds"), "{stderr}");
+}

@@ -1,0 +1,230 @@
+//! `workcell bench`: one run that measures what sets the simulator's pace on this machine
+//! (the camera frame, the physics step, whole runs, two runs side by side), so that
+//! machines and commits can be compared (README, "Benchmarks").
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use clap::Args;
+use nalgebra::DVector;
+use workcell_app::run::run_scene;
+use workcell_scene::{NoiseSettings, Scene};
+use workcell_sensor::{CameraModel, DepthSensor, Frame, render_ideal_into};
+use workcell_sim::Simulation;
+
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// The scene file (TOML) measured; its first camera is the one timed.
+    #[arg(default_value = "scenes/bench_workcell.toml")]
+    pub scene: PathBuf,
+    /// Frames timed per variant (the median is printed).
+    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..))]
+    pub frames: u32,
+    /// Simulated seconds of each whole run.
+    #[arg(long, default_value_t = 2.0, value_parser = positive_seconds)]
+    pub seconds: f64,
+}
+
+fn positive_seconds(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= 3600.0 => Ok(v),
+        _ => Err(format!("{text:?} is not a number of seconds in (0, 3600]")),
+    }
+}
+
+/// Median wall time of `rounds` runs of `f` (s).
+fn median_s(rounds: u32, mut f: impl FnMut()) -> f64 {
+    let mut times: Vec<Duration> = (0..rounds)
+        .map(|_| {
+            let start = Instant::now();
+            f();
+            start.elapsed()
+        })
+        .collect();
+    times.sort();
+    times[times.len() / 2].as_secs_f64()
+}
+
+fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| format!("cannot start {threads} threads: {e}"))
+}
+
+/// The CPU's vector extensions the program could use here.
+fn vector_units() -> String {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let mut found = Vec::new();
+        if std::arch::is_x86_feature_detected!("avx2") {
+            found.push("AVX2");
+        }
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            found.push("AVX-512");
+        }
+        if found.is_empty() {
+            "SSE2".to_string()
+        } else {
+            found.join(", ")
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        std::env::consts::ARCH.to_string()
+    }
+}
+
+/// `noise` with every effect off: the ideal camera.
+fn ideal(noise: &NoiseSettings) -> NoiseSettings {
+    NoiseSettings {
+        axial: false,
+        lateral_mm: 0.0,
+        flying_pixels: false,
+        edge_filter: false,
+        offset_m: 0.0,
+        pixel_dropout: 0.0,
+        frame_drop: 0.0,
+        quantize: false,
+        ..*noise
+    }
+}
+
+/// Microseconds per physics step of `scene` held by gravity compensation: the median of
+/// rounds of 500 steps.
+fn step_us(scene: &Scene) -> Result<f64, String> {
+    let model = &scene.robot.model;
+    let mut sim = Simulation::new(scene);
+    let mut data = workcell_model::Data::new(model);
+    let mut tau = DVector::zeros(model.dof());
+    let mut failure = None;
+    let seconds = median_s(7, || {
+        for _ in 0..500 {
+            model.gravity_torques(&mut data, sim.q(), &mut tau);
+            if let Err(e) = sim.step(&tau) {
+                failure.get_or_insert(e.to_string());
+            }
+        }
+    });
+    match failure {
+        Some(e) => Err(format!("physics step: {e}")),
+        None => Ok(seconds / 500.0 * 1e6),
+    }
+}
+
+/// Simulated seconds per wall second of a whole run of `scene`, without recording.
+fn whole_run(scene: &Scene) -> Result<f64, String> {
+    let start = Instant::now();
+    let metrics = run_scene(scene, None).map_err(|e| e.to_string())?;
+    Ok(metrics.sim_time_s / start.elapsed().as_secs_f64())
+}
+
+pub fn run(args: &BenchArgs) -> Result<(), String> {
+    let scene = crate::check::load(&args.scene, &[])?;
+    let Some(camera_settings) = scene.cameras.first() else {
+        return Err(format!(
+            "{}: the scene has no [[camera]] to measure",
+            args.scene.display()
+        ));
+    };
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    say!(
+        "workcell bench: scene \"{}\", {} cores, {} ({}), {} build",
+        scene.name,
+        cores,
+        vector_units(),
+        std::env::consts::ARCH,
+        if cfg!(debug_assertions) {
+            "debug"
+        } else {
+            "release"
+        }
+    );
+
+    // The frame: the cell after one step, ideal and with the scene's noise.
+    let mut sim = Simulation::new(&scene);
+    let model = &scene.robot.model;
+    let mut tau = DVector::zeros(model.dof());
+    model.gravity_torques(&mut workcell_model::Data::new(model), sim.q(), &mut tau);
+    sim.step(&tau).map_err(|e| e.to_string())?;
+    let snapshot = sim.snapshot();
+    let camera = CameraModel::from_scene(camera_settings);
+    let sensor = DepthSensor::from_scene(camera_settings, scene.seed, 0);
+    let mut frame = Frame::default();
+    let thread_counts = if cores > 1 { vec![1, cores] } else { vec![1] };
+    say!(
+        "frame, camera {} ({}x{}), median of {} (ms):",
+        camera_settings.name,
+        camera.width(),
+        camera.height(),
+        args.frames
+    );
+    for &threads in &thread_counts {
+        let workers = pool(threads)?;
+        let ideal_ms = workers.install(|| {
+            median_s(args.frames, || {
+                render_ideal_into(&camera, &snapshot, true, &mut frame)
+            })
+        }) * 1e3;
+        let mut index = 0;
+        let noisy_ms = workers.install(|| {
+            median_s(args.frames, || {
+                index += 1;
+                sensor.capture_into(&snapshot, index, &mut frame);
+            })
+        }) * 1e3;
+        say!(
+            "  {threads} thread{:<2} ideal {ideal_ms:>7.2}   noisy {noisy_ms:>7.2}   noisy / ideal {:>5.2}",
+            if threads == 1 { "" } else { "s" },
+            noisy_ms / ideal_ms
+        );
+    }
+
+    // The physics step: the arm alone, and in the cell.
+    let mut alone = scene.clone();
+    alone.obstacles.clear();
+    alone.people.clear();
+    alone.cameras.clear();
+    say!(
+        "physics step, held by gravity compensation (µs): arm alone {:.1}, in the cell {:.1}",
+        step_us(&alone)?,
+        step_us(&scene)?
+    );
+
+    // Whole runs, without recording.
+    let mut timed = scene.clone();
+    timed.ticks = Scene::ticks_for(args.seconds, scene.step)?;
+    let mut clean = timed.clone();
+    for camera in &mut clean.cameras {
+        camera.noise = ideal(&camera.noise);
+    }
+    let mut blind = timed.clone();
+    blind.cameras.clear();
+    say!(
+        "whole runs of {} s, no recording (× real time):",
+        args.seconds
+    );
+    say!(
+        "  the scene's noise {:>6.1}   ideal camera {:>6.1}   no camera {:>6.1}",
+        whole_run(&timed)?,
+        whole_run(&clean)?,
+        whole_run(&blind)?
+    );
+    // Two single-threaded runs side by side, as a sweep would run them.
+    let side_by_side: Result<Vec<f64>, String> = std::thread::scope(|s| {
+        let runs: Vec<_> = (0..2)
+            .map(|_| s.spawn(|| pool(1)?.install(|| whole_run(&timed))))
+            .collect();
+        runs.into_iter()
+            .map(|r| r.join().map_err(|_| "a run panicked".to_string())?)
+            .collect()
+    });
+    let side_by_side = side_by_side?;
+    say!(
+        "  two single-threaded runs side by side: {:.1} + {:.1} = {:.1} simulated s per wall s",
+        side_by_side[0],
+        side_by_side[1],
+        side_by_side.iter().sum::<f64>()
+    );
+    Ok(())
+}
