@@ -184,6 +184,31 @@ fn shape_collider(shape: &Shape, offset: &Pose) -> ColliderBuilder {
         .friction(SURFACE_FRICTION)
 }
 
+/// The collision groups of a robot of `bodies` bodies: body i in group i, interacting with
+/// every group but those of its `excluded` partners (obstacles, people and the floor are in
+/// every group); `None` when there are more bodies than groups.
+fn robot_groups(bodies: usize, excluded: &[(BodyId, BodyId)]) -> Option<Vec<InteractionGroups>> {
+    if bodies > 32 {
+        return None;
+    }
+    let bit = |i: usize| Group::from_bits_truncate(1 << i);
+    Some(
+        (0..bodies)
+            .map(|i| {
+                let mut filter = Group::ALL;
+                for &(a, b) in excluded {
+                    if a.0 == i {
+                        filter &= !bit(b.0);
+                    } else if b.0 == i {
+                        filter &= !bit(a.0);
+                    }
+                }
+                InteractionGroups::new(bit(i), filter, InteractionTestMode::And)
+            })
+            .collect(),
+    )
+}
+
 /// The rotation taking the engine's x axis onto `axis`.
 fn x_onto(axis: &Vector3<f64>) -> EngineRotation {
     EngineRotation::from_rotation_arc(EngineVector::X, convert::vector(axis))
@@ -200,6 +225,10 @@ impl Simulation {
         // One solver pass per step: at 1 ms steps the arm's dynamics need no substeps, and
         // each substep would rebuild and refactor the multibody mass matrix.
         world.integration_parameters.num_solver_iterations = 1;
+        // Every contact is determined anew at every step (a recycled pair keeps points up to
+        // 5 cm stale), and no body moves fast enough for continuous collision detection.
+        world.integration_parameters.contact_recycling = false;
+        world.integration_parameters.max_ccd_substeps = 0;
 
         // Robot bodies at q = 0; the initial posture is set through the multibody below.
         let zero = DVector::zeros(model.dof());
@@ -227,11 +256,19 @@ impl Simulation {
             );
             links.push(handle);
         }
+        // Robot body pairs that may not touch are kept apart by collision groups (one group
+        // per body, filtering out its excluded partners); a robot of more bodies than there
+        // are groups falls back to a contact-filter hook.
+        let excluded = excluded_pairs(model);
+        let groups = robot_groups(model.body_count(), &excluded);
         for capsule in model.capsules() {
             let (shape, offset) = capsule_shape(capsule);
-            let mut builder = shape_collider(&shape, &offset)
-                .active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS)
-                .user_data(encode(ObjectId::Robot(capsule.body)));
+            let mut builder =
+                shape_collider(&shape, &offset).user_data(encode(ObjectId::Robot(capsule.body)));
+            builder = match &groups {
+                Some(groups) => builder.collision_groups(groups[capsule.body.0]),
+                None => builder.active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS),
+            };
             if capsule.body.0 == 0 {
                 // The fixed base still reports touching scripted objects (not the floor).
                 builder = builder.active_collision_types(
@@ -278,7 +315,7 @@ impl Simulation {
         }
         let multibody = multibody.expect("the model has at least one joint");
 
-        let excluded = excluded_pairs(model)
+        let excluded = excluded
             .into_iter()
             .map(|(a, b)| (links[a.0], links[b.0]))
             .collect();
