@@ -601,6 +601,16 @@ impl Controller for KinematicControl {
         self.settings.method.name()
     }
 
+    /// q_d (and the parallel copy) where the arm is held, at rest.
+    fn hold(&mut self, q: &DVector<f64>) {
+        self.q_d.copy_from(q);
+        self.qd_d.fill(0.0);
+        self.qdd_d.fill(0.0);
+        if let Some(copy) = self.parallel.as_mut() {
+            copy.q.copy_from(q);
+        }
+    }
+
     fn compute(
         &mut self,
         input: &ControlInput<'_>,

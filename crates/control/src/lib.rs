@@ -104,6 +104,12 @@ pub trait Controller: Send {
         self.compute(input, out)
     }
 
+    /// The arm is held at the measured `q` by something outside the controller (a
+    /// supervisor's protective stop) and the controller's torques were not applied: a
+    /// controller with a commanded state of its own takes it from there, so that it resumes
+    /// from where the arm stands. Nothing by default.
+    fn hold(&mut self, _q: &DVector<f64>) {}
+
     /// [`Controller::step`]'s work, on a finite state and an output whose forces, signals
     /// and safe stop are cleared.
     fn compute(

@@ -172,3 +172,43 @@ fn a_silent_camera_source_stops_the_arm_where_it_is() {
         held
     );
 }
+
+#[test]
+fn a_held_arm_is_commanded_from_where_it_stands() {
+    let scene = parse_scene(CELL, std::path::Path::new("k.toml")).unwrap();
+    let model = scene.robot.model.clone();
+    let mut sim = Simulation::new(&scene);
+    // A target 20 cm away: q_d runs ahead of the arm.
+    let mut data = Data::new(&model);
+    model.forward_kinematics(&mut data, &scene.robot.initial_q);
+    let mut target = model.ee_pose(&data);
+    target.translation.vector.y += 0.2;
+    let mut controller = KinematicControl::new(
+        &model,
+        scene.robot.initial_q.clone(),
+        settings(None),
+        Some(Box::new(move |_| {
+            (target, Vector3::zeros(), Vector3::zeros())
+        })),
+    );
+    run(&mut sim, &mut controller, 50, None, |_, _| {});
+    assert!((controller.commanded() - sim.q()).amax() > 1e-4);
+    // Held where it stands (a protective stop), it resumes from there, at rest.
+    let held = sim.q().clone();
+    controller.hold(&held);
+    assert_eq!(controller.commanded(), &held);
+    let mut out = ControlOutput::new(model.dof());
+    let still = DVector::zeros(model.dof());
+    let input = ControlInput {
+        tick: sim.tick(),
+        time: sim.time(),
+        q: &held,
+        qd: &still,
+        obstacles: None,
+        reference: ReferencePhase::real_time(sim.time()),
+    };
+    controller.step(&input, &mut out).unwrap();
+    // One step on, q_d has moved by at most one step of the largest acceleration.
+    let moved = (controller.commanded() - &held).amax();
+    assert!(moved <= 20.0 * 0.001 * 0.001 + 1e-12, "{moved}");
+}

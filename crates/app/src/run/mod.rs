@@ -265,6 +265,9 @@ impl<'s> Run<'s> {
                 &self.qd_measured,
                 &mut self.output,
             );
+            if verdict.stopped {
+                self.controller.hold(&self.q_measured);
+            }
         }
         if let Some(ssm) = &mut tally.ssm {
             ssm.verdict(time, self.scene.step, verdict);
