@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use clap::Args;
 use nalgebra::DVector;
 use workcell_app::run::run_scene;
-use workcell_scene::{NoiseSettings, Scene};
+use workcell_scene::Scene;
 use workcell_sensor::{CameraModel, DepthSensor, Frame, render_ideal_into};
 use workcell_sim::Simulation;
 
@@ -33,7 +33,7 @@ fn positive_seconds(text: &str) -> Result<f64, String> {
 }
 
 /// Median wall time of `rounds` runs of `f` (s).
-fn median_s(rounds: u32, mut f: impl FnMut()) -> f64 {
+pub(crate) fn median_s(rounds: u32, mut f: impl FnMut()) -> f64 {
     let mut times: Vec<Duration> = (0..rounds)
         .map(|_| {
             let start = Instant::now();
@@ -45,7 +45,7 @@ fn median_s(rounds: u32, mut f: impl FnMut()) -> f64 {
     times[times.len() / 2].as_secs_f64()
 }
 
-fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
+pub(crate) fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -72,21 +72,6 @@ fn vector_units() -> String {
     #[cfg(not(target_arch = "x86_64"))]
     {
         std::env::consts::ARCH.to_string()
-    }
-}
-
-/// `noise` with every effect off: the ideal camera.
-fn ideal(noise: &NoiseSettings) -> NoiseSettings {
-    NoiseSettings {
-        axial: false,
-        lateral_mm: 0.0,
-        flying_pixels: false,
-        edge_filter: false,
-        offset_m: 0.0,
-        pixel_dropout: 0.0,
-        frame_drop: 0.0,
-        quantize: false,
-        ..*noise
     }
 }
 
@@ -196,7 +181,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     timed.ticks = Scene::ticks_for(args.seconds, scene.step)?;
     let mut clean = timed.clone();
     for camera in &mut clean.cameras {
-        camera.noise = ideal(&camera.noise);
+        camera.noise = camera.noise.without_noise();
     }
     let mut blind = timed.clone();
     blind.cameras.clear();

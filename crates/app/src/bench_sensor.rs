@@ -2,7 +2,6 @@
 //! per-pixel ray cast through the physics engine.
 
 use std::path::PathBuf;
-use std::time::{Duration, Instant};
 
 use clap::Args;
 use workcell_sensor::{CameraModel, DepthSensor, Frame, render_ideal_into};
@@ -22,23 +21,8 @@ pub struct BenchSensorArgs {
 }
 
 /// Median wall time of `frames` runs of `f`, in milliseconds.
-fn median_ms(frames: u32, mut f: impl FnMut()) -> f64 {
-    let mut times: Vec<Duration> = (0..frames)
-        .map(|_| {
-            let start = Instant::now();
-            f();
-            start.elapsed()
-        })
-        .collect();
-    times.sort();
-    times[times.len() / 2].as_secs_f64() * 1e3
-}
-
-fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| format!("cannot start {threads} threads: {e}"))
+fn median_ms(frames: u32, f: impl FnMut()) -> f64 {
+    crate::bench::median_s(frames, f) * 1e3
 }
 
 pub fn run(args: &BenchSensorArgs) -> Result<(), String> {
@@ -60,7 +44,7 @@ pub fn run(args: &BenchSensorArgs) -> Result<(), String> {
     let camera = CameraModel::from_scene(camera_settings);
     let origin = camera.pose * nalgebra::Point3::origin();
     let sensor = DepthSensor::from_scene(camera_settings, scene.seed, 0);
-    let (one, two) = (pool(1)?, pool(2)?);
+    let (one, two) = (crate::bench::pool(1)?, crate::bench::pool(2)?);
     let mut frame = Frame::default();
 
     let baseline = median_ms(args.frames, || {

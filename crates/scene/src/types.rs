@@ -199,6 +199,25 @@ pub struct NoiseSettings {
     pub quantize: bool,
 }
 
+impl NoiseSettings {
+    /// These settings with every effect that varies or biases a reading off (no noise,
+    /// jitter, flying pixels, edge filter, offset, dropout, frame drops or millimetre
+    /// steps); the cut-offs (range, grazing, reflectivity) stay.
+    pub fn without_noise(self) -> NoiseSettings {
+        NoiseSettings {
+            axial: false,
+            lateral_mm: 0.0,
+            flying_pixels: false,
+            edge_filter: false,
+            offset_m: 0.0,
+            pixel_dropout: 0.0,
+            frame_drop: 0.0,
+            quantize: false,
+            ..self
+        }
+    }
+}
+
 impl Default for NoiseSettings {
     fn default() -> Self {
         NoiseSettings {

@@ -12,7 +12,6 @@ use workcell_control::{
 };
 use workcell_model::{Data, Model};
 use workcell_perception::{Perception, StickDetector};
-use workcell_scene::NoiseSettings;
 use workcell_scene::{
     BackgroundSource, CalibrationSetting, ControllerSettings, MotionScript, ObstacleSetting, Scene,
     UnknownSetting,
@@ -346,17 +345,7 @@ fn declared_background(scene: &Scene, index: usize) -> Vec<f32> {
     let camera = &scene.cameras[index];
     let sensor = DepthSensor {
         camera: CameraModel::from_scene(camera).with_pose(camera.believed_pose),
-        noise: NoiseSettings {
-            axial: false,
-            lateral_mm: 0.0,
-            flying_pixels: false,
-            edge_filter: false,
-            offset_m: 0.0,
-            pixel_dropout: 0.0,
-            frame_drop: 0.0,
-            quantize: false,
-            ..camera.noise
-        },
+        noise: camera.noise.without_noise(),
         seed: 0,
         parallel: true,
     };
