@@ -2,7 +2,7 @@
 //! (the camera frame, the physics step, whole runs, two runs side by side), so that
 //! machines and commits can be compared (README, "Benchmarks").
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use clap::Args;
@@ -104,14 +104,27 @@ fn whole_run(scene: &Scene) -> Result<f64, String> {
     Ok(metrics.sim_time_s / start.elapsed().as_secs_f64())
 }
 
-pub fn run(args: &BenchArgs) -> Result<(), String> {
-    let scene = crate::check::load(&args.scene, &[])?;
-    let Some(camera_settings) = scene.cameras.first() else {
+/// The scene at `path`, which must have a camera to time, and its world after one step
+/// under gravity compensation (which puts every collider in the engine's tree).
+pub(crate) fn cell_with_camera(path: &Path) -> Result<(Scene, Simulation), String> {
+    let scene = crate::check::load(path, &[])?;
+    if scene.cameras.is_empty() {
         return Err(format!(
             "{}: the scene has no [[camera]] to measure",
-            args.scene.display()
+            path.display()
         ));
-    };
+    }
+    let mut sim = Simulation::new(&scene);
+    let model = &scene.robot.model;
+    let mut tau = DVector::zeros(model.dof());
+    model.gravity_torques(&mut workcell_model::Data::new(model), sim.q(), &mut tau);
+    sim.step(&tau).map_err(|e| e.to_string())?;
+    Ok((scene, sim))
+}
+
+pub fn run(args: &BenchArgs) -> Result<(), String> {
+    let (scene, sim) = cell_with_camera(&args.scene)?;
+    let camera_settings = &scene.cameras[0];
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     say!(
         "workcell bench: scene \"{}\", {} cores, {} ({}), {} build",
@@ -127,11 +140,6 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     );
 
     // The frame: the cell after one step, ideal and with the scene's noise.
-    let mut sim = Simulation::new(&scene);
-    let model = &scene.robot.model;
-    let mut tau = DVector::zeros(model.dof());
-    model.gravity_torques(&mut workcell_model::Data::new(model), sim.q(), &mut tau);
-    sim.step(&tau).map_err(|e| e.to_string())?;
     let snapshot = sim.snapshot();
     let camera = CameraModel::from_scene(camera_settings);
     let sensor = DepthSensor::from_scene(camera_settings, scene.seed, 0);

@@ -5,7 +5,6 @@ use std::path::PathBuf;
 
 use clap::Args;
 use workcell_sensor::{CameraModel, DepthSensor, Frame, render_ideal_into};
-use workcell_sim::Simulation;
 
 #[derive(Debug, Args)]
 pub struct BenchSensorArgs {
@@ -26,20 +25,8 @@ fn median_ms(frames: u32, f: impl FnMut()) -> f64 {
 }
 
 pub fn run(args: &BenchSensorArgs) -> Result<(), String> {
-    let scene = crate::check::load(&args.scene, &[])?;
-    let Some(camera_settings) = scene.cameras.first() else {
-        return Err(format!(
-            "{}: the scene has no [[camera]] to measure",
-            args.scene.display()
-        ));
-    };
-    // One step under gravity compensation puts every collider in the engine's tree.
-    let mut sim = Simulation::new(&scene);
-    let model = scene.robot.model.clone();
-    let mut data = workcell_model::Data::new(&model);
-    let mut tau = nalgebra::DVector::zeros(model.dof());
-    model.gravity_torques(&mut data, sim.q(), &mut tau);
-    sim.step(&tau).map_err(|e| e.to_string())?;
+    let (scene, sim) = crate::bench::cell_with_camera(&args.scene)?;
+    let camera_settings = &scene.cameras[0];
     let snapshot = sim.snapshot();
     let camera = CameraModel::from_scene(camera_settings);
     let origin = camera.pose * nalgebra::Point3::origin();

@@ -641,10 +641,10 @@ impl Recorder {
     /// Logs speed and separation monitoring at `time`: per person the true separation S
     /// and S_p (`plots/ssm/<person>/separation_m`, `…/protective_m`), and, with the
     /// supervisor on, the margin it saw, the reference's rate and the protective stop.
-    pub fn log_ssm(
+    pub fn log_ssm<'p>(
         &self,
         time: f64,
-        people: &[(&str, f64, f64)],
+        people: impl Iterator<Item = (&'p str, f64, f64)>,
         verdict: Option<&Verdict>,
     ) -> Result<(), String> {
         let stream = &self.stream;
@@ -653,13 +653,13 @@ impl Recorder {
             stream
                 .log(
                     format!("plots/ssm/{name}/separation_m"),
-                    &rr::Scalars::single(*separation),
+                    &rr::Scalars::single(separation),
                 )
                 .map_err(error)?;
             stream
                 .log(
                     format!("plots/ssm/{name}/protective_m"),
-                    &rr::Scalars::single(*protective),
+                    &rr::Scalars::single(protective),
                 )
                 .map_err(error)?;
         }

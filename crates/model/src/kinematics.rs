@@ -222,6 +222,45 @@ impl Model {
         }
     }
 
+    /// The velocity (world) of the point `point` rigidly attached to `body` at joint speeds
+    /// `qd`: the positional rows of [`Model::point_jacobian`] times `qd`, summed column by
+    /// column in the order a matrix product sums them (the same value to the bit), without
+    /// building the Jacobian.
+    pub fn point_velocity(
+        &self,
+        data: &Data,
+        body: BodyId,
+        point: &Point3<f64>,
+        qd: &DVector<f64>,
+    ) -> Vector3<f64> {
+        self.check_len("the joint velocities", qd.len());
+        let mut velocity = Vector3::zeros();
+        for column in 0..qd.len() {
+            let moving = BodyId(column + 1);
+            let linear = if self.is_ancestor(moving, body) {
+                let joint = self.bodies[moving.0]
+                    .joint
+                    .as_ref()
+                    .expect("non-base bodies have joints");
+                let pose = &data.world[moving.0];
+                let axis = pose.rotation * joint.axis.into_inner();
+                if joint.kind.is_rotational() {
+                    axis.cross(&(point.coords - pose.translation.vector))
+                } else {
+                    axis
+                }
+            } else {
+                Vector3::zeros()
+            };
+            velocity = if column == 0 {
+                linear * qd[0]
+            } else {
+                linear * qd[column] + velocity
+            };
+        }
+        velocity
+    }
+
     /// Geometric Jacobian of a named frame's origin.
     pub fn frame_jacobian(&self, data: &Data, frame: FrameId, jacobian: &mut Matrix6xX<f64>) {
         let pose = self.frame_pose(data, frame);

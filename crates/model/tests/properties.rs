@@ -88,6 +88,45 @@ fn jacobians_match_finite_differences_of_fk_for_all_robots() {
 }
 
 #[test]
+fn point_velocities_match_fk_differences_and_the_jacobian_to_the_bit() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let h = 1e-6;
+    for name in ROBOTS {
+        let model = load(name);
+        let n = model.dof();
+        let (mut data, mut plus, mut minus) =
+            (Data::new(&model), Data::new(&model), Data::new(&model));
+        let mut jacobian = Matrix6xX::zeros(n);
+        for _ in 0..10 {
+            let q = random_q(&model, &mut rng);
+            let qd = random_vector(n, 2.0, &mut rng);
+            model.forward_kinematics(&mut data, &q);
+            model.forward_kinematics(&mut plus, &(&q + &qd * h));
+            model.forward_kinematics(&mut minus, &(&q - &qd * h));
+            for b in 0..model.body_count() {
+                let body = BodyId(b);
+                let local = random_vector(3, 0.2, &mut rng);
+                let local = Vector3::new(local[0], local[1], local[2]);
+                let point = body_point(&data, body, &local);
+                let velocity = model.point_velocity(&data, body, &point, &qd);
+                let fd = (body_point(&plus, body, &local) - body_point(&minus, body, &local))
+                    / (2.0 * h);
+                assert!((velocity - fd).norm() < 1e-6, "{name} body {b}");
+                model.point_jacobian(&data, body, &point, &mut jacobian);
+                let product: Vector3<f64> = jacobian.fixed_rows::<3>(0) * &qd;
+                for k in 0..3 {
+                    assert_eq!(
+                        velocity[k].to_bits(),
+                        product[k].to_bits(),
+                        "{name} body {b}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn jdot_qdot_matches_finite_differences_for_all_robots() {
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     let h = 1e-6;

@@ -66,6 +66,33 @@ pub struct SupervisorSettings {
     pub hold: f64,
 }
 
+impl SupervisorSettings {
+    /// S_p for one separation: T_s at the robot point's speed, whatever its direction (the
+    /// person comes on while the robot stops), and S_s its stopping distance's part towards
+    /// the obstacle.
+    pub fn terms(&self, s: &Separation) -> SeparationTerms {
+        let speed = s.robot_speed.max(0.0);
+        let towards = s.robot_speed_towards.max(0.0);
+        let (time, distance) = self.stopping.at(speed);
+        let share = if speed > 0.0 {
+            (towards / speed).min(1.0)
+        } else {
+            0.0
+        };
+        let parameters = SsmParameters {
+            stopping_time: time,
+            stopping_distance: distance.map(|d| d * share),
+            ..self.parameters
+        };
+        protective_distance(&parameters, s.distance, s.human_speed, towards)
+    }
+
+    /// T_s (s) for a robot point moving at `speed` (m/s).
+    pub fn stopping_time(&self, speed: f64) -> f64 {
+        self.stopping.at(speed.max(0.0)).0
+    }
+}
+
 /// The supervisor's answer for one tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Verdict {
@@ -100,37 +127,12 @@ impl Supervisor {
         }
     }
 
-    /// S_p for one separation: T_s at the robot point's speed, whatever its direction (the
-    /// person comes on while the robot stops), and S_s its stopping distance's part towards
-    /// the obstacle.
-    pub fn terms(&self, s: &Separation) -> SeparationTerms {
-        let speed = s.robot_speed.max(0.0);
-        let towards = s.robot_speed_towards.max(0.0);
-        let (time, distance) = self.settings.stopping.at(speed);
-        let share = if speed > 0.0 {
-            (towards / speed).min(1.0)
-        } else {
-            0.0
-        };
-        let parameters = SsmParameters {
-            stopping_time: time,
-            stopping_distance: distance.map(|d| d * share),
-            ..self.settings.parameters
-        };
-        protective_distance(&parameters, s.distance, s.human_speed, towards)
-    }
-
-    /// T_s (s) for a robot point moving at `speed` (m/s).
-    pub fn stopping_time(&self, speed: f64) -> f64 {
-        self.settings.stopping.at(speed.max(0.0)).0
-    }
-
     /// The verdict at `time` (s) for the tick's `separations`: the reference advances by
     /// the time since the last update at the rate the margin allows (none while stopped).
     pub fn update(&mut self, time: f64, separations: &[Separation]) -> Verdict {
         let mut margin = f64::INFINITY;
         for s in separations {
-            let m = s.distance - self.terms(s).total;
+            let m = s.distance - self.settings.terms(s).total;
             // A margin that is not a number is the worst of all.
             margin = margin.min(if m.is_nan() { f64::NEG_INFINITY } else { m });
         }

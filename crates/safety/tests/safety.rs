@@ -321,7 +321,7 @@ fn supervisor() -> Supervisor {
 
 #[test]
 fn the_supervisor_takes_t_s_and_s_s_from_the_stop_test_at_the_robot_speed() {
-    let s = supervisor();
+    let s = supervisor().settings;
     let moving = |towards: f64| Separation {
         distance: 1.0,
         robot_speed: 0.5,

@@ -37,6 +37,27 @@ pub struct BodyPart {
     pub radius: f64,
 }
 
+impl BodyPart {
+    /// The point of the part's axis nearest `point`, and the velocity of that point of the
+    /// axis from where it was on `before` (the same part `dt` seconds earlier).
+    pub fn axis_point_motion(
+        &self,
+        before: &BodyPart,
+        point: &Point3<f64>,
+        dt: f64,
+    ) -> (Point3<f64>, Vector3<f64>) {
+        let on_axis = workcell_model::closest_on_segment(point, &self.a, &self.b);
+        let length = (self.b - self.a).norm();
+        let along = if length > 1e-12 {
+            (on_axis - self.a).norm() / length
+        } else {
+            0.0
+        };
+        let earlier = before.a + (before.b - before.a) * along;
+        (on_axis, (on_axis - earlier) / dt)
+    }
+}
+
 /// Where the right hand goes next.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum HandGoal {

@@ -64,6 +64,14 @@ impl EeReference {
         }
     }
 
+    /// When a scripted trajectory reaches its last waypoint (s of its own time).
+    pub fn end_time(&self) -> Option<f64> {
+        match self {
+            EeReference::Held(_) => None,
+            EeReference::Scripted(script) => script.waypoints().last().map(|w| w.time),
+        }
+    }
+
     /// One line for summaries.
     pub fn describe(&self) -> String {
         match self {
@@ -171,7 +179,7 @@ impl ObstacleSource {
     pub(crate) fn into_feed(self, scene: &Scene) -> Feed {
         match self {
             ObstacleSource::None => Feed::None,
-            ObstacleSource::GroundTruth => Feed::EveryTick(Box::new(GroundTruth)),
+            ObstacleSource::GroundTruth => Feed::EveryTick(Box::new(GroundTruth::default())),
             ObstacleSource::Perception { camera, pipeline } => {
                 Feed::Frames(camera, Box::new(PerceptionReader::new(pipeline)))
             }
@@ -225,6 +233,8 @@ impl Assembly {
                 |s| EeReference::Scripted(s.clone()),
             )
         };
+        // How old a camera's estimate may get, for the controller and the supervisor alike.
+        let mut stale_after = scene.stale_after(None);
         match &scene.controller {
             ControllerSettings::None => {}
             ControllerSettings::GravityCompensation => {
@@ -248,6 +258,7 @@ impl Assembly {
                 assembly.posture = target;
             }
             ControllerSettings::CartesianImpedance(settings) => {
+                stale_after = scene.stale_after(settings.stale_after);
                 let avoidance = &settings.avoidance;
                 let repulsion = avoidance.enabled.then(|| repulsion(avoidance));
                 let mut controller = CartesianImpedance::with_safe_stop(
@@ -255,7 +266,7 @@ impl Assembly {
                     initial.clone(),
                     impedance_gains(settings),
                     repulsion,
-                    safe_stop(settings, scene.stale_after(settings.stale_after)),
+                    safe_stop(settings, stale_after),
                 );
                 if let Some(script) = &settings.trajectory {
                     controller = controller.with_reference(reference_of(script));
@@ -268,7 +279,7 @@ impl Assembly {
                 assembly.applies_forces = avoidance.enabled;
             }
             ControllerSettings::RedundancyResolution(settings) => {
-                let stale_after = scene.stale_after(settings.stale_after);
+                stale_after = scene.stale_after(settings.stale_after);
                 assembly.controller =
                     Box::new(kinematic_control(model, &initial, settings, stale_after));
                 assembly.ee_reference = scripted(&settings.trajectory);
@@ -283,12 +294,12 @@ impl Assembly {
         // The supervisor sees what the controller sees (a controller that sees nothing is
         // supervised on the ground truth, which the loop reads for the supervisor alone), and
         // a camera's estimate goes stale for it when it does for the controller.
-        let stale_after = scene.stale_after(match &scene.controller {
-            ControllerSettings::CartesianImpedance(c) => c.stale_after,
-            ControllerSettings::RedundancyResolution(r) => r.stale_after,
-            _ => None,
-        });
-        assembly.ssm = SsmPlan::new(scene, assembly.obstacles.camera(), stale_after);
+        assembly.ssm = SsmPlan::new(
+            scene,
+            assembly.obstacles.camera(),
+            stale_after,
+            assembly.ee_reference.end_time(),
+        );
         assembly
     }
 }

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use nalgebra::Vector3;
 use workcell_control::{ControlPointEstimate, ObstacleEstimate, ObstacleKind};
 use workcell_model::closest_on_segment;
-use workcell_scene::ObjectId;
+use workcell_scene::{BodyPart, ObjectId};
 use workcell_sim::{PairDistance, Simulation};
 
 use super::assemble::SimulationReader;
@@ -13,11 +13,16 @@ use super::assemble::SimulationReader;
 /// The simulation's geometry as the obstacle estimate: for every obstacle part and person
 /// part, the nearest robot point (on its capsule's core segment) and the nearest point of
 /// the part; a person part's point carries the part's scripted velocity there.
-pub(crate) struct GroundTruth;
+#[derive(Default)]
+pub(crate) struct GroundTruth {
+    /// Every person's parts one step before the estimate's time (kept between ticks).
+    earlier: Vec<[BodyPart; 13]>,
+}
 
 impl SimulationReader for GroundTruth {
     fn estimate(&mut self, sim: &Simulation, time: f64, estimate: &mut ObstacleEstimate) {
         let capsules = sim.model().capsules();
+        let scene = sim.scene();
         estimate.frame_time = time;
         estimate.points.clear();
         let mut nearest: BTreeMap<(ObjectId, usize), &PairDistance> = BTreeMap::new();
@@ -27,14 +32,23 @@ impl SimulationReader for GroundTruth {
                 *entry = pair;
             }
         }
+        self.earlier.clear();
+        self.earlier.extend(
+            scene
+                .people
+                .iter()
+                .map(|figure| figure.parts_at(time - scene.step)),
+        );
         for pair in nearest.values() {
             let capsule = &capsules[pair.capsule];
             let local = sim.link_pose(pair.body).inverse() * pair.on_robot;
             let (kind, velocity) = match pair.object {
-                ObjectId::Person { person, part } => (
-                    ObstacleKind::Person,
-                    part_velocity(sim, time, person, part, pair),
-                ),
+                ObjectId::Person { person, part } => {
+                    let now = &sim.person_parts()[person][part];
+                    let before = &self.earlier[person][part];
+                    let (_, velocity) = now.axis_point_motion(before, &pair.on_object, scene.step);
+                    (ObstacleKind::Person, velocity)
+                }
                 _ => (ObstacleKind::Object, Vector3::zeros()),
             };
             estimate.points.push(ControlPointEstimate {
@@ -47,31 +61,4 @@ impl SimulationReader for GroundTruth {
             });
         }
     }
-}
-
-/// The velocity of person `person`'s part `part` at the point of its axis nearest to the
-/// pair's point on it, from the script's motion over the last step.
-fn part_velocity(
-    sim: &Simulation,
-    now: f64,
-    person: usize,
-    part: usize,
-    pair: &PairDistance,
-) -> Vector3<f64> {
-    let scene = sim.scene();
-    let step = scene.step;
-    let figure = &scene.people[person];
-    let (capsule, before) = (
-        figure.parts_at(now)[part],
-        figure.parts_at(now - step)[part],
-    );
-    let on_axis = closest_on_segment(&pair.on_object, &capsule.a, &capsule.b);
-    let length = (capsule.b - capsule.a).norm();
-    let along = if length > 1e-12 {
-        (on_axis - capsule.a).norm() / length
-    } else {
-        0.0
-    };
-    let earlier = before.a + (before.b - before.a) * along;
-    (on_axis - earlier) / step
 }

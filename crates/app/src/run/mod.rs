@@ -27,6 +27,7 @@ use workcell_control::{
     ControlInput, ControlOutput, Controller, ObstacleEstimate, ReferencePhase, Signal, saturate,
 };
 use workcell_model::Model;
+use workcell_safety::Verdict;
 use workcell_scene::{Scene, Stream, stream_seed};
 use workcell_sim::Simulation;
 
@@ -112,7 +113,7 @@ pub fn run_assembled(
     };
     // A supervisor over a controller that sees no obstacles reads the ground truth itself.
     let supervised_truth = (supervision.is_some() && every_tick.is_none() && reader.is_none())
-        .then(|| (GroundTruth, ObstacleEstimate::default()));
+        .then(|| (GroundTruth::default(), ObstacleEstimate::default()));
     let sensors = frames::sensors(scene);
     // Record every `record_every` ticks; depth images no more often than `depth_every`.
     let every =
@@ -243,31 +244,13 @@ impl<'s> Run<'s> {
         self.measure();
         frames.expose(tick, time, &self.sim, &self.q_measured, &mut self.recording)?;
         self.estimate_obstacles(tick, time, frames);
-        if let Some((truth, estimate)) = &mut self.supervised_truth {
-            truth.estimate(&self.sim, time, estimate);
-        }
-        let seen = match &self.supervised_truth {
-            Some((_, estimate)) => Some(estimate),
-            None => self.estimate.as_ref(),
-        };
-        let verdict = self
-            .supervision
-            .as_mut()
-            .map(|s| s.supervise(self.model, &self.q_measured, &self.qd_measured, seen, time));
+        let verdict = self.supervise(time);
         let phase = verdict
             .as_ref()
             .map_or(ReferencePhase::real_time(time), ssm::phase_of);
         self.control(tick, time, phase)?;
-        if let (Some(supervision), Some(verdict)) = (&mut self.supervision, &verdict) {
-            supervision.act(
-                verdict,
-                &self.q_measured,
-                &self.qd_measured,
-                &mut self.output,
-            );
-            if verdict.stopped {
-                self.controller.hold(&self.q_measured);
-            }
+        if let Some(verdict) = &verdict {
+            self.protective_stop(verdict);
         }
         if let Some(ssm) = &mut tally.ssm {
             ssm.verdict(time, self.scene.step, verdict);
@@ -313,6 +296,37 @@ impl<'s> Run<'s> {
         }
     }
 
+    /// The speed and separation supervisor's verdict for this tick, if it is on: from the
+    /// estimate the controller sees, or the ground truth it reads for itself.
+    fn supervise(&mut self, time: f64) -> Option<Verdict> {
+        let supervision = self.supervision.as_mut()?;
+        let seen = match &mut self.supervised_truth {
+            Some((truth, estimate)) => {
+                truth.estimate(&self.sim, time, estimate);
+                Some(&*estimate)
+            }
+            None => self.estimate.as_ref(),
+        };
+        Some(supervision.supervise(self.model, &self.q_measured, &self.qd_measured, seen, time))
+    }
+
+    /// While `verdict` stops the robot, the brake's torques replace the controller's and
+    /// the controller is told where the arm is held.
+    fn protective_stop(&mut self, verdict: &Verdict) {
+        let Some(supervision) = &mut self.supervision else {
+            return;
+        };
+        supervision.act(
+            verdict,
+            &self.q_measured,
+            &self.qd_measured,
+            &mut self.output,
+        );
+        if verdict.stopped {
+            self.controller.hold(&self.q_measured);
+        }
+    }
+
     /// The controller's output for the measured state, the estimate and the reference's
     /// phase.
     fn control(&mut self, tick: u64, time: f64, reference: ReferencePhase) -> Result<(), RunError> {
@@ -348,13 +362,15 @@ impl<'s> Run<'s> {
                 let Some(ssm) = &tally.ssm else {
                     return Ok(());
                 };
-                let people = sim.scene().people.iter().zip(&ssm.people);
-                let separations: Vec<(&str, f64, f64)> = people
-                    .filter_map(|(person, s)| {
-                        s.map(|s| (person.name.as_str(), s.separation, s.protective))
-                    })
-                    .collect();
-                recorder.log_ssm(ssm.judged_at, &separations, ssm.verdict.as_ref())
+                let separations =
+                    sim.scene()
+                        .people
+                        .iter()
+                        .zip(&ssm.people)
+                        .filter_map(|(person, s)| {
+                            s.map(|s| (person.name.as_str(), s.separation, s.protective))
+                        });
+                recorder.log_ssm(ssm.judged_at, separations, ssm.verdict.as_ref())
             })
             .map_err(|message| RunError::Failed { tick, message })
     }

@@ -6,7 +6,7 @@
 use std::collections::{BTreeMap, VecDeque};
 
 use nalgebra::{DMatrix, DVector, Matrix3xX, Matrix6xX, Point3, Vector3};
-use workcell_model::{BodyId, Data, Model, closest_on_segment};
+use workcell_model::{BodyId, Data, Model};
 use workcell_safety::{BodyRegion, effective_mass, region_of_part, transient_contact};
 use workcell_scene::{BodyPart, ObjectId, PART_NAMES, Scene};
 use workcell_sim::{Contact, Simulation};
@@ -28,35 +28,30 @@ struct PartContact {
     part_velocity: Vector3<f64>,
 }
 
+/// The part `part` of person `person` where `contact` touches it, after the step of `sim`
+/// that ended at `now`.
 fn part_contact(
     scene: &Scene,
-    person: usize,
-    part: usize,
+    sim: &Simulation,
+    (person, part): (usize, usize),
     contact: &Contact,
     now: f64,
 ) -> PartContact {
-    let figure = &scene.people[person];
-    let capsule = figure.parts_at(now)[part];
-    let before = figure.parts_at(now - scene.step)[part];
-    let axis_point = closest_on_segment(&contact.point, &capsule.a, &capsule.b);
+    let capsule = sim.person_parts()[person][part];
+    let before = scene.people[person].parts_at(now - scene.step)[part];
+    let (axis_point, part_velocity) =
+        capsule.axis_point_motion(&before, &contact.point, scene.step);
     let offset = contact.point - axis_point;
-    let length = (capsule.b - capsule.a).norm();
-    let along = if length > 1e-12 {
-        (axis_point - capsule.a).norm() / length
-    } else {
-        0.0
-    };
     let normal = if offset.norm() > 1e-9 {
         offset.normalize()
     } else {
         Vector3::z()
     };
-    let earlier = before.a + (before.b - before.a) * along;
     PartContact {
         capsule,
         axis_point,
         normal,
-        part_velocity: (axis_point - earlier) / scene.step,
+        part_velocity,
     }
 }
 
@@ -105,7 +100,7 @@ impl PflAssessment {
         let mut forces: BTreeMap<(BodyId, usize), (f64, bool)> = BTreeMap::new();
         for contact in sim.contacts() {
             if let ObjectId::Person { person, part } = contact.other {
-                let touch = part_contact(scene, person, part, contact, now);
+                let touch = part_contact(scene, sim, (person, part), contact, now);
                 let pushing = touch.part_velocity.dot(&touch.normal) > PERSON_PUSHING;
                 let entry = forces.entry((contact.body, person)).or_insert((0.0, false));
                 entry.0 += contact.force;
@@ -155,7 +150,7 @@ impl PflAssessment {
             axis_point,
             normal,
             part_velocity,
-        } = part_contact(scene, person, part, contact, now);
+        } = part_contact(scene, sim, (person, part), contact, now);
         // The robot's velocity at the contact point.
         model.forward_kinematics(&mut self.data, sim.q());
         model.point_jacobian(&self.data, contact.body, &contact.point, &mut self.jacobian);

@@ -2,15 +2,15 @@
 //! plan built from the scene once, the supervisor that slows and stops the robot from the
 //! obstacle estimate the controller sees, and the ground-truth tally of the metrics.
 
-use nalgebra::{DVector, Matrix6xX, Point3, Vector3};
+use nalgebra::{DVector, Vector3};
 use workcell_control::{
     ControlOutput, ObstacleEstimate, ObstacleKind, ProtectiveBrake, ReferencePhase,
 };
-use workcell_model::{BodyId, Data, Model};
+use workcell_model::{Data, Model};
 use workcell_safety::{
     HumanSpeed, Separation, SsmParameters, Stopping, Supervisor, SupervisorSettings, Verdict,
 };
-use workcell_scene::{ControllerSettings, ObjectId, Scene, SsmSettings};
+use workcell_scene::{ObjectId, Scene, SsmSettings};
 use workcell_sim::Simulation;
 
 use crate::metrics::SsmMetrics;
@@ -41,7 +41,6 @@ pub struct SsmPlan {
     pub settings: SupervisorSettings,
     /// The supervisor acts on the robot (else only the metrics are measured).
     pub enabled: bool,
-    pub measured_speed: bool,
     pub violation_speed: f64,
     /// Where T_s and S_s come from.
     pub stopping_from: StoppingSource,
@@ -54,12 +53,14 @@ pub struct SsmPlan {
 
 impl SsmPlan {
     /// The plan of `scene` whose obstacle estimates come from camera `camera` (none: the
-    /// ground truth), stale after `stale_after` seconds. `Ok(None)` when there is nothing to monitor (SSM off and no person);
-    /// an error when T_s and S_s are needed from a stop test that cannot run.
+    /// ground truth), stale after `stale_after` seconds, with a reference trajectory that
+    /// ends at `task_end` (s), if any. `Ok(None)` when there is nothing to monitor (SSM off
+    /// and no person); an error when T_s and S_s are needed from a stop test that cannot run.
     pub fn new(
         scene: &Scene,
         camera: Option<usize>,
         stale_after: f64,
+        task_end: Option<f64>,
     ) -> Result<Option<SsmPlan>, String> {
         let s: &SsmSettings = &scene.ssm;
         if !s.enabled && scene.people.is_empty() {
@@ -105,12 +106,6 @@ impl SsmPlan {
         } else {
             0.0
         });
-        let task_end = match &scene.controller {
-            ControllerSettings::CartesianImpedance(c) => c.trajectory.as_ref(),
-            ControllerSettings::RedundancyResolution(r) => r.trajectory.as_ref(),
-            _ => None,
-        }
-        .and_then(|script| script.waypoints().last().map(|w| w.time));
         Ok(Some(SsmPlan {
             settings: SupervisorSettings {
                 parameters: SsmParameters {
@@ -134,7 +129,6 @@ impl SsmPlan {
                 hold: s.hold,
             },
             enabled: s.enabled,
-            measured_speed: s.measured_speed,
             violation_speed: s.violation_speed,
             stopping_from,
             stale_after: camera.is_some().then_some(stale_after),
@@ -163,7 +157,7 @@ impl SsmPlan {
             p.robot_uncertainty,
             p.human_speed.walking,
             p.human_speed.reaching,
-            if self.measured_speed {
+            if p.human_speed.measured {
                 " or as measured"
             } else {
                 ""
@@ -192,19 +186,6 @@ fn intrusion_distance(scene: &Scene, camera: &workcell_scene::Camera) -> f64 {
     }
 }
 
-/// The robot point's velocity (world) at `point` on `body`, at the poses in `data`.
-fn point_velocity(
-    model: &Model,
-    data: &Data,
-    jacobian: &mut Matrix6xX<f64>,
-    body: BodyId,
-    point: &Point3<f64>,
-    qd: &DVector<f64>,
-) -> Vector3<f64> {
-    model.point_jacobian(data, body, point, jacobian);
-    jacobian.fixed_rows::<3>(0) * qd
-}
-
 /// The speed of a point moving at `velocity` along `direction` (towards the other point),
 /// or its whole speed when the direction is undefined (the points coincide).
 fn speed_towards(velocity: &Vector3<f64>, direction: &Vector3<f64>) -> f64 {
@@ -220,11 +201,9 @@ fn speed_towards(velocity: &Vector3<f64>, direction: &Vector3<f64>) -> f64 {
 /// protective stop's brake in place of the controller's torques.
 pub(crate) struct Supervision {
     supervisor: Supervisor,
-    measured_speed: bool,
     stale_after: Option<f64>,
     brake: ProtectiveBrake,
     data: Data,
-    jacobian: Matrix6xX<f64>,
     separations: Vec<Separation>,
 }
 
@@ -232,11 +211,9 @@ impl Supervision {
     pub fn new(model: &Model, step: f64, plan: &SsmPlan) -> Self {
         Supervision {
             supervisor: Supervisor::new(plan.settings.clone()),
-            measured_speed: plan.measured_speed,
             stale_after: plan.stale_after,
             brake: ProtectiveBrake::new(model, step),
             data: Data::new(model),
-            jacobian: Matrix6xX::zeros(model.dof()),
             separations: Vec::new(),
         }
     }
@@ -255,6 +232,7 @@ impl Supervision {
         time: f64,
     ) -> Verdict {
         self.separations.clear();
+        let measured = self.supervisor.settings.parameters.human_speed.measured;
         let blind = self.stale_after.is_some_and(|limit| {
             estimate.is_none_or(|e| {
                 // An age that is not a number is stale too.
@@ -272,15 +250,13 @@ impl Supervision {
                 .filter(|p| p.kind != ObstacleKind::Object)
             {
                 let point = self.data.body_pose(p.body) * p.offset;
-                let v = point_velocity(model, &self.data, &mut self.jacobian, p.body, &point, qd);
+                let v = model.point_velocity(&self.data, p.body, &point, qd);
                 let towards = p.obstacle - point;
                 self.separations.push(Separation {
                     distance: p.distance,
                     robot_speed: v.norm(),
                     robot_speed_towards: speed_towards(&v, &towards),
-                    human_speed: self
-                        .measured_speed
-                        .then(|| speed_towards(&p.obstacle_velocity, &-towards)),
+                    human_speed: measured.then(|| speed_towards(&p.obstacle_velocity, &-towards)),
                 });
             }
         }
@@ -325,13 +301,10 @@ pub(crate) struct PersonSeparation {
     pub protective: f64,
 }
 
-/// What the `ssm` metrics count, from the ground truth after every step.
+/// What the `ssm` metrics count, from the ground truth at every tick.
 pub(crate) struct SsmTally {
     plan: SsmPlan,
-    /// The plan's S_p with the standard's speeds of the person.
-    standard: Supervisor,
     data: Data,
-    jacobian: Matrix6xX<f64>,
     /// Per person, this tick's S and S_p (none when not measured).
     pub people: Vec<Option<PersonSeparation>>,
     violation_ticks: u64,
@@ -352,13 +325,9 @@ pub(crate) struct SsmTally {
 
 impl SsmTally {
     pub fn new(model: &Model, people: usize, plan: SsmPlan) -> Self {
-        let mut settings = plan.settings.clone();
-        settings.parameters.human_speed.measured = false;
         SsmTally {
-            standard: Supervisor::new(settings),
             plan,
             data: Data::new(model),
-            jacobian: Matrix6xX::zeros(model.dof()),
             people: vec![None; people],
             violation_ticks: 0,
             min_margin: None,
@@ -421,28 +390,22 @@ impl SsmTally {
                 model.forward_kinematics(&mut self.data, sim.q());
                 posed = true;
             }
-            let v = point_velocity(
-                model,
-                &self.data,
-                &mut self.jacobian,
-                pair.body,
-                &pair.on_robot,
-                sim.qd(),
-            );
+            let v = model.point_velocity(&self.data, pair.body, &pair.on_robot, sim.qd());
             // Overlapping shapes have their closest points the other way round.
             let mut towards = pair.on_object - pair.on_robot;
             if pair.distance < 0.0 {
                 towards = -towards;
             }
             let robot_speed = speed_towards(&v, &towards);
-            let terms = self.standard.terms(&Separation {
+            // No measured speed of the person: the standard's.
+            let terms = self.plan.settings.terms(&Separation {
                 distance: pair.distance,
                 robot_speed: v.norm(),
                 robot_speed_towards: robot_speed,
                 human_speed: None,
             });
             if stop_begins {
-                allowance = allowance.max(self.standard.stopping_time(v.norm()));
+                allowance = allowance.max(self.plan.settings.stopping_time(v.norm()));
             }
             let margin = pair.distance - terms.total;
             let braking = match (self.stopped_since, self.braking_allowance) {

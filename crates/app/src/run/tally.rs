@@ -431,14 +431,12 @@ impl<'s> Tally<'s> {
             .as_ref()
             .map(|s| s.metrics(scene.step, protective_stops));
         // Without the supervisor's tally a trajectory runs on the clock.
-        let task_completed = match (&ssm, &self.ee_reference) {
-            (Some(s), _) => s.task_completed_s,
-            (None, EeReference::Scripted(script)) => script
-                .waypoints()
-                .last()
-                .map(|w| w.time)
+        let task_completed = match &ssm {
+            Some(s) => s.task_completed_s,
+            None => self
+                .ee_reference
+                .end_time()
                 .filter(|end| *end <= ticks as f64 * scene.step),
-            (None, EeReference::Held(_)) => None,
         };
         let expectations = expect::evaluate(
             scene,
