@@ -107,6 +107,11 @@ impl CameraModel {
         Vector3::new(x, y, 1.0)
     }
 
+    /// x and y of every pixel's ray, row-major (z is 1).
+    pub(crate) fn rays(&self) -> &[[f64; 2]] {
+        &self.rays
+    }
+
     /// 1 / |ray| of every pixel of row `v`.
     pub(crate) fn inverse_ray_lengths(&self, v: usize) -> &[f64] {
         let w = self.width();

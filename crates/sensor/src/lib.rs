@@ -13,7 +13,9 @@ mod draws;
 mod render;
 mod sensor;
 mod shapes;
+mod vector_units;
 
 pub use camera::{CameraModel, distort, undistort};
 pub use render::{Frame, render_ideal, render_ideal_into};
 pub use sensor::{DepthSensor, axial_sigma};
+pub use vector_units::{allow_wide_vector_units, wide_vector_units};

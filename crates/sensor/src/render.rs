@@ -16,6 +16,7 @@ use workcell_scene::{Intrinsics, ObjectId, Snapshot};
 
 use crate::camera::{CameraModel, undistort};
 use crate::shapes::{Prepared, RowCast, Silhouette};
+use crate::vector_units::widest;
 
 /// Low bits of a cast depth that name the primitive hit (see the module notes).
 const CODE_BITS: u32 = 20;
@@ -42,7 +43,10 @@ fn unpack(packed: f64) -> (f64, u32) {
 }
 
 /// Rows per band (the unit of parallel work).
-pub(crate) const BAND_ROWS: usize = 8;
+const BAND_ROWS: usize = 8;
+/// Rows per band with jittered rays: each band also casts JITTER_PIXELS rows above and
+/// below it along the pixel rays, which taller bands spread over more rows.
+const JITTERED_BAND_ROWS: usize = 32;
 
 /// One rendered frame. Images are row-major, `width × height`.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -280,9 +284,14 @@ pub(crate) fn render_into(
 ) {
     let (w, h) = (camera.width(), camera.height());
     frame.prepare(camera, tick, candidates);
-    let chunk = BAND_ROWS * w;
+    let band_rows = if jitter.is_some() {
+        JITTERED_BAND_ROWS
+    } else {
+        BAND_ROWS
+    };
+    let chunk = band_rows * w;
     let band = |(index, ((depth, cos), hit)): (usize, BandOut<'_>)| {
-        let rows = index * BAND_ROWS..((index + 1) * BAND_ROWS).min(h);
+        let rows = index * band_rows..((index + 1) * band_rows).min(h);
         let out = BandSlices { depth, cos, hit };
         render_band(camera, candidates, rows, jitter, out);
     };
@@ -319,6 +328,8 @@ trait Rays {
     fn separable(&self) -> Option<(&[f64], &[f64])>;
     /// 1 / |ray| of every pixel of row `v`, when tabulated.
     fn inverse_lengths(&self, v: usize) -> Option<&[f64]>;
+    /// When every ray has its own x and y: those of row `v`.
+    fn row_rays(&self, v: usize) -> Option<(&[f64], &[f64])>;
 }
 
 /// Through the pixel centres.
@@ -343,20 +354,24 @@ impl Rays for PixelRays<'_> {
     fn inverse_lengths(&self, v: usize) -> Option<&[f64]> {
         Some(self.0.inverse_ray_lengths(v))
     }
+    fn row_rays(&self, _: usize) -> Option<(&[f64], &[f64])> {
+        None
+    }
 }
 
-/// Off the pixel centres by per-pixel offsets (of a band starting at `first_row`).
+/// Off the pixel centres: x and y of every ray of a band starting at `first_row`.
 struct JitteredRays<'a> {
     camera: &'a CameraModel,
-    offsets: &'a [[f64; 2]],
+    xs: &'a [f64],
+    ys: &'a [f64],
     first_row: usize,
 }
 
 impl Rays for JitteredRays<'_> {
     #[inline]
     fn ray(&self, u: usize, v: usize) -> Vector3<f64> {
-        let [dx, dy] = self.offsets[(v - self.first_row) * self.camera.width() + u];
-        self.camera.ray(u, v) + Vector3::new(dx, dy, 0.0)
+        let i = (v - self.first_row) * self.camera.width() + u;
+        Vector3::new(self.xs[i], self.ys[i], 1.0)
     }
     #[inline]
     fn inverse_length(&self, _: usize, _: usize, ray: &Vector3<f64>) -> f64 {
@@ -373,10 +388,16 @@ impl Rays for JitteredRays<'_> {
     fn inverse_lengths(&self, _: usize) -> Option<&[f64]> {
         None
     }
+    fn row_rays(&self, v: usize) -> Option<(&[f64], &[f64])> {
+        let w = self.camera.width();
+        let row = (v - self.first_row) * w..(v - self.first_row + 1) * w;
+        Some((&self.xs[row.clone()], &self.ys[row]))
+    }
 }
 
 /// The columns of `candidate`'s rectangle whose rays, moved by up to `margin` in x, can
 /// reach its silhouette between heights `y0` and `y1`.
+#[inline(always)]
 fn silhouette_columns(
     camera: &CameraModel,
     candidate: &Candidate,
@@ -391,6 +412,7 @@ fn silhouette_columns(
 }
 
 /// The columns of `candidate`'s rectangle whose rays can have x within `[lo, hi]`.
+#[inline(always)]
 fn extent_columns(
     camera: &CameraModel,
     candidate: &Candidate,
@@ -410,57 +432,189 @@ fn render_band(
     jitter: Option<JitterPass<'_>>,
     out: BandSlices<'_>,
 ) {
-    let w = camera.width();
-    let pixel_rays = PixelRays(camera);
-    let Some(jitter) = jitter else {
-        let mut cast = vec![f64::INFINITY; rows.len() * w];
-        cast_band(camera, candidates, &rows, &pixel_rays, &mut cast);
-        return shade_band(candidates, &rows, w, &pixel_rays, &cast, out);
-    };
-    render_jittered_band(camera, candidates, rows, jitter, out);
+    BUFFERS.with_borrow_mut(|buffers| {
+        widest(
+            #[inline(always)]
+            || {
+                let Some(jitter) = jitter else {
+                    let w = camera.width();
+                    let pixel_rays = PixelRays(camera);
+                    let cast = refill(&mut buffers.cast, rows.len() * w, f64::INFINITY);
+                    cast_band(camera, candidates, &rows, &pixel_rays, cast);
+                    return shade_band(candidates, &rows, w, &pixel_rays, cast, out);
+                };
+                render_jittered_band(camera, candidates, rows, jitter, out, buffers);
+            },
+        )
+    })
+}
+
+/// A band's work buffers, kept per thread so that a frame allocates nothing: large
+/// allocations freed after every band would each map fresh pages.
+#[derive(Default)]
+struct BandBuffers {
+    ideal: Vec<f64>,
+    cast: Vec<f64>,
+    offsets: Vec<[f64; 2]>,
+    depths: Vec<f64>,
+    uniform: Vec<bool>,
+    masks: NeighbourhoodMasks,
+    /// x and y of the jittered rays.
+    xs: Vec<f64>,
+    ys: Vec<f64>,
+    /// Per pixel of a row: cast against every primitive that may cover it.
+    recast: Vec<bool>,
+    /// Per row: the primitives that may cover it and the columns where.
+    spans: Vec<(usize, std::ops::Range<usize>)>,
+}
+
+/// The work buffers of [`uniform_neighbourhoods`].
+#[derive(Default)]
+struct NeighbourhoodMasks {
+    words: Vec<u32>,
+    across: Vec<u8>,
+    right: Vec<u8>,
+    down: Vec<u8>,
+}
+
+thread_local! {
+    static BUFFERS: std::cell::RefCell<BandBuffers> = std::cell::RefCell::default();
+}
+
+/// `buffer` holding `n` copies of `value`, its memory kept.
+#[inline(always)]
+fn refill<T: Copy>(buffer: &mut Vec<T>, n: usize, value: T) -> &mut [T] {
+    buffer.clear();
+    buffer.resize(n, value);
+    buffer
 }
 
 /// A band whose rays are jittered: the ideal cast (with the rows around the band that a
 /// jittered ray can reach), the offsets drawn from its depths, the jittered cast, shading.
+#[inline(always)]
 fn render_jittered_band(
     camera: &CameraModel,
     candidates: &[Candidate],
     rows: std::ops::Range<usize>,
     jitter: JitterPass<'_>,
     out: BandSlices<'_>,
+    buffers: &mut BandBuffers,
 ) {
     let w = camera.width();
     let pixel_rays = PixelRays(camera);
     // The ideal cast of the band and of JITTER_PIXELS rows around it.
     let halo =
         rows.start.saturating_sub(JITTER_PIXELS)..(rows.end + JITTER_PIXELS).min(camera.height());
-    let mut ideal = vec![f64::INFINITY; halo.len() * w];
-    cast_band(camera, candidates, &halo, &pixel_rays, &mut ideal);
+    let BandBuffers {
+        ideal,
+        cast,
+        offsets,
+        depths,
+        uniform,
+        masks,
+        xs,
+        ys,
+        recast,
+        spans,
+    } = buffers;
+    let ideal = refill(ideal, halo.len() * w, f64::INFINITY);
+    cast_band(camera, candidates, &halo, &pixel_rays, ideal);
     let first = (rows.start - halo.start) * w;
     let band_ideal = &ideal[first..first + rows.len() * w];
 
-    let mut offsets = vec![[0.0f64; 2]; band_ideal.len()];
-    let mut depths = vec![0.0; w];
+    let offsets = refill(offsets, band_ideal.len(), [0.0; 2]);
+    let depths = refill(depths, w, 0.0);
     for (r, v) in rows.clone().enumerate() {
         let span = r * w..(r + 1) * w;
         for (z, &packed) in depths.iter_mut().zip(&band_ideal[span.clone()]) {
             *z = unpack(packed).0;
         }
-        (jitter.draw)(v, &depths, &mut offsets[span]);
+        (jitter.draw)(v, depths, &mut offsets[span]);
+    }
+    let (xs, ys) = (
+        refill(xs, offsets.len(), 0.0),
+        refill(ys, offsets.len(), 0.0),
+    );
+    for (r, v) in rows.clone().enumerate() {
+        let span = r * w..(r + 1) * w;
+        let centres = &camera.rays()[v * w..(v + 1) * w];
+        for (((x, y), [dx, dy]), [cx, cy]) in xs[span.clone()]
+            .iter_mut()
+            .zip(&mut ys[span.clone()])
+            .zip(&offsets[span])
+            .zip(centres)
+        {
+            (*x, *y) = (cx + dx, cy + dy);
+        }
     }
     let jittered = JitteredRays {
         camera,
-        offsets: &offsets,
+        xs,
+        ys,
         first_row: rows.start,
     };
-    let uniform = if jitter.recast_everywhere {
-        vec![false; band_ideal.len()]
-    } else {
-        uniform_neighbourhoods(camera, &ideal, &halo, &rows)
-    };
-    let mut cast = vec![f64::INFINITY; band_ideal.len()];
-    let mut spans = Vec::with_capacity(candidates.len());
+    let uniform = refill(uniform, band_ideal.len(), false);
+    if !jitter.recast_everywhere {
+        uniform_neighbourhoods(camera, ideal, &halo, &rows, uniform, masks);
+    }
+    let cast = refill(cast, band_ideal.len(), f64::INFINITY);
+    spans.clear();
     for (r, v) in rows.clone().enumerate() {
+        let row = r * w..(r + 1) * w;
+        let (cast, uniform) = (&mut cast[row.clone()], &uniform[row.clone()]);
+        let ideal = &band_ideal[row.clone()];
+        let (xs, ys) = (&jittered.xs[row.clone()], &jittered.ys[row]);
+        // Where every pixel ray within reach saw the same primitive (or nothing), the
+        // jittered ray lies among them and, the primitive being convex, meets it: runs of
+        // pixels that saw the same primitive are tested against it alone.
+        recast.clear();
+        recast.extend(uniform.iter().map(|&uniform| !uniform));
+        let mut u = 0;
+        while u < w {
+            let word = unpack(ideal[u]).1;
+            let end = ideal[u..]
+                .iter()
+                .position(|&packed| unpack(packed).1 != word)
+                .map_or(w, |n| u + n);
+            let run = u..end;
+            u = end;
+            let Some(k) = shape_of(word) else {
+                continue;
+            };
+            let shape = &candidates[k].shape;
+            let (xs, ys) = (&xs[run.clone()], &ys[run.clone()]);
+            if let Some(face) = shape.as_face() {
+                // On a face, meeting it is meeting its plane.
+                for (((cast, &uniform), &x), &y) in cast[run.clone()]
+                    .iter_mut()
+                    .zip(&uniform[run.clone()])
+                    .zip(xs)
+                    .zip(ys)
+                {
+                    let t = pack(face.plane_depth(&Vector3::new(x, y, 1.0)), word as u64);
+                    *cast = if uniform { t } else { *cast };
+                }
+                continue;
+            }
+            for ((((cast, &uniform), again), &x), &y) in cast[run.clone()]
+                .iter_mut()
+                .zip(&uniform[run.clone()])
+                .zip(&mut recast[run])
+                .zip(xs)
+                .zip(ys)
+            {
+                if uniform {
+                    match shape.hit(&Vector3::new(x, y, 1.0)) {
+                        Some(t) => *cast = pack(t, word as u64),
+                        None => *again = true,
+                    }
+                }
+            }
+        }
+        // The rest against every primitive that may cover them.
+        if !recast.iter().any(|&again| again) {
+            continue;
+        }
         spans.clear();
         spans.extend(
             candidates
@@ -470,29 +624,10 @@ fn render_jittered_band(
                 .map(|(k, c)| (k, jittered.columns(c, v)))
                 .filter(|(_, columns)| !columns.is_empty()),
         );
-        for u in 0..w {
-            let i = r * w + u;
-            let d = jittered.ray(u, v);
-            let word = unpack(band_ideal[i]).1;
-            if uniform[i] {
-                // Every pixel ray within reach saw the same primitive (or nothing): the
-                // jittered ray lies among them and, the primitive being convex, meets it.
-                let Some(k) = shape_of(word) else {
-                    continue;
-                };
-                let shape = &candidates[k].shape;
-                // On a face, meeting it is meeting its plane.
-                let t = match shape.as_face() {
-                    Some(face) => Some(face.plane_depth(&d)),
-                    None => shape.hit(&d),
-                };
-                if let Some(t) = t {
-                    cast[i] = pack(t, word as u64);
-                    continue;
-                }
-            }
+        for (u, _) in recast.iter().enumerate().filter(|(_, again)| **again) {
+            let d = Vector3::new(xs[u], ys[u], 1.0);
             let mut nearest = f64::INFINITY;
-            for (k, columns) in &spans {
+            for (k, columns) in spans.iter() {
                 if columns.contains(&u)
                     && let Some(t) = candidates[*k].shape.hit(&d)
                 {
@@ -500,10 +635,10 @@ fn render_jittered_band(
                     nearest = if t < nearest { t } else { nearest };
                 }
             }
-            cast[i] = nearest;
+            cast[u] = nearest;
         }
     }
-    shade_band(candidates, &rows, w, &jittered, &cast, out);
+    shade_band(candidates, &rows, w, &jittered, cast, out);
 }
 
 /// How far, in pixels, a jittered ray may leave its pixel centre (see [`jitter_limit`]).
@@ -514,53 +649,61 @@ const JITTER_PIXELS: usize = 2;
 /// within that square, meets that primitive (each is convex), unless something thinner than
 /// a pixel lies in front of it there. Only for undistorted cameras, whose pixel rays form a
 /// regular grid, and never at the image border.
+#[inline(always)]
 fn uniform_neighbourhoods(
     camera: &CameraModel,
     ideal: &[f64],
     halo: &std::ops::Range<usize>,
     rows: &std::ops::Range<usize>,
-) -> Vec<bool> {
+    uniform: &mut [bool],
+    masks: &mut NeighbourhoodMasks,
+) {
     let (w, h) = (camera.width(), camera.height());
     let reach = JITTER_PIXELS;
-    let mut uniform = vec![false; rows.len() * w];
+    uniform.fill(false);
     if camera.separable_rays().is_none() || w <= 2 * reach {
-        return uniform;
+        return;
     }
-    let words: Vec<u32> = ideal.iter().map(|&packed| unpack(packed).1).collect();
-    // Along each row of the halo: the same word from u − reach to u + reach.
-    let mut across = vec![false; halo.len() * w];
+    let words = &mut masks.words;
+    words.clear();
+    words.extend(ideal.iter().map(|&packed| unpack(packed).1));
+    // Per halo row: the same word from u − reach to u + reach (chains of equal right
+    // neighbours; byte masks, so that the loops vectorise).
+    let across = refill(&mut masks.across, halo.len() * w, 0);
+    let right = refill(&mut masks.right, w - 1, 0);
     for (row, same) in words.chunks_exact(w).zip(across.chunks_exact_mut(w)) {
-        for u in reach..w - reach {
-            let own = row[u];
-            let mut all = true;
-            for n in &row[u - reach..=u + reach] {
-                all &= *n == own;
-            }
-            same[u] = all;
+        for ((r, a), b) in right.iter_mut().zip(row).zip(&row[1..]) {
+            *r = u8::from(a == b);
+        }
+        for (u, s) in same[reach..w - reach].iter_mut().enumerate() {
+            // Columns u .. u + 2·reach of the window centred on u + reach.
+            *s = right[u..u + 2 * reach].iter().fold(1, |all, r| all & r);
         }
     }
+    // Down the columns: the rows from v − reach to v + reach each the same across, and
+    // each the same word as the next.
+    let down = refill(&mut masks.down, w, 0);
     for (r, v) in rows.clone().enumerate() {
         if v < reach || v + reach >= h {
             continue;
         }
-        let neighbours = v - reach - halo.start..=v + reach - halo.start;
-        let word_rows: Vec<&[u32]> = neighbours.clone().map(|n| &words[n * w..][..w]).collect();
-        let across_rows: Vec<&[bool]> = neighbours.map(|n| &across[n * w..][..w]).collect();
-        let own_row = word_rows[reach];
-        let out = &mut uniform[r * w..][..w];
-        for u in reach..w - reach {
-            let own = own_row[u];
-            let mut all = true;
-            for (words, across) in word_rows.iter().zip(&across_rows) {
-                all &= across[u] & (words[u] == own);
+        let first = v - reach - halo.start;
+        down.copy_from_slice(&across[first * w..][..w]);
+        for n in first..first + 2 * reach {
+            let (upper, lower) = (&words[n * w..][..w], &words[(n + 1) * w..][..w]);
+            let lower_across = &across[(n + 1) * w..][..w];
+            for (((d, a), b), s) in down.iter_mut().zip(upper).zip(lower).zip(lower_across) {
+                *d &= u8::from(a == b) & s;
             }
-            out[u] = all;
+        }
+        for (out, &d) in uniform[r * w..][..w].iter_mut().zip(down.iter()) {
+            *out = d != 0;
         }
     }
-    uniform
 }
 
 /// Nearest hit per pixel of the band, packed (see the module notes).
+#[inline(always)]
 fn cast_band(
     camera: &CameraModel,
     candidates: &[Candidate],
@@ -635,6 +778,7 @@ fn nearest_along_row(xs: &[f64], row: &mut [f64], code: u64, depth: impl Fn(f64)
 
 /// Incidence of the band's hits, a
 /// run of pixels on the same primitive at a time (a flat face's in closed form).
+#[inline(always)]
 fn shade_band(
     candidates: &[Candidate],
     rows: &std::ops::Range<usize>,
@@ -683,6 +827,21 @@ fn shade_band(
                     .zip(&inverse_lengths[columns])
                 {
                     *cos = ((slope * x + base) * inverse).clamp(0.0, 1.0) as f32;
+                }
+                continue;
+            }
+            if let (Some(face), Some((xs, ys))) = (c.shape.as_face(), rays.row_rays(v)) {
+                // −n · d / |d| with the face's constant normal, summed as `dot` and
+                // `norm` sum (so the same to the bit as the general case below).
+                let n = face.normal();
+                for ((cos, &x), &y) in out.cos[pixels]
+                    .iter_mut()
+                    .zip(&xs[columns.clone()])
+                    .zip(&ys[columns])
+                {
+                    let dot = n.x * x + n.y * y + n.z;
+                    let inverse = 1.0 / (x * x + y * y + 1.0).sqrt();
+                    *cos = (-dot * inverse).clamp(0.0, 1.0) as f32;
                 }
                 continue;
             }

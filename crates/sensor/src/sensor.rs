@@ -11,6 +11,7 @@ use crate::draws::Draws;
 use crate::render::{
     Candidate, Frame, JitterPass, candidates, jitter_limit, render_into, shape_of,
 };
+use crate::vector_units::widest;
 
 /// arccos x for 0 ≤ x ≤ 1 within 2e-8 rad (Abramowitz & Stegun 4.4.46), several times
 /// cheaper than the library's: one per pixel of every noisy frame.
@@ -57,7 +58,15 @@ fn each_row(
         .par_chunks_mut(w)
         .enumerate()
         .with_min_len(jobs)
-        .for_each_init(|| vec![0.0; w], |scratch, (v, row)| f(v, row, scratch));
+        .for_each_init(
+            || vec![0.0; w],
+            |scratch, (v, row)| {
+                widest(
+                    #[inline(always)]
+                    || f(v, row, scratch),
+                )
+            },
+        );
 }
 
 /// A simulated depth camera: geometry, effects and its random streams.
@@ -111,19 +120,24 @@ impl DepthSensor {
             // At most two pixels, the margin the culling allows for.
             let limit = jitter_limit(camera);
             let jitter = |v: usize, depth: &[f64], offsets: &mut [[f64; 2]]| {
-                let mut draws = self.stream(frame, v as u64);
-                for (z, offset) in depth.iter().zip(offsets.iter_mut()) {
-                    *offset = if z.is_finite() {
-                        let sigma = noise.lateral_mm * 1e-3 / z;
-                        let (nx, ny) = draws.normal_pair();
-                        [
-                            (nx * sigma).clamp(-limit[0], limit[0]),
-                            (ny * sigma).clamp(-limit[1], limit[1]),
-                        ]
-                    } else {
-                        [0.0; 2]
-                    };
-                }
+                widest(
+                    #[inline(always)]
+                    || {
+                        let mut draws = self.stream(frame, v as u64);
+                        for (z, offset) in depth.iter().zip(offsets.iter_mut()) {
+                            *offset = if z.is_finite() {
+                                let sigma = noise.lateral_mm * 1e-3 / z;
+                                let (nx, ny) = draws.normal_pair();
+                                [
+                                    (nx * sigma).clamp(-limit[0], limit[0]),
+                                    (ny * sigma).clamp(-limit[1], limit[1]),
+                                ]
+                            } else {
+                                [0.0; 2]
+                            };
+                        }
+                    },
+                )
             };
             let list = candidates(camera, snapshot, 2);
             render_into(
@@ -234,20 +248,25 @@ impl DepthSensor {
         let (near, far) = self.camera.range;
         let offset = noise.offset_m;
         depth.par_chunks_mut(w).with_min_len(jobs).for_each(|row| {
-            for z in row {
-                let value = *z as f64;
-                let value = if value > 0.0 { value + offset } else { value };
-                let value = if (value < near) | (value > far) {
-                    0.0
-                } else {
-                    value
-                };
-                *z = if noise.quantize {
-                    round_to_millimetres(value)
-                } else {
-                    value as f32
-                };
-            }
+            widest(
+                #[inline(always)]
+                || {
+                    for z in row {
+                        let value = *z as f64;
+                        let value = if value > 0.0 { value + offset } else { value };
+                        let value = if (value < near) | (value > far) {
+                            0.0
+                        } else {
+                            value
+                        };
+                        *z = if noise.quantize {
+                            round_to_millimetres(value)
+                        } else {
+                            value as f32
+                        };
+                    }
+                },
+            )
         });
     }
 }
