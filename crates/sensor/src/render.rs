@@ -747,18 +747,42 @@ fn cast_band(
                     let inner = inner.start..inner.end.max(inner.start);
                     for part in [columns.start..inner.start, inner.end..columns.end] {
                         let (xs, row) = (&xs[part.clone()], &mut row[part]);
-                        nearest_along_row(xs, row, code, |x| face.depth(x));
+                        nearest_along_row(
+                            xs,
+                            row,
+                            code,
+                            #[inline(always)]
+                            |x| face.depth(x),
+                        );
                     }
                     let (xs, row) = (&xs[inner.clone()], &mut row[inner]);
-                    nearest_along_row(xs, row, code, |x| face.interior_depth(x));
+                    nearest_along_row(
+                        xs,
+                        row,
+                        code,
+                        #[inline(always)]
+                        |x| face.interior_depth(x),
+                    );
                 }
                 RowCast::Sphere(sphere) => {
                     let (xs, row) = (&xs[columns.clone()], &mut row[columns]);
-                    nearest_along_row(xs, row, code, |x| sphere.depth(x));
+                    nearest_along_row(
+                        xs,
+                        row,
+                        code,
+                        #[inline(always)]
+                        |x| sphere.depth(x),
+                    );
                 }
                 RowCast::Capsule(capsule) => {
                     let (xs, row) = (&xs[columns.clone()], &mut row[columns]);
-                    nearest_along_row(xs, row, code, |x| capsule.depth(x));
+                    nearest_along_row(
+                        xs,
+                        row,
+                        code,
+                        #[inline(always)]
+                        |x| capsule.depth(x),
+                    );
                 }
             }
         }

@@ -177,97 +177,158 @@ impl DepthSensor {
             .iter()
             .map(|c| c.reflectivity >= noise.min_reflectivity)
             .collect();
-        each_row(depth, w, jobs, |v, row, sigma| {
-            let mut draws = self.stream(frame, (h + v) as u64);
-            let span = v * w..(v + 1) * w;
-            let (cos, hits) = (&cos_incidence[span.clone()], &hits[span]);
-            // σ of every pixel first (a loop without branches), then the draws.
-            if noise.axial {
-                for ((s, &z), &c) in sigma.iter_mut().zip(row.iter()).zip(cos) {
-                    *s = axial_sigma(z as f64, acos_unit(c as f64)) as f32;
-                }
-            }
-            for (u, ((z, &cos), &hit)) in row.iter_mut().zip(cos).zip(hits).enumerate() {
-                let Some(k) = shape_of(hit) else {
-                    continue;
-                };
-                if cos < cos_grazing || !reflective[k] {
-                    *z = 0.0;
-                    continue;
-                }
+        each_row(
+            depth,
+            w,
+            jobs,
+            #[inline(always)]
+            |v, row, sigma| {
+                let mut draws = self.stream(frame, (h + v) as u64);
+                let span = v * w..(v + 1) * w;
+                let (cos, hits) = (&cos_incidence[span.clone()], &hits[span]);
+                // σ of every pixel first (a loop without branches), then the draws.
                 if noise.axial {
-                    let zf = *z as f64;
-                    *z = (zf + draws.normal() * sigma[u] as f64) as f32;
+                    for ((s, &z), &c) in sigma.iter_mut().zip(row.iter()).zip(cos) {
+                        *s = axial_sigma(z as f64, acos_unit(c as f64)) as f32;
+                    }
                 }
-                if noise.pixel_dropout > 0.0 && draws.chance(noise.pixel_dropout) {
-                    *z = -1.0;
+                for (u, ((z, &cos), &hit)) in row.iter_mut().zip(cos).zip(hits).enumerate() {
+                    let Some(k) = shape_of(hit) else {
+                        continue;
+                    };
+                    if cos < cos_grazing || !reflective[k] {
+                        *z = 0.0;
+                        continue;
+                    }
+                    if noise.axial {
+                        let zf = *z as f64;
+                        *z = (zf + draws.normal() * sigma[u] as f64) as f32;
+                    }
+                    if noise.pixel_dropout > 0.0 && draws.chance(noise.pixel_dropout) {
+                        *z = -1.0;
+                    }
                 }
-            }
-        });
+            },
+        );
 
+        // Offset, range cut-off and quantisation of one row.
+        let (near, far) = self.camera.range;
+        let finish = |row: &mut [f32]| {
+            widest(
+                #[inline(always)]
+                || {
+                    for z in row {
+                        *z = finish_depth(*z, noise.offset_m, near, far, noise.quantize);
+                    }
+                },
+            )
+        };
         if noise.flying_pixels {
-            let source = depth.to_vec();
-            let jump = FLYING_JUMP as f32;
-            each_row(depth, w, jobs, |v, row, other| {
-                let mut draws = self.stream(frame, (2 * h + v) as u64);
-                let here = &source[v * w..(v + 1) * w];
-                let above = &source[v.saturating_sub(1) * w..][..w];
-                let below = &source[(v + 1).min(h - 1) * w..][..w];
-                // The valid 4-neighbour across the largest jump (a loop without branches:
-                // the image border repeats the pixel itself, a jump of 0).
-                for (u, o) in other.iter_mut().enumerate() {
-                    let z = here[u];
-                    let mut best = z;
-                    for n in [
-                        here[u.saturating_sub(1)],
-                        here[(u + 1).min(w - 1)],
-                        above[u],
-                        below[u],
-                    ] {
-                        let wider = (n > 0.0) & ((n - z).abs() > (best - z).abs());
-                        best = if wider { n } else { best };
-                    }
-                    *o = best;
-                }
-                for (u, out) in row.iter_mut().enumerate() {
-                    let z = here[u];
-                    let n = other[u];
-                    // The pixel's footprint straddles both surfaces and returns a depth
-                    // between them.
-                    if z > 0.0 && (n - z).abs() > jump && draws.chance(FLYING_PROBABILITY) {
-                        *out = z + draws.unit() * (n - z);
-                    }
-                }
+            SOURCE.with_borrow_mut(|source| {
+                source.clear();
+                source.extend_from_slice(depth);
+                let source: &[f32] = source;
+                each_row(
+                    depth,
+                    w,
+                    jobs,
+                    #[inline(always)]
+                    |v, row, other| {
+                        let mut draws = self.stream(frame, (2 * h + v) as u64);
+                        let here = &source[v * w..(v + 1) * w];
+                        let above = &source[v.saturating_sub(1) * w..][..w];
+                        let below = &source[(v + 1).min(h - 1) * w..][..w];
+                        widest_neighbours(here, above, below, other);
+                        let jump = FLYING_JUMP as f32;
+                        for (u, out) in row.iter_mut().enumerate() {
+                            let z = here[u];
+                            let n = other[u];
+                            // The pixel's footprint straddles both surfaces and returns a depth
+                            // between them.
+                            if z > 0.0 && (n - z).abs() > jump && draws.chance(FLYING_PROBABILITY) {
+                                *out = z + draws.unit() * (n - z);
+                            }
+                        }
+                        if !noise.edge_filter {
+                            finish(row);
+                        }
+                    },
+                );
             });
+            if !noise.edge_filter {
+                return;
+            }
         }
 
         if noise.edge_filter {
             edge_filter(depth, w, h, noise.edge_threshold_m as f32, jobs);
         }
+        depth
+            .par_chunks_mut(w)
+            .with_min_len(jobs)
+            .for_each(|row| finish(row));
+    }
+}
 
-        let (near, far) = self.camera.range;
-        let offset = noise.offset_m;
-        depth.par_chunks_mut(w).with_min_len(jobs).for_each(|row| {
-            widest(
-                #[inline(always)]
-                || {
-                    for z in row {
-                        let value = *z as f64;
-                        let value = if value > 0.0 { value + offset } else { value };
-                        let value = if (value < near) | (value > far) {
-                            0.0
-                        } else {
-                            value
-                        };
-                        *z = if noise.quantize {
-                            round_to_millimetres(value)
-                        } else {
-                            value as f32
-                        };
-                    }
-                },
-            )
-        });
+thread_local! {
+    /// The depth image before the flying pixels, kept between frames: a fresh copy each
+    /// frame would map fresh pages.
+    static SOURCE: std::cell::RefCell<Vec<f32>> = std::cell::RefCell::default();
+}
+
+/// Per pixel of row `here`: the valid 4-neighbour (left, right, `above`, `below`, the first
+/// on ties) across the largest depth jump, or the pixel itself. The image border repeats the
+/// pixel itself, a jump of 0.
+#[inline(always)]
+fn widest_neighbours(here: &[f32], above: &[f32], below: &[f32], out: &mut [f32]) {
+    #[inline(always)]
+    fn widest(z: f32, neighbours: [f32; 4]) -> f32 {
+        let mut best = z;
+        for n in neighbours {
+            let wider = (n > 0.0) & ((n - z).abs() > (best - z).abs());
+            best = if wider { n } else { best };
+        }
+        best
+    }
+    let w = here.len();
+    if w < 3 {
+        for (u, o) in out.iter_mut().enumerate() {
+            let (left, right) = (here[u.saturating_sub(1)], here[(u + 1).min(w - 1)]);
+            *o = widest(here[u], [left, right, above[u], below[u]]);
+        }
+        return;
+    }
+    // The interior as shifted slices, so that the loop vectorises.
+    let interior = out[1..w - 1]
+        .iter_mut()
+        .zip(&here[1..w - 1])
+        .zip(here[..w - 2].iter().zip(&here[2..]))
+        .zip(above[1..w - 1].iter().zip(&below[1..w - 1]));
+    for (((o, &z), (&left, &right)), (&up, &down)) in interior {
+        *o = widest(z, [left, right, up, down]);
+    }
+    out[0] = widest(here[0], [here[0], here[1], above[0], below[0]]);
+    out[w - 1] = widest(
+        here[w - 1],
+        [here[w - 2], here[w - 1], above[w - 1], below[w - 1]],
+    );
+}
+
+/// A depth after the flying pixels (and the edge filter): `offset` added to a reading, no
+/// reading outside `[near, far]`, rounded to millimetres if `quantize`.
+#[inline(always)]
+fn finish_depth(z: f32, offset: f64, near: f64, far: f64, quantize: bool) -> f32 {
+    let value = z as f64;
+    let value = if value > 0.0 { value + offset } else { value };
+    let value = if (value < near) | (value > far) {
+        0.0
+    } else {
+        value
+    };
+    if quantize {
+        round_to_millimetres(value)
+    } else {
+        value as f32
     }
 }
 
