@@ -376,3 +376,58 @@ rpy_deg = [0.0, 0.0, 90.0]
     let (d, _) = sim.obstacle_distance(&Point3::new(1.0, 0.0, 0.45)).unwrap();
     assert!(close(d, -0.05, 1e-9), "{d}");
 }
+
+#[test]
+fn culled_distances_keep_each_parts_closest_pair_and_every_bodys_minimum() {
+    // A person walks in past obstacles while the arm swings.
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/s018_walk_in.toml"
+    );
+    let mut s = workcell_scene::load_scene(path).expect("the scene loads");
+    s.obstacles
+        .extend(scene("iiwa14", &[0.0; 7], OBJECTS).obstacles);
+    let model = s.robot.model.clone();
+    let run = |cull: bool| {
+        let mut sim = Simulation::new(&s);
+        sim.cull_distances(cull);
+        let mut data = Data::new(&model);
+        let mut tau = DVector::zeros(7);
+        let mut closest = Vec::new();
+        // Per robot body and obstacle or person (a person's parts together).
+        let mut minima = std::collections::BTreeMap::new();
+        let mut listed = 0;
+        for k in 0..3000 {
+            model.gravity_torques(&mut data, sim.q(), &mut tau);
+            tau[0] += 20.0 * (k as f64 * 0.003).sin();
+            tau[1] += 15.0 * (k as f64 * 0.004).sin();
+            sim.step(&tau).unwrap();
+            let pairs = &sim.distances().pairs;
+            listed += pairs.len();
+            // Each part's closest pair, the first of equals as a reader's `<` keeps it.
+            let mut nearest = std::collections::BTreeMap::new();
+            for pair in pairs {
+                let entry = nearest.entry((pair.object, pair.part)).or_insert(*pair);
+                if pair.distance < entry.distance {
+                    *entry = *pair;
+                }
+                let thing = match pair.object {
+                    ObjectId::Person { person, .. } => ObjectId::Person { person, part: 0 },
+                    other => other,
+                };
+                let minimum = minima.entry((pair.body, thing)).or_insert(f64::INFINITY);
+                *minimum = f64::min(*minimum, pair.distance);
+            }
+            closest.push(nearest.into_values().collect::<Vec<_>>());
+        }
+        (closest, minima, listed)
+    };
+    let (whole, whole_minima, all) = run(false);
+    let (culled, culled_minima, kept) = run(true);
+    assert_eq!(whole, culled, "a part's closest pair changed");
+    assert_eq!(whole_minima, culled_minima, "a body's minimum changed");
+    assert!(
+        kept * 4 < all * 3,
+        "the cull kept {kept} of {all} pair distances"
+    );
+}
