@@ -266,7 +266,7 @@ impl DepthSensor {
         depth
             .par_chunks_mut(w)
             .with_min_len(jobs)
-            .for_each(|row| finish(row));
+            .for_each(finish);
     }
 }
 
