@@ -152,7 +152,13 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         camera.height(),
         args.frames
     );
-    for &threads in &thread_counts {
+    // Where the renderer uses AVX2, also one thread without it (the same frames).
+    let mut variants: Vec<(usize, bool)> = thread_counts.iter().map(|&t| (t, true)).collect();
+    if workcell_sensor::wide_vector_units() {
+        variants.push((1, false));
+    }
+    for (threads, wide) in variants {
+        workcell_sensor::allow_wide_vector_units(wide);
         let workers = pool(threads)?;
         let ideal_ms = workers.install(|| {
             median_s(args.frames, || {
@@ -167,11 +173,13 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             })
         }) * 1e3;
         say!(
-            "  {threads} thread{:<2} ideal {ideal_ms:>7.2}   noisy {noisy_ms:>7.2}   noisy / ideal {:>5.2}",
+            "  {threads} thread{:<2} ideal {ideal_ms:>7.2}   noisy {noisy_ms:>7.2}   noisy / ideal {:>5.2}{}",
             if threads == 1 { "" } else { "s" },
-            noisy_ms / ideal_ms
+            noisy_ms / ideal_ms,
+            if wide { "" } else { "   (SSE2 only)" }
         );
     }
+    workcell_sensor::allow_wide_vector_units(true);
 
     // The physics step: the arm alone, and in the cell.
     let mut alone = scene.clone();
