@@ -118,7 +118,8 @@ impl DepthSensor {
             // Lateral noise: each ray leaves its pixel centre by a sub-pixel jitter whose
             // size on the surface is lateral_mm; it needs the ideal depth of the pixel.
             // At most two pixels, the margin the culling allows for.
-            let limit = jitter_limit(camera);
+            let [limit_x, limit_y] = jitter_limit(camera);
+            let lateral = noise.lateral_mm * 1e-3;
             let jitter = |v: usize, depth: &[f64], offsets: &mut [[f64; 2]]| {
                 widest(
                     #[inline(always)]
@@ -126,11 +127,11 @@ impl DepthSensor {
                         let mut draws = self.stream(frame, v as u64);
                         for (z, offset) in depth.iter().zip(offsets.iter_mut()) {
                             *offset = if z.is_finite() {
-                                let sigma = noise.lateral_mm * 1e-3 / z;
+                                let sigma = lateral / z;
                                 let (nx, ny) = draws.normal_pair();
                                 [
-                                    (nx * sigma).clamp(-limit[0], limit[0]),
-                                    (ny * sigma).clamp(-limit[1], limit[1]),
+                                    (nx * sigma).clamp(-limit_x, limit_x),
+                                    (ny * sigma).clamp(-limit_y, limit_y),
                                 ]
                             } else {
                                 [0.0; 2]
@@ -212,13 +213,21 @@ impl DepthSensor {
         );
 
         // Offset, range cut-off and quantisation of one row.
+        // The settings as values, so that the loop need not read them again at every pixel.
         let (near, far) = self.camera.range;
-        let finish = |row: &mut [f32]| {
+        let (offset, quantize) = (noise.offset_m, noise.quantize);
+        let finish = move |row: &mut [f32]| {
             widest(
                 #[inline(always)]
                 || {
-                    for z in row {
-                        *z = finish_depth(*z, noise.offset_m, near, far, noise.quantize);
+                    if quantize {
+                        for z in row {
+                            *z = finish_depth(*z, offset, near, far, true);
+                        }
+                    } else {
+                        for z in row {
+                            *z = finish_depth(*z, offset, near, far, false);
+                        }
                     }
                 },
             )
@@ -263,10 +272,7 @@ impl DepthSensor {
         if noise.edge_filter {
             edge_filter(depth, w, h, noise.edge_threshold_m as f32, jobs);
         }
-        depth
-            .par_chunks_mut(w)
-            .with_min_len(jobs)
-            .for_each(finish);
+        depth.par_chunks_mut(w).with_min_len(jobs).for_each(finish);
     }
 }
 
