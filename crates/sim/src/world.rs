@@ -4,7 +4,7 @@
 use nalgebra::{DVector, Point3, Vector3};
 use rapier3d_f64::math::{Pose as EnginePose, Rotation as EngineRotation, Vector as EngineVector};
 use rapier3d_f64::prelude::*;
-use workcell_model::{BodyId, Capsule, JointKind, Model, Pose, PosedCapsule};
+use workcell_model::{BodyId, Capsule, JointKind, Model, Pose, PosedCapsule, closest_on_segment};
 use workcell_scene::{BodyPart, ObjectId, PART_NAMES, PosedShape, Scene, Shape, Snapshot};
 
 use crate::convert;
@@ -121,8 +121,6 @@ pub struct Simulation {
     cull: bool,
     body_minima: Vec<f64>,
     lower_bounds: Vec<f64>,
-    /// The robot capsules' bounding spheres (centre, radius) at this tick.
-    capsule_spheres: Vec<(Point3<f64>, f64)>,
     /// The engine's pose of every robot body, read back after each step.
     link_poses: Vec<Pose>,
 }
@@ -346,7 +344,6 @@ impl Simulation {
             cull: false,
             body_minima: Vec::new(),
             lower_bounds: Vec::new(),
-            capsule_spheres: Vec::new(),
             link_poses: vec![Pose::identity(); model.body_count()],
         };
         sim.configure_multibody();
@@ -541,8 +538,8 @@ impl Simulation {
 
     /// Leaves out of [`Simulation::distances`], from the next tick on, the pairs that
     /// cannot matter to the closest pair of each part or to the smallest distance so far
-    /// between a robot body and an obstacle or person: those whose bounding spheres are
-    /// farther apart than both that part's closest pair this tick and that body's smallest
+    /// between a robot body and an obstacle or person: those where the robot capsule and a
+    /// sphere around the part are farther apart than both that part's closest pair this tick and that body's smallest
     /// distance to that obstacle or person (any of its parts) until now. Each part's
     /// closest pair, at every tick, and the minimum per body and obstacle or person over the
     /// run stay exactly as without the cull; a reader that needs every pair at every tick
@@ -703,14 +700,6 @@ impl Simulation {
         let pairs = &mut self.distances.pairs;
         pairs.clear();
         let n = self.capsules.len();
-        self.capsule_spheres.clear();
-        self.capsule_spheres.extend(self.capsules.iter().map(|c| {
-            (
-                nalgebra::center(&c.a, &c.b),
-                (c.b - c.a).norm() / 2.0 + c.radius,
-            )
-        }));
-        let spheres = &self.capsule_spheres;
         for (j, (object, part)) in posed_objects(&self.scene, &self.person_parts, t).enumerate() {
             let posed = PosedPart::new(&object.shape, &object.pose);
             let first = j * n;
@@ -732,14 +721,17 @@ impl Simulation {
                 pairs.extend((0..n).map(exact));
                 continue;
             }
-            // Distance ≥ the gap between bounding spheres, less a nanometre for rounding.
+            // Distance ≥ the gap between the capsule and the part's bounding sphere (from
+            // the sphere's centre to the capsule's axis, less both radii), less a nanometre
+            // for rounding.
             let (centre, radius) = posed.bounding_sphere();
             self.lower_bounds.clear();
-            self.lower_bounds.extend(
-                spheres
-                    .iter()
-                    .map(|(c, r)| (c - centre).norm() - r - radius - CULL_ROUNDING),
-            );
+            self.lower_bounds.extend(self.capsules.iter().map(|c| {
+                (closest_on_segment(&centre, &c.a, &c.b) - centre).norm()
+                    - c.radius
+                    - radius
+                    - CULL_ROUNDING
+            }));
             let Some(nearest) =
                 (0..n).min_by(|&a, &b| self.lower_bounds[a].total_cmp(&self.lower_bounds[b]))
             else {
