@@ -26,9 +26,6 @@ pub struct PairDistance {
     pub object: ObjectId,
     /// Index of the part within an obstacle (0 for people, whose part is in `object`).
     pub part: usize,
-    /// The pair's place among every capsule × part pair of the cell, the same at every
-    /// tick (with [`crate::Simulation::cull_distances`], the list skips some).
-    pub index: usize,
     /// Signed distance in metres (negative when the shapes overlap).
     pub distance: f64,
     /// Closest point on the robot capsule (deepest point when overlapping).
@@ -113,23 +110,6 @@ impl PosedPart {
                 cylinder: Cylinder::new(half_length, radius),
                 pose: convert::pose(&(pose * convert::cylinder_along_z())),
             },
-        }
-    }
-
-    /// A sphere holding the part: centre and radius.
-    pub(crate) fn bounding_sphere(&self) -> (Point3<f64>, f64) {
-        match self {
-            PosedPart::Sphere { centre, radius } => (*centre, *radius),
-            PosedPart::Capsule { a, b, radius } => {
-                (nalgebra::center(a, b), (b - a).norm() / 2.0 + radius)
-            }
-            PosedPart::Box {
-                half_extents, pose, ..
-            } => (pose * Point3::origin(), half_extents.norm()),
-            PosedPart::Cylinder { cylinder, pose } => (
-                Point3::from(pose.translation),
-                cylinder.half_height.hypot(cylinder.radius),
-            ),
         }
     }
 

@@ -4,7 +4,7 @@
 use nalgebra::{DVector, Point3, Vector3};
 use rapier3d_f64::math::{Pose as EnginePose, Rotation as EngineRotation, Vector as EngineVector};
 use rapier3d_f64::prelude::*;
-use workcell_model::{BodyId, Capsule, JointKind, Model, Pose, PosedCapsule, closest_on_segment};
+use workcell_model::{BodyId, Capsule, JointKind, Model, Pose, PosedCapsule};
 use workcell_scene::{BodyPart, ObjectId, PART_NAMES, PosedShape, Scene, Shape, Snapshot};
 
 use crate::convert;
@@ -115,12 +115,6 @@ pub struct Simulation {
     contacts: Vec<Contact>,
     distances: Distances,
     capsules: Vec<PosedCapsule>,
-    /// See [`Simulation::cull_distances`]: whether on, the smallest distance so far per
-    /// robot body and obstacle or person (see [`Simulation::thing_index`]), and the lower
-    /// bounds of one part's pairs.
-    cull: bool,
-    body_minima: Vec<f64>,
-    lower_bounds: Vec<f64>,
     /// The engine's pose of every robot body, read back after each step.
     link_poses: Vec<Pose>,
 }
@@ -341,9 +335,6 @@ impl Simulation {
             contacts: Vec::new(),
             distances: Distances::default(),
             capsules: Vec::new(),
-            cull: false,
-            body_minima: Vec::new(),
-            lower_bounds: Vec::new(),
             link_poses: vec![Pose::identity(); model.body_count()],
         };
         sim.configure_multibody();
@@ -536,18 +527,6 @@ impl Simulation {
         &self.contacts
     }
 
-    /// Leaves out of [`Simulation::distances`], from the next tick on, the pairs that
-    /// cannot matter to the closest pair of each part or to the smallest distance so far
-    /// between a robot body and an obstacle or person: those where the robot capsule and a
-    /// sphere around the part are farther apart than both that part's closest pair this tick and that body's smallest
-    /// distance to that obstacle or person (any of its parts) until now. Each part's
-    /// closest pair, at every tick, and the minimum per body and obstacle or person over the
-    /// run stay exactly as without the cull; a reader that needs every pair at every tick
-    /// must leave it off (the default).
-    pub fn cull_distances(&mut self, cull: bool) {
-        self.cull = cull;
-    }
-
     /// Ground-truth distances at the current tick.
     pub fn distances(&self) -> &Distances {
         &self.distances
@@ -699,65 +678,19 @@ impl Simulation {
         let t = self.time();
         let pairs = &mut self.distances.pairs;
         pairs.clear();
-        let n = self.capsules.len();
-        for (j, (object, part)) in posed_objects(&self.scene, &self.person_parts, t).enumerate() {
+        for (object, part) in posed_objects(&self.scene, &self.person_parts, t) {
             let posed = PosedPart::new(&object.shape, &object.pose);
-            let first = j * n;
-            let exact = |k: usize| {
-                let capsule = &self.capsules[k];
+            for (k, capsule) in self.capsules.iter().enumerate() {
                 let (distance, on_robot, on_object) = posed.distance(capsule);
-                PairDistance {
+                pairs.push(PairDistance {
                     capsule: k,
                     body: capsule.body,
                     object: object.object,
                     part,
-                    index: first + k,
                     distance,
                     on_robot,
                     on_object,
-                }
-            };
-            if !self.cull {
-                pairs.extend((0..n).map(exact));
-                continue;
-            }
-            // Distance ≥ the gap between the capsule and the part's bounding sphere (from
-            // the sphere's centre to the capsule's axis, less both radii), less a nanometre
-            // for rounding.
-            let (centre, radius) = posed.bounding_sphere();
-            self.lower_bounds.clear();
-            self.lower_bounds.extend(self.capsules.iter().map(|c| {
-                (closest_on_segment(&centre, &c.a, &c.b) - centre).norm()
-                    - c.radius
-                    - radius
-                    - CULL_ROUNDING
-            }));
-            let Some(nearest) =
-                (0..n).min_by(|&a, &b| self.lower_bounds[a].total_cmp(&self.lower_bounds[b]))
-            else {
-                continue;
-            };
-            // The pair most likely nearest first, then the rest in their order.
-            let nearest_pair = exact(nearest);
-            let mut best = nearest_pair.distance;
-            let things = self.scene.obstacles.len() + self.scene.people.len();
-            let thing = thing_index(&self.scene, object.object);
-            let bodies = model.body_count();
-            if self.body_minima.len() < bodies * things {
-                self.body_minima.resize(bodies * things, f64::INFINITY);
-            }
-            for k in 0..n {
-                let minimum = &mut self.body_minima[self.capsules[k].body.0 * things + thing];
-                let pair = if k == nearest {
-                    nearest_pair
-                } else if self.lower_bounds[k] > best && self.lower_bounds[k] > *minimum {
-                    continue;
-                } else {
-                    exact(k)
-                };
-                best = best.min(pair.distance);
-                *minimum = minimum.min(pair.distance);
-                pairs.push(pair);
+                });
             }
         }
     }
@@ -865,18 +798,6 @@ pub fn static_snapshot(scene: &Scene) -> Snapshot {
 
 /// Every obstacle part and person part at time `t` (people posed as `person_parts`), with
 /// the part's index within its obstacle (0 for people, whose part is in the id).
-/// The obstacles, then the people, numbered as one list (a person's parts are one thing).
-fn thing_index(scene: &Scene, object: ObjectId) -> usize {
-    match object {
-        ObjectId::Obstacle(i) => i,
-        ObjectId::Person { person, .. } => scene.obstacles.len() + person,
-        ObjectId::Floor | ObjectId::Robot(_) => unreachable!("only obstacles and people"),
-    }
-}
-
-/// How much a bounding-sphere gap may exceed the distance through rounding (m).
-const CULL_ROUNDING: f64 = 1e-9;
-
 fn posed_objects<'a>(
     scene: &'a Scene,
     person_parts: &'a [[BodyPart; 13]],

@@ -126,9 +126,6 @@ pub fn run_assembled(
         recorder,
         every(scene.record.rate_hz),
     );
-    // Distances every reader needs whole are left whole: the SSM judge's (every robot point
-    // against every person part) and the recording's (each body's closest part per tick).
-    run.sim.cull_distances(ssm.is_none() && recorder.is_none());
     if let Some(recorder) = recorder {
         recorder
             .log_cell(&run.sim)

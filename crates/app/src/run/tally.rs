@@ -194,12 +194,12 @@ impl HealthStats {
     }
 }
 
-/// The smallest distance seen per robot body and object, kept per capsule × part pair (by
-/// its index among the cell's pairs, which does not change from tick to tick) and merged at
-/// the end; and the smallest of all, with when it was seen.
+/// The smallest distance seen per robot body and object, kept per entry of the tick's
+/// distance list (whose order does not change from tick to tick) and merged at the end;
+/// and the smallest of all, with when it was seen.
 struct PairMinima {
     /// Per entry: its (body, object) and the smallest distance so far.
-    entries: Vec<Option<((BodyId, Thing), f64)>>,
+    entries: Vec<((BodyId, Thing), f64)>,
     /// Entries whose place in the list was taken by another pair.
     displaced: Vec<((BodyId, Thing), f64)>,
     /// The smallest distance (+∞ before any) and its time (s).
@@ -217,21 +217,18 @@ impl PairMinima {
 
     /// Takes in the distances of the tick at `time`.
     fn observe(&mut self, pairs: &[PairDistance], time: f64) {
-        for pair in pairs {
+        for (i, pair) in pairs.iter().enumerate() {
             if pair.distance < self.overall.0 {
                 self.overall = (pair.distance, time);
             }
             let key = (pair.body, Thing::of(pair.object));
-            if self.entries.len() <= pair.index {
-                // Pairs the distance cull has left out so far hold nothing.
-                self.entries.resize(pair.index + 1, None);
-            }
-            match &mut self.entries[pair.index] {
+            match self.entries.get_mut(i) {
                 Some((k, d)) if *k == key => *d = d.min(pair.distance),
-                entry => {
-                    self.displaced.extend(entry.take());
-                    *entry = Some((key, pair.distance));
+                Some(entry) => {
+                    self.displaced.push(*entry);
+                    *entry = (key, pair.distance);
                 }
+                None => self.entries.push((key, pair.distance)),
             }
         }
     }
@@ -239,7 +236,7 @@ impl PairMinima {
     /// The smallest distance per (body, object) over everything observed.
     fn by_pair(&self) -> BTreeMap<(BodyId, Thing), f64> {
         let mut minima = BTreeMap::new();
-        for (key, d) in self.entries.iter().flatten().chain(&self.displaced) {
+        for (key, d) in self.entries.iter().chain(&self.displaced) {
             let entry = minima.entry(*key).or_insert(f64::INFINITY);
             *entry = f64::min(*entry, *d);
         }
