@@ -432,21 +432,23 @@ fn render_band(
     jitter: Option<JitterPass<'_>>,
     out: BandSlices<'_>,
 ) {
-    BUFFERS.with_borrow_mut(|buffers| {
-        widest(
-            #[inline(always)]
-            || {
-                let Some(jitter) = jitter else {
-                    let w = camera.width();
-                    let pixel_rays = PixelRays(camera);
-                    let cast = refill(&mut buffers.cast, rows.len() * w, f64::INFINITY);
-                    cast_band(camera, candidates, &rows, &pixel_rays, cast);
-                    return shade_band(candidates, &rows, w, &pixel_rays, cast, out);
-                };
-                render_jittered_band(camera, candidates, rows, jitter, out, buffers);
-            },
-        )
-    })
+    // Taken out of the thread's slot while in use (a slot found empty starts afresh), so
+    // that nothing run meanwhile on this thread can find it borrowed.
+    let mut buffers = BUFFERS.take();
+    widest(
+        #[inline(always)]
+        || {
+            let Some(jitter) = jitter else {
+                let w = camera.width();
+                let pixel_rays = PixelRays(camera);
+                let cast = refill(&mut buffers.cast, rows.len() * w, f64::INFINITY);
+                cast_band(camera, candidates, &rows, &pixel_rays, cast);
+                return shade_band(candidates, &rows, w, &pixel_rays, cast, out);
+            };
+            render_jittered_band(camera, candidates, rows, jitter, out, &mut buffers);
+        },
+    );
+    BUFFERS.set(buffers);
 }
 
 /// A band's work buffers, kept per thread so that a frame allocates nothing: large
@@ -478,7 +480,7 @@ struct NeighbourhoodMasks {
 }
 
 thread_local! {
-    static BUFFERS: std::cell::RefCell<BandBuffers> = std::cell::RefCell::default();
+    static BUFFERS: std::cell::Cell<BandBuffers> = std::cell::Cell::default();
 }
 
 /// `buffer` holding `n` copies of `value`, its memory kept.

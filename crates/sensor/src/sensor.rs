@@ -233,10 +233,13 @@ impl DepthSensor {
             )
         };
         if noise.flying_pixels {
-            SOURCE.with_borrow_mut(|source| {
-                source.clear();
-                source.extend_from_slice(depth);
-                let source: &[f32] = source;
+            // Taken out of the thread's slot while the rows run: a thread waiting for them
+            // may render another frame meanwhile, and finds the slot empty.
+            let mut source = SOURCE.take();
+            source.clear();
+            source.extend_from_slice(depth);
+            {
+                let source: &[f32] = &source;
                 each_row(
                     depth,
                     w,
@@ -263,7 +266,8 @@ impl DepthSensor {
                         }
                     },
                 );
-            });
+            }
+            SOURCE.set(source);
             if !noise.edge_filter {
                 return;
             }
@@ -279,7 +283,7 @@ impl DepthSensor {
 thread_local! {
     /// The depth image before the flying pixels, kept between frames: a fresh copy each
     /// frame would map fresh pages.
-    static SOURCE: std::cell::RefCell<Vec<f32>> = std::cell::RefCell::default();
+    static SOURCE: std::cell::Cell<Vec<f32>> = std::cell::Cell::default();
 }
 
 /// Per pixel of row `here`: the valid 4-neighbour (left, right, `above`, `below`, the first

@@ -60,3 +60,53 @@ fn wide_and_narrow_vector_units_give_the_same_frames() {
     // On a CPU without AVX2 both runs were narrow, and the test shows nothing more.
     println!("wide vector units used: {used_wide}");
 }
+
+/// Frames captured side by side on the thread pool, each spreading its own rows over the
+/// pool too (as a run's frames develop), come out as they do one at a time: a thread that
+/// waits for its rows and meanwhile renders another frame's must not find its own work
+/// buffers in use.
+#[test]
+fn frames_rendered_within_each_other_match_frames_rendered_alone() {
+    let (sim, camera) = bench_cell::bench_cell();
+    let snapshot = sim.snapshot();
+    let sensor = DepthSensor {
+        camera,
+        noise: NoiseSettings::default(),
+        seed: 3,
+        parallel: true,
+    };
+    let alone: Vec<Vec<u32>> = (0..64)
+        .map(|k| {
+            let frame = sensor.capture(&snapshot, k).expect("no frame drops");
+            frame.depth.iter().map(|z| z.to_bits()).collect()
+        })
+        .collect();
+    // Four threads hand frames to the pool at once, as runs side by side hand it theirs: a
+    // pool thread waiting inside one frame's rows may pick up another thread's frame.
+    let nested: Vec<Vec<u32>> = std::thread::scope(|threads| {
+        let handles: Vec<_> = (0..4u64)
+            .map(|t| {
+                let (sensor, snapshot) = (&sensor, &snapshot);
+                threads.spawn(move || {
+                    (0..16u64)
+                        .map(|i| {
+                            let k = t * 16 + i;
+                            let frame = rayon::scope(|_| sensor.capture(snapshot, k))
+                                .expect("no frame drops");
+                            frame
+                                .depth
+                                .iter()
+                                .map(|z| z.to_bits())
+                                .collect::<Vec<u32>>()
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().expect("no panic"))
+            .collect()
+    });
+    assert!(alone == nested, "frames rendered side by side differ");
+}
