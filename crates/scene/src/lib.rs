@@ -8,7 +8,7 @@
 mod load;
 pub mod motion;
 pub mod person;
-mod reader;
+pub mod reader;
 mod seed;
 mod settings;
 mod snapshot;
@@ -19,7 +19,7 @@ pub use motion::{
     AfterEnd, Interpolation, MotionScript, Oscillation, Velocity, Walk, WalkError, Waypoint,
 };
 pub use person::{BodyPart, HandGoal, PART_NAMES, Person, Reach};
-pub use reader::{SceneError, SceneErrors};
+pub use reader::{SceneError, SceneErrors, read_document};
 pub use seed::{Stream, stream_seed};
 pub use snapshot::{ObjectId, PosedShape, Snapshot};
 pub use types::*;

@@ -73,7 +73,9 @@ impl fmt::Display for SceneErrors {
 impl std::error::Error for SceneErrors {}
 
 /// Converts byte offsets into lines and columns and collects errors.
-pub(crate) struct Reader<'t> {
+/// Collects the errors of one TOML document, each placed at its line and column (or at the
+/// `--set` argument it came from).
+pub struct Reader<'t> {
     source: PathBuf,
     text: &'t str,
     /// Regions after the text that hold `--set` arguments, with the argument.
@@ -82,6 +84,7 @@ pub(crate) struct Reader<'t> {
 }
 
 impl<'t> Reader<'t> {
+    /// A reader of `text`, which `source` names in messages.
     pub fn new(text: &'t str, source: &Path) -> Self {
         Reader {
             source: source.to_path_buf(),
@@ -104,6 +107,7 @@ impl<'t> Reader<'t> {
         (line, before[line_start..].chars().count() + 1)
     }
 
+    /// Records an error at `span` of the text, in `context` (e.g. `obstacle "box"`).
     pub fn error(&self, span: &Range<usize>, context: &str, message: impl Into<String>) {
         let setting = self
             .settings
@@ -124,10 +128,12 @@ impl<'t> Reader<'t> {
         });
     }
 
+    /// Whether any error was recorded.
     pub fn has_errors(&self) -> bool {
         !self.errors.borrow().is_empty()
     }
 
+    /// The errors in file order, then those of `--set` arguments.
     pub fn into_errors(self) -> Vec<SceneError> {
         let mut errors = self.errors.into_inner();
         // File order, then the settings' problems in the order found.
@@ -192,10 +198,12 @@ fn number_problem(v: f64) -> Option<String> {
 pub(crate) use workcell_model::shown_number as shown;
 
 /// A raw value with its position.
-pub(crate) type SpannedValue<'r, 'i> = (&'r DeValue<'i>, Range<usize>);
+/// A raw TOML value and its place in the text.
+pub type SpannedValue<'r, 'i> = (&'r DeValue<'i>, Range<usize>);
 
-/// A view of one TOML table that remembers which keys were read.
-pub(crate) struct Table<'r, 'i> {
+/// A view of one TOML table that remembers which keys were read, so that [`Table::finish`]
+/// can report the keys nobody asked for.
+pub struct Table<'r, 'i> {
     pub reader: &'r Reader<'r>,
     table: &'r DeTable<'i>,
     span: Range<usize>,
@@ -212,6 +220,7 @@ impl<'r, 'i> Table<'r, 'i> {
         self.skip_unknown.set(true);
     }
 
+    /// A view of `table`, at `span` of the text, named `context` in messages.
     pub fn new(
         reader: &'r Reader<'r>,
         table: &'r DeTable<'i>,
@@ -233,6 +242,7 @@ impl<'r, 'i> Table<'r, 'i> {
         self.span.clone()
     }
 
+    /// Records an error at `span`, in this table's context.
     pub fn error(&self, span: &Range<usize>, message: impl Into<String>) {
         self.reader.error(span, &self.context, message);
     }
@@ -248,6 +258,7 @@ impl<'r, 'i> Table<'r, 'i> {
         self.table.get(key).map(|v| (v.get_ref(), v.span()))
     }
 
+    /// Whether the table has `key` (without marking it as read).
     pub fn contains(&self, key: &str) -> bool {
         self.table.contains_key(key)
     }
@@ -681,6 +692,46 @@ impl<'r, 'i> Table<'r, 'i> {
 }
 
 /// The rotation of roll, pitch, yaw in degrees (about fixed x, y, z, in that order).
+/// Parses the TOML `text` (which `source` names in messages) and hands its root table to
+/// `build`: the value it builds, or every error found, each at its place. Keys `build` never
+/// read are reported as unknown. For files in the scene format's style (scenario families).
+pub fn read_document<T>(
+    text: &str,
+    source: &Path,
+    build: impl FnOnce(&Table<'_, '_>) -> Option<T>,
+) -> Result<T, SceneErrors> {
+    let reader = Reader::new(text, source);
+    let (document, syntax_errors) = toml::de::DeTable::parse_recoverable(text);
+    // After the first syntax error the parser's recovery guesses: report that one alone.
+    if let Some(first) = syntax_errors
+        .iter()
+        .min_by_key(|e| e.span().map_or(0, |s| s.start))
+    {
+        let span = first.span().unwrap_or(0..0);
+        reader.error(
+            &span,
+            "",
+            format!("invalid TOML: {}", first.message().trim()),
+        );
+        return Err(SceneErrors(reader.into_errors()));
+    }
+    let root = Table::new(&reader, document.get_ref(), 0..0, "");
+    let built = build(&root);
+    root.finish();
+    match built {
+        Some(value) if !reader.has_errors() => Ok(value),
+        None if !reader.has_errors() => {
+            reader.error(
+                &(0..0),
+                "",
+                "the file is incomplete, but no part of it said why",
+            );
+            Err(SceneErrors(reader.into_errors()))
+        }
+        _ => Err(SceneErrors(reader.into_errors())),
+    }
+}
+
 pub(crate) fn rotation_from_rpy_deg(rpy: &Vector3<f64>) -> Rotation3<f64> {
     Rotation3::from_euler_angles(rpy.x.to_radians(), rpy.y.to_radians(), rpy.z.to_radians())
 }

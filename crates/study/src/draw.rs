@@ -1,0 +1,120 @@
+//! Drawing a family's quantities for one run.
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution as _, Normal};
+use workcell_scene::{Stream, stream_seed};
+
+use crate::family::{Distribution, Family};
+
+/// A drawn value, as it goes into a `--set` setting.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Value {
+    Number(f64),
+    Integer(i64),
+    /// A `choice`'s item, as TOML text.
+    Toml(String),
+}
+
+impl Value {
+    /// The value as TOML text.
+    pub fn to_toml(&self) -> String {
+        match self {
+            // Debug keeps a decimal point or an exponent: TOML reads it as a float.
+            Value::Number(x) => format!("{x:?}"),
+            Value::Integer(k) => k.to_string(),
+            Value::Toml(text) => text.clone(),
+        }
+    }
+}
+
+/// One quantity's value in a draw.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Drawn {
+    /// The scene key it sets (a `--set` key).
+    pub key: String,
+    pub value: Value,
+}
+
+/// Everything that varies in one run of a family.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Draw {
+    /// The run index.
+    pub run: u64,
+    /// The scene's seed for this run (sensor and encoder noise), the same under every method.
+    pub seed: u64,
+    /// The family's quantities in their order.
+    pub values: Vec<Drawn>,
+}
+
+impl Draw {
+    /// The draw as `--set` settings: the scene's seed, then every quantity.
+    pub fn settings(&self) -> Vec<String> {
+        std::iter::once(format!("scene.seed={}", self.seed))
+            .chain(
+                self.values
+                    .iter()
+                    .map(|d| format!("{}={}", d.key, d.value.to_toml())),
+            )
+            .collect()
+    }
+}
+
+/// How many normal draws a bounded normal may reject before the draw fails (the family's
+/// validation keeps the chance of that far below 10⁻¹⁰⁰).
+const NORMAL_TRIES: usize = 10_000;
+
+impl Family {
+    /// The values of run `run`. Each quantity draws from its own stream (the family seed,
+    /// the run, the quantity's place), so adding a quantity leaves the others' values as
+    /// they were, and every method sees the same draw.
+    pub fn draw(&self, run: u64) -> Draw {
+        let draw_seed = stream_seed(self.seed, Stream::Draw(run));
+        let values = self
+            .quantities
+            .iter()
+            .enumerate()
+            .map(|(index, quantity)| {
+                let mut rng =
+                    ChaCha8Rng::seed_from_u64(stream_seed(draw_seed, Stream::Quantity(index)));
+                Drawn {
+                    key: quantity.key.clone(),
+                    value: sample(&quantity.distribution, &mut rng),
+                }
+            })
+            .collect();
+        Draw {
+            run,
+            // TOML integers are signed 64-bit.
+            seed: draw_seed >> 1,
+            values,
+        }
+    }
+}
+
+fn sample(distribution: &Distribution, rng: &mut ChaCha8Rng) -> Value {
+    match distribution {
+        Distribution::Uniform { low, high } => Value::Number(rng.random_range(*low..=*high)),
+        Distribution::LogUniform { low, high } => Value::Number(
+            rng.random_range(low.ln()..=high.ln())
+                .exp()
+                .clamp(*low, *high),
+        ),
+        Distribution::Integer { low, high } => Value::Integer(rng.random_range(*low..=*high)),
+        Distribution::Normal {
+            mean,
+            std,
+            min,
+            max,
+        } => {
+            let normal = Normal::new(*mean, *std).expect("validated: finite, std > 0");
+            let accepted = (0..NORMAL_TRIES)
+                .map(|_| normal.sample(rng))
+                .find(|x| (*min..=*max).contains(x));
+            // Validation keeps the mean inside the bounds and them at least 0.1 σ apart,
+            // so that more than 3 % of draws fall inside: the fallback is never reached.
+            Value::Number(accepted.unwrap_or(mean.clamp(*min, *max)))
+        }
+        Distribution::Choice(items) => Value::Toml(items[rng.random_range(0..items.len())].clone()),
+    }
+}

@@ -1,0 +1,14 @@
+//! workcell-study: scenario families for randomized safety benchmarks.
+//!
+//! A family (a TOML file, documented in `docs/benchmarks.md`) names a base scene, the
+//! quantities that vary from run to run and the methods compared on every draw. Everything
+//! here is pure: [`load_family`] reads and validates a family, [`Family::draw`] turns a run
+//! index into the drawn values (the same for the same family seed and index, whatever else
+//! the family varies), and [`Family::scene`] builds the scene of one draw under one method.
+//! Running the scenes is the app's business.
+
+mod draw;
+mod family;
+
+pub use draw::{Draw, Drawn, Value};
+pub use family::{Distribution, Family, Method, Quantity, load_family, parse_family};

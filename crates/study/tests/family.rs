@@ -1,0 +1,210 @@
+//! Scenario families: deterministic draws, scenes that carry them, and errors at their place.
+
+use std::path::{Path, PathBuf};
+
+use workcell_study::{Distribution, Family, Value, load_family, parse_family};
+
+fn benchmarks() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../benchmarks")
+}
+
+fn walk_in_text() -> String {
+    std::fs::read_to_string(benchmarks().join("walk_in.toml")).expect("the family file reads")
+}
+
+/// The walk-in family's text with `change` applied, parsed as if it were in benchmarks/.
+fn walk_in_with(change: impl Fn(String) -> String) -> Result<Family, String> {
+    parse_family(&change(walk_in_text()), &benchmarks().join("changed.toml"))
+        .map_err(|e| e.to_string())
+}
+
+fn number(value: &Value) -> f64 {
+    match value {
+        Value::Number(x) => *x,
+        other => panic!("not a number: {other:?}"),
+    }
+}
+
+#[test]
+fn the_same_seed_and_run_give_the_same_draw_and_another_seed_another() {
+    let family = load_family(benchmarks().join("walk_in.toml")).expect("the family loads");
+    let again = load_family(benchmarks().join("walk_in.toml")).expect("the family loads");
+    for run in 0..50 {
+        assert_eq!(family.draw(run), again.draw(run), "run {run}");
+    }
+    let draws: Vec<_> = (0..50).map(|run| family.draw(run)).collect();
+    assert!(draws.windows(2).all(|w| w[0].values != w[1].values));
+    let reseeded = walk_in_with(|t| t.replace("seed = 1", "seed = 2")).expect("it loads");
+    for run in 0..50 {
+        let (a, b) = (family.draw(run), reseeded.draw(run));
+        assert_ne!(a.seed, b.seed, "run {run}");
+        assert_ne!(a.values, b.values, "run {run}");
+    }
+}
+
+#[test]
+fn draws_fall_in_their_ranges_and_spread_over_them() {
+    let family = load_family(benchmarks().join("walk_in.toml")).expect("the family loads");
+    let speeds: Vec<f64> = (0..400)
+        .map(|run| number(&family.draw(run).values[0].value))
+        .collect();
+    assert!(speeds.iter().all(|s| (0.8..=2.0).contains(s)));
+    let mean = speeds.iter().sum::<f64>() / speeds.len() as f64;
+    // Uniform on [0.8, 2.0]: mean 1.4, standard error 0.35 / √400.
+    assert!((mean - 1.4).abs() < 0.06, "mean speed {mean}");
+    let Distribution::Choice(items) = &family.quantities[2].distribution else {
+        panic!("the third quantity is a choice");
+    };
+    let mut counts = vec![0; items.len()];
+    for run in 0..300 {
+        let Value::Toml(text) = &family.draw(run).values[2].value else {
+            panic!("a choice draws TOML text");
+        };
+        counts[items
+            .iter()
+            .position(|i| i == text)
+            .expect("one of the items")] += 1;
+    }
+    assert!(counts.iter().all(|&c| c > 60), "choice counts {counts:?}");
+}
+
+#[test]
+fn a_new_quantity_leaves_the_others_draws_as_they_were() {
+    let family = load_family(benchmarks().join("walk_in.toml")).expect("the family loads");
+    let more = walk_in_with(|t| {
+        t.replace(
+            "[[method]]\nname = \"supervised\"",
+            "[[vary]]\nkey = \"ssm.stopping_time\"\nlog_uniform = [0.2, 0.8]\n\n\
+             [[method]]\nname = \"supervised\"",
+        )
+    })
+    .expect("it loads");
+    for run in 0..20 {
+        let (a, b) = (family.draw(run), more.draw(run));
+        assert_eq!(a.seed, b.seed);
+        assert_eq!(a.values[..], b.values[..3]);
+        let stopping = number(&b.values[3].value);
+        assert!((0.2..=0.8).contains(&stopping), "{stopping}");
+    }
+}
+
+#[test]
+fn a_draws_scene_carries_its_values_under_each_method() {
+    let family = load_family(benchmarks().join("walk_in.toml")).expect("the family loads");
+    assert_eq!(family.runs, 100);
+    let names: Vec<&str> = family.methods.iter().map(|m| m.name.as_str()).collect();
+    assert_eq!(names, ["supervised", "unsupervised"]);
+    for run in [0, 7, 31] {
+        let draw = family.draw(run);
+        let (speed, start) = (number(&draw.values[0].value), number(&draw.values[1].value));
+        for method in &family.methods {
+            let scene = family.scene(run, method).expect("the draw's scene loads");
+            assert_eq!(scene.seed, draw.seed);
+            assert_eq!(scene.ssm.enabled, method.name == "supervised");
+            // The walk sets off at `start` and walks every leg at `speed`.
+            let waypoints = scene.people[0].walk.waypoints();
+            let first_move = waypoints
+                .windows(2)
+                .find(|w| w[0].position != w[1].position)
+                .expect("the worker walks");
+            assert!((first_move[0].time - start).abs() < 1e-12, "run {run}");
+            for leg in waypoints
+                .windows(2)
+                .filter(|w| w[0].position != w[1].position)
+            {
+                let leg_speed =
+                    (leg[1].position - leg[0].position).norm() / (leg[1].time - leg[0].time);
+                assert!(
+                    (leg_speed - speed).abs() < 1e-9,
+                    "run {run}: {leg_speed} vs {speed}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn bad_families_are_refused_at_the_line_that_is_wrong() {
+    let cases: [(&str, &str, &str, &str); 8] = [
+        (
+            "uniform = [0.8, 2.0]",
+            "uniform = [nan, 2.0]",
+            ":15:",
+            "finite",
+        ),
+        (
+            "uniform = [0.0, 2.0]",
+            "normal = { mean = 1.0, std = 0.0 }",
+            ":19:",
+            "std",
+        ),
+        // A key the base scene does not have: at the quantity's key.
+        (
+            "key = \"person.worker.walk.speed\"",
+            "key = \"person.worker.walk.sped\"",
+            ":14:7",
+            "unknown key `sped`",
+        ),
+        (
+            "uniform = [0.8, 2.0]",
+            "uniform = [2.0, 0.8]",
+            ":15:11",
+            "low < high",
+        ),
+        // A speed of zero or less is refused by the scene: found at the range's end.
+        (
+            "uniform = [0.8, 2.0]",
+            "uniform = [-0.5, 2.0]",
+            ":14:7",
+            "person.worker.walk.speed=-0.5",
+        ),
+        (
+            "set = [\"ssm.enabled=false\"]",
+            "set = [\"ssm.enabled=maybe\"]",
+            ":35:8",
+            "ssm.enabled=maybe",
+        ),
+        (
+            "uniform = [0.0, 2.0]",
+            "uniform = [0.0, 2.0]\nchoice = [1.0]",
+            ":17:1",
+            "not uniform and choice",
+        ),
+        (
+            "base = \"../scenes/s018_walk_in.toml\"",
+            "base = \"nowhere.toml\"",
+            ":9:8",
+            "cannot read the base scene",
+        ),
+    ];
+    for (old, new, place, words) in cases {
+        let text = walk_in_text();
+        assert!(text.contains(old), "the family has {old}");
+        let changed = text.replacen(old, new, 1);
+        let message = parse_family(&changed, &benchmarks().join("changed.toml"))
+            .expect_err(&format!("{new} is refused"))
+            .to_string();
+        assert!(
+            message.contains(&format!("changed.toml{place}")),
+            "{new}: not at {place}:\n{message}"
+        );
+        assert!(
+            message.contains(words),
+            "{new}: no `{words}` in:\n{message}"
+        );
+    }
+    let missing = parse_family(
+        "[[vary]]\nkey = \"a\"\nuniform = [0, 1]\n",
+        Path::new("f.toml"),
+    )
+    .expect_err("no [family]")
+    .to_string();
+    assert!(missing.contains("[family]"), "{missing}");
+    let unreadable = load_family(benchmarks().join("no_such_family.toml"))
+        .expect_err("no file")
+        .to_string();
+    assert!(
+        unreadable.contains("no_such_family.toml:1:1"),
+        "{unreadable}"
+    );
+}
