@@ -737,7 +737,8 @@ pub(crate) fn rotation_from_rpy_deg(rpy: &Vector3<f64>) -> Rotation3<f64> {
 }
 
 /// A number out of a raw value (for arrays of arrays), if it is a usable one.
-pub(crate) fn raw_number(value: &DeValue<'_>) -> Option<f64> {
+/// A TOML integer or float as a number.
+pub fn raw_number(value: &DeValue<'_>) -> Option<f64> {
     number(value).filter(|v| number_problem(*v).is_none())
 }
 

@@ -14,6 +14,8 @@ pub enum Stream {
     Draw(u64),
     /// One varied quantity of a draw (its place in the family), under the draw's seed.
     Quantity(usize),
+    /// One people generator of a draw (its place in the family), under the draw's seed.
+    Approach(usize),
 }
 
 impl Stream {
@@ -27,6 +29,7 @@ impl Stream {
             // seed anyway).
             Stream::Draw(run) => run ^ (0xd7a0 << 48),
             Stream::Quantity(index) => index as u64 ^ (0x9a17 << 48),
+            Stream::Approach(index) => index as u64 ^ (0xa9b0 << 48),
         }
     }
 }

@@ -5,6 +5,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution as _, Normal};
 use workcell_scene::{Stream, stream_seed};
 
+use crate::approach::WalkInDraw;
 use crate::family::{Distribution, Family};
 
 /// A drawn value, as it goes into a `--set` setting.
@@ -45,10 +46,12 @@ pub struct Draw {
     pub seed: u64,
     /// The family's quantities in their order.
     pub values: Vec<Drawn>,
+    /// The family's approaches in their order.
+    pub approaches: Vec<WalkInDraw>,
 }
 
 impl Draw {
-    /// The draw as `--set` settings: the scene's seed, then every quantity.
+    /// The draw as `--set` settings: the scene's seed, every quantity, then every approach.
     pub fn settings(&self) -> Vec<String> {
         std::iter::once(format!("scene.seed={}", self.seed))
             .chain(
@@ -56,6 +59,7 @@ impl Draw {
                     .iter()
                     .map(|d| format!("{}={}", d.key, d.value.to_toml())),
             )
+            .chain(self.approaches.iter().flat_map(WalkInDraw::settings))
             .collect()
     }
 }
@@ -83,11 +87,18 @@ impl Family {
                 }
             })
             .collect();
+        let approaches = self
+            .approaches
+            .iter()
+            .enumerate()
+            .map(|(index, approach)| approach.draw(draw_seed, index))
+            .collect();
         Draw {
             run,
             // TOML integers are signed 64-bit.
             seed: draw_seed >> 1,
             values,
+            approaches,
         }
     }
 }

@@ -8,6 +8,7 @@ use workcell_model::read_text_input;
 use workcell_scene::reader::Table;
 use workcell_scene::{Scene, SceneError, SceneErrors, parse_scene_with, read_document};
 
+use crate::approach::{self, WalkIn};
 use crate::draw::Value;
 
 /// How one quantity is drawn.
@@ -62,6 +63,8 @@ pub struct Family {
     /// Runs a sweep makes when not told otherwise.
     pub runs: u64,
     pub quantities: Vec<Quantity>,
+    /// People generators (`[[approach]]`), each a walk-in of one of the base scene's people.
+    pub approaches: Vec<WalkIn>,
     /// The methods in their order; at least one (a family without `[[method]]` has one,
     /// `base`, that changes nothing).
     pub methods: Vec<Method>,
@@ -120,6 +123,8 @@ struct Origins {
     quantities: Vec<Range<usize>>,
     /// Per method: the span of each of its settings.
     methods: Vec<Vec<Range<usize>>>,
+    /// Per approach: its table's span.
+    approaches: Vec<Range<usize>>,
 }
 
 fn build(root: &Table<'_, '_>, source: &Path) -> Option<Family> {
@@ -148,6 +153,7 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Family> {
     let mut origins = Origins {
         quantities: Vec::new(),
         methods: Vec::new(),
+        approaches: Vec::new(),
     };
     let quantities: Vec<Option<Quantity>> = root
         .tables("vary", "[[vary]]")
@@ -158,6 +164,14 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Family> {
             let quantity = quantity(table);
             table.finish();
             quantity
+        })
+        .collect();
+    let approaches: Vec<Option<WalkIn>> = root
+        .tables("approach", "[[approach]]")
+        .iter()
+        .map(|table| {
+            origins.approaches.push(table.span());
+            approach::read(table)
         })
         .collect();
     let mut methods = Vec::new();
@@ -196,6 +210,8 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Family> {
     let (name, base, runs) = (name?, base?, runs?);
     let quantities: Option<Vec<Quantity>> = quantities.into_iter().collect();
     let quantities = quantities?;
+    let approaches: Option<Vec<WalkIn>> = approaches.into_iter().collect();
+    let approaches = approaches?;
     let base_path = source
         .parent()
         .map_or_else(|| PathBuf::from(base), |dir| dir.join(base));
@@ -220,6 +236,7 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Family> {
         seed,
         runs,
         quantities,
+        approaches,
         methods,
     };
     validate(root, &family, &origins);
@@ -399,7 +416,7 @@ fn extremes(distribution: &Distribution) -> Vec<Value> {
 }
 
 /// Builds, under every method, the scene of run 0 and of run 0 with each quantity at each
-/// end of its range, so that a key the base scene does not have, or a value it refuses, is
+/// end of its range (an approach with all its quantities at their lows, then highs), so that a key the base scene does not have, or a value it refuses, is
 /// reported at the family's line that makes it.
 fn validate(root: &Table<'_, '_>, family: &Family, origins: &Origins) {
     let draw = family.draw(0);
@@ -408,6 +425,21 @@ fn validate(root: &Table<'_, '_>, family: &Family, origins: &Origins) {
         for value in extremes(&quantity.distribution) {
             let mut probe = draw.clone();
             probe.values[k].value = value;
+            probes.push(probe);
+        }
+    }
+    for (j, approach) in family.approaches.iter().enumerate() {
+        for end in [0, 1] {
+            let at = |(low, high): (f64, f64)| if end == 0 { low } else { high };
+            let mut probe = draw.clone();
+            probe.approaches[j] = crate::WalkInDraw {
+                person: approach.person.clone(),
+                angle_deg: at(approach.angle_deg),
+                start_distance: at(approach.start_distance),
+                closest: at(approach.closest),
+                speed: at(approach.speed),
+                start: at(approach.start),
+            };
             probes.push(probe);
         }
     }
@@ -457,13 +489,21 @@ fn report(
             .iter()
             .position(|q| setting.split_once('=').is_some_and(|(k, _)| k == q.key));
         let from_method = method.settings.iter().position(|s| s == setting);
-        let (span, context) = match (from_method, from_quantity) {
-            (Some(k), _) => (spans[k].clone(), format!("method \"{}\"", method.name)),
-            (None, Some(k)) => (
+        let from_approach = family
+            .approaches
+            .iter()
+            .position(|a| setting.starts_with(&format!("person.{}.", a.person)));
+        let (span, context) = match (from_method, from_quantity, from_approach) {
+            (Some(k), _, _) => (spans[k].clone(), format!("method \"{}\"", method.name)),
+            (None, Some(k), _) => (
                 origins.quantities[k].clone(),
                 format!("[[vary]] #{}", k + 1),
             ),
-            (None, None) => (0..0, "[family]".to_string()),
+            (None, None, Some(k)) => (
+                origins.approaches[k].clone(),
+                format!("[[approach]] #{}", k + 1),
+            ),
+            (None, None, None) => (0..0, "[family]".to_string()),
         };
         if !reported.insert((span.start, error.message.clone())) {
             continue;

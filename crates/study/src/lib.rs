@@ -7,8 +7,10 @@
 //! the family varies), and [`Family::scene`] builds the scene of one draw under one method.
 //! Running the scenes is the app's business.
 
+mod approach;
 mod draw;
 mod family;
 
+pub use approach::{WalkIn, WalkInDraw};
 pub use draw::{Draw, Drawn, Value};
 pub use family::{Distribution, Family, Method, Quantity, load_family, parse_family};

@@ -8,14 +8,17 @@ fn benchmarks() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../benchmarks")
 }
 
-fn walk_in_text() -> String {
-    std::fs::read_to_string(benchmarks().join("walk_in.toml")).expect("the family file reads")
+fn walk_past_text() -> String {
+    std::fs::read_to_string(benchmarks().join("walk_past.toml")).expect("the family file reads")
 }
 
-/// The walk-in family's text with `change` applied, parsed as if it were in benchmarks/.
-fn walk_in_with(change: impl Fn(String) -> String) -> Result<Family, String> {
-    parse_family(&change(walk_in_text()), &benchmarks().join("changed.toml"))
-        .map_err(|e| e.to_string())
+/// The walk-past family's text with `change` applied, parsed as if it were in benchmarks/.
+fn walk_past_with(change: impl Fn(String) -> String) -> Result<Family, String> {
+    parse_family(
+        &change(walk_past_text()),
+        &benchmarks().join("changed.toml"),
+    )
+    .map_err(|e| e.to_string())
 }
 
 fn number(value: &Value) -> f64 {
@@ -27,14 +30,14 @@ fn number(value: &Value) -> f64 {
 
 #[test]
 fn the_same_seed_and_run_give_the_same_draw_and_another_seed_another() {
-    let family = load_family(benchmarks().join("walk_in.toml")).expect("the family loads");
-    let again = load_family(benchmarks().join("walk_in.toml")).expect("the family loads");
+    let family = load_family(benchmarks().join("walk_past.toml")).expect("the family loads");
+    let again = load_family(benchmarks().join("walk_past.toml")).expect("the family loads");
     for run in 0..50 {
         assert_eq!(family.draw(run), again.draw(run), "run {run}");
     }
     let draws: Vec<_> = (0..50).map(|run| family.draw(run)).collect();
     assert!(draws.windows(2).all(|w| w[0].values != w[1].values));
-    let reseeded = walk_in_with(|t| t.replace("seed = 1", "seed = 2")).expect("it loads");
+    let reseeded = walk_past_with(|t| t.replace("seed = 1", "seed = 2")).expect("it loads");
     for run in 0..50 {
         let (a, b) = (family.draw(run), reseeded.draw(run));
         assert_ne!(a.seed, b.seed, "run {run}");
@@ -44,7 +47,7 @@ fn the_same_seed_and_run_give_the_same_draw_and_another_seed_another() {
 
 #[test]
 fn draws_fall_in_their_ranges_and_spread_over_them() {
-    let family = load_family(benchmarks().join("walk_in.toml")).expect("the family loads");
+    let family = load_family(benchmarks().join("walk_past.toml")).expect("the family loads");
     let speeds: Vec<f64> = (0..400)
         .map(|run| number(&family.draw(run).values[0].value))
         .collect();
@@ -70,8 +73,8 @@ fn draws_fall_in_their_ranges_and_spread_over_them() {
 
 #[test]
 fn a_new_quantity_leaves_the_others_draws_as_they_were() {
-    let family = load_family(benchmarks().join("walk_in.toml")).expect("the family loads");
-    let more = walk_in_with(|t| {
+    let family = load_family(benchmarks().join("walk_past.toml")).expect("the family loads");
+    let more = walk_past_with(|t| {
         t.replace(
             "[[method]]\nname = \"supervised\"",
             "[[vary]]\nkey = \"ssm.stopping_time\"\nlog_uniform = [0.2, 0.8]\n\n\
@@ -90,7 +93,7 @@ fn a_new_quantity_leaves_the_others_draws_as_they_were() {
 
 #[test]
 fn a_draws_scene_carries_its_values_under_each_method() {
-    let family = load_family(benchmarks().join("walk_in.toml")).expect("the family loads");
+    let family = load_family(benchmarks().join("walk_past.toml")).expect("the family loads");
     assert_eq!(family.runs, 100);
     let names: Vec<&str> = family.methods.iter().map(|m| m.name.as_str()).collect();
     assert_eq!(names, ["supervised", "unsupervised"]);
@@ -178,7 +181,7 @@ fn bad_families_are_refused_at_the_line_that_is_wrong() {
         ),
     ];
     for (old, new, place, words) in cases {
-        let text = walk_in_text();
+        let text = walk_past_text();
         assert!(text.contains(old), "the family has {old}");
         let changed = text.replacen(old, new, 1);
         let message = parse_family(&changed, &benchmarks().join("changed.toml"))
@@ -206,5 +209,74 @@ fn bad_families_are_refused_at_the_line_that_is_wrong() {
     assert!(
         unreadable.contains("no_such_family.toml:1:1"),
         "{unreadable}"
+    );
+}
+
+#[test]
+fn a_walk_in_comes_from_its_drawn_direction_turns_at_its_distance_and_walks_at_its_speed() {
+    let family = load_family(benchmarks().join("walk_in.toml")).expect("the family loads");
+    let approach = &family.approaches[0];
+    assert_eq!(approach.person, "worker");
+    let mut angles = Vec::new();
+    for run in 0..40 {
+        let draw = family.draw(run);
+        let walk = &draw.approaches[0];
+        angles.push(walk.angle_deg);
+        assert!((0.0..=360.0).contains(&walk.angle_deg));
+        assert!((2.5..=3.5).contains(&walk.start_distance));
+        assert!((0.6..=1.2).contains(&walk.closest));
+        let scene = family
+            .scene(run, &family.methods[0])
+            .expect("the draw's scene loads");
+        let waypoints = scene.people[0].walk.waypoints();
+        let (from, turn) = (waypoints[0].position, waypoints[1].position);
+        let direction = walk.angle_deg.to_radians();
+        let along = |p: nalgebra::Vector3<f64>| p.x * direction.cos() + p.y * direction.sin();
+        let across = |p: nalgebra::Vector3<f64>| p.y * direction.cos() - p.x * direction.sin();
+        assert!(
+            (along(from) - walk.start_distance).abs() < 1e-9,
+            "run {run}"
+        );
+        assert!((along(turn) - walk.closest).abs() < 1e-9, "run {run}");
+        assert!(
+            across(from).abs() < 1e-9 && across(turn).abs() < 1e-9,
+            "run {run}"
+        );
+        assert!((waypoints[0].time - walk.start).abs() < 1e-12);
+        let leg = (turn - from).norm() / (waypoints[1].time - waypoints[0].time);
+        assert!((leg - walk.speed).abs() < 1e-9, "run {run}");
+        // And back to where it started.
+        assert!((waypoints.last().expect("a walk").position - from).norm() < 1e-9);
+    }
+    // Draws come from all around the robot.
+    angles.sort_by(f64::total_cmp);
+    let widest_gap = angles
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .chain([360.0 - angles[angles.len() - 1] + angles[0]])
+        .fold(0.0, f64::max);
+    assert!(widest_gap < 60.0, "no draw within {widest_gap}°");
+}
+
+#[test]
+fn a_walk_in_of_someone_the_scene_lacks_is_refused_at_its_table() {
+    let text = std::fs::read_to_string(benchmarks().join("walk_in.toml")).expect("it reads");
+    let message = parse_family(
+        &text.replace("person = \"worker\"", "person = \"visitor\""),
+        &benchmarks().join("changed.toml"),
+    )
+    .expect_err("no visitor in the base scene")
+    .to_string();
+    assert!(message.contains("changed.toml:14:1"), "{message}");
+    assert!(message.contains("[[approach]] #1"), "{message}");
+    let message = parse_family(
+        &text.replace("closest = [0.6, 1.2]", "closest = [0.6, 3.0]"),
+        &benchmarks().join("changed.toml"),
+    )
+    .expect_err("turning beyond the start")
+    .to_string();
+    assert!(
+        message.contains("nearer the base than it starts"),
+        "{message}"
     );
 }
