@@ -280,3 +280,25 @@ fn a_walk_in_of_someone_the_scene_lacks_is_refused_at_its_table() {
         "{message}"
     );
 }
+
+#[test]
+fn every_shipped_family_loads_and_its_first_draws_build_under_every_method() {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(benchmarks())
+        .expect("benchmarks/ lists")
+        .map(|entry| entry.expect("an entry").path())
+        .filter(|path| path.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 3, "{files:?}");
+    for path in files {
+        let family = load_family(&path).unwrap_or_else(|e| panic!("{}:\n{e}", path.display()));
+        assert!(family.runs >= 1 && !family.methods.is_empty());
+        for run in 0..3 {
+            for method in &family.methods {
+                family.scene(run, method).unwrap_or_else(|e| {
+                    panic!("{} run {run} {}:\n{e}", path.display(), method.name)
+                });
+            }
+        }
+    }
+}
