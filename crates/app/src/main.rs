@@ -15,6 +15,7 @@ mod inspect;
 mod list;
 mod run_command;
 mod stop_test;
+mod sweep_command;
 
 use std::process::ExitCode;
 
@@ -50,6 +51,9 @@ enum Command {
     /// Measure a robot's stopping times and distances at a scene's posture (ISO 10218-1
     /// Annex B): the three joints that move the EE most, at 33, 66 and 100 % of their speed.
     StopTest(stop_test::StopTestArgs),
+    /// Run every draw of a scenario family under each of its methods, in parallel, into a
+    /// Parquet table (a shard of it with `--shard i/n` or on a cluster's job array).
+    Sweep(sweep_command::SweepArgs),
 }
 
 /// How a command ended, when its input was good.
@@ -77,6 +81,7 @@ fn main() -> ExitCode {
         Command::BenchSensor(args) => bench_sensor::run(&args).map(|()| Outcome::Passed),
         Command::Bench(args) => bench::run(&args).map(|()| Outcome::Passed),
         Command::StopTest(args) => stop_test::run(&args).map(|()| Outcome::Passed),
+        Command::Sweep(args) => sweep_command::run(&args).map(|()| Outcome::Passed),
     };
     match result {
         Ok(Outcome::Passed) => ExitCode::SUCCESS,
