@@ -13,6 +13,7 @@ mod seed;
 mod settings;
 mod snapshot;
 mod types;
+mod write;
 
 pub use load::{load_scene, load_scene_with, parse_scene, parse_scene_with};
 pub use motion::{
@@ -23,3 +24,4 @@ pub use reader::{SceneError, SceneErrors, read_document};
 pub use seed::{Stream, stream_seed};
 pub use snapshot::{ObjectId, PosedShape, Snapshot};
 pub use types::*;
+pub use write::scene_text_with;
