@@ -6,6 +6,7 @@
 pub mod metrics;
 pub mod output;
 pub mod record;
+pub mod report;
 pub mod run;
 pub mod stopping;
 pub mod sweep;

@@ -13,6 +13,7 @@ mod bench_sensor;
 mod check;
 mod inspect;
 mod list;
+mod report_command;
 mod run_command;
 mod stop_test;
 mod sweep_command;
@@ -54,6 +55,9 @@ enum Command {
     /// Run every draw of a scenario family under each of its methods, in parallel, into a
     /// Parquet table (a shard of it with `--shard i/n` or on a cluster's job array).
     Sweep(sweep_command::SweepArgs),
+    /// Sum a sweep's table up per family and method (rates with intervals, distance
+    /// percentiles) in report.md, and write its worst draws out as scene files.
+    Report(report_command::ReportArgs),
 }
 
 /// How a command ended, when its input was good.
@@ -82,6 +86,7 @@ fn main() -> ExitCode {
         Command::Bench(args) => bench::run(&args).map(|()| Outcome::Passed),
         Command::StopTest(args) => stop_test::run(&args).map(|()| Outcome::Passed),
         Command::Sweep(args) => sweep_command::run(&args).map(|()| Outcome::Passed),
+        Command::Report(args) => report_command::run(&args).map(|()| Outcome::Passed),
     };
     match result {
         Ok(Outcome::Passed) => ExitCode::SUCCESS,

@@ -218,6 +218,10 @@ impl Row {
     }
 }
 
+/// The table's metadata keys: the family file (absolute) and the family's name.
+pub const FAMILY_FILE: &str = "workcell.family_file";
+pub const FAMILY_NAME: &str = "workcell.family_name";
+
 /// The figure columns after `run`, `method`, `seed` and the parameters.
 const FIGURES: [&str; 17] = [
     "error",
@@ -317,7 +321,14 @@ pub fn batch(family: &Family, rows: &[Row]) -> Result<RecordBatch, String> {
         fields.push(Field::new(*name, kind, true));
         columns.push(column);
     }
-    RecordBatch::try_new(Arc::new(Schema::new(fields)), columns)
+    // The family, so that a report can rebuild any row's scene.
+    let source = std::fs::canonicalize(&family.source).unwrap_or_else(|_| family.source.clone());
+    let metadata = [
+        (FAMILY_FILE.to_string(), source.display().to_string()),
+        (FAMILY_NAME.to_string(), family.name.clone()),
+    ];
+    let schema = Schema::new_with_metadata(fields, metadata.into_iter().collect());
+    RecordBatch::try_new(Arc::new(schema), columns)
         .map_err(|e| format!("cannot build the sweep table: {e}"))
 }
 
@@ -376,11 +387,17 @@ pub fn write_part(
 pub fn read_batches(path: &Path) -> Result<Vec<RecordBatch>, String> {
     let fail = |e: &dyn std::fmt::Display| format!("cannot read {}: {e}", path.display());
     let file = File::open(path).map_err(|e| fail(&e))?;
-    let reader = ParquetRecordBatchReaderBuilder::try_new(file)
-        .map_err(|e| fail(&e))?
-        .build()
-        .map_err(|e| fail(&e))?;
-    reader.map(|b| b.map_err(|e| fail(&e))).collect()
+    let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| fail(&e))?;
+    // The file's schema, with the table's metadata, which the batches read do not carry.
+    let schema = builder.schema().clone();
+    let reader = builder.build().map_err(|e| fail(&e))?;
+    reader
+        .map(|batch| {
+            batch
+                .and_then(|b| b.with_schema(schema.clone()))
+                .map_err(|e| fail(&e))
+        })
+        .collect()
 }
 
 /// The (run, method) rows the parts of `stem` in `dir` already hold.

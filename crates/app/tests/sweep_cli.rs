@@ -198,3 +198,51 @@ fn bad_sweeps_are_refused_with_the_reason() {
         assert!(stderr.contains(words), "{args:?}: {stderr}");
     }
 }
+
+#[test]
+fn a_report_sums_the_sweep_up_and_its_worst_scene_repeats_its_run_exactly() {
+    let family = family("report");
+    let out = out_dir("report");
+    assert_eq!(sweep_into(&family, &out, &[]).0, 0);
+    let (code, stdout, stderr) = workcell(&["report", out.to_str().unwrap(), "--worst", "1"]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let report = std::fs::read_to_string(out.join("report.md")).expect("report.md is written");
+    assert!(report.contains("## Family `short_walk_in`"), "{report}");
+    for method in ["supervised", "unsupervised"] {
+        assert!(
+            report
+                .lines()
+                .any(|l| l.starts_with(&format!("| {method} | 4 | 0 | "))),
+            "no row for {method}:\n{report}"
+        );
+    }
+    // The closest supervised run, written out, runs to the same minimum distance.
+    let rows = workcell_app::report::read_sweep(&out).expect("the sweep reads");
+    let closest = rows
+        .iter()
+        .filter(|r| r.method == "supervised")
+        .filter_map(|r| r.min_distance_m)
+        .fold(f64::INFINITY, f64::min);
+    let scene = out.join("worst/short_walk_in_supervised_1.toml");
+    let metrics = out.join("worst.json");
+    let (code, stdout, stderr) = workcell(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--no-record",
+        "--metrics",
+        metrics.to_str().unwrap(),
+    ]);
+    assert!(code == 0 || code == 1, "{stdout}{stderr}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&metrics).unwrap()).unwrap();
+    let rerun = json["min_distance_m"]["overall"]
+        .as_f64()
+        .expect("a distance");
+    assert_eq!(rerun.to_bits(), closest.to_bits(), "{rerun} vs {closest}");
+    // A folder without a sweep is refused.
+    let empty = out_dir("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let (code, _, stderr) = workcell(&["report", empty.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("no sweep parts"), "{stderr}");
+}

@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 use toml::de::DeValue;
 use workcell_model::read_text_input;
 use workcell_scene::reader::Table;
-use workcell_scene::{Scene, SceneError, SceneErrors, parse_scene_with, read_document};
+use workcell_scene::{
+    Scene, SceneError, SceneErrors, parse_scene_with, read_document, scene_text_with,
+};
 
 use crate::approach::{self, WalkIn};
 use crate::draw::Value;
@@ -85,6 +87,15 @@ impl Family {
     /// the method's.
     pub fn scene(&self, run: u64, method: &Method) -> Result<Scene, SceneErrors> {
         self.scene_with(self.draw(run).settings(), method)
+    }
+
+    /// The scene of run `run` under `method` as the text of an ordinary scene file (the
+    /// base scene's with the draw's and the method's settings written in): it loads to the
+    /// scene [`Family::scene`] builds.
+    pub fn scene_text(&self, run: u64, method: &Method) -> Result<String, SceneErrors> {
+        let mut settings = self.draw(run).settings();
+        settings.extend(method.settings.iter().cloned());
+        scene_text_with(&self.base_text, &self.base, &settings)
     }
 
     fn scene_with(&self, mut settings: Vec<String>, method: &Method) -> Result<Scene, SceneErrors> {

@@ -1,0 +1,246 @@
+//! Reports of sweeps (docs/benchmarks.md, "Reports"): the rows of a folder's Parquet parts,
+//! summed up per family and method, with intervals.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use arrow_array::cast::AsArray;
+use arrow_array::types::{Float64Type, UInt64Type};
+use arrow_array::{Array, RecordBatch};
+
+use crate::sweep::{FAMILY_FILE, FAMILY_NAME, read_batches};
+
+/// What a report needs of one row of a sweep.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepRow {
+    /// The family file the sweep ran, and the family's name.
+    pub family_file: PathBuf,
+    pub family: String,
+    pub run: u64,
+    pub method: String,
+    pub error: Option<String>,
+    pub failed: bool,
+    pub min_distance_m: Option<f64>,
+    pub contacts: u64,
+    pub first_contact_s: Option<f64>,
+    pub pfl_failures: u64,
+    pub ssm_violation_s: Option<f64>,
+    pub sim_time_s: f64,
+    pub wall_time_s: f64,
+}
+
+/// Every row of the sweep parts (`*.parquet`) in `dir`.
+pub fn read_sweep(dir: &Path) -> Result<Vec<SweepRow>, String> {
+    let entries =
+        std::fs::read_dir(dir).map_err(|e| format!("cannot list {}: {e}", dir.display()))?;
+    let mut parts: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "parquet"))
+        .collect();
+    parts.sort();
+    if parts.is_empty() {
+        return Err(format!(
+            "{} holds no sweep parts (*.parquet)",
+            dir.display()
+        ));
+    }
+    let mut rows = Vec::new();
+    for part in parts {
+        for batch in read_batches(&part)? {
+            rows.extend(rows_of(&batch).map_err(|why| format!("{}: {why}", part.display()))?);
+        }
+    }
+    Ok(rows)
+}
+
+fn rows_of(batch: &RecordBatch) -> Result<Vec<SweepRow>, String> {
+    let schema = batch.schema();
+    let meta = |key: &str| {
+        schema
+            .metadata()
+            .get(key)
+            .cloned()
+            .ok_or_else(|| format!("not a sweep table (no {key})"))
+    };
+    let (family_file, family) = (PathBuf::from(meta(FAMILY_FILE)?), meta(FAMILY_NAME)?);
+    let column = |name: &str| {
+        batch
+            .column_by_name(name)
+            .ok_or_else(|| format!("no `{name}` column"))
+    };
+    let floats = |name: &str| -> Result<Vec<Option<f64>>, String> {
+        let c = column(name)?;
+        let values = c
+            .as_primitive_opt::<Float64Type>()
+            .ok_or_else(|| format!("`{name}` is not a float column"))?;
+        Ok((0..c.len())
+            .map(|i| (!c.is_null(i)).then(|| values.value(i)))
+            .collect())
+    };
+    let counts = |name: &str| -> Result<Vec<u64>, String> {
+        let c = column(name)?;
+        let values = c
+            .as_primitive_opt::<UInt64Type>()
+            .ok_or_else(|| format!("`{name}` is not a count column"))?;
+        Ok((0..c.len())
+            .map(|i| if c.is_null(i) { 0 } else { values.value(i) })
+            .collect())
+    };
+    let texts = |name: &str| -> Result<Vec<Option<String>>, String> {
+        let c = column(name)?;
+        let values = c
+            .as_string_opt::<i32>()
+            .ok_or_else(|| format!("`{name}` is not a text column"))?;
+        Ok((0..c.len())
+            .map(|i| (!c.is_null(i)).then(|| values.value(i).to_string()))
+            .collect())
+    };
+    let failed = column("failed")?
+        .as_boolean_opt()
+        .ok_or("`failed` is not a boolean column")?
+        .clone();
+    let (runs, methods, errors) = (counts("run")?, texts("method")?, texts("error")?);
+    let (distances, first_contacts) = (floats("min_distance_m")?, floats("first_contact_s")?);
+    let (contacts, pfl) = (counts("contacts")?, counts("pfl_failures")?);
+    let (ssm, sim, wall) = (
+        floats("ssm_violation_s")?,
+        floats("sim_time_s")?,
+        floats("wall_time_s")?,
+    );
+    Ok((0..batch.num_rows())
+        .map(|i| SweepRow {
+            family_file: family_file.clone(),
+            family: family.clone(),
+            run: runs[i],
+            method: methods[i].clone().unwrap_or_default(),
+            error: errors[i].clone(),
+            failed: failed.value(i),
+            min_distance_m: distances[i],
+            contacts: contacts[i],
+            first_contact_s: first_contacts[i],
+            pfl_failures: pfl[i],
+            ssm_violation_s: ssm[i],
+            sim_time_s: sim[i].unwrap_or(0.0),
+            wall_time_s: wall[i].unwrap_or(0.0),
+        })
+        .collect())
+}
+
+/// The Wilson score interval at 95 % for `k` successes in `n` trials.
+pub fn wilson(k: u64, n: u64) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    const Z: f64 = 1.959_963_984_540_054;
+    let (k, n) = (k as f64, n as f64);
+    let p = k / n;
+    let denominator = 1.0 + Z * Z / n;
+    let centre = (p + Z * Z / (2.0 * n)) / denominator;
+    let half = Z * (p * (1.0 - p) / n + Z * Z / (4.0 * n * n)).sqrt() / denominator;
+    ((centre - half).max(0.0), (centre + half).min(1.0))
+}
+
+/// The `q` quantile (0..1) of sorted `values`, interpolated between ranks.
+pub fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
+    if sorted.is_empty() {
+        return None;
+    }
+    let position = q.clamp(0.0, 1.0) * (sorted.len() - 1) as f64;
+    let (low, high) = (position.floor() as usize, position.ceil() as usize);
+    let t = position - low as f64;
+    Some(sorted[low] + (sorted[high] - sorted[low]) * t)
+}
+
+/// One family's and method's rows, summed up.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    pub family: String,
+    pub method: String,
+    pub runs: u64,
+    pub errors: u64,
+    pub failed: u64,
+    /// Runs with at least one contact.
+    pub touched: u64,
+    /// Runs judged for SSM (with people), and those with time inside S_p.
+    pub ssm_judged: u64,
+    pub ssm_violated: u64,
+    /// Runs with a contact over its PFL limit.
+    pub pfl_failed: u64,
+    /// Sorted minimum distances of the runs that had one.
+    pub min_distances: Vec<f64>,
+    /// Sorted times of the first contact of the runs that touched.
+    pub first_contacts: Vec<f64>,
+    pub sim_time_s: f64,
+    pub wall_time_s: f64,
+}
+
+/// The rows summed up per (family, method), in name order.
+pub fn summarise(rows: &[SweepRow]) -> Vec<Summary> {
+    let mut groups: BTreeMap<(String, String), Vec<&SweepRow>> = BTreeMap::new();
+    for row in rows {
+        groups
+            .entry((row.family.clone(), row.method.clone()))
+            .or_default()
+            .push(row);
+    }
+    groups
+        .into_iter()
+        .map(|((family, method), rows)| {
+            let count = |f: &dyn Fn(&SweepRow) -> bool| rows.iter().filter(|r| f(r)).count() as u64;
+            let mut min_distances: Vec<f64> =
+                rows.iter().filter_map(|r| r.min_distance_m).collect();
+            min_distances.sort_by(f64::total_cmp);
+            let mut first_contacts: Vec<f64> =
+                rows.iter().filter_map(|r| r.first_contact_s).collect();
+            first_contacts.sort_by(f64::total_cmp);
+            Summary {
+                family,
+                method,
+                runs: rows.len() as u64,
+                errors: count(&|r| r.error.is_some()),
+                failed: count(&|r| r.failed),
+                touched: count(&|r| r.contacts > 0),
+                ssm_judged: count(&|r| r.ssm_violation_s.is_some()),
+                ssm_violated: count(&|r| r.ssm_violation_s.is_some_and(|v| v > 0.0)),
+                pfl_failed: count(&|r| r.pfl_failures > 0),
+                min_distances,
+                first_contacts,
+                sim_time_s: rows.iter().map(|r| r.sim_time_s).sum(),
+                wall_time_s: rows.iter().map(|r| r.wall_time_s).sum(),
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wilson_intervals_match_published_values() {
+        // Newcombe (1998), table I: 95 % Wilson intervals.
+        for (k, n, low, high) in [
+            (0, 10, 0.0, 0.2775),
+            (1, 20, 0.0089, 0.2361),
+            (5, 10, 0.2366, 0.7634),
+            (81, 263, 0.2553, 0.3662),
+        ] {
+            let (l, h) = wilson(k, n);
+            assert!(
+                (l - low).abs() < 5e-5 && (h - high).abs() < 5e-5,
+                "{k}/{n}: {l} {h}"
+            );
+        }
+        assert_eq!(wilson(0, 0), (0.0, 1.0));
+    }
+
+    #[test]
+    fn quantiles_interpolate_between_ranks() {
+        let values = [1.0, 2.0, 3.0, 4.0];
+        assert_eq!(quantile(&values, 0.5), Some(2.5));
+        assert_eq!(quantile(&values, 0.0), Some(1.0));
+        assert_eq!(quantile(&values, 1.0), Some(4.0));
+        assert!((quantile(&values, 0.05).unwrap() - 1.15).abs() < 1e-12);
+        assert_eq!(quantile(&[], 0.5), None);
+    }
+}
