@@ -27,6 +27,8 @@ pub struct SweepRow {
     pub ssm_violation_s: Option<f64>,
     pub sim_time_s: f64,
     pub wall_time_s: f64,
+    /// The draw's numeric parameters (quantities and approaches), by column name.
+    pub parameters: Vec<(String, f64)>,
 }
 
 /// Every row of the sweep parts (`*.parquet`) in `dir`.
@@ -107,6 +109,16 @@ fn rows_of(batch: &RecordBatch) -> Result<Vec<SweepRow>, String> {
         floats("sim_time_s")?,
         floats("wall_time_s")?,
     );
+    // The parameters are the numeric columns between `seed` and `error`.
+    let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
+    let first = names.iter().position(|n| *n == "seed").map_or(0, |i| i + 1);
+    let end = names.iter().position(|n| *n == "error").unwrap_or(first);
+    let mut parameters: Vec<(String, Vec<Option<f64>>)> = Vec::new();
+    for name in &names[first..end] {
+        if let Ok(values) = floats(name) {
+            parameters.push((name.to_string(), values));
+        }
+    }
     Ok((0..batch.num_rows())
         .map(|i| SweepRow {
             family_file: family_file.clone(),
@@ -122,8 +134,184 @@ fn rows_of(batch: &RecordBatch) -> Result<Vec<SweepRow>, String> {
             ssm_violation_s: ssm[i],
             sim_time_s: sim[i].unwrap_or(0.0),
             wall_time_s: wall[i].unwrap_or(0.0),
+            parameters: parameters
+                .iter()
+                .filter_map(|(name, values)| values[i].map(|v| (name.clone(), v)))
+                .collect(),
         })
         .collect())
+}
+
+/// Draws the report's plots of `family`'s rows as PNG files in `dir`: the distribution of
+/// the minimum distance per method (its empirical CDF), and the minimum distance against
+/// each numeric parameter of the draws, per method. Returns the files written.
+pub fn plot(rows: &[SweepRow], family: &str, dir: &Path) -> Result<Vec<PathBuf>, String> {
+    use plotters::prelude::*;
+    register_font()?;
+    let rows: Vec<&SweepRow> = rows.iter().filter(|r| r.family == family).collect();
+    let mut methods: Vec<&str> = rows.iter().map(|r| r.method.as_str()).collect();
+    methods.sort();
+    methods.dedup();
+    let colour = |k: usize| Palette99::pick(k).to_rgba();
+    let distances: Vec<f64> = rows.iter().filter_map(|r| r.min_distance_m).collect();
+    if distances.is_empty() {
+        return Ok(Vec::new());
+    }
+    let (low, high) = distances
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &d| {
+            (l.min(d), h.max(d))
+        });
+    let pad = ((high - low) * 0.05).max(1e-3);
+    let (low, high) = (low.min(0.0) - pad, high + pad);
+    let fail = |e: &dyn std::fmt::Display| format!("cannot draw the {family} plots: {e}");
+    let mut written = Vec::new();
+
+    let path = dir.join(format!("{family}_min_distance_cdf.png"));
+    {
+        let area = BitMapBackend::new(&path, (900, 600)).into_drawing_area();
+        area.fill(&WHITE).map_err(|e| fail(&e))?;
+        let mut chart = ChartBuilder::on(&area)
+            .caption(
+                format!("{family}: minimum distance per run"),
+                ("sans-serif", 24),
+            )
+            .margin(16)
+            .x_label_area_size(48)
+            .y_label_area_size(64)
+            .build_cartesian_2d(low..high, 0.0..1.0)
+            .map_err(|e| fail(&e))?;
+        chart
+            .configure_mesh()
+            .x_desc("minimum robot–object distance (m)")
+            .y_desc("fraction of runs at most this close")
+            .draw()
+            .map_err(|e| fail(&e))?;
+        for (k, method) in methods.iter().enumerate() {
+            let mut mine: Vec<f64> = rows
+                .iter()
+                .filter(|r| r.method == *method)
+                .filter_map(|r| r.min_distance_m)
+                .collect();
+            mine.sort_by(f64::total_cmp);
+            let n = mine.len() as f64;
+            let steps: Vec<(f64, f64)> = mine
+                .iter()
+                .enumerate()
+                .flat_map(|(i, &d)| [(d, i as f64 / n), (d, (i + 1) as f64 / n)])
+                .chain(std::iter::once((high, 1.0)))
+                .collect();
+            let style = colour(k).stroke_width(2);
+            chart
+                .draw_series(LineSeries::new(steps, style))
+                .map_err(|e| fail(&e))?
+                .label(*method)
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], style));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::LowerRight)
+            .draw()
+            .map_err(|e| fail(&e))?;
+        area.present().map_err(|e| fail(&e))?;
+    }
+    written.push(path);
+
+    let mut names: Vec<&str> = rows
+        .iter()
+        .flat_map(|r| r.parameters.iter().map(|(n, _)| n.as_str()))
+        .collect();
+    names.sort();
+    names.dedup();
+    for name in names {
+        let points = |method: &str| -> Vec<(f64, f64)> {
+            rows.iter()
+                .filter(|r| r.method == method)
+                .filter_map(|r| {
+                    let x = r.parameters.iter().find(|(n, _)| n == name)?.1;
+                    Some((x, r.min_distance_m?))
+                })
+                .collect()
+        };
+        let xs: Vec<f64> = methods
+            .iter()
+            .flat_map(|m| points(m))
+            .map(|p| p.0)
+            .collect();
+        let (x0, x1) = xs
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
+                (l.min(x), h.max(x))
+            });
+        if x0.partial_cmp(&x1) != Some(std::cmp::Ordering::Less) {
+            continue; // a parameter that does not vary
+        }
+        let path = dir.join(format!(
+            "{family}_min_distance_vs_{}.png",
+            name.replace(['/', ' '], "_")
+        ));
+        {
+            let area = BitMapBackend::new(&path, (900, 600)).into_drawing_area();
+            area.fill(&WHITE).map_err(|e| fail(&e))?;
+            let span = (x1 - x0) * 0.03;
+            let mut chart = ChartBuilder::on(&area)
+                .caption(
+                    format!("{family}: minimum distance against {name}"),
+                    ("sans-serif", 24),
+                )
+                .margin(16)
+                .x_label_area_size(48)
+                .y_label_area_size(64)
+                .build_cartesian_2d((x0 - span)..(x1 + span), low..high)
+                .map_err(|e| fail(&e))?;
+            chart
+                .configure_mesh()
+                .x_desc(name)
+                .y_desc("minimum robot–object distance (m)")
+                .draw()
+                .map_err(|e| fail(&e))?;
+            // Contact: below zero.
+            chart
+                .draw_series(LineSeries::new(
+                    [(x0 - span, 0.0), (x1 + span, 0.0)],
+                    BLACK.mix(0.4),
+                ))
+                .map_err(|e| fail(&e))?;
+            for (k, method) in methods.iter().enumerate() {
+                let style = colour(k).filled();
+                chart
+                    .draw_series(points(method).into_iter().map(|p| Circle::new(p, 4, style)))
+                    .map_err(|e| fail(&e))?
+                    .label(*method)
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 4, style));
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .position(SeriesLabelPosition::UpperRight)
+                .draw()
+                .map_err(|e| fail(&e))?;
+            area.present().map_err(|e| fail(&e))?;
+        }
+        written.push(path);
+    }
+    Ok(written)
+}
+
+/// The font the plots' text is set in, bundled (assets/fonts), so that no system font is
+/// needed.
+fn register_font() -> Result<(), String> {
+    static FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
+    static REGISTERED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, FONT)
+            .is_ok()
+    });
+    ok.then_some(())
+        .ok_or_else(|| "the bundled plot font does not load".to_string())
 }
 
 /// The Wilson score interval at 95 % for `k` successes in `n` trials.

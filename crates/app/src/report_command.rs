@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
-use workcell_app::report::{Summary, SweepRow, quantile, read_sweep, summarise, wilson};
+use workcell_app::report::{Summary, SweepRow, plot, quantile, read_sweep, summarise, wilson};
 use workcell_study::load_family;
 
 #[derive(Debug, Args)]
@@ -37,6 +37,21 @@ pub fn run(args: &ReportArgs) -> Result<(), String> {
     for (family, file) in families {
         let mine: Vec<&Summary> = summaries.iter().filter(|s| s.family == family).collect();
         write_family(&mut text, family, file, &mine);
+        let plots_dir = out.join("plots");
+        std::fs::create_dir_all(&plots_dir)
+            .map_err(|e| format!("cannot create {}: {e}", plots_dir.display()))?;
+        let plots = plot(&rows, family, &plots_dir)?;
+        if !plots.is_empty() {
+            text += "\n";
+            for path in plots {
+                let shown = path
+                    .strip_prefix(&out)
+                    .unwrap_or(&path)
+                    .display()
+                    .to_string();
+                let _ = writeln!(text, "![{shown}]({shown})");
+            }
+        }
         let exported = export_worst(&rows, family, file, args.worst, &worst_dir)?;
         if !exported.is_empty() {
             text += "\n### The worst draws, as scenes\n\n\

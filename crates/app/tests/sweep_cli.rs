@@ -216,6 +216,18 @@ fn a_report_sums_the_sweep_up_and_its_worst_scene_repeats_its_run_exactly() {
             "no row for {method}:\n{report}"
         );
     }
+    // The plots: the distribution of the minimum distance, and it against each parameter
+    // that varies (the approach's five).
+    let cdf = out.join("plots/short_walk_in_min_distance_cdf.png");
+    let png = std::fs::read(&cdf).expect("the CDF plot is written");
+    assert_eq!(&png[1..4], b"PNG");
+    assert!(report.contains("plots/short_walk_in_min_distance_cdf.png"));
+    for parameter in ["angle_deg", "start_distance", "closest", "speed"] {
+        let path = out.join(format!(
+            "plots/short_walk_in_min_distance_vs_worker.{parameter}.png"
+        ));
+        assert!(path.exists(), "no plot against {parameter}");
+    }
     // The closest supervised run, written out, runs to the same minimum distance.
     let rows = workcell_app::report::read_sweep(&out).expect("the sweep reads");
     let closest = rows
