@@ -155,11 +155,12 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
     let wall = started.elapsed().as_secs_f64();
     println!(
         "sweep {}: {written} rows in {wall:.1} s ({failures} failed: an error, a contact or a \
-         failed [[expect]]), {:.0} runs per hour, {:.1} simulated s per wall s on {jobs} threads; \
-         table: {}/{stem}.part-*.parquet",
+         failed [[expect]]), {:.0} runs per hour, {:.1} simulated s per wall s on {jobs} \
+         thread{}; table: {}/{stem}.part-*.parquet",
         family.name,
         written as f64 / wall.max(1e-9) * 3600.0,
         simulated / wall.max(1e-9),
+        if jobs == 1 { "" } else { "s" },
         out.display()
     );
     Ok(())
