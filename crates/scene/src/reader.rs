@@ -700,9 +700,27 @@ pub fn read_document<T>(
     source: &Path,
     build: impl FnOnce(&Table<'_, '_>) -> Option<T>,
 ) -> Result<T, SceneErrors> {
-    let reader = Reader::new(text, source);
-    let (document, syntax_errors) = toml::de::DeTable::parse_recoverable(text);
-    // After the first syntax error the parser's recovery guesses: report that one alone.
+    read_with(
+        Reader::new(text, source),
+        text,
+        |_, _| {},
+        build,
+        "the file",
+    )
+}
+
+/// The path every document takes: the first syntax error alone (after it the parser's
+/// recovery guesses), then `prepare` on the parsed tree (the scene's `--set` settings),
+/// then `build` on the root and the unknown keys; `what` names the document when `build`
+/// fails without saying why.
+pub(crate) fn read_with<'d, T>(
+    reader: Reader<'_>,
+    text: &'d str,
+    prepare: impl FnOnce(&mut DeTable<'d>, &Reader<'_>),
+    build: impl FnOnce(&Table<'_, '_>) -> Option<T>,
+    what: &str,
+) -> Result<T, SceneErrors> {
+    let (mut document, syntax_errors) = DeTable::parse_recoverable(text);
     if let Some(first) = syntax_errors
         .iter()
         .min_by_key(|e| e.span().map_or(0, |s| s.start))
@@ -715,16 +733,23 @@ pub fn read_document<T>(
         );
         return Err(SceneErrors(reader.into_errors()));
     }
+    prepare(document.get_mut(), &reader);
+    if reader.has_errors() {
+        return Err(SceneErrors(reader.into_errors()));
+    }
     let root = Table::new(&reader, document.get_ref(), 0..0, "");
     let built = build(&root);
     root.finish();
     match built {
         Some(value) if !reader.has_errors() => Ok(value),
         None if !reader.has_errors() => {
+            // Every part that fails reports why; this is a guard against one that does not.
             reader.error(
                 &(0..0),
                 "",
-                "the file is incomplete, but no part of it said why",
+                format!(
+                    "{what} is incomplete, but no part of it reported why (please report this)"
+                ),
             );
             Err(SceneErrors(reader.into_errors()))
         }

@@ -16,10 +16,9 @@ mod ssm;
 use std::collections::HashSet;
 use std::path::Path;
 
-use toml::de::DeTable;
 use workcell_model::read_text_input;
 
-use crate::reader::{Reader, SceneError, SceneErrors, Table};
+use crate::reader::{Reader, SceneError, SceneErrors, Table, read_with};
 use crate::settings::Setting;
 use crate::types::Scene;
 
@@ -87,41 +86,13 @@ fn validate(text: &str, source: &Path, settings: &[String]) -> Result<Scene, Sce
     for s in &settings {
         reader.add_setting(s.region.clone(), s.argument.clone());
     }
-    let (mut document, syntax_errors) = DeTable::parse_recoverable(text);
-    // After the first syntax error the parser's recovery guesses; what it reports next is
-    // mostly the first error's echo, so the first one is reported alone.
-    if let Some(first) = syntax_errors
-        .iter()
-        .min_by_key(|e| e.span().map_or(0, |s| s.start))
-    {
-        let span = first.span().unwrap_or(0..0);
-        reader.error(
-            &span,
-            "",
-            format!("invalid TOML: {}", first.message().trim()),
-        );
-        return Err(SceneErrors(reader.into_errors()));
-    }
-    crate::settings::apply(document.get_mut(), &settings, &reader);
-    if reader.has_errors() {
-        return Err(SceneErrors(reader.into_errors()));
-    }
-    let root = Table::new(&reader, document.get_ref(), 0..0, "");
-    let scene = build(&root, source);
-    root.finish();
-    match scene {
-        Some(scene) if !reader.has_errors() => Ok(scene),
-        None if !reader.has_errors() => {
-            // Every part that fails reports why; this is a guard against one that does not.
-            reader.error(
-                &(0..0),
-                "",
-                "the scene is incomplete, but no part of it reported why (please report this)",
-            );
-            Err(SceneErrors(reader.into_errors()))
-        }
-        _ => Err(SceneErrors(reader.into_errors())),
-    }
+    read_with(
+        reader,
+        text,
+        |document, reader| crate::settings::apply(document, &settings, reader),
+        |root| build(root, source),
+        "the scene",
+    )
 }
 
 /// The whole scene: its sections in the order the format lists them.
