@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use arrow_array::cast::AsArray;
-use arrow_array::types::{Float64Type, UInt64Type};
+use arrow_array::types::{Float64Type, Int64Type, UInt64Type};
 use arrow_array::{Array, RecordBatch};
 
 use crate::sweep::{FAMILY_FILE, FAMILY_NAME, read_batches};
@@ -27,7 +27,8 @@ pub struct SweepRow {
     pub ssm_violation_s: Option<f64>,
     pub sim_time_s: f64,
     pub wall_time_s: f64,
-    /// The draw's numeric parameters (quantities and approaches), by column name.
+    /// The draw's numeric parameters (quantities, whole or not, and approaches), by column
+    /// name.
     pub parameters: Vec<(String, f64)>,
 }
 
@@ -115,7 +116,12 @@ fn rows_of(batch: &RecordBatch) -> Result<Vec<SweepRow>, String> {
     let end = names.iter().position(|n| *n == "error").unwrap_or(first);
     let mut parameters: Vec<(String, Vec<Option<f64>>)> = Vec::new();
     for name in &names[first..end] {
-        if let Ok(values) = floats(name) {
+        let whole = column(name)?.as_primitive_opt::<Int64Type>().map(|values| {
+            (0..values.len())
+                .map(|i| (!values.is_null(i)).then(|| values.value(i) as f64))
+                .collect()
+        });
+        if let Some(values) = floats(name).ok().or(whole) {
             parameters.push((name.to_string(), values));
         }
     }
