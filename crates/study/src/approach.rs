@@ -101,39 +101,11 @@ impl WalkIn {
     }
 }
 
-/// Reads an `[[approach]]` table (`kind = "walk_in"`).
-pub(crate) fn read(table: &Table<'_, '_>) -> Option<WalkIn> {
-    let kind = table.kind_choice("kind", None, &[("walk_in", ())]);
+/// Reads an `[[approach]]` table of kind `walk_in`.
+pub(crate) fn read_walk_in(table: &Table<'_, '_>) -> Option<WalkIn> {
     let person = table.str("person", "the [[person]] of the base scene that walks");
     let interval = |key: &str, default: (f64, f64), ok: &dyn Fn(f64) -> bool, need: &str| {
-        let Some((value, span)) = table.raw(key) else {
-            return Some(default);
-        };
-        let numbers: Option<Vec<f64>> = match value {
-            toml::de::DeValue::Array(items) => items
-                .iter()
-                .map(|i| workcell_scene::reader::raw_number(i.get_ref()))
-                .collect(),
-            single => workcell_scene::reader::raw_number(single).map(|x| vec![x]),
-        };
-        let pair = match numbers.as_deref() {
-            Some([x]) => Some((*x, *x)),
-            Some([low, high]) if low <= high => Some((*low, *high)),
-            _ => None,
-        };
-        match pair {
-            Some((low, high)) if low.is_finite() && high.is_finite() && ok(low) && ok(high) => {
-                Some((low, high))
-            }
-            _ => {
-                error(
-                    table,
-                    &span,
-                    format!("`{key}` is a number or [low, high] with low <= high, {need}"),
-                );
-                None
-            }
-        }
+        interval(table, key, default, ok, need)
     };
     let angle_deg = interval(
         "angle_deg",
@@ -162,7 +134,6 @@ pub(crate) fn read(table: &Table<'_, '_>) -> Option<WalkIn> {
         );
         return None;
     }
-    kind?;
     Some(WalkIn {
         person: person?.to_string(),
         angle_deg: angle_deg?,
@@ -213,5 +184,315 @@ mod tests {
         let waypoints = numbers(value("walk.waypoints"));
         assert!(waypoints[0].abs() < 1e-12 && (waypoints[1] - 1.0).abs() < 1e-12);
         assert!(waypoints[2].abs() < 1e-12 && (waypoints[3] - 3.0).abs() < 1e-12);
+    }
+}
+
+/// A hand reach: the person stands `distance` from the robot's base in the direction
+/// `angle_deg`, facing it, and the right palm arrives at `arrival` (after a reach of
+/// `duration`) at a point of the robot at its starting posture: the EE, or a point drawn
+/// along a link's axis. The base scene's person needs a `[[person.reach]]`, whose first
+/// entry this sets.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HandReach {
+    pub person: String,
+    pub angle_deg: (f64, f64),
+    pub distance: (f64, f64),
+    pub arrival: (f64, f64),
+    pub duration: (f64, f64),
+    /// What the hand may reach for: the EE and the links' axes (world, at the robot's
+    /// starting posture; the EE's ends coincide), each as (name, a, b).
+    pub targets: Vec<(String, [f64; 3], [f64; 3])>,
+}
+
+impl HandReach {
+    pub const DEFAULT_ANGLE_DEG: (f64, f64) = (0.0, 360.0);
+    pub const DEFAULT_DISTANCE: (f64, f64) = (0.9, 1.3);
+    pub const DEFAULT_ARRIVAL: (f64, f64) = (1.0, 2.0);
+    pub const DEFAULT_DURATION: (f64, f64) = (0.25, 0.6);
+}
+
+/// One drawn hand reach.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HandReachDraw {
+    pub person: String,
+    pub angle_deg: f64,
+    pub distance: f64,
+    pub arrival: f64,
+    pub duration: f64,
+    /// The target's name (`ee` or a link) and the point the palm reaches for.
+    pub target: String,
+    pub point: [f64; 3],
+}
+
+impl HandReachDraw {
+    /// The drawn quantities by name, for a sweep's table (the target's index among the
+    /// family's targets is not a quantity: its point is).
+    pub fn parameters(&self) -> [(String, f64); 7] {
+        let name = |q: &str| format!("{}.{q}", self.person);
+        [
+            (name("angle_deg"), self.angle_deg),
+            (name("distance"), self.distance),
+            (name("arrival"), self.arrival),
+            (name("duration"), self.duration),
+            (name("target_x"), self.point[0]),
+            (name("target_y"), self.point[1]),
+            (name("target_z"), self.point[2]),
+        ]
+    }
+
+    /// The scene settings that make this reach.
+    pub fn settings(&self) -> Vec<String> {
+        let angle = self.angle_deg.to_radians();
+        let key = |k: &str| format!("person.{}.{k}", self.person);
+        let heading = (self.angle_deg + 180.0).rem_euclid(360.0);
+        vec![
+            format!(
+                "{}=[{:?}, {:?}]",
+                key("position"),
+                self.distance * angle.cos(),
+                self.distance * angle.sin()
+            ),
+            format!("{}={heading:?}", key("heading_deg")),
+            format!("{}={:?}", key("reach.0.t"), self.arrival),
+            format!("{}={:?}", key("reach.0.duration"), self.duration),
+            format!(
+                "{}=[{:?}, {:?}, {:?}]",
+                key("reach.0.point"),
+                self.point[0],
+                self.point[1],
+                self.point[2]
+            ),
+        ]
+    }
+}
+
+impl HandReach {
+    /// Draw `run`'s reach, from the stream of approach number `index` under `draw_seed`.
+    pub fn draw(&self, draw_seed: u64, index: usize) -> HandReachDraw {
+        let mut rng = ChaCha8Rng::seed_from_u64(stream_seed(draw_seed, Stream::Approach(index)));
+        let mut unit = || -> f64 { rng.random() };
+        let mut within = |(low, high): (f64, f64)| low + unit() * (high - low);
+        let (angle_deg, distance) = (within(self.angle_deg), within(self.distance));
+        let (arrival, duration) = (within(self.arrival), within(self.duration));
+        let pick = within((0.0, self.targets.len() as f64)) as usize;
+        let (name, a, b) = &self.targets[pick.min(self.targets.len() - 1)];
+        let s = within((0.0, 1.0));
+        HandReachDraw {
+            person: self.person.clone(),
+            angle_deg,
+            distance,
+            arrival,
+            duration,
+            target: name.clone(),
+            point: [0, 1, 2].map(|k| a[k] + s * (b[k] - a[k])),
+        }
+    }
+}
+
+/// Reads an `[[approach]]` table of kind `reach`; `robot` gives the targets (the EE and the
+/// links' capsule axes at the starting posture, by name).
+pub(crate) fn read_reach(
+    table: &Table<'_, '_>,
+    robot: &[(String, [f64; 3], [f64; 3])],
+) -> Option<HandReach> {
+    let person = table.str("person", "the [[person]] of the base scene that reaches");
+    let angle_deg = interval(
+        table,
+        "angle_deg",
+        HandReach::DEFAULT_ANGLE_DEG,
+        &|_| true,
+        "in degrees",
+    );
+    let positive = |x: f64| x > 0.0;
+    let distance = interval(
+        table,
+        "distance",
+        HandReach::DEFAULT_DISTANCE,
+        &positive,
+        "> 0 (m)",
+    );
+    let arrival = interval(
+        table,
+        "arrival",
+        HandReach::DEFAULT_ARRIVAL,
+        &positive,
+        "> 0 (s)",
+    );
+    let duration = interval(
+        table,
+        "duration",
+        HandReach::DEFAULT_DURATION,
+        &positive,
+        "> 0 (s)",
+    );
+    let targets = match table.opt_str("target") {
+        None | Some(("any", _)) => robot.to_vec(),
+        Some((name, span)) => match robot.iter().find(|t| t.0 == name) {
+            Some(target) => vec![target.clone()],
+            None => {
+                let names: Vec<&str> = robot.iter().map(|t| t.0.as_str()).collect();
+                error(
+                    table,
+                    &span,
+                    format!(
+                        "`target` = \"{name}\" is not one of: any, {}",
+                        names.join(", ")
+                    ),
+                );
+                return None;
+            }
+        },
+    };
+    table.finish();
+    let (arrival, duration) = (arrival?, duration?);
+    if duration.1 > arrival.0 {
+        error(
+            table,
+            &table.span(),
+            "a reach must start at t >= 0: keep `duration` at most `arrival`".to_string(),
+        );
+        return None;
+    }
+    Some(HandReach {
+        person: person?.to_string(),
+        angle_deg: angle_deg?,
+        distance: distance?,
+        arrival,
+        duration,
+        targets,
+    })
+}
+
+/// An interval key: a number, or [low, high] with low <= high, both meeting `ok`.
+fn interval(
+    table: &Table<'_, '_>,
+    key: &str,
+    default: (f64, f64),
+    ok: &dyn Fn(f64) -> bool,
+    need: &str,
+) -> Option<(f64, f64)> {
+    let Some((value, span)) = table.raw(key) else {
+        return Some(default);
+    };
+    let numbers: Option<Vec<f64>> = match value {
+        toml::de::DeValue::Array(items) => items
+            .iter()
+            .map(|i| workcell_scene::reader::raw_number(i.get_ref()))
+            .collect(),
+        single => workcell_scene::reader::raw_number(single).map(|x| vec![x]),
+    };
+    let pair = match numbers.as_deref() {
+        Some([x]) => Some((*x, *x)),
+        Some([low, high]) if low <= high => Some((*low, *high)),
+        _ => None,
+    };
+    match pair {
+        Some((low, high)) if low.is_finite() && high.is_finite() && ok(low) && ok(high) => {
+            Some((low, high))
+        }
+        _ => {
+            error(
+                table,
+                &span,
+                format!("`{key}` is a number or [low, high] with low <= high, {need}"),
+            );
+            None
+        }
+    }
+}
+
+/// A people generator of a family (`[[approach]]`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Approach {
+    WalkIn(WalkIn),
+    Reach(HandReach),
+}
+
+/// One drawn approach.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ApproachDraw {
+    WalkIn(WalkInDraw),
+    Reach(HandReachDraw),
+}
+
+impl Approach {
+    /// The person it moves.
+    pub fn person(&self) -> &str {
+        match self {
+            Approach::WalkIn(w) => &w.person,
+            Approach::Reach(r) => &r.person,
+        }
+    }
+
+    /// Draw `run`'s approach, from the stream of approach number `index` under `draw_seed`.
+    pub fn draw(&self, draw_seed: u64, index: usize) -> ApproachDraw {
+        match self {
+            Approach::WalkIn(w) => ApproachDraw::WalkIn(w.draw(draw_seed, index)),
+            Approach::Reach(r) => ApproachDraw::Reach(r.draw(draw_seed, index)),
+        }
+    }
+
+    /// The approach with every quantity at the low (`high` false) or high end of its range
+    /// (a reach at its first target's first end), for validation.
+    pub(crate) fn extreme(&self, high: bool) -> ApproachDraw {
+        let at = |(low, top): (f64, f64)| if high { top } else { low };
+        match self {
+            Approach::WalkIn(w) => ApproachDraw::WalkIn(WalkInDraw {
+                person: w.person.clone(),
+                angle_deg: at(w.angle_deg),
+                start_distance: at(w.start_distance),
+                closest: at(w.closest),
+                speed: at(w.speed),
+                start: at(w.start),
+            }),
+            Approach::Reach(r) => ApproachDraw::Reach(HandReachDraw {
+                person: r.person.clone(),
+                angle_deg: at(r.angle_deg),
+                distance: at(r.distance),
+                arrival: at(r.arrival),
+                duration: at(r.duration),
+                target: r.targets[0].0.clone(),
+                point: if high { r.targets[0].2 } else { r.targets[0].1 },
+            }),
+        }
+    }
+}
+
+impl ApproachDraw {
+    /// The drawn quantities by name, for a sweep's table.
+    pub fn parameters(&self) -> Vec<(String, f64)> {
+        match self {
+            ApproachDraw::WalkIn(w) => w.parameters().to_vec(),
+            ApproachDraw::Reach(r) => r.parameters().to_vec(),
+        }
+    }
+
+    /// The scene settings that make it.
+    pub fn settings(&self) -> Vec<String> {
+        match self {
+            ApproachDraw::WalkIn(w) => w.settings(),
+            ApproachDraw::Reach(r) => r.settings(),
+        }
+    }
+}
+
+/// Reads an `[[approach]]` table of either kind.
+pub(crate) fn read(
+    table: &Table<'_, '_>,
+    robot: &[(String, [f64; 3], [f64; 3])],
+) -> Option<Approach> {
+    #[derive(Clone, Copy)]
+    enum Kind {
+        WalkIn,
+        Reach,
+    }
+    let kind = table.kind_choice(
+        "kind",
+        None,
+        &[("walk_in", Kind::WalkIn), ("reach", Kind::Reach)],
+    )?;
+    match kind {
+        Kind::WalkIn => read_walk_in(table).map(Approach::WalkIn),
+        Kind::Reach => read_reach(table, robot).map(Approach::Reach),
     }
 }

@@ -5,7 +5,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution as _, Normal};
 use workcell_scene::{Stream, stream_seed};
 
-use crate::approach::WalkInDraw;
+use crate::approach::ApproachDraw;
 use crate::family::{Distribution, Family};
 
 /// A drawn value, as it goes into a `--set` setting.
@@ -47,7 +47,7 @@ pub struct Draw {
     /// The family's quantities in their order.
     pub values: Vec<Drawn>,
     /// The family's approaches in their order.
-    pub approaches: Vec<WalkInDraw>,
+    pub approaches: Vec<ApproachDraw>,
 }
 
 impl Draw {
@@ -59,7 +59,7 @@ impl Draw {
                     .iter()
                     .map(|d| format!("{}={}", d.key, d.value.to_toml())),
             )
-            .chain(self.approaches.iter().flat_map(WalkInDraw::settings))
+            .chain(self.approaches.iter().flat_map(ApproachDraw::settings))
             .collect()
     }
 }

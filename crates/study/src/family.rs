@@ -10,7 +10,7 @@ use workcell_scene::{
     Scene, SceneError, SceneErrors, parse_scene_with, read_document, scene_text_with,
 };
 
-use crate::approach::{self, WalkIn};
+use crate::approach::{self, Approach};
 use crate::draw::Value;
 
 /// How one quantity is drawn.
@@ -65,8 +65,9 @@ pub struct Family {
     /// Runs a sweep makes when not told otherwise.
     pub runs: u64,
     pub quantities: Vec<Quantity>,
-    /// People generators (`[[approach]]`), each a walk-in of one of the base scene's people.
-    pub approaches: Vec<WalkIn>,
+    /// People generators (`[[approach]]`): walk-ins and hand reaches of the base scene's
+    /// people.
+    pub approaches: Vec<Approach>,
     /// The methods in their order; at least one (a family without `[[method]]` has one,
     /// `base`, that changes nothing).
     pub methods: Vec<Method>,
@@ -177,12 +178,15 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Family> {
             quantity
         })
         .collect();
-    let approaches: Vec<Option<WalkIn>> = root
+    let targets = base
+        .map(|base| robot_targets(source, base))
+        .unwrap_or_default();
+    let approaches: Vec<Option<Approach>> = root
         .tables("approach", "[[approach]]")
         .iter()
         .map(|table| {
             origins.approaches.push(table.span());
-            approach::read(table)
+            approach::read(table, &targets)
         })
         .collect();
     let mut methods = Vec::new();
@@ -221,7 +225,7 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Family> {
     let (name, base, runs) = (name?, base?, runs?);
     let quantities: Option<Vec<Quantity>> = quantities.into_iter().collect();
     let quantities = quantities?;
-    let approaches: Option<Vec<WalkIn>> = approaches.into_iter().collect();
+    let approaches: Option<Vec<Approach>> = approaches.into_iter().collect();
     let approaches = approaches?;
     let base_path = source
         .parent()
@@ -406,6 +410,34 @@ fn toml_text(value: &DeValue<'_>) -> Option<String> {
     })
 }
 
+/// What a hand reach may reach for: the base scene's robot at its starting posture, its EE
+/// (`ee`) and each link's capsule axis (by link name), in the world frame. Empty when the
+/// base scene does not load (its own errors are reported when the family is validated).
+fn robot_targets(source: &Path, base: &str) -> Vec<(String, [f64; 3], [f64; 3])> {
+    let path = source
+        .parent()
+        .map_or_else(|| PathBuf::from(base), |d| d.join(base));
+    let Ok(scene) = workcell_scene::load_scene(&path) else {
+        return Vec::new();
+    };
+    let model = &scene.robot.model;
+    let mut data = workcell_model::Data::new(model);
+    model.forward_kinematics(&mut data, &scene.robot.initial_q);
+    let ee = model.ee_pose(&data).translation.vector;
+    let ee = [ee.x, ee.y, ee.z];
+    let mut capsules = Vec::new();
+    model.posed_capsules(&data, &mut capsules);
+    std::iter::once(("ee".to_string(), ee, ee))
+        .chain(capsules.iter().map(|c| {
+            (
+                model.bodies()[c.body.0].name.clone(),
+                [c.a.x, c.a.y, c.a.z],
+                [c.b.x, c.b.y, c.b.z],
+            )
+        }))
+        .collect()
+}
+
 /// The values at the ends of a distribution's range (for a choice, every item).
 fn extremes(distribution: &Distribution) -> Vec<Value> {
     match distribution {
@@ -440,17 +472,9 @@ fn validate(root: &Table<'_, '_>, family: &Family, origins: &Origins) {
         }
     }
     for (j, approach) in family.approaches.iter().enumerate() {
-        for end in [0, 1] {
-            let at = |(low, high): (f64, f64)| if end == 0 { low } else { high };
+        for high in [false, true] {
             let mut probe = draw.clone();
-            probe.approaches[j] = crate::WalkInDraw {
-                person: approach.person.clone(),
-                angle_deg: at(approach.angle_deg),
-                start_distance: at(approach.start_distance),
-                closest: at(approach.closest),
-                speed: at(approach.speed),
-                start: at(approach.start),
-            };
+            probe.approaches[j] = approach.extreme(high);
             probes.push(probe);
         }
     }
@@ -503,7 +527,7 @@ fn report(
         let from_approach = family
             .approaches
             .iter()
-            .position(|a| setting.starts_with(&format!("person.{}.", a.person)));
+            .position(|a| setting.starts_with(&format!("person.{}.", a.person())));
         let (span, context) = match (from_method, from_quantity, from_approach) {
             (Some(k), _, _) => (spans[k].clone(), format!("method \"{}\"", method.name)),
             (None, Some(k), _) => (

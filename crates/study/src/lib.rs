@@ -11,6 +11,6 @@ mod approach;
 mod draw;
 mod family;
 
-pub use approach::{WalkIn, WalkInDraw};
+pub use approach::{Approach, ApproachDraw, HandReach, HandReachDraw, WalkIn, WalkInDraw};
 pub use draw::{Draw, Drawn, Value};
 pub use family::{Distribution, Family, Method, Quantity, load_family, parse_family};

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use workcell_study::{Distribution, Family, Value, load_family, parse_family};
+use workcell_study::{ApproachDraw, Distribution, Family, Value, load_family, parse_family};
 
 fn benchmarks() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../benchmarks")
@@ -215,12 +215,13 @@ fn bad_families_are_refused_at_the_line_that_is_wrong() {
 #[test]
 fn a_walk_in_comes_from_its_drawn_direction_turns_at_its_distance_and_walks_at_its_speed() {
     let family = load_family(benchmarks().join("walk_in.toml")).expect("the family loads");
-    let approach = &family.approaches[0];
-    assert_eq!(approach.person, "worker");
+    assert_eq!(family.approaches[0].person(), "worker");
     let mut angles = Vec::new();
     for run in 0..40 {
         let draw = family.draw(run);
-        let walk = &draw.approaches[0];
+        let ApproachDraw::WalkIn(walk) = &draw.approaches[0] else {
+            panic!("a walk-in");
+        };
         angles.push(walk.angle_deg);
         assert!((0.0..=360.0).contains(&walk.angle_deg));
         assert!((2.5..=3.5).contains(&walk.start_distance));
@@ -301,4 +302,57 @@ fn every_shipped_family_loads_and_its_first_draws_build_under_every_method() {
             }
         }
     }
+}
+
+#[test]
+fn a_hand_reach_stands_where_drawn_and_reaches_for_a_point_of_the_robot() {
+    let family = load_family(benchmarks().join("hand_reach.toml")).expect("the family loads");
+    let model = workcell_model::Model::from_robot_name("iiwa14").expect("the robot loads");
+    let mut targets = std::collections::BTreeSet::new();
+    for run in 0..40 {
+        let draw = family.draw(run);
+        let ApproachDraw::Reach(reach) = &draw.approaches[0] else {
+            panic!("a reach");
+        };
+        assert!((0.7..=1.1).contains(&reach.distance) && (1.0..=2.0).contains(&reach.arrival));
+        targets.insert(reach.target.clone());
+        let scene = family
+            .scene(run, &family.methods[0])
+            .expect("the draw's scene loads");
+        let person = &scene.people[0];
+        let stand = person.walk.waypoints()[0].position;
+        let angle = reach.angle_deg.to_radians();
+        assert!(
+            (stand.x - reach.distance * angle.cos()).abs() < 1e-9,
+            "run {run}"
+        );
+        assert!(
+            (stand.y - reach.distance * angle.sin()).abs() < 1e-9,
+            "run {run}"
+        );
+        let first = &person.reaches[0];
+        assert!((first.arrive - reach.arrival).abs() < 1e-12);
+        assert!((first.start - (reach.arrival - reach.duration)).abs() < 1e-9);
+        // The point lies on the drawn target at the robot's starting posture: the EE, or
+        // the axis of one of the robot's link capsules.
+        let mut data = workcell_model::Data::new(&model);
+        model.forward_kinematics(&mut data, &scene.robot.initial_q);
+        let p = nalgebra::Point3::from(reach.point);
+        let on_target = if reach.target == "ee" {
+            (model.ee_pose(&data).translation.vector - p.coords).norm() < 1e-9
+        } else {
+            let mut capsules = Vec::new();
+            model.posed_capsules(&data, &mut capsules);
+            capsules.iter().any(|c| {
+                model.bodies()[c.body.0].name == reach.target
+                    && (workcell_model::closest_on_segment(&p, &c.a, &c.b) - p).norm() < 1e-9
+            })
+        };
+        assert!(
+            on_target,
+            "run {run}: {:?} is not on {}",
+            reach.point, reach.target
+        );
+    }
+    assert!(targets.len() >= 4, "the draws reached for {targets:?}");
 }
