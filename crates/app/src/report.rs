@@ -56,7 +56,8 @@ pub fn read_sweep(dir: &Path) -> Result<Vec<SweepRow>, String> {
     Ok(rows)
 }
 
-fn rows_of(batch: &RecordBatch) -> Result<Vec<SweepRow>, String> {
+/// The rows of one batch of a sweep table.
+pub(crate) fn rows_of(batch: &RecordBatch) -> Result<Vec<SweepRow>, String> {
     let schema = batch.schema();
     let meta = |key: &str| {
         schema

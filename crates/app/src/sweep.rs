@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use arrow_array::{
-    Array, ArrayRef, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray, UInt64Array,
+    ArrayRef, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray, UInt64Array,
 };
 use arrow_schema::{DataType, Field, Schema};
 use parquet::arrow::ArrowWriter;
@@ -405,22 +405,9 @@ pub fn rows_done(dir: &Path, stem: &str) -> Result<BTreeSet<(u64, String)>, Stri
     let mut done = BTreeSet::new();
     for path in parts(dir, stem)? {
         for batch in read_batches(&path)? {
-            let column = |name: &str| {
-                batch
-                    .column_by_name(name)
-                    .ok_or_else(|| format!("{}: no `{name}` column", path.display()))
-            };
-            let runs = column("run")?;
-            let methods = column("method")?;
-            let (Some(runs), Some(methods)) = (
-                runs.as_any().downcast_ref::<UInt64Array>(),
-                methods.as_any().downcast_ref::<StringArray>(),
-            ) else {
-                return Err(format!("{}: not a sweep table", path.display()));
-            };
-            for i in 0..batch.num_rows() {
-                done.insert((runs.value(i), methods.value(i).to_string()));
-            }
+            let rows = crate::report::rows_of(&batch)
+                .map_err(|why| format!("{}: {why}", path.display()))?;
+            done.extend(rows.into_iter().map(|row| (row.run, row.method)));
         }
     }
     Ok(done)

@@ -187,7 +187,7 @@ fn chosen_methods(family: &Family, names: &[String]) -> Result<Vec<String>, Stri
 fn run_row(family: &Family, run: u64, method: &str, metrics_to: Option<&PathBuf>) -> Row {
     let draw = family.draw(run);
     let method_settings = family.method(method).expect("chosen from the family");
-    let scene = match family.scene(run, method_settings) {
+    let scene = match family.scene_of(&draw, method_settings) {
         Ok(scene) => scene,
         Err(errors) => return Row::of_error(&draw, method, errors.to_string()),
     };

@@ -1,8 +1,6 @@
 //! People generators: an approach is many scene keys at once (where a person starts, where
 //! the walk turns, how fast, when), drawn from a few quantities a user thinks in.
 
-use std::ops::Range;
-
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use workcell_scene::reader::Table;
@@ -104,10 +102,8 @@ impl WalkIn {
 /// Reads an `[[approach]]` table of kind `walk_in`.
 pub(crate) fn read_walk_in(table: &Table<'_, '_>) -> Option<WalkIn> {
     let person = table.str("person", "the [[person]] of the base scene that walks");
-    let interval = |key: &str, default: (f64, f64), ok: &dyn Fn(f64) -> bool, need: &str| {
-        interval(table, key, default, ok, need)
-    };
     let angle_deg = interval(
+        table,
         "angle_deg",
         WalkIn::DEFAULT_ANGLE_DEG,
         &|_| true,
@@ -115,22 +111,39 @@ pub(crate) fn read_walk_in(table: &Table<'_, '_>) -> Option<WalkIn> {
     );
     let positive = |x: f64| x > 0.0;
     let start_distance = interval(
+        table,
         "start_distance",
         WalkIn::DEFAULT_START_DISTANCE,
         &positive,
         "> 0 (m)",
     );
-    let closest = interval("closest", WalkIn::DEFAULT_CLOSEST, &positive, "> 0 (m)");
-    let speed = interval("speed", WalkIn::DEFAULT_SPEED, &positive, "> 0 (m/s)");
-    let start = interval("start", WalkIn::DEFAULT_START, &|x| x >= 0.0, ">= 0 (s)");
+    let closest = interval(
+        table,
+        "closest",
+        WalkIn::DEFAULT_CLOSEST,
+        &positive,
+        "> 0 (m)",
+    );
+    let speed = interval(
+        table,
+        "speed",
+        WalkIn::DEFAULT_SPEED,
+        &positive,
+        "> 0 (m/s)",
+    );
+    let start = interval(
+        table,
+        "start",
+        WalkIn::DEFAULT_START,
+        &|x| x >= 0.0,
+        ">= 0 (s)",
+    );
     table.finish();
     let (start_distance, closest) = (start_distance?, closest?);
     if closest.1 >= start_distance.0 {
-        error(
-            table,
+        table.error(
             &table.span(),
-            "the walk must turn (`closest`) nearer the base than it starts (`start_distance`)"
-                .to_string(),
+            "the walk must turn (`closest`) nearer the base than it starts (`start_distance`)",
         );
         return None;
     }
@@ -142,10 +155,6 @@ pub(crate) fn read_walk_in(table: &Table<'_, '_>) -> Option<WalkIn> {
         speed: speed?,
         start: start?,
     })
-}
-
-fn error(table: &Table<'_, '_>, span: &Range<usize>, message: String) {
-    table.error(span, message);
 }
 
 #[cfg(test)]
@@ -331,8 +340,7 @@ pub(crate) fn read_reach(
             Some(target) => vec![target.clone()],
             None => {
                 let names: Vec<&str> = robot.iter().map(|t| t.0.as_str()).collect();
-                error(
-                    table,
+                table.error(
                     &span,
                     format!(
                         "`target` = \"{name}\" is not one of: any, {}",
@@ -346,10 +354,9 @@ pub(crate) fn read_reach(
     table.finish();
     let (arrival, duration) = (arrival?, duration?);
     if duration.1 > arrival.0 {
-        error(
-            table,
+        table.error(
             &table.span(),
-            "a reach must start at t >= 0: keep `duration` at most `arrival`".to_string(),
+            "a reach must start at t >= 0: keep `duration` at most `arrival`",
         );
         return None;
     }
@@ -391,8 +398,7 @@ fn interval(
             Some((low, high))
         }
         _ => {
-            error(
-                table,
+            table.error(
                 &span,
                 format!("`{key}` is a number or [low, high] with low <= high, {need}"),
             );

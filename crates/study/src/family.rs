@@ -11,7 +11,7 @@ use workcell_scene::{
 };
 
 use crate::approach::{self, Approach};
-use crate::draw::Value;
+use crate::draw::{Draw, Value};
 
 /// How one quantity is drawn.
 #[derive(Debug, Clone, PartialEq)]
@@ -87,20 +87,34 @@ impl Family {
     /// The scene of run `run` under `method`: the base scene with the draw's settings, then
     /// the method's.
     pub fn scene(&self, run: u64, method: &Method) -> Result<Scene, SceneErrors> {
-        self.scene_with(self.draw(run).settings(), method)
+        self.scene_of(&self.draw(run), method)
+    }
+
+    /// [`Family::scene`] of a draw already made.
+    pub fn scene_of(&self, draw: &Draw, method: &Method) -> Result<Scene, SceneErrors> {
+        self.scene_with(draw.settings(), method)
+    }
+
+    /// The settings of `draw` under `method`: the draw's, then the method's.
+    fn settings(mut draw_settings: Vec<String>, method: &Method) -> Vec<String> {
+        draw_settings.extend(method.settings.iter().cloned());
+        draw_settings
     }
 
     /// The scene of run `run` under `method` as the text of an ordinary scene file (the
     /// base scene's with the draw's and the method's settings written in): it loads to the
     /// scene [`Family::scene`] builds.
     pub fn scene_text(&self, run: u64, method: &Method) -> Result<String, SceneErrors> {
-        let mut settings = self.draw(run).settings();
-        settings.extend(method.settings.iter().cloned());
+        let settings = Family::settings(self.draw(run).settings(), method);
         scene_text_with(&self.base_text, &self.base, &settings)
     }
 
-    fn scene_with(&self, mut settings: Vec<String>, method: &Method) -> Result<Scene, SceneErrors> {
-        settings.extend(method.settings.iter().cloned());
+    fn scene_with(
+        &self,
+        draw_settings: Vec<String>,
+        method: &Method,
+    ) -> Result<Scene, SceneErrors> {
+        let settings = Family::settings(draw_settings, method);
         parse_scene_with(&self.base_text, &self.base, &settings)
     }
 }
@@ -161,6 +175,22 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Family> {
         None => Some(Family::DEFAULT_RUNS),
     };
     header.finish();
+    // The base scene, read once: its robot gives the reaches' targets, its text every
+    // draw's scene.
+    let base = base.and_then(|base| {
+        let path = source
+            .parent()
+            .map_or_else(|| PathBuf::from(base), |dir| dir.join(base));
+        match read_text_input(&path, Scene::MAX_FILE_BYTES) {
+            Ok(text) => Some((path, text)),
+            Err(why) => {
+                let span = base_span.unwrap_or(0..0);
+                let message = format!("cannot read the base scene {}: {why}", path.display());
+                root.reader.error(&span, "[family]", message);
+                None
+            }
+        }
+    });
 
     let mut origins = Origins {
         quantities: Vec::new(),
@@ -179,7 +209,8 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Family> {
         })
         .collect();
     let targets = base
-        .map(|base| robot_targets(source, base))
+        .as_ref()
+        .map(|(path, text)| robot_targets(path, text))
         .unwrap_or_default();
     let approaches: Vec<Option<Approach>> = root
         .tables("approach", "[[approach]]")
@@ -222,26 +253,11 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Family> {
         origins.methods.push(Vec::new());
     }
 
-    let (name, base, runs) = (name?, base?, runs?);
+    let (name, (base_path, base_text), runs) = (name?, base?, runs?);
     let quantities: Option<Vec<Quantity>> = quantities.into_iter().collect();
     let quantities = quantities?;
     let approaches: Option<Vec<Approach>> = approaches.into_iter().collect();
     let approaches = approaches?;
-    let base_path = source
-        .parent()
-        .map_or_else(|| PathBuf::from(base), |dir| dir.join(base));
-    let base_text = match read_text_input(&base_path, Scene::MAX_FILE_BYTES) {
-        Ok(text) => text,
-        Err(why) => {
-            let span = base_span.unwrap_or(0..0);
-            header_error(
-                root,
-                &span,
-                format!("cannot read the base scene {}: {why}", base_path.display()),
-            );
-            return None;
-        }
-    };
     let family = Family {
         name: name.to_string(),
         description,
@@ -256,10 +272,6 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Family> {
     };
     validate(root, &family, &origins);
     Some(family)
-}
-
-fn header_error(root: &Table<'_, '_>, span: &Range<usize>, message: String) {
-    root.reader.error(span, "[family]", message);
 }
 
 /// The distribution of a `[[vary]]` table: exactly one of its kinds.
@@ -412,12 +424,10 @@ fn toml_text(value: &DeValue<'_>) -> Option<String> {
 
 /// What a hand reach may reach for: the base scene's robot at its starting posture, its EE
 /// (`ee`) and each link's capsule axis (by link name), in the world frame. Empty when the
-/// base scene does not load (its own errors are reported when the family is validated).
-fn robot_targets(source: &Path, base: &str) -> Vec<(String, [f64; 3], [f64; 3])> {
-    let path = source
-        .parent()
-        .map_or_else(|| PathBuf::from(base), |d| d.join(base));
-    let Ok(scene) = workcell_scene::load_scene(&path) else {
+/// base scene (`text`, from `path`) does not load: its own errors are reported when the
+/// family is validated.
+fn robot_targets(path: &Path, text: &str) -> Vec<(String, [f64; 3], [f64; 3])> {
+    let Ok(scene) = workcell_scene::parse_scene(text, path) else {
         return Vec::new();
     };
     let model = &scene.robot.model;
