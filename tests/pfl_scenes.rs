@@ -30,7 +30,32 @@ fn a_hand_reaching_an_arm_that_does_not_avoid_is_scored_at_each_touch() {
         assert!((e.force_n - force).abs() < 1e-9, "{e:?}");
         assert_eq!(e.limit_n, 280.0);
         assert!(e.passed, "{e:?}");
+        // The approach speed is the sum of the robot's share and the hand's.
+        let sum = e.robot_approach_m_s + e.person_approach_m_s;
+        assert!((e.relative_speed_m_s - sum.max(0.0)).abs() < 1e-9, "{e:?}");
     }
+    // The first touch: the hand, on its minimum-jerk path, runs into the arm holding its
+    // pose. It is scored with the motion both came in with: the arm still (after the step,
+    // the engine has it moving with the hand), the hand at about its scripted speed.
+    let first = &slow.pfl[0];
+    let worker = &scene("s002_hand_approach.toml").people[0];
+    let dt = 1e-4;
+    let palm_speed =
+        (worker.right_palm_at(first.time_s) - worker.right_palm_at(first.time_s - dt)).norm() / dt;
+    assert!(first.robot_approach_m_s.abs() < 1e-3, "{first:?}");
+    assert!(
+        (0.8 * palm_speed..=1.01 * palm_speed).contains(&first.person_approach_m_s),
+        "{first:?} against the palm's {palm_speed} m/s"
+    );
+    assert!(first.person_initiated && first.passed, "{first:?}");
+    // Knocked away, the arm springs back into the hand now at rest: its own touch.
+    let rebound = slow
+        .pfl
+        .iter()
+        .find(|e| !e.person_initiated)
+        .expect("a rebound");
+    assert!(rebound.robot_approach_m_s > 0.01, "{rebound:?}");
+    assert!(rebound.person_approach_m_s.abs() < 1e-3, "{rebound:?}");
     // The same reach in 0.08 s instead of 0.3 s arrives faster and hits harder.
     let fast = run_with(
         "s002_hand_approach.toml",

@@ -27,11 +27,13 @@ fn the_hand_reaches_an_arm_held_in_a_protective_stop_and_every_touch_passes_pfl(
     // Seen through the camera: T_r is the frame interval, the latency and one step.
     assert!((s.reaction_time_s - (1.0 / 30.0 + 0.033 + 0.001)).abs() < 1e-12);
     assert!(s.intrusion_m > 0.0 && s.sensing_uncertainty_m == 0.05);
-    // The hand still touches the standing arm: each touch is scored, none over the limits.
+    // The hand still runs into the standing arm: each touch is scored, the person's own
+    // (the arm does not move into the hand), and none presses over the quasi-static limit.
     assert!(!on.pfl.is_empty());
     for e in &on.pfl {
         assert_eq!(e.region, "hand_and_fingers");
-        assert!(e.passed && e.force_n < e.limit_n, "{e:?}");
+        assert!(e.person_initiated && e.robot_approach_m_s <= 0.01, "{e:?}");
+        assert!(e.passed && e.person_approach_m_s > 0.1, "{e:?}");
         if let Some(f) = e.sustained_force_n {
             assert!(f < e.quasi_static_limit_n, "{e:?}");
         }

@@ -30,11 +30,20 @@ pub struct PflEvent {
     /// (kg; `null` when the robot cannot move that way), the energy transferred (J) and the
     /// estimated peak force (N) against the transient limit (N), and whether it is within.
     pub relative_speed_m_s: f64,
+    /// The two shares of that speed (their sum): the robot's motion towards the part, and the
+    /// part's towards the robot (m/s). A contact the person walks or reaches into has the
+    /// larger share on the person's side.
+    pub robot_approach_m_s: f64,
+    pub person_approach_m_s: f64,
     pub robot_mass_kg: f64,
     pub energy_j: f64,
     pub force_n: f64,
     pub limit_n: f64,
     pub transient_passed: bool,
+    /// The robot did not move into the part (at most 0.01 m/s along the normal): the person
+    /// ran into it. Such a touch does not fail on its transient score, which no limit on the
+    /// robot's motion could have kept down.
+    pub person_initiated: bool,
     /// The largest contact force the engine reported, averaged over 20 ms, once the touch
     /// lasted that long (`null` for a shorter touch), against the quasi-static limit (N).
     pub sustained_force_n: Option<f64>,

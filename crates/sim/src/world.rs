@@ -34,7 +34,8 @@ pub struct Contact {
     pub body: BodyId,
     /// What it touches: the floor, an obstacle, a person part or another robot body.
     pub other: ObjectId,
-    /// Penetration depth in metres (>= 0).
+    /// Penetration depth in metres (>= 0; 0 while the engine pushes the pair apart before
+    /// the shapes meet).
     pub depth: f64,
     /// The deepest contact point in the world, on the robot.
     pub point: Point3<f64>,
@@ -642,7 +643,11 @@ impl Simulation {
             let Some((_, deepest)) = pair.find_deepest_contact() else {
                 continue;
             };
-            if deepest.dist > 0.0 {
+            // The engine's contacts are speculative: it pushes a pair apart a step or two
+            // before the shapes meet, once they would meet within the step. A pair it
+            // pushes is touching as far as the robot is concerned.
+            let force = pair.total_impulse().length() / self.scene.step;
+            if deepest.dist > 0.0 && force == 0.0 {
                 continue;
             }
             let local = if flip {
@@ -655,9 +660,9 @@ impl Simulation {
                 tick: self.tick,
                 body,
                 other,
-                depth: -deepest.dist,
+                depth: (-deepest.dist).max(0.0),
                 point: convert::to_point(point),
-                force: pair.total_impulse().length() / self.scene.step,
+                force,
             });
         }
         self.contacts.sort_by_key(|c| (c.body, c.other));

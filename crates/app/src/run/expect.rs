@@ -86,9 +86,9 @@ pub(crate) fn evaluate(scene: &Scene, outcome: &Outcome<'_>) -> Vec<ExpectationR
                     let ratio = outcome.max_torque_ratio;
                     (ratio <= *at_most, ratio, *at_most)
                 }
-                // The value is the largest force as a fraction of its limit, transient or
-                // sustained (0 without contact; infinite for a contact where none is
-                // acceptable).
+                // The value is the largest force as a fraction of its limit, transient (of
+                // the contacts the robot moved into) or sustained (0 without contact;
+                // infinite for a contact where none is acceptable).
                 Check::PflOk => {
                     let ratio = |force: f64, limit: f64, passed: bool| {
                         if limit > 0.0 {
@@ -106,7 +106,12 @@ pub(crate) fn evaluate(scene: &Scene, outcome: &Outcome<'_>) -> Vec<ExpectationR
                             let sustained = e.sustained_force_n.map_or(0.0, |f| {
                                 ratio(f, e.quasi_static_limit_n, f <= e.quasi_static_limit_n)
                             });
-                            ratio(e.force_n, e.limit_n, e.transient_passed).max(sustained)
+                            let transient = if e.person_initiated {
+                                0.0
+                            } else {
+                                ratio(e.force_n, e.limit_n, e.transient_passed)
+                            };
+                            transient.max(sustained)
                         })
                         .fold(0.0, f64::max);
                     (outcome.pfl.iter().all(|e| e.passed), worst, 1.0)

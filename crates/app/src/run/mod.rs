@@ -258,6 +258,7 @@ impl<'s> Run<'s> {
         }
         tally.control(&self.output);
         tally.saturation(saturate(self.model, &mut self.output.torques), time);
+        tally.before_step(&self.sim);
         self.physics
             .time(|| self.sim.step(&self.output.torques))
             .map_err(|e| RunError::Failed {

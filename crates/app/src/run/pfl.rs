@@ -55,6 +55,24 @@ fn part_contact(
     }
 }
 
+/// The robot's joint positions and velocities at one instant.
+pub(crate) struct JointState {
+    pub q: DVector<f64>,
+    pub qd: DVector<f64>,
+}
+
+impl JointState {
+    /// Takes `sim`'s state without allocating.
+    pub fn copy_from(&mut self, sim: &Simulation) {
+        self.q.copy_from(sim.q());
+        self.qd.copy_from(sim.qd());
+    }
+}
+
+/// A robot moving into a person part no faster than this (m/s) along the contact normal
+/// does not drive the contact: the person runs into it.
+const ROBOT_STILL: f64 = 0.01;
+
 /// A person part moving into the robot faster than this (m/s) drives the contact itself.
 const PERSON_PUSHING: f64 = 0.01;
 
@@ -130,7 +148,7 @@ impl PflAssessment {
                 let limit = touch.region.limits().quasi_static_force;
                 event.sustained_force_n = Some(mean);
                 event.quasi_static_limit_n = limit;
-                event.passed = event.transient_passed && mean <= limit;
+                event.passed = (event.transient_passed || event.person_initiated) && mean <= limit;
             }
         }
     }
@@ -138,8 +156,17 @@ impl PflAssessment {
     /// Scores `contact`, which began at this step of `sim` (at time `now`), if it is with a
     /// person part: the region it hits, the approach speed along the contact normal, the
     /// robot's effective mass there, and the estimated peak force against the transient
-    /// limit.
-    pub fn onset(&mut self, scene: &Scene, sim: &Simulation, contact: &Contact, now: f64) {
+    /// limit. The robot's motion is the one it came in with, `before` (q and q̇ at the start
+    /// of the step): after the step the engine has already resolved the impact, and the arm
+    /// moves with the part along the normal.
+    pub fn onset(
+        &mut self,
+        scene: &Scene,
+        sim: &Simulation,
+        contact: &Contact,
+        now: f64,
+        before: &JointState,
+    ) {
         let ObjectId::Person { person, part } = contact.other else {
             return;
         };
@@ -151,15 +178,14 @@ impl PflAssessment {
             normal,
             part_velocity,
         } = part_contact(scene, sim, (person, part), contact, now);
-        // The robot's velocity at the contact point.
-        model.forward_kinematics(&mut self.data, sim.q());
+        // The robot's velocity at the contact point as it came in.
+        model.forward_kinematics(&mut self.data, &before.q);
         model.point_jacobian(&self.data, contact.body, &contact.point, &mut self.jacobian);
         let positional: Matrix3xX<f64> = self.jacobian.fixed_rows::<3>(0).into_owned();
-        let qd: &DVector<f64> = sim.qd();
-        let robot_velocity = &positional * qd;
+        let robot_velocity = &positional * &before.qd;
         // Approaching: the robot moves against the normal relative to the part.
         let approach = -(robot_velocity - part_velocity).dot(&normal);
-        model.mass_matrix(&mut self.data, sim.q(), &mut self.mass);
+        model.mass_matrix(&mut self.data, &before.q, &mut self.mass);
         let robot_mass = effective_mass(&positional, &self.mass, &normal).unwrap_or(f64::INFINITY);
         let heading = figure.heading_at(now);
         let facing = Vector3::new(heading.cos(), heading.sin(), 0.0);
@@ -170,6 +196,8 @@ impl PflAssessment {
             return;
         };
         let score = transient_contact(region, approach, robot_mass);
+        let robot_approach = -robot_velocity.dot(&normal);
+        let person_initiated = robot_approach <= ROBOT_STILL;
         self.touching.insert(
             (contact.body, person),
             Touch {
@@ -186,14 +214,17 @@ impl PflAssessment {
             part: name.to_string(),
             region: region.as_str().to_string(),
             relative_speed_m_s: score.relative_speed,
+            robot_approach_m_s: robot_approach,
+            person_approach_m_s: part_velocity.dot(&normal),
             robot_mass_kg: score.robot_mass,
             energy_j: score.energy,
             force_n: score.force,
             limit_n: score.limit,
             transient_passed: score.passed,
+            person_initiated,
             sustained_force_n: None,
             quasi_static_limit_n: region.limits().quasi_static_force,
-            passed: score.passed,
+            passed: score.passed || person_initiated,
         });
     }
 }

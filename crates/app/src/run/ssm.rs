@@ -307,6 +307,8 @@ pub(crate) struct SsmTally {
     data: Data,
     /// Per person, this tick's S and S_p (none when not measured).
     pub people: Vec<Option<PersonSeparation>>,
+    /// Per person, whether the robot touches them at this tick.
+    in_contact: Vec<bool>,
     violation_ticks: u64,
     min_margin: Option<(f64, f64)>,
     stopped_ticks: u64,
@@ -329,6 +331,7 @@ impl SsmTally {
             plan,
             data: Data::new(model),
             people: vec![None; people],
+            in_contact: vec![false; people],
             violation_ticks: 0,
             min_margin: None,
             stopped_ticks: 0,
@@ -373,19 +376,30 @@ impl SsmTally {
     /// [`SsmTally::verdict`]: per robot point and person part, the true separation against
     /// S_p for the robot point's speed towards the part. A robot point that still moves
     /// towards a person within T_s of a protective stop's start is braking, as S_p allows
-    /// for (its S_s), and is no violation.
+    /// for (its S_s), and is no violation. A person the robot touches at this tick is left
+    /// out: a contact is judged by power and force limiting, and the speeds the engine gives
+    /// an arm in contact say nothing of what S_p stands for.
     pub fn judge(&mut self, model: &Model, sim: &Simulation) {
         let now = sim.time();
         self.judged_at = now;
         let stop_begins = self.stopped_since.is_some() && self.braking_allowance.is_none();
         let mut allowance: f64 = 0.0;
         self.people.fill(None);
+        self.in_contact.fill(false);
+        for contact in sim.contacts() {
+            if let ObjectId::Person { person, .. } = contact.other {
+                self.in_contact[person] = true;
+            }
+        }
         let mut violated = false;
         let mut posed = false;
         for pair in &sim.distances().pairs {
             let ObjectId::Person { person, .. } = pair.object else {
                 continue;
             };
+            if self.in_contact[person] {
+                continue;
+            }
             if !posed {
                 model.forward_kinematics(&mut self.data, sim.q());
                 posed = true;

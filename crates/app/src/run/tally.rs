@@ -14,7 +14,7 @@ use workcell_sim::{Contact, PairDistance, Simulation};
 use super::assemble::EeReference;
 use super::expect;
 use super::frames::FrameStats;
-use super::pfl::PflAssessment;
+use super::pfl::{JointState, PflAssessment};
 use super::ssm::{SsmPlan, SsmTally};
 use crate::metrics::{
     ContactEvent, EeError, Metrics, PerceptionError, PflEvent, SensorHealth, SignalStats, Timing,
@@ -291,6 +291,8 @@ pub(crate) struct Tally<'s> {
     contacts: Contacts,
     /// The contacts that began at the current step, and their PFL scores.
     onsets: Vec<Contact>,
+    /// The robot's joint state at the start of the current step.
+    before_step: JointState,
     pfl: PflAssessment,
     /// PFL scores made before the current step.
     pfl_scored_before: usize,
@@ -316,6 +318,10 @@ impl<'s> Tally<'s> {
         ee_reference: EeReference,
         ssm: Option<SsmPlan>,
     ) -> Self {
+        let before_step = JointState {
+            q: posture.clone(),
+            qd: DVector::zeros(posture.len()),
+        };
         Tally {
             scene,
             posture,
@@ -324,6 +330,7 @@ impl<'s> Tally<'s> {
             pair_minima: PairMinima::new(),
             contacts: Contacts::default(),
             onsets: Vec::new(),
+            before_step,
             pfl: PflAssessment::new(&scene.robot.model),
             pfl_scored_before: 0,
             ee_max: 0.0,
@@ -370,6 +377,13 @@ impl<'s> Tally<'s> {
     }
 
     /// Takes in the state after a physics step: distances, contacts, joint and EE errors.
+    /// Takes in the robot's state before a physics step ([`Tally::step`] scores the
+    /// contacts that step begins with it).
+    pub fn before_step(&mut self, sim: &Simulation) {
+        self.before_step.copy_from(sim);
+    }
+
+    /// Takes in the state after a physics step.
     pub fn step(&mut self, sim: &Simulation) {
         let model: &Model = &self.scene.robot.model;
         let now = sim.time();
@@ -379,7 +393,8 @@ impl<'s> Tally<'s> {
         self.contacts
             .observe(sim, self.scene, now, &mut self.onsets);
         for contact in &self.onsets {
-            self.pfl.onset(self.scene, sim, contact, now);
+            self.pfl
+                .onset(self.scene, sim, contact, now, &self.before_step);
         }
         self.pfl.forces(self.scene, sim, now);
         self.joint_error_max = self.joint_error_max.max((sim.q() - &self.posture).amax());
