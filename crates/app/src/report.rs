@@ -24,6 +24,8 @@ pub struct SweepRow {
     pub contacts: u64,
     pub first_contact_s: Option<f64>,
     pub pfl_failures: u64,
+    /// Contacts with people the robot moved into (`None` in a table from before the column).
+    pub robot_contacts: Option<u64>,
     pub ssm_violation_s: Option<f64>,
     pub sim_time_s: f64,
     pub wall_time_s: f64,
@@ -106,6 +108,7 @@ pub(crate) fn rows_of(batch: &RecordBatch) -> Result<Vec<SweepRow>, String> {
     let (runs, methods, errors) = (counts("run")?, texts("method")?, texts("error")?);
     let (distances, first_contacts) = (floats("min_distance_m")?, floats("first_contact_s")?);
     let (contacts, pfl) = (counts("contacts")?, counts("pfl_failures")?);
+    let robot_contacts = counts("robot_contacts").ok();
     let (ssm, sim, wall) = (
         floats("ssm_violation_s")?,
         floats("sim_time_s")?,
@@ -138,6 +141,7 @@ pub(crate) fn rows_of(batch: &RecordBatch) -> Result<Vec<SweepRow>, String> {
             contacts: contacts[i],
             first_contact_s: first_contacts[i],
             pfl_failures: pfl[i],
+            robot_contacts: robot_contacts.as_ref().map(|c| c[i]),
             ssm_violation_s: ssm[i],
             sim_time_s: sim[i].unwrap_or(0.0),
             wall_time_s: wall[i].unwrap_or(0.0),
@@ -354,8 +358,10 @@ pub struct Summary {
     pub runs: u64,
     pub errors: u64,
     pub failed: u64,
-    /// Runs with at least one contact.
+    /// Runs with at least one contact, and those in which the robot moved into a person
+    /// (`None` when a row does not tell).
     pub touched: u64,
+    pub robot_touched: Option<u64>,
     /// Runs judged for SSM (with people), and those with time inside S_p.
     pub ssm_judged: u64,
     pub ssm_violated: u64,
@@ -395,6 +401,10 @@ pub fn summarise(rows: &[SweepRow]) -> Vec<Summary> {
                 errors: count(&|r| r.error.is_some()),
                 failed: count(&|r| r.failed),
                 touched: count(&|r| r.contacts > 0),
+                robot_touched: rows
+                    .iter()
+                    .map(|r| r.robot_contacts.map(|c| u64::from(c > 0)))
+                    .sum(),
                 ssm_judged: count(&|r| r.ssm_violation_s.is_some()),
                 ssm_violated: count(&|r| r.ssm_violation_s.is_some_and(|v| v > 0.0)),
                 pfl_failed: count(&|r| r.pfl_failures > 0),

@@ -103,9 +103,10 @@ fn write_family(text: &mut String, family: &str, file: &Path, summaries: &[&Summ
         text,
         "\n## Family `{family}`\n\n{}\n\n\
          Rates with their Wilson 95 % intervals; distances over the runs that had one.\n\n\
-         | method | runs | errors | failed | touched | SSM: time inside S_p | PFL over the limit | \
+         | method | runs | errors | failed | touched | robot moved into a person | \
+         SSM: time inside S_p | PFL over the limit | \
          minimum distance 5th pct / median (m) | first contact, median (s) |\n\
-         |---|---|---|---|---|---|---|---|---|\n",
+         |---|---|---|---|---|---|---|---|---|---|\n",
         file.display()
     );
     let mut runs = 0;
@@ -122,12 +123,13 @@ fn write_family(text: &mut String, family: &str, file: &Path, summaries: &[&Summ
             quantile(&s.first_contacts, 0.5).map_or("-".to_string(), |t| format!("{t:.2}"));
         let _ = writeln!(
             text,
-            "| {} | {} | {} | {} | {} | {} | {} | {distance} | {contact} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {distance} | {contact} |",
             s.method,
             s.runs,
             s.errors,
             rate(s.failed, s.runs),
             rate(s.touched, s.runs),
+            s.robot_touched.map_or("-".to_string(), |k| rate(k, s.runs)),
             rate(s.ssm_violated, s.ssm_judged),
             rate(s.pfl_failed, s.runs),
         );

@@ -132,6 +132,8 @@ pub struct Row {
     pub first_contact_s: Option<f64>,
     /// Contacts with people over their body region's PFL limits.
     pub pfl_failures: u64,
+    /// Contacts with people the robot moved into (PFL's `person_initiated` false).
+    pub robot_contacts: u64,
     pub ssm_violation_s: Option<f64>,
     pub ssm_min_margin_m: Option<f64>,
     pub ssm_stops: Option<u64>,
@@ -177,6 +179,7 @@ impl Row {
             contacts: metrics.contacts.len() as u64,
             first_contact_s: metrics.contacts.iter().map(|c| c.time_s).reduce(f64::min),
             pfl_failures: metrics.pfl.iter().filter(|e| !e.passed).count() as u64,
+            robot_contacts: metrics.pfl.iter().filter(|e| !e.person_initiated).count() as u64,
             ssm_violation_s: ssm.map(|s| s.violation_s),
             ssm_min_margin_m: ssm.and_then(|s| s.min_margin_m),
             ssm_stops: ssm.map(|s| s.stops),
@@ -203,6 +206,7 @@ impl Row {
             contacts: 0,
             first_contact_s: None,
             pfl_failures: 0,
+            robot_contacts: 0,
             ssm_violation_s: None,
             ssm_min_margin_m: None,
             ssm_stops: None,
@@ -223,7 +227,7 @@ pub const FAMILY_FILE: &str = "workcell.family_file";
 pub const FAMILY_NAME: &str = "workcell.family_name";
 
 /// The figure columns after `run`, `method`, `seed` and the parameters.
-const FIGURES: [&str; 17] = [
+const FIGURES: [&str; 18] = [
     "error",
     "completed",
     "passed",
@@ -235,6 +239,7 @@ const FIGURES: [&str; 17] = [
     "contacts",
     "first_contact_s",
     "pfl_failures",
+    "robot_contacts",
     "ssm_violation_s",
     "ssm_min_margin_m",
     "ssm_stops",
@@ -295,7 +300,7 @@ pub fn batch(family: &Family, rows: &[Row]) -> Result<RecordBatch, String> {
     let flags = |f: &dyn Fn(&Row) -> bool| -> ArrayRef {
         Arc::new(BooleanArray::from_iter(rows.iter().map(|r| Some(f(r)))))
     };
-    let figures: [(DataType, ArrayRef); 17] = [
+    let figures: [(DataType, ArrayRef); 18] = [
         (
             DataType::Utf8,
             Arc::new(StringArray::from_iter(rows.iter().map(|r| r.error.clone()))),
@@ -310,6 +315,7 @@ pub fn batch(family: &Family, rows: &[Row]) -> Result<RecordBatch, String> {
         (DataType::UInt64, counts(&|r| Some(r.contacts))),
         (DataType::Float64, floats(&|r| r.first_contact_s)),
         (DataType::UInt64, counts(&|r| Some(r.pfl_failures))),
+        (DataType::UInt64, counts(&|r| Some(r.robot_contacts))),
         (DataType::Float64, floats(&|r| r.ssm_violation_s)),
         (DataType::Float64, floats(&|r| r.ssm_min_margin_m)),
         (DataType::UInt64, counts(&|r| r.ssm_stops)),

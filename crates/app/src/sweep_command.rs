@@ -42,10 +42,13 @@ pub struct SweepArgs {
     /// Also write each run's full metrics as JSON, to `<out>/metrics/`.
     #[arg(long)]
     pub metrics_json: bool,
+    /// Write a part after this many rows (or 30 s after the last part, whichever comes
+    /// first): a job killed mid-sweep loses at most the rows since.
+    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    pub part_rows: u64,
 }
 
-/// A part is written after this many rows, or this long after the last part.
-const PART_ROWS: usize = 64;
+/// A part is written at the latest this long after the last one.
 const PART_INTERVAL: Duration = Duration::from_secs(30);
 
 pub fn run(args: &SweepArgs) -> Result<(), String> {
@@ -143,7 +146,7 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
             bar.set_message(format!("{failures} failed"));
             bar.inc(1);
             pending.push(row);
-            if pending.len() >= PART_ROWS || last_part.elapsed() >= PART_INTERVAL {
+            if pending.len() as u64 >= args.part_rows || last_part.elapsed() >= PART_INTERVAL {
                 write(&mut pending, &mut part)?;
                 last_part = Instant::now();
             }

@@ -176,6 +176,44 @@ fn a_resumed_sweep_holds_the_rows_of_one_that_ran_through() {
 }
 
 #[test]
+fn a_sweep_killed_mid_run_resumes_to_the_rows_of_one_that_ran_through() {
+    let family = family("killed");
+    let through = out_dir("killed-through");
+    assert_eq!(sweep_into(&family, &through, &[]).0, 0);
+    let killed = out_dir("killed");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_workcell"))
+        .args(["sweep", "--jobs", "1", "--part-rows", "1", "--out"])
+        .arg(&killed)
+        .arg(&family)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("workcell starts");
+    // SIGKILL as soon as two parts are on disk: no chance to finish or clean up.
+    let stem = "short_walk_in.shard-0-of-1";
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(300);
+    while sweep::parts(&killed, stem).map_or(0, |p| p.len()) < 2 {
+        assert!(std::time::Instant::now() < deadline, "no parts written");
+        assert!(child.try_wait().unwrap().is_none(), "the sweep ended first");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().expect("the sweep is killed");
+    child.wait().unwrap();
+    let left = rows(&killed).len();
+    assert!(
+        (2..8).contains(&left),
+        "{left} of 8 rows written before the kill"
+    );
+    let (code, stdout, stderr) = sweep_into(&family, &killed, &["--resume"]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    assert!(
+        stderr.contains(&format!("{} rows to run ({left} done)", 8 - left)),
+        "{stderr}"
+    );
+    assert_eq!(rows(&killed), rows(&through));
+}
+
+#[test]
 fn bad_sweeps_are_refused_with_the_reason() {
     let family = family("bad");
     let out = out_dir("bad");
