@@ -121,6 +121,15 @@ impl Walk {
         Ok(())
     }
 
+    /// Stands where the walk is for `seconds` (> 0) before it goes on.
+    pub fn wait(&mut self, seconds: f64) {
+        let last = *self.waypoints.last().expect("starts with the start point");
+        self.waypoints.push(Waypoint {
+            time: last.time + seconds,
+            ..last
+        });
+    }
+
     /// The walk as a script at constant speed on every leg.
     pub fn into_script(self, after: AfterEnd) -> MotionScript {
         MotionScript::new(self.waypoints, Interpolation::Linear, after)

@@ -360,6 +360,22 @@ fn walks_and_cameras_that_cannot_work() {
         "{}",
         all[0]
     );
+    for (waypoint, message) in [
+        (
+            "{ point = [1.0, 0.0], wait = 0 }",
+            "walk waypoint 1: `wait` must be a number of seconds > 0",
+        ),
+        (
+            "{ point = [1.0, 0.0], pause = 1 }",
+            "walk waypoint 1: unknown key `pause` (expected point, wait)",
+        ),
+        ("{ wait = 1 }", "walk waypoint 1: missing `point` ([x, y])"),
+    ] {
+        let text = format!(
+            "{VALID}\n[[person]]\nname = \"p\"\nposition = [0.0, 0.0]\n[person.walk]\nwaypoints = [{waypoint}]\n"
+        );
+        assert_one(&text, waypoint, &[message]);
+    }
     let text = format!(
         "{VALID}\n[[camera]]\npreset = \"custom\"\nwidth = 0\nheight = 424\nfx = 300\nfy = 300\ncx = 1\ncy = 1\nposition = [1, 1, 1]\nlook_at = [0, 0, 0]\n"
     );

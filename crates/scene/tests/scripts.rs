@@ -204,3 +204,27 @@ fn a_walking_person_keeps_time_and_faces_the_way() {
     assert!((parts[0].a.z - parts[0].radius).abs() < 1e-12);
     assert!((parts[6].a.z + parts[6].radius - 1.75).abs() < 1e-12);
 }
+
+#[test]
+fn a_walk_waits_at_a_waypoint_facing_the_way_it_came_then_walks_on() {
+    let s = scene(&format!(
+        "{HEADER}[[person]]\nname = \"p\"\nposition = [2.0, 0.0]\n[person.walk]\nspeed = 1.0\n\
+         waypoints = [{{ point = [1.0, 0.0], wait = 2.5 }}, [2.0, 0.0]]\n"
+    ));
+    let p = &s.people[0];
+    let at = |t: f64| p.walk.pose_at(t).translation.vector;
+    // 1 m at 1 m/s, 2.5 s standing there, 1 m back.
+    for t in [1.0, 2.0, 3.4] {
+        assert!(
+            (at(t) - Vector3::new(1.0, 0.0, 0.0)).norm() < 1e-12,
+            "t = {t}"
+        );
+        assert!(
+            (p.heading_at(t) - std::f64::consts::PI).abs() < 1e-12,
+            "t = {t}"
+        );
+    }
+    assert!((at(4.0) - Vector3::new(1.5, 0.0, 0.0)).norm() < 1e-12);
+    assert!(p.heading_at(4.0).abs() < 1e-12);
+    assert!((at(4.5) - Vector3::new(2.0, 0.0, 0.0)).norm() < 1e-12);
+}

@@ -11,6 +11,7 @@ use workcell_scene::{
 };
 
 use crate::approach::{self, Approach};
+use crate::cell::BaseCell;
 use crate::draw::{Draw, Value};
 
 /// How one quantity is drawn.
@@ -65,8 +66,8 @@ pub struct Family {
     /// Runs a sweep makes when not told otherwise.
     pub runs: u64,
     pub quantities: Vec<Quantity>,
-    /// People generators (`[[approach]]`): walk-ins and hand reaches of the base scene's
-    /// people.
+    /// Approach generators (`[[approach]]`): walk-ins and hand reaches of the base scene's
+    /// people, approaches of its obstacles.
     pub approaches: Vec<Approach>,
     /// The methods in their order; at least one (a family without `[[method]]` has one,
     /// `base`, that changes nothing).
@@ -208,16 +209,18 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Family> {
             quantity
         })
         .collect();
-    let targets = base
+    // What the approaches aim at and keep clear of; the base scene's own errors are reported
+    // when the family is validated.
+    let cell = base
         .as_ref()
-        .map(|(path, text)| robot_targets(path, text))
-        .unwrap_or_default();
+        .and_then(|(path, text)| workcell_scene::parse_scene(text, path).ok())
+        .map(|scene| BaseCell::of(&scene));
     let approaches: Vec<Option<Approach>> = root
         .tables("approach", "[[approach]]")
         .iter()
         .map(|table| {
             origins.approaches.push(table.span());
-            approach::read(table, &targets)
+            approach::read(table, cell.as_ref())
         })
         .collect();
     let mut methods = Vec::new();
@@ -422,32 +425,6 @@ fn toml_text(value: &DeValue<'_>) -> Option<String> {
     })
 }
 
-/// What a hand reach may reach for: the base scene's robot at its starting posture, its EE
-/// (`ee`) and each link's capsule axis (by link name), in the world frame. Empty when the
-/// base scene (`text`, from `path`) does not load: its own errors are reported when the
-/// family is validated.
-fn robot_targets(path: &Path, text: &str) -> Vec<(String, [f64; 3], [f64; 3])> {
-    let Ok(scene) = workcell_scene::parse_scene(text, path) else {
-        return Vec::new();
-    };
-    let model = &scene.robot.model;
-    let mut data = workcell_model::Data::new(model);
-    model.forward_kinematics(&mut data, &scene.robot.initial_q);
-    let ee = model.ee_pose(&data).translation.vector;
-    let ee = [ee.x, ee.y, ee.z];
-    let mut capsules = Vec::new();
-    model.posed_capsules(&data, &mut capsules);
-    std::iter::once(("ee".to_string(), ee, ee))
-        .chain(capsules.iter().map(|c| {
-            (
-                model.bodies()[c.body.0].name.clone(),
-                [c.a.x, c.a.y, c.a.z],
-                [c.b.x, c.b.y, c.b.z],
-            )
-        }))
-        .collect()
-}
-
 /// The values at the ends of a distribution's range (for a choice, every item).
 fn extremes(distribution: &Distribution) -> Vec<Value> {
     match distribution {
@@ -537,7 +514,7 @@ fn report(
         let from_approach = family
             .approaches
             .iter()
-            .position(|a| setting.starts_with(&format!("person.{}.", a.person())));
+            .position(|a| setting.starts_with(&a.key_prefix()));
         let (span, context) = match (from_method, from_quantity, from_approach) {
             (Some(k), _, _) => (spans[k].clone(), format!("method \"{}\"", method.name)),
             (None, Some(k), _) => (

@@ -8,9 +8,14 @@
 //! Running the scenes is the app's business.
 
 mod approach;
+mod cell;
 mod draw;
 mod family;
 
-pub use approach::{Approach, ApproachDraw, HandReach, HandReachDraw, WalkIn, WalkInDraw};
+pub use approach::{
+    Approach, ApproachDraw, ArrivalReach, ArrivalReachDraw, HandReach, HandReachDraw,
+    ObjectApproach, ObjectApproachDraw, WalkIn, WalkInDraw,
+};
+pub use cell::Target;
 pub use draw::{Draw, Drawn, Value};
 pub use family::{Distribution, Family, Method, Quantity, load_family, parse_family};

@@ -215,7 +215,7 @@ fn bad_families_are_refused_at_the_line_that_is_wrong() {
 #[test]
 fn a_walk_in_comes_from_its_drawn_direction_turns_at_its_distance_and_walks_at_its_speed() {
     let family = load_family(benchmarks().join("walk_in.toml")).expect("the family loads");
-    assert_eq!(family.approaches[0].person(), "worker");
+    assert_eq!(family.approaches[0].name(), "worker");
     let mut angles = Vec::new();
     for run in 0..40 {
         let draw = family.draw(run);
@@ -268,8 +268,11 @@ fn a_walk_in_of_someone_the_scene_lacks_is_refused_at_its_table() {
     )
     .expect_err("no visitor in the base scene")
     .to_string();
-    assert!(message.contains("changed.toml:14:1"), "{message}");
-    assert!(message.contains("[[approach]] #1"), "{message}");
+    assert!(message.contains("changed.toml:16:10"), "{message}");
+    assert!(
+        message.contains("no [[person]] \"visitor\" (it has: worker)"),
+        "{message}"
+    );
     let message = parse_family(
         &text.replace("closest = [0.6, 1.2]", "closest = [0.6, 3.0]"),
         &benchmarks().join("changed.toml"),
@@ -355,4 +358,213 @@ fn a_hand_reach_stands_where_drawn_and_reaches_for_a_point_of_the_robot() {
         );
     }
     assert!(targets.len() >= 4, "the draws reached for {targets:?}");
+}
+
+/// The smallest gap between the figure of `person` at `t` and the robot's capsules at `q`.
+fn gap_to_robot(
+    person: &workcell_scene::Person,
+    t: f64,
+    model: &workcell_model::Model,
+    q: &nalgebra::DVector<f64>,
+) -> f64 {
+    let mut data = workcell_model::Data::new(model);
+    model.forward_kinematics(&mut data, q);
+    let mut capsules = Vec::new();
+    model.posed_capsules(&data, &mut capsules);
+    let mut gap = f64::INFINITY;
+    for part in person.parts_at(t) {
+        for c in &capsules {
+            let (p, r) = workcell_model::closest_between_segments(&part.a, &part.b, &c.a, &c.b);
+            gap = gap.min((p - r).norm() - part.radius - c.radius);
+        }
+    }
+    gap
+}
+
+#[test]
+fn a_hand_reach_never_starts_with_the_person_against_the_robot() {
+    let family = load_family(benchmarks().join("hand_reach.toml")).expect("the family loads");
+    let mut closest = f64::INFINITY;
+    for run in 0..120 {
+        let scene = family
+            .scene(run, &family.methods[0])
+            .expect("the draw's scene loads");
+        let gap = gap_to_robot(
+            &scene.people[0],
+            0.0,
+            &scene.robot.model,
+            &scene.robot.initial_q,
+        );
+        assert!(gap >= 0.05 - 1e-9, "run {run}: {gap} m from the robot");
+        // Nor straddling the base: the body's column (the torso's radius, 0.16 m) is clear
+        // of the base link (0.08 m) too.
+        let ground = scene.people[0].walk.waypoints()[0].position;
+        assert!(
+            ground.x.hypot(ground.y) >= 0.16 + 0.08 + 0.05 - 1e-9,
+            "run {run}"
+        );
+        closest = closest.min(gap);
+    }
+    // The rule bites: stances as near as the clearance are drawn.
+    assert!(closest < 0.15, "closest stance {closest} m");
+    // Ranges with no stance clear of the robot are refused at the approach.
+    let text = std::fs::read_to_string(benchmarks().join("hand_reach.toml")).expect("it reads");
+    let message = parse_family(
+        &text.replace("distance = [0.7, 1.1]", "distance = [0.05, 0.1]"),
+        &benchmarks().join("changed.toml"),
+    )
+    .expect_err("inside the robot")
+    .to_string();
+    assert!(
+        message.contains("changed.toml:14:1") && message.contains("stand further out"),
+        "{message}"
+    );
+}
+
+#[test]
+fn a_walk_in_with_a_reach_stands_at_the_turn_while_the_hand_goes_out_and_back() {
+    let family = load_family(benchmarks().join("walk_in_reach.toml")).expect("the family loads");
+    let mut targets = std::collections::BTreeSet::new();
+    for run in 0..30 {
+        let draw = family.draw(run);
+        let ApproachDraw::WalkIn(walk) = &draw.approaches[0] else {
+            panic!("a walk-in");
+        };
+        let reach = walk.reach.as_ref().expect("the family reaches");
+        assert!((1.0..=2.0).contains(&reach.speed) && reach.hold == 0.5);
+        targets.insert(reach.target.clone());
+        let scene = family
+            .scene(run, &family.methods[0])
+            .expect("the draw's scene loads");
+        let person = &scene.people[0];
+        let w = person.walk.waypoints();
+        assert_eq!(w.len(), 4, "in, standing, out: {w:?}");
+        let direction = walk.angle_deg.to_radians();
+        let turn = nalgebra::Vector3::new(
+            walk.closest * direction.cos(),
+            walk.closest * direction.sin(),
+            0.0,
+        );
+        assert!((w[1].position - turn).norm() < 1e-9 && w[2].position == w[1].position);
+        assert!((w[3].position - w[0].position).norm() < 1e-9);
+        // The hand sets off when the walk arrives, reaches the drawn point at the drawn mean
+        // speed, holds it, and is back at rest when the walk goes on.
+        let (out, back) = (&person.reaches[0], &person.reaches[1]);
+        assert!((out.start - w[1].time).abs() < 1e-9, "run {run}");
+        let workcell_scene::HandGoal::Point(point) = out.goal else {
+            panic!("the first reach goes for a point");
+        };
+        assert!((point - nalgebra::Vector3::from(reach.point)).norm() < 1e-12);
+        let rest = person.right_palm_at(out.start);
+        let mean_speed = (point - rest.coords).norm() / (out.arrive - out.start);
+        assert!(
+            (mean_speed - reach.speed).abs() < 1e-6,
+            "run {run}: {mean_speed}"
+        );
+        assert_eq!(back.goal, workcell_scene::HandGoal::Rest);
+        assert!((back.start - (out.arrive + reach.hold)).abs() < 1e-9);
+        assert!((back.arrive - w[2].time).abs() < 1e-9, "run {run}");
+        let standing = person.walk.pose_at(0.5 * (out.arrive + back.start));
+        assert!((standing.translation.vector - turn).norm() < 1e-9);
+    }
+    assert!(targets.len() >= 4, "the reaches went for {targets:?}");
+}
+
+#[test]
+fn an_object_approach_comes_from_its_direction_at_its_speed_to_short_of_its_target_and_back() {
+    let family = load_family(benchmarks().join("box_approach.toml")).expect("the family loads");
+    let base = workcell_scene::load_scene(&family.base).expect("the base scene loads");
+    let base_orientation = base.obstacles[0].motion.waypoints()[0].orientation;
+    let mut bowed = 0;
+    for run in 0..30 {
+        let draw = family.draw(run);
+        let ApproachDraw::Object(approach) = &draw.approaches[0] else {
+            panic!("an object approach");
+        };
+        let scene = family
+            .scene(run, &family.methods[0])
+            .expect("the draw's scene loads");
+        let motion = &scene.obstacles[0].motion;
+        let w = motion.waypoints();
+        let target = nalgebra::Vector3::from(approach.point);
+        let (az, el) = (
+            approach.azimuth_deg.to_radians(),
+            approach.elevation_deg.to_radians(),
+        );
+        let out = nalgebra::Vector3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin());
+        let start = w[0].position;
+        assert!((start - (target + out * approach.start_distance)).norm() < 1e-9);
+        assert!((w[0].time - approach.start).abs() < 1e-12);
+        // It arrives `closest` short of the target, along the drawn direction, having kept
+        // the drawn speed on every segment of the way.
+        let arrival = w.len() / 2 - 1;
+        assert!((w[arrival].position - (target + out * approach.closest)).norm() < 1e-9);
+        let mut length = 0.0;
+        for pair in w[..=arrival].windows(2) {
+            let leg = (pair[1].position - pair[0].position).norm();
+            assert!((leg / (pair[1].time - pair[0].time) - approach.speed).abs() < 1e-9);
+            length += leg;
+        }
+        let straight = approach.start_distance - approach.closest;
+        bowed += usize::from(length > straight * 1.01);
+        assert!(length >= straight - 1e-9);
+        // It waits, then goes back to where it came from, keeping the base's orientation.
+        assert!((w[arrival + 1].time - w[arrival].time - approach.dwell).abs() < 1e-9);
+        assert!((w[w.len() - 1].position - start).norm() < 1e-9);
+        let at_target = motion.pose_at(w[arrival].time);
+        assert!(
+            at_target
+                .rotation
+                .angle_to(&base_orientation.to_rotation_matrix())
+                < 1e-9
+        );
+    }
+    assert!(bowed > 20, "{bowed} of 30 paths bowed");
+}
+
+#[test]
+fn approaches_that_name_what_the_base_scene_lacks_are_refused_at_the_key() {
+    let text = std::fs::read_to_string(benchmarks().join("box_approach.toml")).expect("it reads");
+    for (from, to, place, words) in [
+        (
+            "obstacle = \"box\"",
+            "obstacle = \"crate\"",
+            "changed.toml:16:12",
+            "no [[obstacle]] \"crate\" (it has: box)",
+        ),
+        (
+            "\"iiwa_link_4\"",
+            "\"iiwa_link_9\"",
+            "changed.toml:17:10",
+            "\"iiwa_link_9\" is not one of: any, ee, iiwa_link_0",
+        ),
+        (
+            "bend = [0.0, 0.3]",
+            "bend = [0.0, 3.0]",
+            "changed.toml:24:8",
+            "`bend` is a number or [low, high] with low <= high, in 0..1",
+        ),
+    ] {
+        let message = parse_family(&text.replace(from, to), &benchmarks().join("changed.toml"))
+            .expect_err("refused")
+            .to_string();
+        assert!(
+            message.contains(place) && message.contains(words),
+            "{to}: {message}"
+        );
+    }
+    let text = std::fs::read_to_string(benchmarks().join("walk_in.toml")).expect("it reads");
+    let message = parse_family(
+        &text.replace(
+            "start = [0.0, 1.0]",
+            "start = [0.0, 1.0]\nreach_speed = 1.5",
+        ),
+        &benchmarks().join("changed.toml"),
+    )
+    .expect_err("a reach speed without a reach")
+    .to_string();
+    assert!(
+        message.contains("`reach_speed` needs `reach_target`"),
+        "{message}"
+    );
 }

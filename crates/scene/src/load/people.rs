@@ -97,6 +97,70 @@ pub(super) fn person(t: &Table<'_, '_>, name: &str) -> Option<Person> {
     })
 }
 
+/// A walk waypoint: `[x, y]`, or `{ point = [x, y], wait = s }` to stand there `s` seconds
+/// before walking on.
+fn walk_point(
+    w: &Table<'_, '_>,
+    item: &DeValue<'_>,
+    span: &std::ops::Range<usize>,
+    number: usize,
+) -> Option<([f64; 2], Option<f64>)> {
+    let point = |value: &DeValue<'_>| {
+        let p = raw_fixed(value, 2);
+        if p.is_none() {
+            w.error(
+                span,
+                format!(
+                    "walk waypoint {number} must be [x, y] or {{ point = [x, y], wait = s }}: \
+                     two finite numbers of at most {} m",
+                    crate::reader::MAX_MAGNITUDE
+                ),
+            );
+        }
+        p.map(|p| [p[0], p[1]])
+    };
+    let DeValue::Table(table) = item else {
+        return point(item).map(|p| (p, None));
+    };
+    let mut ok = true;
+    for (key, _) in table.iter() {
+        if !matches!(key.get_ref().as_ref(), "point" | "wait") {
+            w.error(
+                span,
+                format!(
+                    "walk waypoint {number}: unknown key `{}` (expected point, wait)",
+                    key.get_ref()
+                ),
+            );
+            ok = false;
+        }
+    }
+    let Some(p) = table.get("point") else {
+        w.error(
+            span,
+            format!("walk waypoint {number}: missing `point` ([x, y])"),
+        );
+        return None;
+    };
+    let p = point(p.get_ref());
+    let wait = match table
+        .get("wait")
+        .map(|v| crate::reader::raw_number(v.get_ref()))
+    {
+        None => None,
+        Some(Some(s)) if s.is_finite() && s > 0.0 => Some(s),
+        Some(_) => {
+            w.error(
+                span,
+                format!("walk waypoint {number}: `wait` must be a number of seconds > 0"),
+            );
+            ok = false;
+            None
+        }
+    };
+    (ok && p.is_some()).then(|| (p.expect("checked"), wait))
+}
+
 /// `[person.walk]`: from `start` (the person's `position`, if valid) through `waypoints`
 /// at `speed`, from the time `start` on.
 fn walk(w: &Table<'_, '_>, start: Option<Vector3<f64>>) -> Option<MotionScript> {
@@ -110,19 +174,15 @@ fn walk(w: &Table<'_, '_>, start: Option<Vector3<f64>>) -> Option<MotionScript> 
     match points {
         Some((items, _)) if !items.is_empty() => {
             for (i, (item, span)) in items.iter().enumerate() {
-                let Some(p) = raw_fixed(item, 2) else {
-                    w.error(
-                        span,
-                        format!(
-                            "walk waypoint {} must be [x, y]: two finite numbers of at most {} m",
-                            i + 1,
-                            crate::reader::MAX_MAGNITUDE
-                        ),
-                    );
+                let Some((p, wait)) = walk_point(w, item, span, i + 1) else {
                     complete = false;
                     continue;
                 };
-                match walk.to(Vector3::new(p[0], p[1], 0.0)) {
+                let reached = walk.to(Vector3::new(p[0], p[1], 0.0));
+                if let (Ok(()), Some(wait)) = (&reached, wait) {
+                    walk.wait(wait);
+                }
+                match reached {
                     Ok(()) => {}
                     Err(WalkError::Repeats) => {
                         w.error(
