@@ -11,6 +11,7 @@ macro_rules! say {
 mod bench;
 mod bench_sensor;
 mod check;
+mod falsify_command;
 mod inspect;
 mod list;
 mod report_command;
@@ -58,6 +59,9 @@ enum Command {
     /// Sum a sweep's table up per family and method (rates with intervals, distance
     /// percentiles) in report.md, and write its worst draws out as scene files.
     Report(report_command::ReportArgs),
+    /// Search a scenario family's parameters for the draw that breaks a method (cross-entropy,
+    /// against random or Halton search), and write the worst as scene files.
+    Falsify(falsify_command::FalsifyArgs),
 }
 
 /// How a command ended, when its input was good.
@@ -87,6 +91,7 @@ fn main() -> ExitCode {
         Command::StopTest(args) => stop_test::run(&args).map(|()| Outcome::Passed),
         Command::Sweep(args) => sweep_command::run(&args).map(|()| Outcome::Passed),
         Command::Report(args) => report_command::run(&args).map(|()| Outcome::Passed),
+        Command::Falsify(args) => falsify_command::run(&args).map(|()| Outcome::Passed),
     };
     match result {
         Ok(Outcome::Passed) => ExitCode::SUCCESS,

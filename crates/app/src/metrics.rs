@@ -72,6 +72,10 @@ pub struct SsmMetrics {
     /// person).
     pub min_margin_m: Option<f64>,
     pub min_margin_time_s: Option<f64>,
+    /// The smallest S − S_p at a robot point moving towards a person faster than the
+    /// violation speed, outside a protective stop's braking (`null` when none did): negative
+    /// exactly when `violation_s` is not 0.
+    pub min_moving_margin_m: Option<f64>,
     /// Protective stops engaged, and the time spent in them (s).
     pub stops: u64,
     pub stopped_s: f64,

@@ -314,7 +314,7 @@ pub fn plot(rows: &[SweepRow], family: &str, dir: &Path) -> Result<Vec<PathBuf>,
 
 /// The font the plots' text is set in, bundled (assets/fonts), so that no system font is
 /// needed.
-fn register_font() -> Result<(), String> {
+pub(crate) fn register_font() -> Result<(), String> {
     static FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
     static REGISTERED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {

@@ -379,14 +379,21 @@ pub fn write_part(
     batch: &RecordBatch,
 ) -> Result<PathBuf, String> {
     let path = dir.join(format!("{stem}.part-{number:05}.parquet"));
-    let partial = dir.join(format!(".{stem}.part-{number:05}.parquet.writing"));
+    write_table(&path, batch)?;
+    Ok(path)
+}
+
+/// Writes `batch` as the Parquet file `path`: beside it first (a hidden `.writing` file),
+/// then renamed, so that the file is whole whenever it exists.
+pub fn write_table(path: &Path, batch: &RecordBatch) -> Result<(), String> {
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("table");
+    let partial = path.with_file_name(format!(".{name}.writing"));
     let fail = |e: &dyn std::fmt::Display| format!("cannot write {}: {e}", path.display());
     let file = File::create(&partial).map_err(|e| fail(&e))?;
     let mut writer = ArrowWriter::try_new(file, batch.schema(), None).map_err(|e| fail(&e))?;
     writer.write(batch).map_err(|e| fail(&e))?;
     writer.close().map_err(|e| fail(&e))?;
-    std::fs::rename(&partial, &path).map_err(|e| fail(&e))?;
-    Ok(path)
+    std::fs::rename(&partial, path).map_err(|e| fail(&e))
 }
 
 /// Every record batch of the Parquet file at `path`.

@@ -6,9 +6,6 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use arrow_array::RecordBatch;
-use arrow_array::cast::AsArray;
-use arrow_schema::DataType;
 use common::workcell;
 use workcell_app::sweep;
 
@@ -48,50 +45,11 @@ fn rows(dir: &Path) -> Vec<Vec<String>> {
     parts.sort();
     for part in parts {
         for batch in sweep::read_batches(&part).expect("a part reads") {
-            rows.extend(cells(&batch));
+            rows.extend(common::cells(&batch));
         }
     }
     rows.sort();
     rows
-}
-
-fn cells(batch: &RecordBatch) -> Vec<Vec<String>> {
-    let schema = batch.schema();
-    (0..batch.num_rows())
-        .map(|i| {
-            schema
-                .fields()
-                .iter()
-                .zip(batch.columns())
-                .filter(|(f, _)| !matches!(f.name().as_str(), "wall_time_s" | "real_time_factor"))
-                .map(|(field, column)| {
-                    if column.is_null(i) {
-                        return format!("{}=null", field.name());
-                    }
-                    let text = match field.data_type() {
-                        DataType::UInt64 => column
-                            .as_primitive::<arrow_array::types::UInt64Type>()
-                            .value(i)
-                            .to_string(),
-                        DataType::Int64 => column
-                            .as_primitive::<arrow_array::types::Int64Type>()
-                            .value(i)
-                            .to_string(),
-                        // Bits, so that equal means the same to the last digit.
-                        DataType::Float64 => column
-                            .as_primitive::<arrow_array::types::Float64Type>()
-                            .value(i)
-                            .to_bits()
-                            .to_string(),
-                        DataType::Boolean => column.as_boolean().value(i).to_string(),
-                        DataType::Utf8 => column.as_string::<i32>().value(i).to_string(),
-                        other => panic!("unexpected column type {other}"),
-                    };
-                    format!("{}={text}", field.name())
-                })
-                .collect()
-        })
-        .collect()
 }
 
 fn sweep_into(family: &Path, out: &Path, extra: &[&str]) -> (i32, String, String) {

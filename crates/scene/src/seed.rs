@@ -14,8 +14,11 @@ pub enum Stream {
     Draw(u64),
     /// One varied quantity of a draw (its place in the family), under the draw's seed.
     Quantity(usize),
-    /// One people generator of a draw (its place in the family), under the draw's seed.
+    /// One approach generator of a draw (its place in the family), under the draw's seed.
     Approach(usize),
+    /// A search of a family's parameters, under its seed: 0 for its fixed numbers, then
+    /// one per point it proposes.
+    Search(u64),
 }
 
 impl Stream {
@@ -30,6 +33,7 @@ impl Stream {
             Stream::Draw(run) => run ^ (0xd7a0 << 48),
             Stream::Quantity(index) => index as u64 ^ (0x9a17 << 48),
             Stream::Approach(index) => index as u64 ^ (0xa9b0 << 48),
+            Stream::Search(index) => index ^ (0x5ea7 << 48),
         }
     }
 }

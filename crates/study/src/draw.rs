@@ -7,6 +7,7 @@ use workcell_scene::{Stream, stream_seed};
 
 use crate::approach::ApproachDraw;
 use crate::family::{Distribution, Family};
+use crate::search::{Dimension, DimensionKind, Space};
 
 /// A drawn value, as it goes into a `--set` setting.
 #[derive(Debug, Clone, PartialEq)]
@@ -99,6 +100,96 @@ impl Family {
             seed: draw_seed >> 1,
             values,
             approaches,
+        }
+    }
+}
+
+impl Family {
+    /// The space a search moves through (docs/falsification.md): a dimension per quantity (a
+    /// choice's items categorical, every other distribution a unit number across its range)
+    /// and per unit number of each approach, named `<key>` and `<name>.<coordinate>`.
+    pub fn space(&self) -> Space {
+        let mut dimensions: Vec<Dimension> = self
+            .quantities
+            .iter()
+            .map(|q| Dimension {
+                name: q.key.clone(),
+                kind: match &q.distribution {
+                    Distribution::Choice(items) => DimensionKind::Categorical(items.len()),
+                    _ => DimensionKind::Continuous,
+                },
+            })
+            .collect();
+        for approach in &self.approaches {
+            dimensions.extend(approach.coordinates().into_iter().map(|c| Dimension {
+                name: format!("{}.{c}", approach.name()),
+                kind: DimensionKind::Continuous,
+            }));
+        }
+        Space { dimensions }
+    }
+
+    /// The draw at `point` of [`Family::space`], numbered `run`: each quantity at its
+    /// coordinate's place in its range (a bounded normal's range is its bounds, within
+    /// 4 std of its mean: a search covers it evenly), each approach from its coordinates.
+    /// The scene's seed is draw 0's for every point, so that a run is a function of the
+    /// point alone.
+    pub fn draw_at(&self, run: u64, point: &[f64]) -> Draw {
+        assert_eq!(
+            point.len(),
+            self.space().dimensions.len(),
+            "a point of the space"
+        );
+        let values = self
+            .quantities
+            .iter()
+            .zip(point)
+            .map(|(quantity, &u)| Drawn {
+                key: quantity.key.clone(),
+                value: value_at(&quantity.distribution, u),
+            })
+            .collect();
+        let mut offset = self.quantities.len();
+        let approaches = self
+            .approaches
+            .iter()
+            .map(|approach| {
+                let n = approach.coordinates().len();
+                let draw = approach.draw_at(&point[offset..offset + n]);
+                offset += n;
+                draw
+            })
+            .collect();
+        Draw {
+            run,
+            seed: self.draw(0).seed,
+            values,
+            approaches,
+        }
+    }
+}
+
+/// The value at unit number `u` of a distribution's range (for a choice, `u` is the
+/// item's index).
+fn value_at(distribution: &Distribution, u: f64) -> Value {
+    let across = |low: f64, high: f64| (low + u * (high - low)).clamp(low, high);
+    match distribution {
+        Distribution::Uniform { low, high } => Value::Number(across(*low, *high)),
+        Distribution::LogUniform { low, high } => {
+            Value::Number(across(low.ln(), high.ln()).exp().clamp(*low, *high))
+        }
+        Distribution::Integer { low, high } => {
+            let count = (high - low + 1) as f64;
+            Value::Integer(low + ((u * count) as i64).min(high - low))
+        }
+        Distribution::Normal {
+            mean,
+            std,
+            min,
+            max,
+        } => Value::Number(across(min.max(mean - 4.0 * std), max.min(mean + 4.0 * std))),
+        Distribution::Choice(items) => {
+            Value::Toml(items[(u as usize).min(items.len() - 1)].clone())
         }
     }
 }

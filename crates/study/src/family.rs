@@ -42,6 +42,37 @@ pub struct Quantity {
     pub distribution: Distribution,
 }
 
+/// What a search minimises (docs/falsification.md, "Robustness"): a run's figure that is
+/// negative exactly when the run fails.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Robustness {
+    /// With the speed and separation supervisor on, `SsmMargin`; else `MinDistance`.
+    Auto,
+    /// The smallest robot–obstacle or robot–person distance (m; negative in contact).
+    MinDistance,
+    /// The smallest S − S_p at which the robot moved towards a person (m; negative when it
+    /// moved towards someone inside S_p).
+    SsmMargin,
+    /// 1 minus the largest contact force with a person over its body region's limit, or,
+    /// without a contact, 1 plus the smallest distance to a person (negative when a limit
+    /// is exceeded).
+    PflMargin,
+    /// `at_most` minus the largest EE error (m; negative when the task strays further).
+    EeError { at_most: f64 },
+}
+
+impl Robustness {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Robustness::Auto => "auto",
+            Robustness::MinDistance => "min_distance",
+            Robustness::SsmMargin => "ssm_margin",
+            Robustness::PflMargin => "pfl_margin",
+            Robustness::EeError { .. } => "ee_error",
+        }
+    }
+}
+
 /// A method compared on every draw: a name and the settings that make it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Method {
@@ -72,6 +103,8 @@ pub struct Family {
     /// The methods in their order; at least one (a family without `[[method]]` has one,
     /// `base`, that changes nothing).
     pub methods: Vec<Method>,
+    /// What a search of the family minimises (`[robustness]`).
+    pub robustness: Robustness,
 }
 
 impl Family {
@@ -106,7 +139,12 @@ impl Family {
     /// base scene's with the draw's and the method's settings written in): it loads to the
     /// scene [`Family::scene`] builds.
     pub fn scene_text(&self, run: u64, method: &Method) -> Result<String, SceneErrors> {
-        let settings = Family::settings(self.draw(run).settings(), method);
+        self.scene_text_of(&self.draw(run), method)
+    }
+
+    /// [`Family::scene_text`] of a draw already made (a search's point, say).
+    pub fn scene_text_of(&self, draw: &Draw, method: &Method) -> Result<String, SceneErrors> {
+        let settings = Family::settings(draw.settings(), method);
         scene_text_with(&self.base_text, &self.base, &settings)
     }
 
@@ -176,6 +214,7 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Family> {
         None => Some(Family::DEFAULT_RUNS),
     };
     header.finish();
+    let robustness = robustness(root);
     // The base scene, read once: its robot gives the reaches' targets, its text every
     // draw's scene.
     let base = base.and_then(|base| {
@@ -256,7 +295,7 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Family> {
         origins.methods.push(Vec::new());
     }
 
-    let (name, (base_path, base_text), runs) = (name?, base?, runs?);
+    let (name, (base_path, base_text), runs, robustness) = (name?, base?, runs?, robustness?);
     let quantities: Option<Vec<Quantity>> = quantities.into_iter().collect();
     let quantities = quantities?;
     let approaches: Option<Vec<Approach>> = approaches.into_iter().collect();
@@ -272,9 +311,53 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Family> {
         quantities,
         approaches,
         methods,
+        robustness,
     };
     validate(root, &family, &origins);
     Some(family)
+}
+
+/// The `[robustness]` table (`kind`, and `at_most` for `ee_error`); `auto` without one.
+fn robustness(root: &Table<'_, '_>) -> Option<Robustness> {
+    let Some(table) = root.opt_table("robustness", "[robustness]") else {
+        return (!root.contains("robustness")).then_some(Robustness::Auto);
+    };
+    #[derive(Clone, Copy)]
+    enum Kind {
+        Auto,
+        MinDistance,
+        SsmMargin,
+        PflMargin,
+        EeError,
+    }
+    let kind = table.choice(
+        "kind",
+        Some(Kind::Auto),
+        &[
+            ("auto", Kind::Auto),
+            ("min_distance", Kind::MinDistance),
+            ("ssm_margin", Kind::SsmMargin),
+            ("pfl_margin", Kind::PflMargin),
+            ("ee_error", Kind::EeError),
+        ],
+    );
+    let at_most = match kind {
+        Some(Kind::EeError) => table.checked_f64(
+            "at_most",
+            None,
+            |x| x.is_finite() && x > 0.0,
+            "> 0 (m), the largest EE error the task allows",
+        ),
+        _ => Some(0.0),
+    };
+    table.finish();
+    Some(match (kind?, at_most?) {
+        (Kind::Auto, _) => Robustness::Auto,
+        (Kind::MinDistance, _) => Robustness::MinDistance,
+        (Kind::SsmMargin, _) => Robustness::SsmMargin,
+        (Kind::PflMargin, _) => Robustness::PflMargin,
+        (Kind::EeError, at_most) => Robustness::EeError { at_most },
+    })
 }
 
 /// The distribution of a `[[vary]]` table: exactly one of its kinds.

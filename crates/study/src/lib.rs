@@ -11,6 +11,7 @@ mod approach;
 mod cell;
 mod draw;
 mod family;
+mod search;
 
 pub use approach::{
     Approach, ApproachDraw, ArrivalReach, ArrivalReachDraw, HandReach, HandReachDraw,
@@ -18,4 +19,5 @@ pub use approach::{
 };
 pub use cell::Target;
 pub use draw::{Draw, Drawn, Value};
-pub use family::{Distribution, Family, Method, Quantity, load_family, parse_family};
+pub use family::{Distribution, Family, Method, Quantity, Robustness, load_family, parse_family};
+pub use search::{Dimension, DimensionKind, Point, Sampler, Search, SearchSettings, Space};

@@ -311,6 +311,7 @@ pub(crate) struct SsmTally {
     in_contact: Vec<bool>,
     violation_ticks: u64,
     min_margin: Option<(f64, f64)>,
+    min_moving_margin: Option<f64>,
     stopped_ticks: u64,
     rate_sum: f64,
     ticks: u64,
@@ -334,6 +335,7 @@ impl SsmTally {
             in_contact: vec![false; people],
             violation_ticks: 0,
             min_margin: None,
+            min_moving_margin: None,
             stopped_ticks: 0,
             rate_sum: 0.0,
             ticks: 0,
@@ -428,8 +430,11 @@ impl SsmTally {
                 (Some(_), None) => true,
                 (None, _) => false,
             };
-            if margin < 0.0 && robot_speed > self.plan.violation_speed && !braking {
-                violated = true;
+            if robot_speed > self.plan.violation_speed && !braking {
+                violated |= margin < 0.0;
+                if self.min_moving_margin.is_none_or(|m| margin < m) {
+                    self.min_moving_margin = Some(margin);
+                }
             }
             if self.min_margin.is_none_or(|(m, _)| margin < m) {
                 self.min_margin = Some((margin, now));
@@ -461,6 +466,7 @@ impl SsmTally {
             violation_s: self.violation_ticks as f64 * step,
             min_margin_m: self.min_margin.map(|m| m.0),
             min_margin_time_s: self.min_margin.map(|m| m.1),
+            min_moving_margin_m: self.min_moving_margin,
             stops,
             stopped_s: self.stopped_ticks as f64 * step,
             mean_speed_scale: if self.ticks > 0 {

@@ -4,6 +4,10 @@
 
 use std::process::Command;
 
+use arrow_array::RecordBatch;
+use arrow_array::cast::AsArray;
+use arrow_schema::DataType;
+
 /// Runs `workcell` with `args`; returns (exit code, stdout, stderr).
 pub fn workcell(args: &[&str]) -> (i32, String, String) {
     let output = Command::new(env!("CARGO_BIN_EXE_workcell"))
@@ -24,4 +28,45 @@ pub fn scene_file(name: &str, text: &str) -> std::path::PathBuf {
     let path = dir.join(format!("{name}.toml"));
     std::fs::write(&path, text).unwrap();
     path
+}
+
+/// The cells of a table's rows as text (floats as their bits, so that equal means the same
+/// to the last digit), the wall-clock columns left out.
+pub fn cells(batch: &RecordBatch) -> Vec<Vec<String>> {
+    let schema = batch.schema();
+    (0..batch.num_rows())
+        .map(|i| {
+            schema
+                .fields()
+                .iter()
+                .zip(batch.columns())
+                .filter(|(f, _)| !matches!(f.name().as_str(), "wall_time_s" | "real_time_factor"))
+                .map(|(field, column)| {
+                    if column.is_null(i) {
+                        return format!("{}=null", field.name());
+                    }
+                    let text = match field.data_type() {
+                        DataType::UInt64 => column
+                            .as_primitive::<arrow_array::types::UInt64Type>()
+                            .value(i)
+                            .to_string(),
+                        DataType::Int64 => column
+                            .as_primitive::<arrow_array::types::Int64Type>()
+                            .value(i)
+                            .to_string(),
+                        // Bits, so that equal means the same to the last digit.
+                        DataType::Float64 => column
+                            .as_primitive::<arrow_array::types::Float64Type>()
+                            .value(i)
+                            .to_bits()
+                            .to_string(),
+                        DataType::Boolean => column.as_boolean().value(i).to_string(),
+                        DataType::Utf8 => column.as_string::<i32>().value(i).to_string(),
+                        other => panic!("unexpected column type {other}"),
+                    };
+                    format!("{}={text}", field.name())
+                })
+                .collect()
+        })
+        .collect()
 }

@@ -65,6 +65,27 @@ impl Approach {
         }
     }
 
+    /// The names of the unit numbers a draw takes, in order: the coordinates a search moves
+    /// it by.
+    pub fn coordinates(&self) -> Vec<&'static str> {
+        match self {
+            Approach::WalkIn(w) => w.coordinates(),
+            Approach::Reach(_) => HandReach::COORDINATES.to_vec(),
+            Approach::Object(_) => ObjectApproach::COORDINATES.to_vec(),
+        }
+    }
+
+    /// The approach drawn from the unit numbers `units` (one per coordinate).
+    pub fn draw_at(&self, units: &[f64]) -> ApproachDraw {
+        let mut next = units.iter().copied();
+        let mut unit = || next.next().expect("one unit number per coordinate");
+        match self {
+            Approach::WalkIn(w) => ApproachDraw::WalkIn(w.draw(&mut unit)),
+            Approach::Reach(r) => ApproachDraw::Reach(r.draw_at(units)),
+            Approach::Object(o) => ApproachDraw::Object(o.draw(&mut unit)),
+        }
+    }
+
     /// The approach with every quantity at the low (`high` false) or high end of its range
     /// (a target at the first target's first end, or the last target's second end), for
     /// validation.

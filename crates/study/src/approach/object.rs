@@ -43,6 +43,20 @@ impl ObjectApproach {
     pub const DEFAULT_DWELL: (f64, f64) = (0.5, 0.5);
     /// Straight segments a bowed path is made of.
     const SEGMENTS: usize = 8;
+    /// The unit numbers a draw takes, by name.
+    pub(super) const COORDINATES: [&'static str; 11] = [
+        "azimuth_deg",
+        "elevation_deg",
+        "start_distance",
+        "closest",
+        "speed",
+        "start",
+        "bend",
+        "bend_side_deg",
+        "dwell",
+        "target",
+        "target_along",
+    ];
 }
 
 /// One drawn object approach.

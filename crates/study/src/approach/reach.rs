@@ -38,6 +38,17 @@ impl HandReach {
     pub const DEFAULT_ARRIVAL: (f64, f64) = (1.0, 2.0);
     pub const DEFAULT_DURATION: (f64, f64) = (0.25, 0.6);
     pub const DEFAULT_CLEARANCE: f64 = 0.05;
+    /// The unit numbers a search's draw takes, by name.
+    pub(super) const COORDINATES: [&'static str; 6] = [
+        "angle_deg",
+        "distance",
+        "arrival",
+        "duration",
+        "target",
+        "target_along",
+    ];
+    /// How far a search's stance is moved out at a time, when it is not clear (m).
+    const STANCE_STEP: f64 = 0.01;
     /// Stances drawn before the last one is kept (the family's validation makes sure the
     /// ranges hold clear stances, so this is not reached in practice).
     const STANCE_TRIES: usize = 1000;
@@ -124,6 +135,33 @@ impl HandReach {
             person: self.person.clone(),
             angle_deg: stance.0,
             distance: stance.1,
+            arrival,
+            duration,
+            target,
+            point,
+        }
+    }
+
+    /// A reach from one unit number per coordinate, for a search: a stance that is not
+    /// clear of the robot is moved out along its direction, 1 cm at a time, as far as the
+    /// range allows (redrawing it would make the draw a function of more numbers).
+    pub(super) fn draw_at(&self, units: &[f64]) -> HandReachDraw {
+        let angle_deg = within(&mut || units[0], self.angle_deg);
+        let mut distance = within(&mut || units[1], self.distance);
+        while self.gap(angle_deg, distance) < self.clearance && distance < self.distance.1 {
+            distance = (distance + Self::STANCE_STEP).min(self.distance.1);
+        }
+        let mut rest = units[2..].iter().copied();
+        let mut unit = || rest.next().expect("one unit number per coordinate");
+        let (arrival, duration) = (
+            within(&mut unit, self.arrival),
+            within(&mut unit, self.duration),
+        );
+        let (target, point) = pick_target(&mut unit, &self.targets);
+        HandReachDraw {
+            person: self.person.clone(),
+            angle_deg,
+            distance,
             arrival,
             duration,
             target,

@@ -156,6 +156,15 @@ impl WalkInDraw {
 }
 
 impl WalkIn {
+    /// The unit numbers a draw takes, by name.
+    pub(super) fn coordinates(&self) -> Vec<&'static str> {
+        let mut names = vec!["angle_deg", "start_distance", "closest", "speed", "start"];
+        if self.reach.is_some() {
+            names.extend(["target", "target_along", "reach_speed", "reach_hold"]);
+        }
+        names
+    }
+
     /// Draws a walk-in from unit numbers.
     pub(super) fn draw(&self, unit: &mut dyn FnMut() -> f64) -> WalkInDraw {
         let mut walk = WalkInDraw {
