@@ -92,19 +92,7 @@ fn a_search_gives_the_same_rows_on_one_job_and_two_and_its_counterexample_reruns
     let best = robustness.iter().copied().fold(f64::INFINITY, f64::min);
     let scene = one.join("counterexamples/short_walk_in_unsupervised_1.toml");
     let metrics = one.join("rerun.json");
-    let (code, stdout, stderr) = workcell(&[
-        "run",
-        scene.to_str().unwrap(),
-        "--no-record",
-        "--metrics",
-        metrics.to_str().unwrap(),
-    ]);
-    assert!(code == 0 || code == 1, "{stdout}{stderr}");
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&metrics).unwrap()).unwrap();
-    let rerun = json["min_distance_m"]["overall"]
-        .as_f64()
-        .expect("a distance");
+    let rerun = common::rerun_min_distance(&scene, &metrics);
     assert_eq!(rerun.to_bits(), best.to_bits(), "{rerun} against {best}");
 }
 

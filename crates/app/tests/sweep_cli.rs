@@ -233,19 +233,7 @@ fn a_report_sums_the_sweep_up_and_its_worst_scene_repeats_its_run_exactly() {
         .fold(f64::INFINITY, f64::min);
     let scene = out.join("worst/short_walk_in_supervised_1.toml");
     let metrics = out.join("worst.json");
-    let (code, stdout, stderr) = workcell(&[
-        "run",
-        scene.to_str().unwrap(),
-        "--no-record",
-        "--metrics",
-        metrics.to_str().unwrap(),
-    ]);
-    assert!(code == 0 || code == 1, "{stdout}{stderr}");
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&metrics).unwrap()).unwrap();
-    let rerun = json["min_distance_m"]["overall"]
-        .as_f64()
-        .expect("a distance");
+    let rerun = common::rerun_min_distance(&scene, &metrics);
     assert_eq!(rerun.to_bits(), closest.to_bits(), "{rerun} vs {closest}");
     // A folder without a sweep is refused.
     let empty = out_dir("empty");

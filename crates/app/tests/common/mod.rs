@@ -70,3 +70,21 @@ pub fn cells(batch: &RecordBatch) -> Vec<Vec<String>> {
         })
         .collect()
 }
+
+/// Runs the scene file `scene` headless, its metrics to `metrics`; returns the run's
+/// smallest robot–object distance.
+pub fn rerun_min_distance(scene: &std::path::Path, metrics: &std::path::Path) -> f64 {
+    let (code, stdout, stderr) = workcell(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--no-record",
+        "--metrics",
+        metrics.to_str().unwrap(),
+    ]);
+    assert!(code == 0 || code == 1, "{stdout}{stderr}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(metrics).unwrap()).unwrap();
+    json["min_distance_m"]["overall"]
+        .as_f64()
+        .expect("a distance")
+}

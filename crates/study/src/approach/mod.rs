@@ -255,22 +255,27 @@ fn person<'b>(
     match base.person(name) {
         Some(person) => Some((name.to_string(), Some(person))),
         None => {
-            let span = table.raw("person").map_or(table.span(), |(_, s)| s);
-            let names: Vec<&str> = base.people.iter().map(|p| p.name.as_str()).collect();
-            table.error(
-                &span,
-                format!(
-                    "the base scene has no [[person]] \"{name}\" (it has: {})",
-                    if names.is_empty() {
-                        "none".to_string()
-                    } else {
-                        names.join(", ")
-                    }
-                ),
-            );
+            let names = base.people.iter().map(|p| p.name.as_str());
+            missing(table, "person", name, names);
             None
         }
     }
+}
+
+/// Reports that the base scene has no `[[<key>]]` called `name`, at the key, with the names
+/// it has.
+fn missing<'n>(table: &Table<'_, '_>, key: &str, name: &str, names: impl Iterator<Item = &'n str>) {
+    let span = table.raw(key).map_or(table.span(), |(_, s)| s);
+    let names: Vec<&str> = names.collect();
+    let has = if names.is_empty() {
+        "none".to_string()
+    } else {
+        names.join(", ")
+    };
+    table.error(
+        &span,
+        format!("the base scene has no [[{key}]] \"{name}\" (it has: {has})"),
+    );
 }
 
 /// A point written as a TOML array.

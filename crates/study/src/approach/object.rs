@@ -4,7 +4,7 @@
 use nalgebra::{UnitQuaternion, Vector3};
 use workcell_scene::reader::Table;
 
-use super::{interval, pick_target, targets, toml_point, within};
+use super::{interval, missing, pick_target, targets, toml_point, within};
 use crate::cell::{BaseCell, Target};
 
 /// An object approach: the obstacle starts `start_distance` from a point of the robot at its
@@ -228,19 +228,8 @@ pub(super) fn read(table: &Table<'_, '_>, base: Option<&BaseCell>) -> Option<Obj
             }
             Some(o) => Some(Some(o)),
             None => {
-                let span = table.raw("obstacle").map_or(table.span(), |(_, s)| s);
-                let names: Vec<&str> = base.obstacles.iter().map(|o| o.name.as_str()).collect();
-                table.error(
-                    &span,
-                    format!(
-                        "the base scene has no [[obstacle]] \"{name}\" (it has: {})",
-                        if names.is_empty() {
-                            "none".to_string()
-                        } else {
-                            names.join(", ")
-                        }
-                    ),
-                );
+                let names = base.obstacles.iter().map(|o| o.name.as_str());
+                missing(table, "obstacle", name, names);
                 None
             }
         },
