@@ -241,7 +241,8 @@ pub fn failing_region(evaluations: &[Evaluation]) -> String {
             continue;
         }
         let (low, high) = span(&mut searched, false);
-        if high - low <= 0.0 {
+        // A parameter that does not vary (to rounding) says nothing of where failures lie.
+        if high - low <= 1e-9 * (1.0 + low.abs().max(high.abs())) {
             continue;
         }
         let circular = name.ends_with("_deg") && high - low > 300.0;
