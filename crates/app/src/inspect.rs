@@ -158,6 +158,27 @@ fn to_text(model: &Model, report: &Report) -> String {
             limit(j.effort_limit)
         );
     }
+    let _ = writeln!(out, "\ncollision capsules (body frame)");
+    let _ = writeln!(
+        out,
+        "  {:<24} {:>9} {:>9}  fitted to (capsule / geometry volume)",
+        "link", "radius", "length"
+    );
+    for c in model.capsules() {
+        let fitted = c.fit.as_ref().map_or("as declared".to_string(), |f| {
+            let ratio = f
+                .volume_ratio
+                .map_or("open mesh, no volume".to_string(), |r| format!("{r:.2}"));
+            format!("{} ({ratio})", f.geometry)
+        });
+        let _ = writeln!(
+            out,
+            "  {:<24} {:>9.4} {:>9.4}  {fitted}",
+            c.link,
+            c.radius,
+            (c.b - c.a).norm()
+        );
+    }
     let _ = writeln!(out, "\nbodies (links merged by fixed joints)");
     for (index, body) in model.bodies().iter().enumerate() {
         let links: Vec<&str> = model

@@ -36,6 +36,7 @@ mod geometry;
 mod input;
 mod kinematics;
 pub mod linalg;
+mod mesh;
 mod model;
 pub mod robots;
 mod spatial;
@@ -47,8 +48,12 @@ pub use error::{Location, ModelError};
 pub use geometry::{closest_between_segments, closest_on_segment};
 pub use input::{read_text_input, shown_number};
 pub use kinematics::Data;
+pub use mesh::{
+    TriangleMesh, capsule_volume, covering_capsule, package_path_from_environment,
+    resolve_mesh_path,
+};
 pub use model::{
-    Body, BodyId, Capsule, Frame, FrameId, Joint, JointKind, Model, Pose, PosedCapsule,
+    Body, BodyId, Capsule, CapsuleFit, Frame, FrameId, Joint, JointKind, Model, Pose, PosedCapsule,
     RigidInertia, Visual, VisualShape,
 };
 

@@ -212,6 +212,19 @@ pub struct Capsule {
     /// Second end point of the core segment, in the body frame.
     pub b: Point3<f64>,
     pub radius: f64,
+    /// What the capsule was fitted to, when the URDF gave other geometry (`None` for a
+    /// `<capsule>` or `<sphere>`).
+    pub fit: Option<CapsuleFit>,
+}
+
+/// How a capsule covers the URDF geometry it was fitted to (docs/robots.md, "Meshes").
+#[derive(Debug, Clone, PartialEq)]
+pub struct CapsuleFit {
+    /// `box`, `cylinder`, or `mesh <filename>`.
+    pub geometry: String,
+    /// The capsule's volume over the geometry's (at least 1: it covers it), when the
+    /// geometry encloses one.
+    pub volume_ratio: Option<f64>,
 }
 
 /// A capsule posed in world coordinates.

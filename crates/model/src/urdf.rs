@@ -9,9 +9,13 @@ use quick_xml::events::Event;
 
 use crate::error::{Location, ModelError};
 use crate::input::shown_number;
+use crate::mesh::{
+    TriangleMesh, capsule_volume, covering_capsule, package_path_from_environment,
+    resolve_mesh_path,
+};
 use crate::model::{
-    AxisKind, Body, BodyId, Capsule, Frame, FrameId, Joint, JointKind, Model, OriginRotation, Pose,
-    RigidInertia, Visual, VisualShape,
+    AxisKind, Body, BodyId, Capsule, CapsuleFit, Frame, FrameId, Joint, JointKind, Model,
+    OriginRotation, Pose, RigidInertia, Visual, VisualShape,
 };
 use crate::spatial::SpatialInertia;
 
@@ -646,10 +650,16 @@ fn positive(name: &str, value: f64) -> Result<f64, String> {
     }
 }
 
-/// Collision geometry in the link frame as a capsule (a, b, radius).
+/// What a capsule covers, when it is fitted to other geometry: its description, and the
+/// geometry's volume when it has one (m³).
+type Covered = Option<(String, Option<f64>)>;
+
+/// Collision geometry in the link frame as a capsule (a, b, radius): a capsule or sphere as
+/// it is, a cylinder, box or mesh covered by the tightest capsule along its principal axis.
 fn collision_capsule(
     collision: &urdf_rs::Collision,
-) -> Result<(Point3<f64>, Point3<f64>, f64), String> {
+    meshes: &MeshPaths<'_>,
+) -> Result<(Point3<f64>, Point3<f64>, f64, Covered), String> {
     if !finite_pose(&collision.origin) {
         return Err("<collision> origin has a non-finite value".into());
     }
@@ -665,26 +675,69 @@ fn collision_capsule(
                 origin * Point3::from(-half),
                 origin * Point3::from(half),
                 radius,
+                None,
             ))
         }
         urdf_rs::Geometry::Sphere { radius } => {
             let radius = positive("<sphere> radius", *radius)?;
             let centre = origin * Point3::origin();
-            Ok((centre, centre, radius))
+            Ok((centre, centre, radius, None))
         }
-        other => {
-            let kind = match other {
-                urdf_rs::Geometry::Box { .. } => "box",
-                urdf_rs::Geometry::Cylinder { .. } => "cylinder",
-                urdf_rs::Geometry::Mesh { .. } => "mesh",
-                _ => "this",
-            };
-            Err(format!(
-                "<collision> geometry <{kind}> is not supported: workcell describes robot \
-                 collision volumes with <capsule> and <sphere> (cover the link with capsules)"
+        urdf_rs::Geometry::Cylinder { radius, length } => {
+            // The capsule that covers a cylinder best: its axis, ends at the faces.
+            let radius = positive("<cylinder> radius", *radius)?;
+            let length = positive("<cylinder> length", *length)?;
+            let half = Vector3::new(0.0, 0.0, length / 2.0);
+            let volume = std::f64::consts::PI * radius * radius * length;
+            Ok((
+                origin * Point3::from(-half),
+                origin * Point3::from(half),
+                radius,
+                Some(("cylinder".to_string(), Some(volume))),
+            ))
+        }
+        urdf_rs::Geometry::Box { size } => {
+            let half = Vector3::new(
+                positive("<box> size x", size[0])? / 2.0,
+                positive("<box> size y", size[1])? / 2.0,
+                positive("<box> size z", size[2])? / 2.0,
+            );
+            let corners: Vec<Point3<f64>> = (0..8)
+                .map(|k| {
+                    let sign = |bit: usize| if k & bit == 0 { -1.0 } else { 1.0 };
+                    origin * Point3::new(sign(1) * half.x, sign(2) * half.y, sign(4) * half.z)
+                })
+                .collect();
+            let (a, b, radius) = covering_capsule(&corners);
+            let volume = 8.0 * half.x * half.y * half.z;
+            Ok((a, b, radius, Some(("box".to_string(), Some(volume)))))
+        }
+        urdf_rs::Geometry::Mesh { filename, scale } => {
+            let scale = scale.map_or(Vector3::repeat(1.0), |s| Vector3::new(s[0], s[1], s[2]));
+            if !scale.iter().all(|s| s.is_finite() && *s != 0.0) {
+                return Err(format!(
+                    "<mesh> scale must be finite and not 0 (mesh `{filename}`)"
+                ));
+            }
+            let path = resolve_mesh_path(filename, meshes.base, &meshes.packages)?;
+            let mesh = TriangleMesh::load(&path, &scale)?;
+            let points: Vec<Point3<f64>> = mesh.vertices.iter().map(|v| origin * v).collect();
+            let (a, b, radius) = covering_capsule(&points);
+            let volume = mesh.volume();
+            Ok((
+                a,
+                b,
+                radius,
+                Some((format!("mesh {filename}"), (volume > 0.0).then_some(volume))),
             ))
         }
     }
+}
+
+/// Where a URDF's meshes are looked for: its folder and the package search path.
+pub(crate) struct MeshPaths<'p> {
+    pub base: &'p Path,
+    pub packages: Vec<PathBuf>,
 }
 
 fn visual_shape(visual: &urdf_rs::Visual) -> Result<VisualShape, String> {
@@ -1024,6 +1077,10 @@ pub(crate) fn load(text: &str, source: &Path) -> Result<Model, ModelError> {
     }
 
     // Frames, inertias and geometry, in the depth-first order of links.
+    let meshes = MeshPaths {
+        base: loader.source.parent().unwrap_or(Path::new(".")),
+        packages: package_path_from_environment(),
+    };
     let materials: HashMap<&str, [f64; 4]> = robot
         .materials
         .iter()
@@ -1044,14 +1101,19 @@ pub(crate) fn load(text: &str, source: &Path) -> Result<Model, ModelError> {
         bodies[body.0].inertia = bodies[body.0].inertia.combined(&inertia);
         let element = format!("link \"{}\"", link.name);
         for collision in &link.collision {
-            let (a, b, radius) = collision_capsule(collision)
+            let (a, b, radius, covered) = collision_capsule(collision, &meshes)
                 .map_err(|m| loader.invalid(link_at(&link.name), &element, m))?;
+            let fit = covered.map(|(geometry, volume)| CapsuleFit {
+                geometry,
+                volume_ratio: volume.map(|v| capsule_volume((b - a).norm(), radius) / v),
+            });
             capsules.push(Capsule {
                 body,
                 link: link.name.clone(),
                 a: link_pose * a,
                 b: link_pose * b,
                 radius,
+                fit,
             });
         }
         for visual in &link.visual {

@@ -365,7 +365,7 @@ fn duplicate_names_and_bad_geometry() {
     assert_message(
         &error_of(&text),
         &format!("cell/two_link.urdf:{line}:3: link \"lower\""),
-        &["<mesh> is not supported"],
+        &["mesh `lower.stl`: cell/lower.stl does not exist"],
     );
 }
 

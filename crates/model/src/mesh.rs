@@ -1,0 +1,254 @@
+//! Triangle meshes of robot descriptions (STL, OBJ, COLLADA, read with `mesh-loader`), where
+//! their files are (relative, `package://` and `file://` paths), and the capsule that covers
+//! one (docs/robots.md, "Meshes").
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Matrix3, Point3, SymmetricEigen, Vector3};
+
+/// A triangle mesh in its file's frame, scaled.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TriangleMesh {
+    pub vertices: Vec<Point3<f64>>,
+    /// Vertex indices, counter-clockwise seen from outside for a closed mesh.
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl TriangleMesh {
+    /// The largest mesh file read (bytes).
+    pub const MAX_FILE_BYTES: u64 = 256 << 20;
+
+    /// Reads the mesh file at `path` (its format from its contents and extension: `.stl`,
+    /// binary or ASCII; `.obj`; `.dae`), every mesh in it merged, each vertex scaled by
+    /// `scale` per axis.
+    pub fn load(path: &Path, scale: &Vector3<f64>) -> Result<TriangleMesh, String> {
+        // A regular file of bounded size only: never a device or a pipe.
+        let metadata = std::fs::metadata(path)
+            .map_err(|_| format!("mesh file {} does not exist", path.display()))?;
+        if !metadata.is_file() {
+            return Err(format!(
+                "mesh file {} is not a regular file",
+                path.display()
+            ));
+        }
+        let size = metadata.len();
+        if size > TriangleMesh::MAX_FILE_BYTES {
+            return Err(format!(
+                "mesh file {} is {size} bytes, more than the {} a mesh may have",
+                path.display(),
+                TriangleMesh::MAX_FILE_BYTES
+            ));
+        }
+        let scene = mesh_loader::Loader::default()
+            .merge_meshes(true)
+            .load(path)
+            .map_err(|e| format!("mesh file {} cannot be read: {e}", path.display()))?;
+        let mesh = mesh_loader::Mesh::merge(scene.meshes);
+        let vertices: Vec<Point3<f64>> = mesh
+            .vertices
+            .iter()
+            .map(|v| {
+                Point3::new(
+                    f64::from(v[0]) * scale.x,
+                    f64::from(v[1]) * scale.y,
+                    f64::from(v[2]) * scale.z,
+                )
+            })
+            .collect();
+        if let Some(k) = vertices
+            .iter()
+            .position(|v| !v.coords.iter().all(|x| x.is_finite()))
+        {
+            return Err(format!(
+                "mesh file {}: vertex {} is not finite",
+                path.display(),
+                k + 1
+            ));
+        }
+        let triangles = mesh.faces;
+        if triangles.is_empty() {
+            return Err(format!("mesh file {} holds no triangles", path.display()));
+        }
+        if let Some(face) = triangles
+            .iter()
+            .find(|f| f.iter().any(|&i| i as usize >= vertices.len()))
+        {
+            return Err(format!(
+                "mesh file {}: a triangle names vertex {} of {}",
+                path.display(),
+                face.iter().max().copied().unwrap_or(0) + 1,
+                vertices.len()
+            ));
+        }
+        Ok(TriangleMesh {
+            vertices,
+            triangles,
+        })
+    }
+
+    /// The volume a closed mesh encloses (the divergence theorem over its triangles; its
+    /// magnitude, whichever way they wind).
+    pub fn volume(&self) -> f64 {
+        self.triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| self.vertices[i as usize].coords);
+                a.dot(&b.cross(&c)) / 6.0
+            })
+            .sum::<f64>()
+            .abs()
+    }
+
+    /// The smallest and largest coordinates of its vertices.
+    pub fn bounds(&self) -> (Point3<f64>, Point3<f64>) {
+        let mut low = Point3::from(Vector3::repeat(f64::INFINITY));
+        let mut high = Point3::from(Vector3::repeat(f64::NEG_INFINITY));
+        for v in &self.vertices {
+            low = low.inf(v);
+            high = high.sup(v);
+        }
+        (low, high)
+    }
+}
+
+/// Where a URDF's mesh `filename` is: a path relative to the URDF's folder `base`, an
+/// absolute path, a `file://` URI, or `package://<name>/<rest>`, looked for in each folder
+/// of `packages` (as a folder named `<name>` there, or the folder itself when it is named
+/// `<name>`) and then in the folders that hold the URDF, upwards. An unresolved path says
+/// what was tried.
+pub fn resolve_mesh_path(
+    filename: &str,
+    base: &Path,
+    packages: &[PathBuf],
+) -> Result<PathBuf, String> {
+    if let Some(rest) = filename.strip_prefix("file://") {
+        let path = PathBuf::from(rest);
+        return if path.is_file() {
+            Ok(path)
+        } else {
+            Err(format!(
+                "mesh `{filename}`: {} does not exist",
+                path.display()
+            ))
+        };
+    }
+    let Some(rest) = filename.strip_prefix("package://") else {
+        let path = base.join(filename);
+        return if path.is_file() {
+            Ok(path)
+        } else {
+            Err(format!(
+                "mesh `{filename}`: {} does not exist (a relative path is read from the URDF's \
+                 folder)",
+                path.display()
+            ))
+        };
+    };
+    let Some((name, inside)) = rest.split_once('/') else {
+        return Err(format!(
+            "mesh `{filename}`: a package path is package://<package>/<path>"
+        ));
+    };
+    let mut tried = Vec::new();
+    let ancestors = base.ancestors().map(Path::to_path_buf);
+    for root in packages.iter().cloned().chain(ancestors) {
+        let candidates = [
+            Some(root.join(name).join(inside)),
+            (root.file_name().is_some_and(|n| n == name)).then(|| root.join(inside)),
+        ];
+        for candidate in candidates.into_iter().flatten() {
+            if candidate.is_file() {
+                return Ok(candidate);
+            }
+            tried.push(candidate.display().to_string());
+        }
+    }
+    Err(format!(
+        "mesh `{filename}`: package `{name}` has no such file; tried {} (add the folder that \
+         holds `{name}` to ROS_PACKAGE_PATH)",
+        tried.join(", ")
+    ))
+}
+
+/// The folders `package://` paths are looked for in: those of `ROS_PACKAGE_PATH`
+/// (colon-separated), in order.
+pub fn package_path_from_environment() -> Vec<PathBuf> {
+    std::env::var_os("ROS_PACKAGE_PATH")
+        .map(|value| {
+            std::env::split_paths(&value)
+                .filter(|p| !p.as_os_str().is_empty())
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// A capsule (segment a–b, radius) that covers every point of `points`: its axis along the
+/// points' principal direction through their centre across it, its radius the farthest
+/// point from that line, and its segment as short as covering every point allows (a sphere
+/// when the points are as wide as long).
+pub fn covering_capsule(points: &[Point3<f64>]) -> (Point3<f64>, Point3<f64>, f64) {
+    assert!(!points.is_empty(), "a capsule covers at least one point");
+    let n = points.len() as f64;
+    let mean = points.iter().map(|p| p.coords).sum::<Vector3<f64>>() / n;
+    let mut covariance = Matrix3::zeros();
+    for p in points {
+        let d = p.coords - mean;
+        covariance += d * d.transpose();
+    }
+    let eigen = SymmetricEigen::new(covariance / n);
+    let largest = eigen.eigenvalues.imax();
+    let axis: Vector3<f64> = eigen.eigenvectors.column(largest).normalize();
+    let across = |p: &Vector3<f64>| p - axis * axis.dot(p);
+    // The line's place across the axis: the middle of the points' extent in the two
+    // directions across it.
+    let u = axis.cross(&if axis.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    });
+    let u = u.normalize();
+    let v = axis.cross(&u);
+    let span = |d: &Vector3<f64>| {
+        points
+            .iter()
+            .map(|p| d.dot(&p.coords))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
+                (l.min(x), h.max(x))
+            })
+    };
+    let ((u0, u1), (v0, v1)) = (span(&u), span(&v));
+    let centre = u * ((u0 + u1) / 2.0) + v * ((v0 + v1) / 2.0);
+    let radius = points
+        .iter()
+        .map(|p| (across(&p.coords) - centre).norm())
+        .fold(0.0, f64::max);
+    // Each point needs the segment to reach within sqrt(r² − ρ²) of its place along the
+    // axis.
+    let (mut start, mut end) = (f64::INFINITY, f64::NEG_INFINITY);
+    for p in points {
+        let t = axis.dot(&p.coords);
+        let rho = (across(&p.coords) - centre).norm();
+        let reach = (radius * radius - rho * rho).max(0.0).sqrt();
+        start = start.min(t + reach);
+        end = end.max(t - reach);
+    }
+    if start <= end {
+        return (
+            Point3::from(centre + axis * start),
+            Point3::from(centre + axis * end),
+            radius,
+        );
+    }
+    // As wide as long: a sphere about the middle, as large as the farthest point needs.
+    let middle = centre + axis * ((start + end) / 2.0);
+    let radius = points
+        .iter()
+        .map(|p| (p.coords - middle).norm())
+        .fold(0.0, f64::max);
+    (Point3::from(middle), Point3::from(middle), radius)
+}
+
+/// The volume of a capsule of core length `length` and `radius`.
+pub fn capsule_volume(length: f64, radius: f64) -> f64 {
+    std::f64::consts::PI * radius * radius * (length + 4.0 / 3.0 * radius)
+}

@@ -1,0 +1,367 @@
+//! Meshes in robot descriptions (docs/robots.md, "Meshes"): STL, OBJ and COLLADA files made
+//! here with known volume and bounds, where `package://` paths lead, and the capsule that
+//! covers a link's mesh.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Point3, Vector3};
+use workcell_model::{Model, TriangleMesh, covering_capsule, resolve_mesh_path};
+
+fn folder(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("workcell-meshes-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The unit cube about the origin as 12 outward triangles.
+fn cube() -> Vec<[[f32; 3]; 3]> {
+    let corner = |k: usize| {
+        [
+            if k & 1 == 0 { -0.5 } else { 0.5 },
+            if k & 2 == 0 { -0.5 } else { 0.5 },
+            if k & 4 == 0 { -0.5 } else { 0.5 },
+        ]
+    };
+    // Each face as four corners, counter-clockwise from outside.
+    let faces = [
+        [0, 2, 3, 1], // -z
+        [4, 5, 7, 6], // +z
+        [0, 1, 5, 4], // -y
+        [2, 6, 7, 3], // +y
+        [0, 4, 6, 2], // -x
+        [1, 3, 7, 5], // +x
+    ];
+    faces
+        .iter()
+        .flat_map(|f| {
+            [
+                [corner(f[0]), corner(f[1]), corner(f[2])],
+                [corner(f[0]), corner(f[2]), corner(f[3])],
+            ]
+        })
+        .collect()
+}
+
+/// A closed cylinder along z, radius `r`, length `l`, its rims as `n`-gons.
+fn cylinder(r: f32, l: f32, n: usize) -> Vec<[[f32; 3]; 3]> {
+    let rim = |k: usize, z: f32| {
+        let a = k as f32 / n as f32 * std::f32::consts::TAU;
+        [r * a.cos(), r * a.sin(), z]
+    };
+    let (top, bottom) = (l / 2.0, -l / 2.0);
+    let mut triangles = Vec::new();
+    for k in 0..n {
+        let j = (k + 1) % n;
+        triangles.push([rim(k, bottom), rim(j, bottom), rim(j, top)]);
+        triangles.push([rim(k, bottom), rim(j, top), rim(k, top)]);
+        triangles.push([[0.0, 0.0, top], rim(k, top), rim(j, top)]);
+        triangles.push([[0.0, 0.0, bottom], rim(j, bottom), rim(k, bottom)]);
+    }
+    triangles
+}
+
+fn binary_stl(path: &Path, triangles: &[[[f32; 3]; 3]]) {
+    let mut bytes = vec![0u8; 80];
+    bytes.extend((triangles.len() as u32).to_le_bytes());
+    for t in triangles {
+        bytes.extend([0f32; 3].iter().flat_map(|x| x.to_le_bytes()));
+        for v in t {
+            bytes.extend(v.iter().flat_map(|x| x.to_le_bytes()));
+        }
+        bytes.extend([0u8; 2]);
+    }
+    std::fs::write(path, bytes).unwrap();
+}
+
+fn ascii_stl(path: &Path, triangles: &[[[f32; 3]; 3]]) {
+    let mut text = String::from("solid made\n");
+    for t in triangles {
+        text.push_str(" facet normal 0 0 0\n  outer loop\n");
+        for v in t {
+            text.push_str(&format!("   vertex {} {} {}\n", v[0], v[1], v[2]));
+        }
+        text.push_str("  endloop\n endfacet\n");
+    }
+    text.push_str("endsolid made\n");
+    std::fs::write(path, text).unwrap();
+}
+
+fn obj(path: &Path, triangles: &[[[f32; 3]; 3]]) {
+    let mut text = String::new();
+    for t in triangles {
+        for v in t {
+            text.push_str(&format!("v {} {} {}\n", v[0], v[1], v[2]));
+        }
+    }
+    for k in 0..triangles.len() {
+        text.push_str(&format!("f {} {} {}\n", 3 * k + 1, 3 * k + 2, 3 * k + 3));
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+fn collada(path: &Path, triangles: &[[[f32; 3]; 3]]) {
+    let positions: Vec<String> = triangles
+        .iter()
+        .flat_map(|t| t.iter().flat_map(|v| v.iter().map(|x| x.to_string())))
+        .collect();
+    let indices: Vec<String> = (0..3 * triangles.len()).map(|k| k.to_string()).collect();
+    let text = format!(
+        r##"<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset><unit name="meter" meter="1"/><up_axis>Z_UP</up_axis></asset>
+  <library_geometries>
+    <geometry id="shape" name="shape">
+      <mesh>
+        <source id="shape-positions">
+          <float_array id="shape-positions-array" count="{count}">{positions}</float_array>
+          <technique_common>
+            <accessor source="#shape-positions-array" count="{vertices}" stride="3">
+              <param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/>
+            </accessor>
+          </technique_common>
+        </source>
+        <vertices id="shape-vertices"><input semantic="POSITION" source="#shape-positions"/></vertices>
+        <triangles count="{triangles}">
+          <input semantic="VERTEX" source="#shape-vertices" offset="0"/>
+          <p>{indices}</p>
+        </triangles>
+      </mesh>
+    </geometry>
+  </library_geometries>
+  <library_visual_scenes>
+    <visual_scene id="scene">
+      <node id="node"><instance_geometry url="#shape"/></node>
+    </visual_scene>
+  </library_visual_scenes>
+  <scene><instance_visual_scene url="#scene"/></scene>
+</COLLADA>
+"##,
+        count = positions.len(),
+        positions = positions.join(" "),
+        vertices = 3 * triangles.len(),
+        triangles = triangles.len(),
+        indices = indices.join(" "),
+    );
+    std::fs::write(path, text).unwrap();
+}
+
+#[test]
+fn a_cube_reads_the_same_from_every_format_with_its_volume_and_bounds() {
+    let dir = folder("formats");
+    let files = [
+        ("cube_binary.stl", binary_stl as fn(&Path, &[[[f32; 3]; 3]])),
+        ("cube_ascii.stl", ascii_stl),
+        ("cube.obj", obj),
+        ("cube.dae", collada),
+    ];
+    for (name, write) in files {
+        let path = dir.join(name);
+        write(&path, &cube());
+        let mesh = TriangleMesh::load(&path, &Vector3::repeat(1.0))
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(mesh.triangles.len(), 12, "{name}");
+        assert!(
+            (mesh.volume() - 1.0).abs() < 1e-6,
+            "{name}: {}",
+            mesh.volume()
+        );
+        let (low, high) = mesh.bounds();
+        assert!((low.coords - Vector3::repeat(-0.5)).norm() < 1e-6, "{name}");
+        assert!((high.coords - Vector3::repeat(0.5)).norm() < 1e-6, "{name}");
+        // Scaled per axis: the volume by the product.
+        let scaled = TriangleMesh::load(&path, &Vector3::new(2.0, 0.5, 3.0)).unwrap();
+        assert!((scaled.volume() - 3.0).abs() < 1e-5, "{name}");
+    }
+}
+
+#[test]
+fn a_cylinder_meshs_covering_capsule_is_the_cylinders_own() {
+    let dir = folder("cylinder");
+    let path = dir.join("cylinder.stl");
+    let (r, l, n) = (0.05f32, 0.4f32, 64);
+    binary_stl(&path, &cylinder(r, l, n));
+    let mesh = TriangleMesh::load(&path, &Vector3::repeat(1.0)).unwrap();
+    // An n-gon's area is n/(2π) sin(2π/n) of its circle's.
+    let polygon = n as f64 / std::f64::consts::TAU * (std::f64::consts::TAU / n as f64).sin();
+    let expected = std::f64::consts::PI * 0.05f64.powi(2) * 0.4 * polygon;
+    assert!(
+        (mesh.volume() / expected - 1.0).abs() < 1e-5,
+        "{}",
+        mesh.volume()
+    );
+    let (a, b, radius) = covering_capsule(&mesh.vertices);
+    // The vertices lie on the rims: the tightest covering capsule has the cylinder's radius
+    // and its faces' centres as ends.
+    assert!((radius - f64::from(r)).abs() < 1e-6, "radius {radius}");
+    assert!(((b - a).norm() - f64::from(l)).abs() < 1e-6, "{a} {b}");
+    assert!((a.coords.xy().norm() < 1e-6) && (b.coords.xy().norm() < 1e-6));
+}
+
+#[test]
+fn a_covering_capsule_covers_every_point() {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    for _ in 0..50 {
+        let stretch = Vector3::new(rng.random_range(0.1..1.0), rng.random_range(0.1..1.0), 1.0);
+        let points: Vec<Point3<f64>> = (0..200)
+            .map(|_| {
+                Point3::from(
+                    Vector3::new(
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-1.0..1.0),
+                    )
+                    .component_mul(&stretch),
+                )
+            })
+            .collect();
+        let (a, b, radius) = covering_capsule(&points);
+        for p in &points {
+            let distance = (workcell_model::closest_on_segment(p, &a, &b) - p).norm();
+            assert!(
+                distance <= radius + 1e-9,
+                "{p} lies {distance} > {radius} from the axis"
+            );
+        }
+    }
+}
+
+#[test]
+fn package_paths_are_found_beside_the_urdf_or_on_the_search_path_and_misses_say_where() {
+    let dir = folder("packages");
+    let package = dir.join("my_robot_description");
+    std::fs::create_dir_all(package.join("meshes")).unwrap();
+    std::fs::create_dir_all(package.join("urdf")).unwrap();
+    let mesh = package.join("meshes/link.stl");
+    binary_stl(&mesh, &cube());
+    let urdf_dir = package.join("urdf");
+    let found = resolve_mesh_path(
+        "package://my_robot_description/meshes/link.stl",
+        &urdf_dir,
+        &[],
+    )
+    .expect("found through the URDF's folders");
+    assert_eq!(found, mesh);
+    // Elsewhere, through the search path.
+    let elsewhere = folder("elsewhere");
+    let found = resolve_mesh_path(
+        "package://my_robot_description/meshes/link.stl",
+        &elsewhere,
+        std::slice::from_ref(&dir),
+    )
+    .expect("found through the search path");
+    assert_eq!(found, mesh);
+    // file:// and relative paths.
+    let uri = format!("file://{}", mesh.display());
+    assert_eq!(resolve_mesh_path(&uri, &elsewhere, &[]).unwrap(), mesh);
+    assert_eq!(
+        resolve_mesh_path("../meshes/link.stl", &urdf_dir, &[]).unwrap(),
+        urdf_dir.join("../meshes/link.stl")
+    );
+    let missing = resolve_mesh_path("package://other_robot/meshes/link.stl", &elsewhere, &[dir])
+        .expect_err("no such package");
+    assert!(
+        missing.contains("package `other_robot` has no such file; tried")
+            && missing.contains("other_robot/meshes/link.stl")
+            && missing.contains("ROS_PACKAGE_PATH"),
+        "{missing}"
+    );
+}
+
+#[test]
+fn a_urdf_with_mesh_box_and_cylinder_collisions_loads_each_as_a_covering_capsule() {
+    let dir = folder("urdf");
+    std::fs::create_dir_all(dir.join("meshes")).unwrap();
+    binary_stl(&dir.join("meshes/upper.stl"), &cylinder(0.05, 0.4, 32));
+    let urdf = r#"<robot name="meshy">
+  <link name="base"><collision><geometry><box size="0.2 0.2 0.1"/></geometry></collision></link>
+  <joint name="j1" type="revolute">
+    <parent link="base"/><child link="upper"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="10" velocity="1"/>
+  </joint>
+  <link name="upper">
+    <inertial><mass value="1.0"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision>
+      <origin xyz="0 0 0.3" rpy="0 0 0"/>
+      <geometry><mesh filename="meshes/upper.stl" scale="1 1 2"/></geometry>
+    </collision>
+    <collision><geometry><cylinder radius="0.06" length="0.1"/></geometry></collision>
+  </link>
+</robot>
+"#;
+    let path = dir.join("meshy.urdf");
+    std::fs::write(&path, urdf).unwrap();
+    let model = Model::from_urdf_file(&path).expect("the mesh robot loads");
+    let capsules = model.capsules();
+    assert_eq!(capsules.len(), 3);
+    let upper = capsules
+        .iter()
+        .find(|c| {
+            c.fit
+                .as_ref()
+                .is_some_and(|f| f.geometry.starts_with("mesh"))
+        })
+        .expect("the mesh's capsule");
+    // Scaled to 0.8 m along z and lifted 0.3 m: from z = -0.1 to 0.7, radius 0.05.
+    assert!((upper.radius - 0.05).abs() < 1e-6, "{upper:?}");
+    let (low, high) = (upper.a.z.min(upper.b.z), upper.a.z.max(upper.b.z));
+    assert!(
+        (low + 0.1).abs() < 1e-6 && (high - 0.7).abs() < 1e-6,
+        "{upper:?}"
+    );
+    let ratio = upper
+        .fit
+        .as_ref()
+        .unwrap()
+        .volume_ratio
+        .expect("a closed mesh");
+    assert!((1.0..1.2).contains(&ratio), "capsule / mesh volume {ratio}");
+    let cylinder = capsules
+        .iter()
+        .find(|c| c.fit.as_ref().is_some_and(|f| f.geometry == "cylinder"))
+        .expect("the cylinder's capsule");
+    assert!(
+        (cylinder.radius - 0.06).abs() < 1e-12
+            && ((cylinder.b - cylinder.a).norm() - 0.1).abs() < 1e-12
+    );
+    let base = capsules
+        .iter()
+        .find(|c| c.fit.as_ref().is_some_and(|f| f.geometry == "box"))
+        .expect("the box's capsule");
+    // It covers the box's corners.
+    for k in 0..8 {
+        let corner = Point3::new(
+            if k & 1 == 0 { -0.1 } else { 0.1 },
+            if k & 2 == 0 { -0.1 } else { 0.1 },
+            if k & 4 == 0 { -0.05 } else { 0.05 },
+        );
+        let d = (workcell_model::closest_on_segment(&corner, &base.a, &base.b) - corner).norm();
+        assert!(d <= base.radius + 1e-9);
+    }
+}
+
+#[test]
+fn unreadable_meshes_are_refused_with_the_file_and_what_is_wrong() {
+    let dir = folder("bad");
+    let empty = dir.join("empty.stl");
+    std::fs::write(&empty, "solid nothing\nendsolid nothing\n").unwrap();
+    let message = TriangleMesh::load(&empty, &Vector3::repeat(1.0)).expect_err("no triangles");
+    assert!(
+        message.contains("empty.stl") && message.contains("no triangles"),
+        "{message}"
+    );
+    let garbage = dir.join("garbage.xyz");
+    std::fs::write(&garbage, "not a mesh at all").unwrap();
+    let message = TriangleMesh::load(&garbage, &Vector3::repeat(1.0)).expect_err("no format");
+    assert!(
+        message.contains("garbage.xyz") && message.contains("cannot be read"),
+        "{message}"
+    );
+    let missing =
+        TriangleMesh::load(&dir.join("gone.stl"), &Vector3::repeat(1.0)).expect_err("no file");
+    assert!(
+        missing.contains("gone.stl") && missing.contains("does not exist"),
+        "{missing}"
+    );
+}
