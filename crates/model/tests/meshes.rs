@@ -364,4 +364,8 @@ fn unreadable_meshes_are_refused_with_the_file_and_what_is_wrong() {
         missing.contains("gone.stl") && missing.contains("does not exist"),
         "{missing}"
     );
+    // Never a device: it would be read without end.
+    let device =
+        TriangleMesh::load(Path::new("/dev/zero"), &Vector3::repeat(1.0)).expect_err("not a file");
+    assert!(device.contains("is not a regular file"), "{device}");
 }
