@@ -177,7 +177,13 @@ fn rounded(x: f64) -> f64 {
 /// perception camera's newest frame reaches between two frames (the arm then stops and
 /// resumes with every frame).
 pub fn warnings(scene: &Scene) -> Vec<String> {
-    let mut warnings = Vec::new();
+    let mut warnings: Vec<String> = scene
+        .robot
+        .model
+        .load_warnings()
+        .iter()
+        .map(|w| format!("warning: {w}"))
+        .collect();
     warnings.extend(stale_warning(scene));
     warnings.extend(learning_warning(scene));
     warnings

@@ -88,10 +88,24 @@ fn rows<R: nalgebra::Dim, C: nalgebra::Dim, S: nalgebra::Storage<f64, R, C>>(
 
 fn to_json(model: &Model, report: &Report) -> serde_json::Value {
     let joints: Vec<&str> = model.joints().map(|j| j.name.as_str()).collect();
+    let mimic_joints: Vec<serde_json::Value> = model
+        .mimic_bodies()
+        .iter()
+        .filter_map(|b| {
+            let (joint, mimic) = (b.joint.as_ref()?, b.mimic.as_ref()?);
+            Some(json!({
+                "name": joint.name,
+                "follows": model.joint(mimic.master).name,
+                "multiplier": mimic.multiplier,
+                "offset": mimic.offset,
+            }))
+        })
+        .collect();
     json!({
         "robot": model.name,
         "source": model.source.display().to_string(),
         "joints": joints,
+        "mimic_joints": mimic_joints,
         "q": report.q.as_slice(),
         "ee_frame": model.frame(model.ee_frame()).name,
         "T_world_ee": rows(&report.ee_pose),
@@ -158,6 +172,31 @@ fn to_text(model: &Model, report: &Report) -> String {
             limit(j.effort_limit)
         );
     }
+    if model.has_mimic_joints() {
+        let _ = writeln!(
+            out,
+            "\nmimic joints (not degrees of freedom: q = multiplier · q_master + offset)"
+        );
+        let _ = writeln!(
+            out,
+            "  {:<24} {:<10} {:<24} {:>10} {:>9}",
+            "name", "type", "follows", "multiplier", "offset"
+        );
+        for body in model.mimic_bodies() {
+            let (Some(joint), Some(mimic)) = (&body.joint, &body.mimic) else {
+                continue;
+            };
+            let _ = writeln!(
+                out,
+                "  {:<24} {:<10} {:<24} {:>10} {:>9}",
+                joint.name,
+                joint.kind.urdf_name(),
+                model.joint(mimic.master).name,
+                limit(mimic.multiplier),
+                limit(mimic.offset)
+            );
+        }
+    }
     let _ = writeln!(out, "\ncollision capsules (body frame)");
     let _ = writeln!(
         out,
@@ -216,6 +255,9 @@ fn to_text(model: &Model, report: &Report) -> String {
 
 pub fn run(args: &InspectArgs) -> Result<(), String> {
     let model = Model::from_robot_name(&args.robot).map_err(|e| e.to_string())?;
+    for warning in model.load_warnings() {
+        eprintln!("warning: {warning}");
+    }
     let q = match &args.q {
         Some(text) => parse_q(text, &model)?,
         None => DVector::zeros(model.dof()),

@@ -182,6 +182,9 @@ pub fn run(args: &RunArgs) -> Result<Outcome, String> {
     }
     // Every output is opened before the first tick: a path that cannot be written fails
     // now, not after the run.
+    for warning in scene.robot.model.load_warnings() {
+        eprintln!("warning: {warning}");
+    }
     let assembly = Assembly::new(&scene);
     if let Err(e) = &assembly.ssm {
         return Err(format!("{}: {e}", args.scene.display()));

@@ -75,7 +75,8 @@ impl Model {
         self.check_vector("q", q);
         for (i, body) in self.bodies.iter().enumerate().skip(1) {
             let (joint, _) = parts(body);
-            data.local[i] = joint_transform(&body.joint_origin, joint, q[i - 1]);
+            data.local[i] =
+                joint_transform(&body.joint_origin, joint, self.body_joint_position(i, q));
         }
     }
 
@@ -113,8 +114,8 @@ impl Model {
             let (joint, parent) = parts(body);
             let local = &data.local[i];
             let s = subspace(joint);
-            let rate = qd.map_or(0.0, |v| v[i - 1]);
-            let accel = qdd.map_or(0.0, |v| v[i - 1]);
+            let rate = qd.map_or(0.0, |v| self.body_joint_rate(i, v));
+            let accel = qdd.map_or(0.0, |v| self.body_joint_rate(i, v));
             let joint_velocity = scaled(&s, rate);
             let v = add(
                 &data.velocity[parent].in_child_frame(local),
@@ -136,11 +137,25 @@ impl Model {
         }
         for (i, body) in self.bodies.iter().enumerate().skip(1).rev() {
             let (joint, parent) = parts(body);
-            tau[i - 1] = project(joint, &data.force[i]);
+            data.joint_force[i] = project(joint, &data.force[i]);
             if parent != 0 {
                 let transmitted = data.force[i].in_parent_frame(&data.local[i]);
                 data.force[parent] += transmitted;
             }
+        }
+        self.gather_joint_forces(data, tau);
+    }
+
+    /// The coordinates' generalized forces from the per-body joint forces in
+    /// `data.joint_force`: a mimic joint's force reaches its master scaled by the multiplier
+    /// (the principle of virtual work, q̇_mimic = multiplier · q̇_master).
+    fn gather_joint_forces(&self, data: &Data, tau: &mut DVector<f64>) {
+        for i in 1..=self.dof {
+            tau[i - 1] = data.joint_force[i];
+        }
+        for i in self.dof + 1..self.bodies.len() {
+            let (master, factor) = self.body_coordinate(i);
+            tau[master] += factor * data.joint_force[i];
         }
     }
 
@@ -211,7 +226,7 @@ impl Model {
             let axis = pose.rotation * joint.axis.into_inner();
             let mass = data.subtree_mass[i];
             let moment = data.subtree_moment[i];
-            tau[i - 1] = match joint.kind {
+            data.joint_force[i] = match joint.kind {
                 JointKind::Prismatic => -axis.dot(&(self.gravity * mass)),
                 _ => {
                     let lever = moment - pose.translation.vector * mass;
@@ -223,6 +238,7 @@ impl Model {
                 data.subtree_moment[parent] += moment;
             }
         }
+        self.gather_joint_forces(data, tau);
     }
 
     /// The joint-space mass matrix `M(q)` by the composite-rigid-body algorithm. Writes
@@ -270,6 +286,28 @@ impl Model {
             }
         }
         let power = |s: &Motion, f: &Force| dot3(&s.angular, &f.moment) + dot3(&s.linear, &f.force);
+        if self.has_mimic_joints() {
+            // M = Gᵀ M_bodies G, with G taking the coordinates' rates to every body joint's
+            // rate: each pair of body joints adds to the pair of coordinates that drive them.
+            for i in 1..self.bodies.len() {
+                let subspace_i = data.velocity[i];
+                let f = data.composite[i].apply(&subspace_i);
+                let (ci, fi) = self.body_coordinate(i);
+                mass[(ci, ci)] += fi * fi * power(&subspace_i, &f);
+                let mut j = i;
+                while let Some(parent) = self.bodies[j].parent {
+                    j = parent.0;
+                    if j == 0 {
+                        break;
+                    }
+                    let (cj, fj) = self.body_coordinate(j);
+                    let value = fi * fj * power(&data.velocity[j], &f);
+                    mass[(ci, cj)] += value;
+                    mass[(cj, ci)] += value;
+                }
+            }
+            return;
+        }
         for i in 1..self.bodies.len() {
             let subspace_i = data.velocity[i];
             let f = data.composite[i].apply(&subspace_i);

@@ -23,6 +23,9 @@ pub struct Data {
     pub(crate) velocity: Vec<Motion>,
     pub(crate) acceleration: Vec<Motion>,
     pub(crate) force: Vec<Force>,
+    /// The force or torque along each body's joint axis (Sᵀ f), before mimic joints' shares
+    /// are gathered onto their masters.
+    pub(crate) joint_force: Vec<f64>,
     pub(crate) composite: Vec<SpatialInertia>,
     /// World-frame (ω, v of origin, α, a of origin) per body, for J̇q̇.
     pub(crate) world_motion: Vec<[Vector3<f64>; 4]>,
@@ -40,6 +43,7 @@ impl Data {
             velocity: vec![Motion::zero(); n],
             acceleration: vec![Motion::zero(); n],
             force: vec![Force::zero(); n],
+            joint_force: vec![0.0; n],
             composite: vec![SpatialInertia::zero(); n],
             world_motion: vec![[Vector3::zeros(); 4]; n],
             subtree_mass: vec![0.0; n],
@@ -162,10 +166,16 @@ impl Model {
     pub fn forward_kinematics(&self, data: &mut Data, q: &DVector<f64>) {
         self.check_len("q", q.len());
         data.world[0] = self.base_pose;
-        for (i, (body, &qi)) in self.bodies[1..].iter().zip(q.iter()).enumerate() {
+        for (i, (body, &qi)) in self.bodies[1..=self.dof].iter().zip(q.iter()).enumerate() {
             let parent = body.parent.expect("non-base bodies have parents").0;
             let pose = child_world_pose(&data.world[parent], body, qi);
             data.world[i + 1] = pose;
+        }
+        for i in self.dof + 1..self.bodies.len() {
+            let body = &self.bodies[i];
+            let parent = body.parent.expect("non-base bodies have parents").0;
+            let qi = self.body_joint_position(i, q);
+            data.world[i] = child_world_pose(&data.world[parent], body, qi);
         }
     }
 
@@ -201,12 +211,29 @@ impl Model {
     ) {
         self.check_len("the Jacobian", jacobian.ncols());
         jacobian.fill(0.0);
+        let mimic = self.has_mimic_joints();
         let mut current = body.0;
         while current != 0 {
             let b = &self.bodies[current];
             let joint = b.joint.as_ref().expect("non-base bodies have joints");
             let pose = &data.world[current];
             let axis = pose.rotation * joint.axis.into_inner();
+            if mimic {
+                // A mimic joint adds to its master's column, scaled; the master may also
+                // lie on the chain.
+                let (column, factor) = self.body_coordinate(current);
+                let (linear, angular) = if joint.kind.is_rotational() {
+                    (axis.cross(&(point.coords - pose.translation.vector)), axis)
+                } else {
+                    (axis, Vector3::zeros())
+                };
+                let mut top = jacobian.fixed_view_mut::<3, 1>(0, column);
+                top += linear * factor;
+                let mut bottom = jacobian.fixed_view_mut::<3, 1>(3, column);
+                bottom += angular * factor;
+                current = b.parent.expect("non-base bodies have parents").0;
+                continue;
+            }
             let column = current - 1;
             if joint.kind.is_rotational() {
                 let lever = point.coords - pose.translation.vector;
@@ -234,6 +261,25 @@ impl Model {
         qd: &DVector<f64>,
     ) -> Vector3<f64> {
         self.check_len("the joint velocities", qd.len());
+        if self.has_mimic_joints() {
+            // Walk the chain: each joint's share at its own rate.
+            let mut velocity = Vector3::zeros();
+            let mut current = body.0;
+            while current != 0 {
+                let b = &self.bodies[current];
+                let joint = b.joint.as_ref().expect("non-base bodies have joints");
+                let pose = &data.world[current];
+                let axis = pose.rotation * joint.axis.into_inner();
+                let rate = self.body_joint_rate(current, qd);
+                velocity += if joint.kind.is_rotational() {
+                    axis.cross(&(point.coords - pose.translation.vector)) * rate
+                } else {
+                    axis * rate
+                };
+                current = b.parent.expect("non-base bodies have parents").0;
+            }
+            return velocity;
+        }
         let mut velocity = Vector3::zeros();
         for column in 0..qd.len() {
             let moving = BodyId(column + 1);
@@ -287,6 +333,9 @@ impl Model {
         data.world_motion[0] = [Vector3::zeros(); 4];
         // Bodies are in depth-first order: every ancestor of `body` has a smaller index.
         for i in 1..=body.0 {
+            if i > self.dof && !self.is_ancestor(BodyId(i), body) {
+                continue;
+            }
             let b = &self.bodies[i];
             let joint = b.joint.as_ref().expect("non-base bodies have joints");
             let parent = b.parent.expect("non-base bodies have parents").0;
@@ -294,7 +343,7 @@ impl Model {
             let pose = &data.world[i];
             let axis = pose.rotation * joint.axis.into_inner();
             let d = pose.translation.vector - data.world[parent].translation.vector;
-            let rate = qd[i - 1];
+            let rate = self.body_joint_rate(i, qd);
             let mut w = w_p;
             let mut v = v_p + w_p.cross(&d);
             let mut alpha = alpha_p;

@@ -53,9 +53,10 @@ pub use mesh::{
     resolve_mesh_path,
 };
 pub use model::{
-    Body, BodyId, Capsule, CapsuleFit, Frame, FrameId, Joint, JointKind, Model, Pose, PosedCapsule,
-    RigidInertia, Visual, VisualShape,
+    Body, BodyId, Capsule, CapsuleFit, Frame, FrameId, Joint, JointKind, Mimic, Model, Pose,
+    PosedCapsule, RigidInertia, Visual, VisualShape,
 };
+pub use urdf::{MINIMUM_LINK_MASS, MINIMUM_LINK_RADIUS};
 
 impl Model {
     /// The largest URDF file read (bytes).

@@ -183,10 +183,24 @@ pub struct Body {
     pub joint_origin: Pose,
     /// Mass properties of all links merged into this body, in the body frame.
     pub inertia: RigidInertia,
-    /// Index of this body's coordinate in q (body i moves coordinate i - 1).
+    /// Index of this body's coordinate in q (body i moves coordinate i - 1); `None` for the
+    /// base and for a body whose joint mimics another.
     pub dof: Option<usize>,
+    /// For a URDF `<mimic>` joint: the coordinate it follows. Such bodies come after every
+    /// body with a coordinate of its own.
+    pub mimic: Option<Mimic>,
     /// Fast-path class of `joint_origin`'s rotation.
     pub(crate) origin_rotation: OriginRotation,
+}
+
+/// A joint that follows another (URDF `<mimic>`): its position is
+/// `multiplier · q[master] + offset`, so it is not a degree of freedom of the model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mimic {
+    /// The coordinate followed.
+    pub master: usize,
+    pub multiplier: f64,
+    pub offset: f64,
 }
 
 /// A named frame: one per URDF link, attached to the body the link was merged into.
@@ -280,6 +294,8 @@ pub struct Model {
     /// Where the description came from (file path or `<string>`).
     pub source: std::path::PathBuf,
     pub(crate) bodies: Vec<Body>,
+    /// Number of coordinates: bodies 1..=dof have one each, the rest mimic one of them.
+    pub(crate) dof: usize,
     pub(crate) frames: Vec<Frame>,
     pub(crate) capsules: Vec<Capsule>,
     pub(crate) visuals: Vec<Visual>,
@@ -290,12 +306,30 @@ pub struct Model {
     pub base_pose: Pose,
     /// Gravity in world coordinates (m/s²).
     pub gravity: Vector3<f64>,
+    /// What loading changed or left out, one message each (e.g. a link without mass given
+    /// the documented minimum).
+    pub(crate) warnings: Vec<String>,
 }
 
 impl Model {
-    /// Number of joint coordinates (movable joints).
+    /// Number of joint coordinates (movable joints that do not mimic another).
     pub fn dof(&self) -> usize {
-        self.bodies.len() - 1
+        self.dof
+    }
+
+    /// What loading the description changed or left out, one message each.
+    pub fn load_warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// True when some joint mimics another.
+    pub fn has_mimic_joints(&self) -> bool {
+        self.dof + 1 < self.bodies.len()
+    }
+
+    /// The bodies moved by mimic joints (after the bodies with coordinates of their own).
+    pub fn mimic_bodies(&self) -> &[Body] {
+        &self.bodies[self.dof + 1..]
     }
 
     /// Number of bodies, the fixed base included.
@@ -313,9 +347,10 @@ impl Model {
         &self.bodies[id.0]
     }
 
-    /// The joints in coordinate order (q\[i\] belongs to `joints()[i]`).
+    /// The joints in coordinate order (q\[i\] belongs to `joints()[i]`); mimic joints are
+    /// not among them (see [`Model::mimic_bodies`]).
     pub fn joints(&self) -> impl ExactSizeIterator<Item = &Joint> + '_ {
-        self.bodies[1..]
+        self.bodies[1..=self.dof]
             .iter()
             .map(|b| b.joint.as_ref().expect("every non-base body has a joint"))
     }
@@ -377,6 +412,34 @@ impl Model {
     /// Total mass of all bodies, the fixed base included.
     pub fn total_mass(&self) -> f64 {
         self.bodies.iter().map(|b| b.inertia.mass).sum()
+    }
+
+    /// Position of body `i`'s joint at coordinates `q` (its own coordinate, or the one its
+    /// mimic joint follows, scaled and offset).
+    #[inline]
+    pub fn body_joint_position(&self, i: usize, q: &nalgebra::DVector<f64>) -> f64 {
+        match &self.bodies[i].mimic {
+            None => q[i - 1],
+            Some(m) => m.multiplier * q[m.master] + m.offset,
+        }
+    }
+
+    /// Rate of body `i`'s joint at coordinate rates `qd` (or its acceleration at `qdd`).
+    #[inline]
+    pub fn body_joint_rate(&self, i: usize, qd: &nalgebra::DVector<f64>) -> f64 {
+        match &self.bodies[i].mimic {
+            None => qd[i - 1],
+            Some(m) => m.multiplier * qd[m.master],
+        }
+    }
+
+    /// The coordinate that moves body `i`'s joint and the factor it moves it by.
+    #[inline]
+    pub fn body_coordinate(&self, i: usize) -> (usize, f64) {
+        match &self.bodies[i].mimic {
+            None => (i - 1, 1.0),
+            Some(m) => (m.master, m.multiplier),
+        }
     }
 
     /// Mass of the bodies that move (everything but the base).

@@ -14,7 +14,7 @@ use crate::mesh::{
     resolve_mesh_path,
 };
 use crate::model::{
-    AxisKind, Body, BodyId, Capsule, CapsuleFit, Frame, FrameId, Joint, JointKind, Model,
+    AxisKind, Body, BodyId, Capsule, CapsuleFit, Frame, FrameId, Joint, JointKind, Mimic, Model,
     OriginRotation, Pose, RigidInertia, Visual, VisualShape,
 };
 use crate::spatial::SpatialInertia;
@@ -409,14 +409,6 @@ impl<'a> Loader<'a> {
                     "<parent link=..>"
                 };
                 return Err(self.invalid(at, element, format!("missing {missing}")));
-            }
-            if let Some(position) = entry.mimic_position {
-                return Err(self.invalid(
-                    Some(position),
-                    element,
-                    "<mimic> joints are not supported: model the coupling in the controller or \
-                     make the joint fixed",
-                ));
             }
             let movable_with_range = entry.kind == "revolute" || entry.kind == "prismatic";
             if entry.has_limit {
@@ -1016,6 +1008,7 @@ pub(crate) fn load(text: &str, source: &Path) -> Result<Model, ModelError> {
         joint_origin: Pose::identity(),
         inertia: RigidInertia::zero(),
         dof: None,
+        mimic: None,
         origin_rotation: OriginRotation::General,
     }];
     // (body, pose of the link in the body frame) per link, once visited.
@@ -1072,8 +1065,131 @@ pub(crate) fn load(text: &str, source: &Path) -> Result<Model, ModelError> {
     }
 
     // Bodies were numbered in visiting order, which is depth-first, so parents come first.
-    for (i, body) in bodies.iter_mut().enumerate().skip(1) {
-        body.dof = Some(i - 1);
+    // Bodies of mimic joints move to the end (keeping that order), so that body i moves
+    // coordinate i - 1 for every body with a coordinate of its own.
+    let urdf_joint: HashMap<&str, &urdf_rs::Joint> =
+        robot.joints.iter().map(|j| (j.name.as_str(), j)).collect();
+    for spec in &specs {
+        if spec.kind.is_none() && spec.urdf.mimic.is_some() {
+            let name = &spec.urdf.name;
+            return Err(loader.invalid(
+                joint_at(name),
+                format!("joint \"{name}\""),
+                "a fixed joint cannot <mimic> another; make it movable or drop the <mimic>",
+            ));
+        }
+    }
+    let body_of_joint: HashMap<&str, usize> = bodies
+        .iter()
+        .enumerate()
+        .skip(1)
+        .map(|(i, b)| (b.joint.as_ref().expect("movable body").name.as_str(), i))
+        .collect();
+    // (master body, multiplier, offset) per body whose joint mimics another.
+    let mut mimic_of: Vec<Option<(usize, f64, f64)>> = vec![None; bodies.len()];
+    for (i, body) in bodies.iter().enumerate().skip(1) {
+        let name = &body.joint.as_ref().expect("movable body").name;
+        let Some(mimic) = &urdf_joint[name.as_str()].mimic else {
+            continue;
+        };
+        let element = format!("joint \"{name}\"");
+        let at = index
+            .joints
+            .get(name)
+            .and_then(|e| e.mimic_position)
+            .or(joint_at(name));
+        let master = match body_of_joint.get(mimic.joint.as_str()) {
+            Some(&m) if m == i => {
+                return Err(loader.invalid(at, &element, "<mimic> names the joint itself"));
+            }
+            Some(&m) => m,
+            None => {
+                let why = if urdf_joint.contains_key(mimic.joint.as_str()) {
+                    "is fixed"
+                } else {
+                    "is not declared in this robot"
+                };
+                return Err(loader.invalid(
+                    at,
+                    &element,
+                    format!("<mimic joint=\"{}\">: that joint {why}", mimic.joint),
+                ));
+            }
+        };
+        let multiplier = mimic.multiplier.unwrap_or(1.0);
+        let offset = mimic.offset.unwrap_or(0.0);
+        if !multiplier.is_finite() || !offset.is_finite() {
+            return Err(loader.invalid(
+                at,
+                &element,
+                "<mimic> multiplier and offset must be finite numbers",
+            ));
+        }
+        mimic_of[i] = Some((master, multiplier, offset));
+    }
+    for (i, entry) in mimic_of.iter().enumerate() {
+        let Some((master, _, _)) = entry else {
+            continue;
+        };
+        if mimic_of[*master].is_some() {
+            let name = &bodies[i].joint.as_ref().expect("movable body").name;
+            return Err(loader.invalid(
+                joint_at(name),
+                format!("joint \"{name}\""),
+                format!(
+                    "<mimic> follows \"{}\", which mimics another joint itself; let it follow \
+                     that joint's master directly",
+                    bodies[*master].joint.as_ref().expect("movable body").name
+                ),
+            ));
+        }
+    }
+    for (i, body) in bodies.iter().enumerate().skip(1) {
+        if mimic_of[i].is_some() {
+            continue;
+        }
+        let mut ancestor = body.parent;
+        while let Some(a) = ancestor {
+            if mimic_of[a.0].is_some() {
+                let name = &body.joint.as_ref().expect("movable body").name;
+                return Err(loader.invalid(
+                    joint_at(name),
+                    format!("joint \"{name}\""),
+                    format!(
+                        "is carried by the mimic joint \"{}\"; below a mimic joint only fixed \
+                         and mimic joints are supported",
+                        bodies[a.0].joint.as_ref().expect("movable body").name
+                    ),
+                ));
+            }
+            ancestor = bodies[a.0].parent;
+        }
+    }
+    let order_of_bodies: Vec<usize> = (0..bodies.len())
+        .filter(|&i| mimic_of[i].is_none())
+        .chain((0..bodies.len()).filter(|&i| mimic_of[i].is_some()))
+        .collect();
+    let mut new_index = vec![0; bodies.len()];
+    for (new, &old) in order_of_bodies.iter().enumerate() {
+        new_index[old] = new;
+    }
+    let dof = mimic_of.iter().skip(1).filter(|m| m.is_none()).count();
+    let mut old_bodies: Vec<Option<Body>> = bodies.into_iter().map(Some).collect();
+    let mut bodies = Vec::with_capacity(old_bodies.len());
+    for &old in &order_of_bodies {
+        let mut body = old_bodies[old].take().expect("each body once");
+        body.parent = body.parent.map(|p| BodyId(new_index[p.0]));
+        let new = bodies.len();
+        body.dof = (new >= 1 && new <= dof).then(|| new - 1);
+        body.mimic = mimic_of[old].map(|(master, multiplier, offset)| Mimic {
+            master: new_index[master] - 1,
+            multiplier,
+            offset,
+        });
+        bodies.push(body);
+    }
+    for entry in placement.iter_mut().flatten() {
+        entry.0 = BodyId(new_index[entry.0.0]);
     }
 
     // Frames, inertias and geometry, in the depth-first order of links.
@@ -1135,6 +1251,39 @@ pub(crate) fn load(text: &str, source: &Path) -> Result<Model, ModelError> {
         }
     }
 
+    // A moving body whose links, and every link it carries, have no mass would make the mass
+    // matrix singular: it gets a small documented mass instead, with a warning
+    // (docs/robots.md, "Links without mass").
+    let mut warnings = Vec::new();
+    let mut carried = vec![0.0; bodies.len()];
+    for i in (1..bodies.len()).rev() {
+        let inertia = &bodies[i].inertia;
+        carried[i] += inertia.mass + inertia.inertia_com.trace();
+        if let Some(parent) = bodies[i].parent {
+            carried[parent.0] += carried[i];
+        }
+    }
+    for (i, body) in bodies.iter_mut().enumerate().skip(1) {
+        if carried[i] > 0.0 {
+            continue;
+        }
+        let moment = 0.4 * MINIMUM_LINK_MASS * MINIMUM_LINK_RADIUS * MINIMUM_LINK_RADIUS;
+        body.inertia = RigidInertia {
+            mass: MINIMUM_LINK_MASS,
+            com: Point3::origin(),
+            inertia_com: Matrix3::identity() * moment,
+        };
+        warnings.push(format!(
+            "{}: link \"{}\" (moved by joint \"{}\") has no mass and carries none; it is \
+             given {} kg and the inertia of a {} m sphere so that the mass matrix stays invertible",
+            loader.source.display(),
+            body.name,
+            body.joint.as_ref().map_or("", |j| j.name.as_str()),
+            MINIMUM_LINK_MASS,
+            MINIMUM_LINK_RADIUS
+        ));
+    }
+
     let ee_frame = choose_ee_frame(&frames, &bodies);
     let spatial_inertia = bodies
         .iter()
@@ -1142,6 +1291,7 @@ pub(crate) fn load(text: &str, source: &Path) -> Result<Model, ModelError> {
         .collect();
     let model = Model {
         spatial_inertia,
+        dof,
         name: robot.name.clone(),
         source: source.to_path_buf(),
         bodies,
@@ -1151,6 +1301,7 @@ pub(crate) fn load(text: &str, source: &Path) -> Result<Model, ModelError> {
         ee_frame,
         base_pose: Pose::identity(),
         gravity: Vector3::new(0.0, 0.0, -9.81),
+        warnings,
     };
     // A joint that moves no mass and no inertia makes M singular: refuse it here rather
     // than as a failed factorisation in a controller.
@@ -1183,6 +1334,11 @@ pub(crate) fn load(text: &str, source: &Path) -> Result<Model, ModelError> {
     }
     Ok(model)
 }
+
+/// Mass (kg) given to a moving link that has none and carries none.
+pub const MINIMUM_LINK_MASS: f64 = 0.01;
+/// Radius (m) of the solid sphere whose inertia such a link gets, about its frame origin.
+pub const MINIMUM_LINK_RADIUS: f64 = 0.02;
 
 /// The body opened by a movable joint.
 fn movable_body(
@@ -1234,15 +1390,37 @@ fn movable_body(
         joint_origin,
         inertia: RigidInertia::zero(),
         dof: None,
+        mimic: None,
         origin_rotation,
     }
 }
 
-/// A frame named `*_ee` if any; otherwise the last frame of the deepest chain.
+/// A frame named `*_ee` if any; otherwise the last frame of the deepest chain, leaving out
+/// a gripper's fingers: bodies moved by a mimic joint, and a body whose joint a mimic joint
+/// beside it (not carried by it) follows.
 fn choose_ee_frame(frames: &[Frame], bodies: &[Body]) -> FrameId {
     if let Some(i) = frames.iter().position(|f| f.name.ends_with("_ee")) {
         return FrameId(i);
     }
+    let carries = |ancestor: usize, body: usize| {
+        let mut current = Some(body);
+        while let Some(b) = current {
+            if b == ancestor {
+                return true;
+            }
+            current = bodies[b].parent.map(|p| p.0);
+        }
+        false
+    };
+    let finger = |body: BodyId| {
+        let b = &bodies[body.0];
+        b.mimic.is_some()
+            || b.dof.is_some_and(|c| {
+                bodies.iter().enumerate().any(|(k, other)| {
+                    other.mimic.is_some_and(|m| m.master == c) && !carries(body.0, k)
+                })
+            })
+    };
     let depth = |body: BodyId| {
         let mut d = 0;
         let mut current = bodies[body.0].parent;
@@ -1257,6 +1435,9 @@ fn choose_ee_frame(frames: &[Frame], bodies: &[Body]) -> FrameId {
     let mut best = 0;
     let mut best_depth = 0;
     for (i, frame) in frames.iter().enumerate() {
+        if finger(frame.body) {
+            continue;
+        }
         let d = depth(frame.body);
         let continues_chain = i > 0 && frames[best].body == frame.body;
         if d > best_depth || (d == best_depth && continues_chain) {

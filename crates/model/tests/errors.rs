@@ -419,18 +419,18 @@ fn required_elements_and_unsupported_features() {
         &format!("cell/two_link.urdf:{line}:5: link \"upper\""),
         &["<inertial> is missing <mass"],
     );
-    // Mimic joints are refused where they stand.
-    let text = GOOD.replacen("<axis xyz=\"0 1 0\"/>\n    <limit lower=\"-2\" upper=\"2\" effort=\"30\"", "<axis xyz=\"0 1 0\"/>\n    <mimic joint=\"shoulder\"/>\n    <limit lower=\"-2\" upper=\"2\" effort=\"30\"", 1);
+    // A mimic joint that follows a joint the robot lacks is refused at its <mimic>.
+    let text = GOOD.replacen("<axis xyz=\"0 1 0\"/>\n    <limit lower=\"-2\" upper=\"2\" effort=\"30\"", "<axis xyz=\"0 1 0\"/>\n    <mimic joint=\"knee\"/>\n    <limit lower=\"-2\" upper=\"2\" effort=\"30\"", 1);
     let line = line_of(&text, "<mimic");
     assert_message(
         &error_of(&text),
         &format!("cell/two_link.urdf:{line}:5: joint \"elbow\""),
-        &["<mimic> joints are not supported"],
+        &["<mimic joint=\"knee\">: that joint is not declared in this robot"],
     );
 }
 
 #[test]
-fn a_joint_that_moves_no_mass_is_refused() {
+fn a_link_without_mass_gets_the_documented_minimum_with_a_warning() {
     let extra = r#"  <link name="tool"/>
   <joint name="spin" type="continuous">
     <parent link="lower"/>
@@ -439,12 +439,23 @@ fn a_joint_that_moves_no_mass_is_refused() {
   </joint>
 </robot>"#;
     let text = GOOD.replace("</robot>", extra);
-    let line = line_of(&text, "<joint name=\"spin\"");
-    assert_message(
-        &error_of(&text),
-        &format!("cell/two_link.urdf:{line}:3: joint \"spin\""),
-        &["moves no mass", "singular"],
+    let model = Model::from_urdf_str(&text, "cell/two_link.urdf").expect("loads");
+    let tool = model.body(model.body_of_link("tool").unwrap());
+    assert_eq!(tool.inertia.mass, workcell_model::MINIMUM_LINK_MASS);
+    let r = workcell_model::MINIMUM_LINK_RADIUS;
+    let moment = 0.4 * workcell_model::MINIMUM_LINK_MASS * r * r;
+    assert!((tool.inertia.inertia_com[(2, 2)] - moment).abs() < 1e-18);
+    let warnings = model.load_warnings();
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    assert!(
+        warnings[0]
+            .starts_with("cell/two_link.urdf: link \"tool\" (moved by joint \"spin\") has no mass"),
+        "{}",
+        warnings[0]
     );
+    // The links that have mass are left as they are, without a warning.
+    let plain = Model::from_urdf_str(GOOD, "cell/two_link.urdf").unwrap();
+    assert!(plain.load_warnings().is_empty());
 }
 
 #[test]

@@ -50,6 +50,13 @@ const FLOOR_COLOUR: [f64; 3] = [0.55, 0.55, 0.52];
 const FLOOR_REFLECTIVITY: f64 = 0.6;
 const ROBOT_REFLECTIVITY: f64 = 0.7;
 const ROBOT_COLOUR: [f64; 3] = [0.9, 0.5, 0.1];
+/// Stiffness of the motor that holds a mimic joint at its master's scaled position, as an
+/// acceleration per unit of error (1/s²): a 60 Hz natural frequency, critically damped.
+const MIMIC_STIFFNESS: f64 =
+    (2.0 * std::f64::consts::PI * 60.0) * (2.0 * std::f64::consts::PI * 60.0);
+/// Damping of that motor (1/s), critical for [`MIMIC_STIFFNESS`].
+const MIMIC_DAMPING: f64 = 2.0 * 2.0 * std::f64::consts::PI * 60.0;
+
 /// Coulomb friction coefficient of every collider.
 const SURFACE_FRICTION: f64 = 0.5;
 
@@ -304,6 +311,13 @@ impl Simulation {
             if joint.lower.is_finite() && joint.upper.is_finite() {
                 builder = builder.limits(free_axis, [joint.lower, joint.upper]);
             }
+            if let Some(mimic) = &body.mimic {
+                // A mimic joint is position-driven: a stiff motor holds it at its master's
+                // scaled position (targets set every step, see `drive_mimic_joints`).
+                builder = builder
+                    .motor_model(free_axis, MotorModel::AccelerationBased)
+                    .motor_position(free_axis, mimic.offset, MIMIC_STIFFNESS, MIMIC_DAMPING);
+            }
             let parent = body.parent.expect("a jointed body has a parent");
             world
                 .multibody_joints
@@ -344,6 +358,32 @@ impl Simulation {
         sim
     }
 
+    /// Sets each mimic joint's motor target to its master's scaled position and rate now.
+    fn drive_mimic_joints(&mut self) {
+        let model = &self.scene.robot.model;
+        if !model.has_mimic_joints() {
+            return;
+        }
+        let mb = self
+            .world
+            .multibody_joints
+            .get_multibody_mut(self.multibody)
+            .expect("the robot multibody exists");
+        for i in model.dof() + 1..model.body_count() {
+            let free_axis = match model.bodies()[i].joint.as_ref().map(|j| j.kind) {
+                Some(JointKind::Prismatic) => JointAxis::LinX,
+                _ => JointAxis::AngX,
+            };
+            let target = model.body_joint_position(i, &self.q);
+            let rate = model.body_joint_rate(i, &self.qd);
+            mb.link_mut(i)
+                .expect("one link per body")
+                .joint
+                .data
+                .set_motor(free_axis, target, rate, MIMIC_STIFFNESS, MIMIC_DAMPING);
+        }
+    }
+
     /// Link order, joint damping, friction and rotor inertia of the multibody.
     fn configure_multibody(&mut self) {
         let dynamics = &self.scene.robot.joint_dynamics;
@@ -363,9 +403,18 @@ impl Simulation {
             }
         }
         // Set explicitly: the engine otherwise damps every angular coordinate by 0.1 N·m·s/rad.
-        mb.damping_mut().copy_from(&dynamics.damping);
-        mb.frictions_mut().copy_from(&dynamics.friction);
-        mb.armature_mut().copy_from(&dynamics.rotor_inertia);
+        // Mimic joints (the coordinates after the model's own) get none: their motor drives them.
+        let n = dynamics.damping.len();
+        mb.damping_mut().fill(0.0);
+        mb.damping_mut().rows_mut(0, n).copy_from(&dynamics.damping);
+        mb.frictions_mut().fill(0.0);
+        mb.frictions_mut()
+            .rows_mut(0, n)
+            .copy_from(&dynamics.friction);
+        mb.armature_mut().fill(0.0);
+        mb.armature_mut()
+            .rows_mut(0, n)
+            .copy_from(&dynamics.rotor_inertia);
         mb.set_self_contacts_enabled(true);
     }
 
@@ -444,14 +493,30 @@ impl Simulation {
     pub fn set_state(&mut self, q: &DVector<f64>, qd: &DVector<f64>) {
         let n = self.model().dof();
         assert!(q.len() == n && qd.len() == n, "set_state needs {n} values");
-        let displacement: Vec<f64> = (0..n).map(|i| q[i] - self.q[i]).collect();
+        let model = &self.scene.robot.model;
         let mb = self
             .world
             .multibody_joints
             .get_multibody_mut(self.multibody)
             .expect("the robot multibody exists");
+        // Mimic joints go straight to their masters' scaled positions and rates.
+        let mut displacement: Vec<f64> = (0..n).map(|i| q[i] - self.q[i]).collect();
+        let mut mimic_rates = Vec::new();
+        for i in model.dof() + 1..model.body_count() {
+            let link = mb.link(i).expect("one link per body");
+            let coords = link.joint().coords();
+            let now = match model.bodies()[i].joint.as_ref().map(|j| j.kind) {
+                Some(JointKind::Prismatic) => coords[0],
+                _ => coords[3],
+            };
+            displacement.push(model.body_joint_position(i, q) - now);
+            mimic_rates.push(model.body_joint_rate(i, qd));
+        }
         mb.apply_displacements(&displacement);
-        mb.generalized_velocity_mut().copy_from(qd);
+        mb.generalized_velocity_mut().rows_mut(0, n).copy_from(qd);
+        for (k, rate) in mimic_rates.into_iter().enumerate() {
+            mb.generalized_velocity_mut()[n + k] = rate;
+        }
         mb.forward_kinematics(&self.world.bodies, false);
         mb.update_rigid_bodies(&mut self.world.bodies, true);
         self.read_state();
@@ -465,14 +530,16 @@ impl Simulation {
             .multibody_joints
             .get_multibody(self.multibody)
             .expect("the robot multibody exists");
-        for (i, body) in self.scene.robot.model.bodies().iter().enumerate().skip(1) {
+        let model = &self.scene.robot.model;
+        for (i, body) in model.bodies().iter().enumerate().skip(1).take(model.dof()) {
             let coords = mb.link(i).expect("one link per body").joint().coords();
             self.q[i - 1] = match body.joint.as_ref().map(|j| j.kind) {
                 Some(JointKind::Prismatic) => coords[0],
                 _ => coords[3],
             };
         }
-        self.qd.copy_from(&mb.generalized_velocity());
+        self.qd
+            .copy_from(&mb.generalized_velocity().rows(0, model.dof()));
         for (pose, handle) in self.link_poses.iter_mut().zip(&self.links) {
             *pose = convert::to_pose(self.world.bodies[*handle].position());
         }
@@ -562,7 +629,7 @@ impl Simulation {
             rb.reset_forces(false);
             rb.reset_torques(false);
         }
-        for (i, body) in model.bodies().iter().enumerate().skip(1) {
+        for (i, body) in model.bodies().iter().enumerate().skip(1).take(n) {
             let joint = body.joint.as_ref().expect("jointed body");
             let child_pose = *self.world.bodies[self.links[i]].position();
             let axis = child_pose.rotation * convert::vector(&joint.axis);
@@ -604,6 +671,7 @@ impl Simulation {
             }
         }
 
+        self.drive_mimic_joints();
         self.world.step_with_events(&self.hooks, &());
         self.tick += 1;
 

@@ -212,3 +212,42 @@ fn bad_torques_are_refused() {
     assert!(err.to_string().contains("NaN"), "{err}");
     assert_eq!(sim.tick(), 0, "a refused step does not advance time");
 }
+
+#[test]
+fn a_mimic_finger_follows_its_master_in_the_engine_as_in_the_model() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../model/tests/data/gripper.urdf"
+    );
+    let model = Model::from_urdf_file(path).unwrap();
+    assert_eq!(model.dof(), 3, "shoulder, wrist and the left finger");
+    let mut data = Data::new(&model);
+    let mut sim = Simulation::new(&scene(path, &[0.3, -0.4, 0.02], ""));
+    let right = model.body_of_link("right_finger").unwrap();
+    let thumb = model.body_of_link("thumb_link").unwrap();
+    let mut worst: f64 = 0.0;
+    for k in 0..1500 {
+        // Hold against gravity, swing the arm, and close then open the fingers, all within
+        // the joints' limits.
+        let mut tau = gravity(&model, &mut data, sim.q());
+        let t = k as f64 * 1e-3;
+        tau[0] += 1.0 * (4.0 * t).sin();
+        tau[1] += 0.3 * (5.0 * t).cos();
+        tau[2] += 0.05 * (6.0 * t).sin();
+        sim.step(&tau).unwrap();
+        model.forward_kinematics(&mut data, sim.q());
+        for body in [right, thumb] {
+            let engine = sim.link_pose(body);
+            let fk = data.body_pose(body);
+            worst = worst.max((engine.translation.vector - fk.translation.vector).amax());
+        }
+    }
+    assert!(
+        sim.qd()[2].abs() > 1e-3 || (sim.q()[2] - 0.01).abs() > 1e-3,
+        "the left finger should have moved"
+    );
+    assert!(
+        worst < 2e-4,
+        "the engine's followers stray {worst:e} m from the model's kinematics"
+    );
+}
