@@ -39,6 +39,8 @@ const SCENES: &[(&str, Option<f64>)] = &[
     ("s018_hand_approach_ssm.toml", Some(2.0)),
     ("s018_person_present.toml", Some(3.0)),
     ("s018_walk_in.toml", Some(3.0)),
+    ("s022_panda_hand_approach.toml", Some(2.0)),
+    ("s022_panda_spheres.toml", None),
 ];
 
 /// Golden runs of a scene with `--set` settings: the name of the golden file, the scene,
@@ -196,5 +198,7 @@ golden! {
     s018_hand_approach_ssm: "s018_hand_approach_ssm",
     s018_person_present: "s018_person_present",
     s018_walk_in: "s018_walk_in",
+    s022_panda_hand_approach: "s022_panda_hand_approach",
+    s022_panda_spheres: "s022_panda_spheres",
     s002_occluded_box_faults: "s002_occluded_box_faults",
 }

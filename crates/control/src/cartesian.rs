@@ -224,6 +224,9 @@ pub struct CartesianImpedance {
     null_damping: DVector<f64>,
     jacobian: Matrix6xX<f64>,
     point_jacobian: Matrix6xX<f64>,
+    /// Coordinates of a gripper's fingers ([`Model::finger_coordinates`]), which the
+    /// repulsive forces leave alone.
+    fingers: Vec<usize>,
     mass: DMatrix<f64>,
 }
 
@@ -266,6 +269,7 @@ impl CartesianImpedance {
             null_damping,
             jacobian: Matrix6xX::zeros(n),
             point_jacobian: Matrix6xX::zeros(n),
+            fingers: model.finger_coordinates(),
             mass: DMatrix::zeros(n, n),
         }
     }
@@ -388,6 +392,10 @@ impl CartesianImpedance {
                 let point = data.body_pose(p.body) * p.offset;
                 let push = repulsion.force(&point, &p.obstacle, p.distance, &z_axis);
                 model.point_jacobian(data, p.body, &point, &mut self.point_jacobian);
+                // A gripper's fingers are the gripper's to move, not the repulsion's.
+                for &c in &self.fingers {
+                    self.point_jacobian.column_mut(c).fill(0.0);
+                }
                 *tau += self.point_jacobian.fixed_rows::<3>(0).transpose() * push.force;
                 out.applied_forces.push(AppliedForce {
                     body: p.body,

@@ -195,6 +195,9 @@ pub struct KinematicControl {
     parallel: Option<ParallelCopy>,
     jacobian: Matrix6xX<f64>,
     point_jacobian: Matrix6xX<f64>,
+    /// Coordinates of a gripper's fingers ([`Model::finger_coordinates`]), left out of the
+    /// critical points' Jacobians.
+    fingers: Vec<usize>,
     /// What the current call computed so far (the elbow error carries over from the last
     /// call that ran the parallel system).
     report: KinematicReport,
@@ -302,6 +305,7 @@ impl KinematicControl {
             parallel,
             jacobian: Matrix6xX::zeros(n),
             point_jacobian: Matrix6xX::zeros(n),
+            fingers: model.finger_coordinates(),
             report: KinematicReport::default(),
         }
     }
@@ -337,6 +341,10 @@ impl KinematicControl {
                 &at_command,
                 &mut self.point_jacobian,
             );
+            // A gripper's fingers are the gripper's to move, not avoidance's.
+            for &c in &self.fingers {
+                self.point_jacobian.column_mut(c).fill(0.0);
+            }
             out.push(Critical {
                 distance,
                 jacobian: top_rows(&self.point_jacobian, 3),

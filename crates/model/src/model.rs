@@ -203,6 +203,32 @@ pub struct Mimic {
     pub offset: f64,
 }
 
+/// Which bodies are a gripper's fingers: those moved by a mimic joint, and those whose joint
+/// a mimic joint beside it (not carried by it) follows.
+pub(crate) fn finger_bodies(bodies: &[Body]) -> Vec<bool> {
+    let carries = |ancestor: usize, body: usize| {
+        let mut current = Some(body);
+        while let Some(b) = current {
+            if b == ancestor {
+                return true;
+            }
+            current = bodies[b].parent.map(|p| p.0);
+        }
+        false
+    };
+    (0..bodies.len())
+        .map(|i| {
+            let b = &bodies[i];
+            b.mimic.is_some()
+                || b.dof.is_some_and(|c| {
+                    bodies.iter().enumerate().any(|(k, other)| {
+                        other.mimic.is_some_and(|m| m.master == c) && !carries(i, k)
+                    })
+                })
+        })
+        .collect()
+}
+
 /// A named frame: one per URDF link, attached to the body the link was merged into.
 #[derive(Debug, Clone)]
 pub struct Frame {
@@ -320,6 +346,17 @@ impl Model {
     /// What loading the description changed or left out, one message each.
     pub fn load_warnings(&self) -> &[String] {
         &self.warnings
+    }
+
+    /// The coordinates of a gripper's fingers: joints that a mimic joint beside them
+    /// follows (docs/robots.md, "Mimic joints"). The arm's controllers leave them out of
+    /// avoidance and hold them where they are.
+    pub fn finger_coordinates(&self) -> Vec<usize> {
+        let fingers = finger_bodies(&self.bodies);
+        (1..=self.dof)
+            .filter(|&i| fingers[i])
+            .map(|i| i - 1)
+            .collect()
     }
 
     /// True when some joint mimics another.

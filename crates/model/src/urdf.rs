@@ -1402,25 +1402,8 @@ fn choose_ee_frame(frames: &[Frame], bodies: &[Body]) -> FrameId {
     if let Some(i) = frames.iter().position(|f| f.name.ends_with("_ee")) {
         return FrameId(i);
     }
-    let carries = |ancestor: usize, body: usize| {
-        let mut current = Some(body);
-        while let Some(b) = current {
-            if b == ancestor {
-                return true;
-            }
-            current = bodies[b].parent.map(|p| p.0);
-        }
-        false
-    };
-    let finger = |body: BodyId| {
-        let b = &bodies[body.0];
-        b.mimic.is_some()
-            || b.dof.is_some_and(|c| {
-                bodies.iter().enumerate().any(|(k, other)| {
-                    other.mimic.is_some_and(|m| m.master == c) && !carries(body.0, k)
-                })
-            })
-    };
+    let fingers = crate::model::finger_bodies(bodies);
+    let finger = |body: BodyId| fingers[body.0];
     let depth = |body: BodyId| {
         let mut d = 0;
         let mut current = bodies[body.0].parent;

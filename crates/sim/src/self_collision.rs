@@ -29,7 +29,8 @@ pub fn excluded_pairs(model: &Model) -> Vec<(BodyId, BodyId)> {
 const SAMPLES: usize = 256;
 const SEED: u64 = 0x5e1f_c011;
 
-/// Bodies one or two joints apart in the tree (lower id first).
+/// Bodies one or two joints apart in the tree (lower id first): parent and child,
+/// grandparent and grandchild, and two children of one body (a gripper's fingers).
 pub fn neighbour_pairs(model: &Model) -> Vec<(BodyId, BodyId)> {
     let parent = |b: usize| model.bodies()[b].parent.map(|p| p.0);
     let mut pairs = Vec::new();
@@ -38,6 +39,11 @@ pub fn neighbour_pairs(model: &Model) -> Vec<(BodyId, BodyId)> {
             pairs.push((BodyId(p), BodyId(j)));
             if let Some(g) = parent(p) {
                 pairs.push((BodyId(g), BodyId(j)));
+            }
+            for k in j + 1..model.body_count() {
+                if parent(k) == Some(p) {
+                    pairs.push((BodyId(j), BodyId(k)));
+                }
             }
         }
     }

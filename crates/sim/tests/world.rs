@@ -309,6 +309,19 @@ fn self_contacts_skip_neighbours_two_joints_apart() {
     assert!(!pairs.contains(&(BodyId(0), BodyId(3))));
     assert!(inseparable_pairs(&model).is_empty());
     assert_eq!(excluded_pairs(&model), pairs);
+
+    // A gripper's two fingers hang from one body: two joints apart, like a grandchild.
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../model/tests/data/gripper.urdf"
+    );
+    let gripper = workcell_model::Model::from_urdf_file(path).unwrap();
+    let body = |link: &str| gripper.body_of_link(link).unwrap();
+    let pairs = neighbour_pairs(&gripper);
+    let sorted = |a: BodyId, b: BodyId| (a.min(b), a.max(b));
+    assert!(pairs.contains(&sorted(body("left_finger"), body("right_finger"))));
+    assert!(pairs.contains(&sorted(body("left_finger"), body("thumb_link"))));
+    assert!(!pairs.contains(&sorted(body("upper"), body("right_finger"))));
 }
 
 #[test]

@@ -1,0 +1,76 @@
+//! A second robot end to end: the Franka Panda of `assets/robots/panda.urdf`, a public
+//! description with collision meshes under `package://` paths and a mimic finger, through
+//! the seed-002 pipeline (Kinect, perception, whole-arm distancing) and through redundancy
+//! resolution, each against a twin that fails.
+
+mod common;
+
+use common::*;
+use workcell::model::Model;
+
+#[test]
+fn the_panda_loads_with_mesh_capsules_and_a_mimic_finger() {
+    let model = Model::from_robot_name("panda").expect("the shipped Panda loads");
+    assert_eq!(model.dof(), 8, "seven arm joints and one finger");
+    assert_eq!(model.mimic_bodies().len(), 1);
+    assert_eq!(model.finger_coordinates(), vec![7]);
+    assert_eq!(model.frame(model.ee_frame()).name, "panda_grasptarget");
+    // One capsule per collision mesh, each covering its mesh (volume ratio at least 1).
+    assert_eq!(model.capsules().len(), 11);
+    for capsule in model.capsules() {
+        let fit = capsule.fit.as_ref().expect("fitted to a mesh");
+        assert!(
+            fit.geometry.starts_with("mesh package://franka_panda/"),
+            "{}",
+            fit.geometry
+        );
+        let ratio = fit.volume_ratio.expect("closed meshes");
+        assert!((1.0..4.0).contains(&ratio), "{}: {ratio}", capsule.link);
+    }
+    assert!(
+        model.load_warnings().is_empty(),
+        "{:?}",
+        model.load_warnings()
+    );
+}
+
+#[test]
+fn whole_arm_distancing_keeps_a_fast_hand_off_the_panda() {
+    let on = run("s022_panda_hand_approach.toml");
+    assert_expectations_passed(&on);
+    assert!(on.contacts.is_empty(), "{:?}", on.contacts);
+    assert!(on.min_distance_overall_m.unwrap() > 0.05);
+    // With the EE as the only control point the hand reaches the arm.
+    let ee_only = run_with(
+        "s022_panda_hand_approach.toml",
+        &["controller.avoidance.whole_arm=false"],
+    );
+    assert!(
+        ee_only.contacts.iter().any(|c| c.object == "worker"),
+        "EE-only: {:?}",
+        ee_only.contacts
+    );
+}
+
+#[test]
+fn task_transition_takes_the_panda_around_a_sphere_where_maciejewski_klein_collides() {
+    let transition = run("s022_panda_spheres.toml");
+    assert_expectations_passed(&transition);
+    assert!(transition.contacts.is_empty(), "{:?}", transition.contacts);
+    assert!(transition.min_distance_overall_m.unwrap() >= 0.03);
+    assert!(
+        transition.ee_error_m.last < 0.005,
+        "{:?}",
+        transition.ee_error_m
+    );
+    assert!(transition.ee_error_m.max > 0.05, "the hand left its path");
+    let baseline = run_with(
+        "s022_panda_spheres.toml",
+        &["controller.strategy=maciejewski_klein"],
+    );
+    assert!(
+        baseline.contacts.iter().any(|c| c.object == "on_path"),
+        "{:?}",
+        baseline.contacts
+    );
+}
