@@ -9,9 +9,13 @@ use workcell_model::{Data, Model};
 
 #[derive(Debug, Args)]
 pub struct InspectArgs {
-    /// A robot in assets/robots/ (iiwa14, baxter_right_arm, anthro7, planar3) or a path to
-    /// a URDF file.
+    /// A robot in assets/robots/ (iiwa14, baxter_right_arm, anthro7, planar3, panda) or a
+    /// path to a URDF file.
     pub robot: String,
+    /// A folder to look for `package://` meshes in, before ROS_PACKAGE_PATH and the URDF's
+    /// own folders (repeatable; searched in the order given).
+    #[arg(long = "package-path", value_name = "DIR")]
+    pub package_path: Vec<std::path::PathBuf>,
     /// Joint positions, comma-separated, one per joint (rad or m); default all zero.
     #[arg(long, value_name = "q1,q2,...", allow_hyphen_values = true)]
     pub q: Option<String>,
@@ -254,7 +258,8 @@ fn to_text(model: &Model, report: &Report) -> String {
 }
 
 pub fn run(args: &InspectArgs) -> Result<(), String> {
-    let model = Model::from_robot_name(&args.robot).map_err(|e| e.to_string())?;
+    let model = Model::from_robot_name_with_packages(&args.robot, &args.package_path)
+        .map_err(|e| e.to_string())?;
     for warning in model.load_warnings() {
         eprintln!("warning: {warning}");
     }

@@ -119,3 +119,63 @@ fn bad_input_is_reported_with_exit_code_2() {
     assert_eq!(code, 2);
     assert!(stderr.contains("ROBOT"), "{stderr}");
 }
+
+#[test]
+fn a_public_description_lists_its_mimic_finger_and_mesh_capsules() {
+    let (code, stdout, stderr) = workcell(&["inspect", "panda"]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        stdout.contains("8 joints, 10 bodies, end effector \"panda_grasptarget\""),
+        "{stdout}"
+    );
+    let mimic = stdout
+        .lines()
+        .skip_while(|l| !l.starts_with("mimic joints"))
+        .nth(2)
+        .expect("a mimic joints table");
+    let cells: Vec<&str> = mimic.split_whitespace().collect();
+    assert_eq!(
+        cells,
+        [
+            "panda_finger_joint2",
+            "prismatic",
+            "panda_finger_joint1",
+            "1",
+            "0"
+        ]
+    );
+    assert_eq!(
+        stdout
+            .matches("mesh package://franka_panda/meshes/collision/")
+            .count(),
+        11,
+        "{stdout}"
+    );
+    let (code, stdout, _) = workcell(&["inspect", "panda", "--json"]);
+    assert_eq!(code, 0);
+    let report: Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(report["joints"].as_array().unwrap().len(), 8);
+    assert_eq!(report["mimic_joints"][0]["follows"], "panda_finger_joint1");
+}
+
+#[test]
+fn package_path_finds_meshes_a_copied_description_left_behind() {
+    // The Panda's URDF copied away from its meshes: package://franka_panda/... is found
+    // only through --package-path.
+    let assets = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/robots");
+    let dir = std::env::temp_dir().join(format!("workcell-inspect-pkg-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let copy = dir.join("panda.urdf");
+    std::fs::copy(format!("{assets}/panda.urdf"), &copy).unwrap();
+    let copy = copy.to_str().unwrap();
+    let (code, _, stderr) = workcell(&["inspect", copy]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("package `franka_panda` has no such file; tried")
+            && stderr.contains("--package-path"),
+        "{stderr}"
+    );
+    let (code, stdout, stderr) = workcell(&["inspect", copy, "--package-path", assets]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("panda_finger_joint2"), "{stdout}");
+}

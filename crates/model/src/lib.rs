@@ -42,7 +42,7 @@ pub mod robots;
 mod spatial;
 mod urdf;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 pub use error::{Location, ModelError};
 pub use geometry::{closest_between_segments, closest_on_segment};
@@ -64,6 +64,15 @@ impl Model {
 
     /// Loads a URDF file (a regular file of at most [`Model::MAX_URDF_BYTES`]).
     pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Model, ModelError> {
+        Model::from_urdf_file_with_packages(path, &[])
+    }
+
+    /// Loads a URDF file, looking for `package://` meshes in `packages` (folders, in order)
+    /// before `ROS_PACKAGE_PATH` and the URDF's own folders (docs/robots.md, "Meshes").
+    pub fn from_urdf_file_with_packages(
+        path: impl AsRef<Path>,
+        packages: &[PathBuf],
+    ) -> Result<Model, ModelError> {
         let path = path.as_ref();
         let text =
             read_text_input(path, Self::MAX_URDF_BYTES).map_err(|message| ModelError::Io {
@@ -74,17 +83,26 @@ impl Model {
                 },
                 message,
             })?;
-        urdf::load(&text, path)
+        urdf::load(&text, path, packages)
     }
 
-    /// Builds a model from URDF text; `source` names it in error messages.
+    /// Builds a model from URDF text; `source` names it in error messages and is the
+    /// folder relative mesh paths start from.
     pub fn from_urdf_str(text: &str, source: impl AsRef<Path>) -> Result<Model, ModelError> {
-        urdf::load(text, source.as_ref())
+        urdf::load(text, source.as_ref(), &[])
     }
 
     /// Loads one of the robots in `assets/robots/` by name (`iiwa14`, `planar3`, …) or a
     /// URDF file by path; see [`robots::resolve`].
     pub fn from_robot_name(name_or_path: &str) -> Result<Model, ModelError> {
         Model::from_urdf_file(robots::resolve(name_or_path)?)
+    }
+
+    /// [`Model::from_robot_name`] with folders to search for `package://` meshes first.
+    pub fn from_robot_name_with_packages(
+        name_or_path: &str,
+        packages: &[PathBuf],
+    ) -> Result<Model, ModelError> {
+        Model::from_urdf_file_with_packages(robots::resolve(name_or_path)?, packages)
     }
 }

@@ -165,7 +165,8 @@ pub fn resolve_mesh_path(
     }
     Err(format!(
         "mesh `{filename}`: package `{name}` has no such file; tried {} (add the folder that \
-         holds `{name}` to ROS_PACKAGE_PATH)",
+         holds `{name}` to the scene's robot.package_path, to `--package-path`, or to \
+         ROS_PACKAGE_PATH)",
         tried.join(", ")
     ))
 }

@@ -775,7 +775,7 @@ fn axis_kind(axis: &Vector3<f64>) -> AxisKind {
 }
 
 /// Builds a model from URDF text. `source` names the document in error messages.
-pub(crate) fn load(text: &str, source: &Path) -> Result<Model, ModelError> {
+pub(crate) fn load(text: &str, source: &Path, packages: &[PathBuf]) -> Result<Model, ModelError> {
     let loader = Loader {
         text,
         source: source.to_path_buf(),
@@ -1195,7 +1195,11 @@ pub(crate) fn load(text: &str, source: &Path) -> Result<Model, ModelError> {
     // Frames, inertias and geometry, in the depth-first order of links.
     let meshes = MeshPaths {
         base: loader.source.parent().unwrap_or(Path::new(".")),
-        packages: package_path_from_environment(),
+        packages: packages
+            .iter()
+            .cloned()
+            .chain(package_path_from_environment())
+            .collect(),
     };
     let materials: HashMap<&str, [f64; 4]> = robot
         .materials

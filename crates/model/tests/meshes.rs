@@ -369,3 +369,40 @@ fn unreadable_meshes_are_refused_with_the_file_and_what_is_wrong() {
         TriangleMesh::load(Path::new("/dev/zero"), &Vector3::repeat(1.0)).expect_err("not a file");
     assert!(device.contains("is not a regular file"), "{device}");
 }
+
+#[test]
+fn a_package_folder_given_to_the_loader_is_searched_first() {
+    // The description and its meshes in unrelated folders, as when a URDF is exported from
+    // xacro into a scene's folder while the meshes stay in their package.
+    let packages = folder("given_packages");
+    let mesh_dir = packages.join("arm_description/meshes");
+    std::fs::create_dir_all(&mesh_dir).unwrap();
+    binary_stl(&mesh_dir.join("link.stl"), &cube());
+    let cell = folder("given_cell");
+    let urdf = r#"<robot name="packaged">
+  <link name="base"><collision><geometry><sphere radius="0.1"/></geometry></collision></link>
+  <joint name="j1" type="continuous"><parent link="base"/><child link="link"/><axis xyz="0 0 1"/></joint>
+  <link name="link">
+    <inertial><mass value="1.0"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><geometry><mesh filename="package://arm_description/meshes/link.stl"/></geometry></collision>
+  </link>
+</robot>
+"#;
+    let path = cell.join("packaged.urdf");
+    std::fs::write(&path, urdf).unwrap();
+    let missing = Model::from_urdf_file(&path).expect_err("not beside the URDF");
+    let message = missing.to_string();
+    assert!(
+        message.contains("package `arm_description` has no such file")
+            && message.contains("robot.package_path")
+            && message.contains("--package-path"),
+        "{message}"
+    );
+    let model = Model::from_urdf_file_with_packages(&path, &[packages.clone()])
+        .expect("found in the folder given");
+    let fit = model.capsules()[1].fit.as_ref().unwrap();
+    assert_eq!(
+        fit.geometry,
+        "mesh package://arm_description/meshes/link.stl"
+    );
+}

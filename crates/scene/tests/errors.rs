@@ -528,3 +528,66 @@ fn ssm_keys_load_with_their_defaults_and_refuse_bad_values_at_their_place() {
         format!("{VALID}\n[[expect]]\nname = \"t\"\nkind = \"task_completed\"\nat_most = 0.0\n");
     assert_one(&text, "0.0\n", &["at_most must be > 0"]);
 }
+
+#[test]
+fn package_path_lists_folders_relative_to_the_scene() {
+    let text = VALID.replace(
+        "model = \"iiwa14\"",
+        "model = \"iiwa14\"\npackage_path = [\"descriptions\", 7]",
+    );
+    assert_one(
+        &text,
+        "7]",
+        &["[robot]", "`package_path` lists folders as strings"],
+    );
+
+    // A description whose mesh lives in a package beside the scene, not beside the URDF.
+    let root = std::env::temp_dir().join(format!("workcell-package-path-{}", std::process::id()));
+    let meshes = root.join("descriptions/tool_description/meshes");
+    std::fs::create_dir_all(&meshes).unwrap();
+    std::fs::create_dir_all(root.join("urdf")).unwrap();
+    let mut obj = String::new();
+    for v in 0..8 {
+        let c = |bit: i32| if v & bit == 0 { -0.05 } else { 0.05 };
+        obj += &format!("v {} {} {}\n", c(1), c(2), c(4));
+    }
+    for f in [
+        "1 3 4 2", "5 6 8 7", "1 2 6 5", "3 7 8 4", "1 5 7 3", "2 4 8 6",
+    ] {
+        obj += &format!("f {f}\n");
+    }
+    std::fs::write(meshes.join("tool.obj"), obj).unwrap();
+    std::fs::write(
+        root.join("urdf/tool.urdf"),
+        r#"<robot name="tool">
+  <link name="base"/>
+  <joint name="spin" type="continuous"><parent link="base"/><child link="tool"/><axis xyz="0 0 1"/></joint>
+  <link name="tool">
+    <inertial><mass value="1.0"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><geometry><mesh filename="package://tool_description/meshes/tool.obj"/></geometry></collision>
+  </link>
+</robot>
+"#,
+    )
+    .unwrap();
+    let scene_text = |package_path: &str| {
+        format!(
+            "[scene]\nname = \"t\"\nduration = 1.0\n\n[robot]\nmodel = \"urdf/tool.urdf\"\n{package_path}\n"
+        )
+    };
+    let scene_path = root.join("cell.toml");
+    let without = parse_scene(&scene_text(""), &scene_path).expect_err("mesh not found");
+    assert!(
+        without.0[0]
+            .to_string()
+            .contains("package `tool_description` has no such file"),
+        "{}",
+        without.0[0]
+    );
+    let scene = parse_scene(
+        &scene_text("package_path = [\"descriptions\"]"),
+        &scene_path,
+    )
+    .expect("found through the scene's package_path");
+    assert_eq!(scene.robot.model.capsules().len(), 1);
+}

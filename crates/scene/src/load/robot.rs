@@ -45,6 +45,20 @@ fn robot(t: &Table<'_, '_>, scene_path: &Path) -> Option<RobotSetup> {
             n.finish();
             e
         });
+    // Folders to look for `package://` meshes in, relative to the scene file.
+    let scene_dir = scene_path.parent().unwrap_or(Path::new("."));
+    let mut packages = Vec::new();
+    if let Some((items, _)) = t.opt_array("package_path") {
+        for (value, span) in items {
+            match value {
+                toml::de::DeValue::String(s) => packages.push(scene_dir.join(s.as_ref())),
+                _ => t.error(
+                    &span,
+                    "`package_path` lists folders as strings, e.g. [\"../descriptions\"]",
+                ),
+            }
+        }
+    }
     let model_ref = model_ref?;
     let model_span = t.raw("model").map_or(t.span(), |v| v.1);
     // A path is relative to the scene file; a name is looked up in assets/robots.
@@ -55,7 +69,7 @@ fn robot(t: &Table<'_, '_>, scene_path: &Path) -> Option<RobotSetup> {
     } else {
         model_ref.to_string()
     };
-    let model = match Model::from_robot_name(&resolved) {
+    let model = match Model::from_robot_name_with_packages(&resolved, &packages) {
         Ok(m) => m,
         Err(e) => {
             t.error(&model_span, format!("robot model \"{model_ref}\": {e}"));
