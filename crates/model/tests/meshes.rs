@@ -398,7 +398,7 @@ fn a_package_folder_given_to_the_loader_is_searched_first() {
             && message.contains("--package-path"),
         "{message}"
     );
-    let model = Model::from_urdf_file_with_packages(&path, &[packages.clone()])
+    let model = Model::from_urdf_file_with_packages(&path, std::slice::from_ref(&packages))
         .expect("found in the folder given");
     let fit = model.capsules()[1].fit.as_ref().unwrap();
     assert_eq!(
