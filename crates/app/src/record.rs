@@ -17,7 +17,7 @@ use re_sdk::blueprint::{
 };
 use re_sdk::{RecordingStream, RecordingStreamBuilder};
 use workcell_control::{AppliedForce, ControlOutput};
-use workcell_model::{Model, Pose};
+use workcell_model::{Model, Pose, TriangleMesh, Visual, VisualShape};
 use workcell_perception::{Cloud, Occlusion, PerceptionOutput, PointEstimate, Stick};
 use workcell_safety::Verdict;
 use workcell_scene::{ObjectId, Scene, Shape, Snapshot};
@@ -31,7 +31,7 @@ use crate::run::{Assembly, ObstacleSource};
 mod rr {
     pub use re_sdk_types::archetypes::*;
     pub use re_sdk_types::components::{Color, FillMode, MediaType};
-    pub use re_sdk_types::datatypes::Quaternion;
+    pub use re_sdk_types::datatypes::{Quaternion, Rgba32, UVec3D};
 }
 
 /// Where a recording goes.
@@ -231,6 +231,29 @@ fn colour(rgb: [f64; 3]) -> rr::Color {
     rr::Color::from_rgb(c[0], c[1], c[2])
 }
 
+/// A visual mesh as the viewer's mesh, its vertices in the link's frame, with smooth normals
+/// (each vertex's the area-weighted sum of its triangles') and the URDF's colour.
+fn visual_mesh(mesh: &TriangleMesh, visual: &Visual) -> rr::Mesh3D {
+    let points: Vec<Point3<f64>> = mesh.vertices.iter().map(|v| visual.offset * v).collect();
+    let mut normals = vec![Vector3::<f64>::zeros(); points.len()];
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|i| i as usize);
+        let n = (points[b] - points[a]).cross(&(points[c] - points[a]));
+        for i in [a, b, c] {
+            normals[i] += n;
+        }
+    }
+    let rgba = visual.rgba.unwrap_or([0.85, 0.85, 0.85, 1.0]);
+    let c = rgba.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8);
+    rr::Mesh3D::new(points.iter().map(|p| [p.x as f32, p.y as f32, p.z as f32]))
+        .with_triangle_indices(mesh.triangles.iter().map(|t| rr::UVec3D::from(*t)))
+        .with_vertex_normals(normals.iter().map(|n| {
+            let n = n.try_normalize(1e-18).unwrap_or(Vector3::z());
+            [n.x as f32, n.y as f32, n.z as f32]
+        }))
+        .with_albedo_factor(rr::Rgba32::from_unmultiplied_rgba(c[0], c[1], c[2], c[3]))
+}
+
 /// Logs `shape` at `offset` (in the entity's frame) under `entity`.
 fn log_shape(
     stream: &RecordingStream,
@@ -396,6 +419,22 @@ impl Recorder {
                 }
                 ObjectId::Obstacle(_) | ObjectId::Person { .. } => {}
             }
+        }
+        self.log_visual_meshes(sim.model())
+    }
+
+    /// Logs each visual mesh of the robot once, in its link's frame (posed with the link).
+    fn log_visual_meshes(&self, model: &Model) -> Result<(), String> {
+        for (k, visual) in model.visuals().iter().enumerate() {
+            let VisualShape::Mesh { path, scale, .. } = &visual.shape else {
+                continue;
+            };
+            let mesh = TriangleMesh::load(path, scale)
+                .map_err(|e| format!("robot {} link \"{}\": {e}", model.name, visual.link))?;
+            let entity = format!("{}/visual_{k}", self.link_entities[visual.body.0]);
+            self.stream
+                .log_static(entity.as_str(), &visual_mesh(&mesh, visual))
+                .map_err(error)?;
         }
         Ok(())
     }

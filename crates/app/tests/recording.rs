@@ -252,3 +252,47 @@ fn each_contact_with_a_person_is_marked_with_its_pfl_score() {
     assert!(scored > 0);
     assert_eq!(contents.rows.get("/world/pfl").copied(), Some(scored));
 }
+
+#[test]
+fn a_mesh_robot_is_recorded_with_its_visual_meshes() {
+    // The shipped Panda (assets/robots/panda.urdf): one mesh per link, logged once in the
+    // link's frame, which the link's transform poses at every recorded step.
+    let scene = scene_file(
+        "panda",
+        r#"
+[scene]
+name = "panda"
+duration = 0.1
+[robot]
+model = "panda"
+q = [0.0, 0.1, 0.0, -1.0, 0.0, 1.9, 0.785, 0.02]
+[record]
+rate_hz = 50.0
+"#,
+    );
+    let out = scene.with_extension("rrd");
+    let (code, stdout, stderr) = workcell(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let contents = read(&out);
+    let meshes: Vec<&String> = contents
+        .rows
+        .keys()
+        .filter(|e| e.contains("/visual_"))
+        .collect();
+    assert_eq!(meshes.len(), 11, "{meshes:?}");
+    assert!(
+        contents
+            .rows
+            .contains_key("/world/robot/panda_link1/visual_1"),
+        "{meshes:?}"
+    );
+    assert_eq!(
+        contents.rows["/world/robot/panda_link7"], 5,
+        "posed every step"
+    );
+}

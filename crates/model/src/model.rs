@@ -294,7 +294,10 @@ pub enum VisualShape {
         radius: f64,
     },
     Mesh {
+        /// As the URDF wrote it (`package://…`, relative, …).
         filename: String,
+        /// Where it was found (docs/robots.md, "Meshes").
+        path: std::path::PathBuf,
         scale: Vector3<f64>,
     },
 }

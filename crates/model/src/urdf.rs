@@ -732,7 +732,7 @@ pub(crate) struct MeshPaths<'p> {
     pub packages: Vec<PathBuf>,
 }
 
-fn visual_shape(visual: &urdf_rs::Visual) -> Result<VisualShape, String> {
+fn visual_shape(visual: &urdf_rs::Visual, meshes: &MeshPaths<'_>) -> Result<VisualShape, String> {
     if !finite_pose(&visual.origin) {
         return Err("<visual> origin has a non-finite value".into());
     }
@@ -755,10 +755,20 @@ fn visual_shape(visual: &urdf_rs::Visual) -> Result<VisualShape, String> {
         urdf_rs::Geometry::Sphere { radius } => VisualShape::Sphere {
             radius: positive("<sphere> radius", *radius)?,
         },
-        urdf_rs::Geometry::Mesh { filename, scale } => VisualShape::Mesh {
-            filename: filename.clone(),
-            scale: scale.map_or(Vector3::repeat(1.0), |s| Vector3::new(s[0], s[1], s[2])),
-        },
+        urdf_rs::Geometry::Mesh { filename, scale } => {
+            let scale = scale.map_or(Vector3::repeat(1.0), |s| Vector3::new(s[0], s[1], s[2]));
+            if !scale.iter().all(|v| v.is_finite() && *v != 0.0) {
+                return Err(format!(
+                    "<visual> mesh `{filename}`: scale must be finite and non-zero on every axis"
+                ));
+            }
+            VisualShape::Mesh {
+                filename: filename.clone(),
+                path: resolve_mesh_path(filename, meshes.base, &meshes.packages)
+                    .map_err(|m| format!("<visual> {m}"))?,
+                scale,
+            }
+        }
     })
 }
 
@@ -1237,7 +1247,7 @@ pub(crate) fn load(text: &str, source: &Path, packages: &[PathBuf]) -> Result<Mo
             });
         }
         for visual in &link.visual {
-            let shape = visual_shape(visual)
+            let shape = visual_shape(visual, &meshes)
                 .map_err(|m| loader.invalid(link_at(&link.name), &element, m))?;
             let rgba = visual.material.as_ref().and_then(|m| {
                 m.color
