@@ -204,7 +204,7 @@ fn to_text(model: &Model, report: &Report) -> String {
     let _ = writeln!(out, "\ncollision capsules (body frame)");
     let _ = writeln!(
         out,
-        "  {:<24} {:>9} {:>9}  fitted to (capsule / geometry volume)",
+        "  {:<24} {:>9} {:>9}  fitted to (capsules' / geometry's volume)",
         "link", "radius", "length"
     );
     for c in model.capsules() {
@@ -212,7 +212,12 @@ fn to_text(model: &Model, report: &Report) -> String {
             let ratio = f
                 .volume_ratio
                 .map_or("open mesh, no volume".to_string(), |r| format!("{r:.2}"));
-            format!("{} ({ratio})", f.geometry)
+            let (k, n) = f.part;
+            if n > 1 {
+                format!("{} ({ratio} for all {n}; capsule {k} of {n})", f.geometry)
+            } else {
+                format!("{} ({ratio})", f.geometry)
+            }
         });
         let _ = writeln!(
             out,

@@ -49,14 +49,14 @@ pub use geometry::{closest_between_segments, closest_on_segment};
 pub use input::{read_text_input, shown_number};
 pub use kinematics::Data;
 pub use mesh::{
-    TriangleMesh, capsule_volume, covering_capsule, package_path_from_environment,
-    resolve_mesh_path,
+    TriangleMesh, capsule_volume, covering_capsule, covering_capsules,
+    package_path_from_environment, resolve_mesh_path,
 };
 pub use model::{
     Body, BodyId, Capsule, CapsuleFit, Frame, FrameId, Joint, JointKind, Mimic, Model, Pose,
     PosedCapsule, RigidInertia, Visual, VisualShape,
 };
-pub use urdf::{MINIMUM_LINK_MASS, MINIMUM_LINK_RADIUS};
+pub use urdf::{MAX_CAPSULES_PER_MESH, MINIMUM_LINK_MASS, MINIMUM_LINK_RADIUS};
 
 impl Model {
     /// The largest URDF file read (bytes).

@@ -189,16 +189,7 @@ pub fn package_path_from_environment() -> Vec<PathBuf> {
 /// when the points are as wide as long).
 pub fn covering_capsule(points: &[Point3<f64>]) -> (Point3<f64>, Point3<f64>, f64) {
     assert!(!points.is_empty(), "a capsule covers at least one point");
-    let n = points.len() as f64;
-    let mean = points.iter().map(|p| p.coords).sum::<Vector3<f64>>() / n;
-    let mut covariance = Matrix3::zeros();
-    for p in points {
-        let d = p.coords - mean;
-        covariance += d * d.transpose();
-    }
-    let eigen = SymmetricEigen::new(covariance / n);
-    let largest = eigen.eigenvalues.imax();
-    let axis: Vector3<f64> = eigen.eigenvectors.column(largest).normalize();
+    let axis = principal_axis(points);
     let across = |p: &Vector3<f64>| p - axis * axis.dot(p);
     // The line's place across the axis: the middle of the points' extent in the two
     // directions across it.
@@ -247,6 +238,111 @@ pub fn covering_capsule(points: &[Point3<f64>]) -> (Point3<f64>, Point3<f64>, f6
         .map(|p| (p.coords - middle).norm())
         .fold(0.0, f64::max);
     (Point3::from(middle), Point3::from(middle), radius)
+}
+
+/// Capsules that together cover every vertex of a mesh (`points`, `triangles`): one
+/// [`covering_capsule`], or, for a long or bent mesh, the mesh cut across one of its
+/// principal axes into 2 to `max_parts` slabs of equal length, each covered by its own
+/// capsule (the axis and count of least total volume). A cut
+/// keeps the points where the mesh's edges cross it in both slabs, so the capsules also meet
+/// along every edge. More capsules are taken only where each added one makes the total
+/// volume at least a fifth smaller.
+pub fn covering_capsules(
+    points: &[Point3<f64>],
+    triangles: &[[u32; 3]],
+    max_parts: usize,
+) -> Vec<(Point3<f64>, Point3<f64>, f64)> {
+    let volume = |parts: &[(Point3<f64>, Point3<f64>, f64)]| -> f64 {
+        parts
+            .iter()
+            .map(|(a, b, r)| capsule_volume((b - a).norm(), *r))
+            .sum()
+    };
+    let mut best = vec![covering_capsule(points)];
+    let mut best_volume = volume(&best);
+    if points.len() < 8 {
+        return best;
+    }
+    let axes = principal_axes(points);
+    for (axis, parts) in axes
+        .iter()
+        .flat_map(|axis| (2..=max_parts).map(move |parts| (axis, parts)))
+    {
+        let along: Vec<f64> = points.iter().map(|p| axis.dot(&p.coords)).collect();
+        let (low, high) = along
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &t| {
+                (l.min(t), h.max(t))
+            });
+        let cuts: Vec<f64> = (1..parts)
+            .map(|i| low + (high - low) * i as f64 / parts as f64)
+            .collect();
+        let slab = |t: f64| cuts.iter().filter(|&&c| t > c).count();
+        let mut slabs: Vec<Vec<Point3<f64>>> = vec![Vec::new(); parts];
+        for (p, &t) in points.iter().zip(&along) {
+            slabs[slab(t)].push(*p);
+        }
+        for triangle in triangles {
+            for e in 0..3 {
+                let (i, j) = (triangle[e] as usize, triangle[(e + 1) % 3] as usize);
+                let (ti, tj) = (along[i], along[j]);
+                for (k, &c) in cuts.iter().enumerate() {
+                    if (ti - c) * (tj - c) < 0.0 {
+                        let crossing = points[i] + (points[j] - points[i]) * ((c - ti) / (tj - ti));
+                        slabs[k].push(crossing);
+                        slabs[k + 1].push(crossing);
+                    }
+                }
+            }
+        }
+        if slabs.iter().any(Vec::is_empty) {
+            continue;
+        }
+        let candidate: Vec<_> = slabs.iter().map(|s| covering_capsule(s)).collect();
+        let candidate_volume = volume(&candidate);
+        // Each capsule beyond the first must have paid for itself.
+        let needed = 0.8_f64.powi(candidate.len() as i32 - best.len() as i32);
+        if candidate.len() > best.len() && candidate_volume < needed * best_volume
+            || candidate.len() <= best.len() && candidate_volume < best_volume
+        {
+            best = candidate;
+            best_volume = candidate_volume;
+        }
+    }
+    best
+}
+
+/// The eigen decomposition of the points' covariance.
+fn covariance_eigen(points: &[Point3<f64>]) -> SymmetricEigen<f64, nalgebra::U3> {
+    let n = points.len() as f64;
+    let mean = points.iter().map(|p| p.coords).sum::<Vector3<f64>>() / n;
+    let mut covariance = Matrix3::zeros();
+    for p in points {
+        let d = p.coords - mean;
+        covariance += d * d.transpose();
+    }
+    SymmetricEigen::new(covariance / n)
+}
+
+/// The points' principal direction: the eigenvector of their covariance with the largest
+/// eigenvalue (unit length).
+fn principal_axis(points: &[Point3<f64>]) -> Vector3<f64> {
+    let eigen = covariance_eigen(points);
+    eigen
+        .eigenvectors
+        .column(eigen.eigenvalues.imax())
+        .normalize()
+}
+
+/// The three principal directions, the longest first.
+fn principal_axes(points: &[Point3<f64>]) -> Vec<Vector3<f64>> {
+    let eigen = covariance_eigen(points);
+    let mut order = [0, 1, 2];
+    order.sort_by(|&i, &j| eigen.eigenvalues[j].total_cmp(&eigen.eigenvalues[i]));
+    order
+        .iter()
+        .map(|&i| eigen.eigenvectors.column(i).normalize())
+        .collect()
 }
 
 /// The volume of a capsule of core length `length` and `radius`.

@@ -262,9 +262,11 @@ pub struct Capsule {
 pub struct CapsuleFit {
     /// `box`, `cylinder`, or `mesh <filename>`.
     pub geometry: String,
-    /// The capsule's volume over the geometry's (at least 1: it covers it), when the
-    /// geometry encloses one.
+    /// The volume of the capsules fitted to this geometry over the geometry's (at least 1:
+    /// they cover it), when the geometry encloses one.
     pub volume_ratio: Option<f64>,
+    /// This capsule's place among those fitted to the geometry: (k, of n), from 1.
+    pub part: (usize, usize),
 }
 
 /// A capsule posed in world coordinates.

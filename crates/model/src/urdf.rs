@@ -10,8 +10,8 @@ use quick_xml::events::Event;
 use crate::error::{Location, ModelError};
 use crate::input::shown_number;
 use crate::mesh::{
-    TriangleMesh, capsule_volume, covering_capsule, package_path_from_environment,
-    resolve_mesh_path,
+    TriangleMesh, capsule_volume, covering_capsule, covering_capsules,
+    package_path_from_environment, resolve_mesh_path,
 };
 use crate::model::{
     AxisKind, Body, BodyId, Capsule, CapsuleFit, Frame, FrameId, Joint, JointKind, Mimic, Model,
@@ -646,12 +646,16 @@ fn positive(name: &str, value: f64) -> Result<f64, String> {
 /// geometry's volume when it has one (m³).
 type Covered = Option<(String, Option<f64>)>;
 
-/// Collision geometry in the link frame as a capsule (a, b, radius): a capsule or sphere as
-/// it is, a cylinder, box or mesh covered by the tightest capsule along its principal axis.
-fn collision_capsule(
+/// One capsule (a, b, radius) in the link frame.
+type Segment = (Point3<f64>, Point3<f64>, f64);
+
+/// Collision geometry in the link frame as capsules: a capsule or sphere as it is, a
+/// cylinder or box covered by the tightest capsule along its principal axis, a mesh by one
+/// such capsule or, for a long or bent mesh, a few (`covering_capsules`).
+fn collision_capsules(
     collision: &urdf_rs::Collision,
     meshes: &MeshPaths<'_>,
-) -> Result<(Point3<f64>, Point3<f64>, f64, Covered), String> {
+) -> Result<(Vec<Segment>, Covered), String> {
     if !finite_pose(&collision.origin) {
         return Err("<collision> origin has a non-finite value".into());
     }
@@ -664,16 +668,18 @@ fn collision_capsule(
             }
             let half = Vector3::new(0.0, 0.0, length / 2.0);
             Ok((
-                origin * Point3::from(-half),
-                origin * Point3::from(half),
-                radius,
+                vec![(
+                    origin * Point3::from(-half),
+                    origin * Point3::from(half),
+                    radius,
+                )],
                 None,
             ))
         }
         urdf_rs::Geometry::Sphere { radius } => {
             let radius = positive("<sphere> radius", *radius)?;
             let centre = origin * Point3::origin();
-            Ok((centre, centre, radius, None))
+            Ok((vec![(centre, centre, radius)], None))
         }
         urdf_rs::Geometry::Cylinder { radius, length } => {
             // The capsule that covers a cylinder best: its axis, ends at the faces.
@@ -682,9 +688,11 @@ fn collision_capsule(
             let half = Vector3::new(0.0, 0.0, length / 2.0);
             let volume = std::f64::consts::PI * radius * radius * length;
             Ok((
-                origin * Point3::from(-half),
-                origin * Point3::from(half),
-                radius,
+                vec![(
+                    origin * Point3::from(-half),
+                    origin * Point3::from(half),
+                    radius,
+                )],
                 Some(("cylinder".to_string(), Some(volume))),
             ))
         }
@@ -700,9 +708,11 @@ fn collision_capsule(
                     origin * Point3::new(sign(1) * half.x, sign(2) * half.y, sign(4) * half.z)
                 })
                 .collect();
-            let (a, b, radius) = covering_capsule(&corners);
             let volume = 8.0 * half.x * half.y * half.z;
-            Ok((a, b, radius, Some(("box".to_string(), Some(volume)))))
+            Ok((
+                vec![covering_capsule(&corners)],
+                Some(("box".to_string(), Some(volume))),
+            ))
         }
         urdf_rs::Geometry::Mesh { filename, scale } => {
             let scale = scale.map_or(Vector3::repeat(1.0), |s| Vector3::new(s[0], s[1], s[2]));
@@ -714,12 +724,9 @@ fn collision_capsule(
             let path = resolve_mesh_path(filename, meshes.base, &meshes.packages)?;
             let mesh = TriangleMesh::load(&path, &scale)?;
             let points: Vec<Point3<f64>> = mesh.vertices.iter().map(|v| origin * v).collect();
-            let (a, b, radius) = covering_capsule(&points);
             let volume = mesh.volume();
             Ok((
-                a,
-                b,
-                radius,
+                covering_capsules(&points, &mesh.triangles, MAX_CAPSULES_PER_MESH),
                 Some((format!("mesh {filename}"), (volume > 0.0).then_some(volume))),
             ))
         }
@@ -1231,20 +1238,29 @@ pub(crate) fn load(text: &str, source: &Path, packages: &[PathBuf]) -> Result<Mo
         bodies[body.0].inertia = bodies[body.0].inertia.combined(&inertia);
         let element = format!("link \"{}\"", link.name);
         for collision in &link.collision {
-            let (a, b, radius, covered) = collision_capsule(collision, &meshes)
+            let (parts, covered) = collision_capsules(collision, &meshes)
                 .map_err(|m| loader.invalid(link_at(&link.name), &element, m))?;
-            let fit = covered.map(|(geometry, volume)| CapsuleFit {
-                geometry,
-                volume_ratio: volume.map(|v| capsule_volume((b - a).norm(), radius) / v),
-            });
-            capsules.push(Capsule {
-                body,
-                link: link.name.clone(),
-                a: link_pose * a,
-                b: link_pose * b,
-                radius,
-                fit,
-            });
+            // The fit is the group's: all its capsules' volume over the geometry's.
+            let total: f64 = parts
+                .iter()
+                .map(|(a, b, r)| capsule_volume((b - a).norm(), *r))
+                .sum();
+            let count = parts.len();
+            for (k, (a, b, radius)) in parts.into_iter().enumerate() {
+                let fit = covered.as_ref().map(|(geometry, volume)| CapsuleFit {
+                    geometry: geometry.clone(),
+                    volume_ratio: volume.map(|v| total / v),
+                    part: (k + 1, count),
+                });
+                capsules.push(Capsule {
+                    body,
+                    link: link.name.clone(),
+                    a: link_pose * a,
+                    b: link_pose * b,
+                    radius,
+                    fit,
+                });
+            }
         }
         for visual in &link.visual {
             let shape = visual_shape(visual, &meshes)
@@ -1348,6 +1364,9 @@ pub(crate) fn load(text: &str, source: &Path, packages: &[PathBuf]) -> Result<Mo
     }
     Ok(model)
 }
+
+/// The most capsules one collision mesh is covered by.
+pub const MAX_CAPSULES_PER_MESH: usize = 3;
 
 /// Mass (kg) given to a moving link that has none and carries none.
 pub const MINIMUM_LINK_MASS: f64 = 0.01;

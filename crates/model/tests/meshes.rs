@@ -5,7 +5,9 @@
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Point3, Vector3};
-use workcell_model::{Model, TriangleMesh, covering_capsule, resolve_mesh_path};
+use workcell_model::{
+    Model, TriangleMesh, capsule_volume, covering_capsule, covering_capsules, resolve_mesh_path,
+};
 
 fn folder(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("workcell-meshes-{}-{name}", std::process::id()));
@@ -405,4 +407,89 @@ fn a_package_folder_given_to_the_loader_is_searched_first() {
         fit.geometry,
         "mesh package://arm_description/meshes/link.stl"
     );
+}
+
+/// The triangles of an axis-aligned box from `low` to `high` (8 vertices, 12 triangles),
+/// appended to `points` and `triangles`.
+fn box_mesh(
+    low: [f64; 3],
+    high: [f64; 3],
+    points: &mut Vec<Point3<f64>>,
+    triangles: &mut Vec<[u32; 3]>,
+) {
+    let first = points.len() as u32;
+    for k in 0..8 {
+        let pick = |axis: usize, bit: usize| if k & bit == 0 { low[axis] } else { high[axis] };
+        points.push(Point3::new(pick(0, 1), pick(1, 2), pick(2, 4)));
+    }
+    for quad in [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ] {
+        let [a, b, c, d] = quad.map(|i| first + i);
+        triangles.push([a, b, c]);
+        triangles.push([a, c, d]);
+    }
+}
+
+#[test]
+fn a_bent_mesh_is_covered_by_a_few_capsules_and_a_plain_one_by_one() {
+    // An L of two 0.5 m bars, 6 cm thick: one capsule would have to span the bend.
+    let (mut points, mut triangles) = (Vec::new(), Vec::new());
+    box_mesh(
+        [0.0, 0.0, 0.0],
+        [0.5, 0.06, 0.06],
+        &mut points,
+        &mut triangles,
+    );
+    box_mesh(
+        [0.0, 0.0, 0.0],
+        [0.06, 0.5, 0.06],
+        &mut points,
+        &mut triangles,
+    );
+    let volume = |parts: &[(Point3<f64>, Point3<f64>, f64)]| -> f64 {
+        parts
+            .iter()
+            .map(|(a, b, r)| capsule_volume((b - a).norm(), *r))
+            .sum()
+    };
+    let single = covering_capsule(&points);
+    let parts = covering_capsules(&points, &triangles, 3);
+    assert!(parts.len() >= 2, "{parts:?}");
+    assert!(
+        volume(&parts) < 0.8_f64.powi(parts.len() as i32 - 1) * volume(&[single]),
+        "{} against one capsule's {}",
+        volume(&parts),
+        volume(&[single])
+    );
+    // Every vertex, and every point along every edge, lies in some capsule.
+    let covered = |p: &Point3<f64>| {
+        parts
+            .iter()
+            .any(|(a, b, r)| (workcell_model::closest_on_segment(p, a, b) - p).norm() <= r + 1e-9)
+    };
+    for t in &triangles {
+        for e in 0..3 {
+            let (p, q) = (points[t[e] as usize], points[t[(e + 1) % 3] as usize]);
+            for s in 0..=20 {
+                let x = p + (q - p) * (s as f64 / 20.0);
+                assert!(covered(&x), "{x} is outside every capsule");
+            }
+        }
+    }
+    // A straight cylinder keeps its one capsule.
+    let (mut points, mut triangles) = (Vec::new(), Vec::new());
+    for (k, t) in cylinder(0.05, 0.8, 32).iter().enumerate() {
+        for v in t {
+            points.push(Point3::new(v[0] as f64, v[1] as f64, v[2] as f64));
+        }
+        let first = 3 * k as u32;
+        triangles.push([first, first + 1, first + 2]);
+    }
+    assert_eq!(covering_capsules(&points, &triangles, 3).len(), 1);
 }
