@@ -68,6 +68,32 @@ fn task_transition_takes_the_panda_around_a_sphere_where_maciejewski_klein_colli
         "s022_panda_spheres.toml",
         &["controller.strategy=maciejewski_klein"],
     );
+    // With the meshes' convex hulls in the engine and the distances, the detour keeps
+    // more room (the hulls lie inside the capsules) and the baseline still collides.
+    let convex = run_with("s022_panda_spheres.toml", &["robot.collision=convex"]);
+    assert_eq!(convex.robot_collision, "convex");
+    assert_expectations_passed(&convex);
+    assert!(
+        convex.min_distance_overall_m.unwrap() > transition.min_distance_overall_m.unwrap(),
+        "convex {:?} against capsules {:?}",
+        convex.min_distance_overall_m,
+        transition.min_distance_overall_m
+    );
+    let convex_baseline = run_with(
+        "s022_panda_spheres.toml",
+        &[
+            "controller.strategy=maciejewski_klein",
+            "robot.collision=convex",
+        ],
+    );
+    assert!(
+        convex_baseline
+            .contacts
+            .iter()
+            .any(|c| c.object == "on_path"),
+        "{:?}",
+        convex_baseline.contacts
+    );
     assert!(
         baseline.contacts.iter().any(|c| c.object == "on_path"),
         "{:?}",

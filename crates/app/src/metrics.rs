@@ -166,6 +166,9 @@ pub struct ExpectationResult {
 pub struct Metrics {
     pub scene: String,
     pub seed: u64,
+    /// What stood for the robot's links in the engine and the distances: `capsules` or
+    /// `convex` (`[robot] collision`).
+    pub robot_collision: &'static str,
     /// False when the run was stopped before its end (e.g. Ctrl-C); the figures then cover
     /// the ticks that ran.
     pub completed: bool,
@@ -223,6 +226,7 @@ impl Metrics {
         serde_json::json!({
             "scene": self.scene,
             "seed": self.seed,
+            "robot_collision": self.robot_collision,
             "completed": self.completed,
             "sim_time_s": self.sim_time_s,
             "wall_time_s": self.wall_time_s,

@@ -53,8 +53,8 @@ pub use mesh::{
     package_path_from_environment, resolve_mesh_path,
 };
 pub use model::{
-    Body, BodyId, Capsule, CapsuleFit, Frame, FrameId, Joint, JointKind, Mimic, Model, Pose,
-    PosedCapsule, RigidInertia, Visual, VisualShape,
+    Body, BodyId, Capsule, CapsuleFit, CollisionHull, Frame, FrameId, Joint, JointKind, Mimic,
+    Model, Pose, PosedCapsule, RigidInertia, Visual, VisualShape,
 };
 pub use urdf::{MAX_CAPSULES_PER_MESH, MINIMUM_LINK_MASS, MINIMUM_LINK_RADIUS};
 

@@ -269,6 +269,21 @@ pub struct CapsuleFit {
     pub part: (usize, usize),
 }
 
+/// The points of a collision `<box>`, `<cylinder>` or `<mesh>` whose convex hull stands for
+/// it where a scene asks for exact shapes (`robot.collision = "convex"`; docs/robots.md,
+/// "Convex hulls"), with the capsules fitted to the same geometry.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CollisionHull {
+    pub body: BodyId,
+    /// The URDF link the geometry was declared on.
+    pub link: String,
+    /// The geometry's points in the body frame: a mesh's vertices, a box's corners, a
+    /// cylinder's rims (64 points on each).
+    pub points: Vec<Point3<f64>>,
+    /// The indices in [`Model::capsules`] of the capsules that cover the same geometry.
+    pub capsules: std::ops::Range<usize>,
+}
+
 /// A capsule posed in world coordinates.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PosedCapsule {
@@ -329,6 +344,7 @@ pub struct Model {
     pub(crate) dof: usize,
     pub(crate) frames: Vec<Frame>,
     pub(crate) capsules: Vec<Capsule>,
+    pub(crate) hulls: Vec<CollisionHull>,
     pub(crate) visuals: Vec<Visual>,
     pub(crate) ee_frame: FrameId,
     /// Body inertias as spatial inertias about the body origins (derived from `bodies`).
@@ -444,6 +460,12 @@ impl Model {
     /// Collision capsules in body coordinates.
     pub fn capsules(&self) -> &[Capsule] {
         &self.capsules
+    }
+
+    /// The collision geometry that is not a capsule or sphere, as points for convex hulls
+    /// (one entry per `<collision>` box, cylinder or mesh).
+    pub fn collision_hulls(&self) -> &[CollisionHull] {
+        &self.hulls
     }
 
     /// Visual geometry in body coordinates.

@@ -14,8 +14,8 @@ use crate::mesh::{
     package_path_from_environment, resolve_mesh_path,
 };
 use crate::model::{
-    AxisKind, Body, BodyId, Capsule, CapsuleFit, Frame, FrameId, Joint, JointKind, Mimic, Model,
-    OriginRotation, Pose, RigidInertia, Visual, VisualShape,
+    AxisKind, Body, BodyId, Capsule, CapsuleFit, CollisionHull, Frame, FrameId, Joint, JointKind,
+    Mimic, Model, OriginRotation, Pose, RigidInertia, Visual, VisualShape,
 };
 use crate::spatial::SpatialInertia;
 
@@ -649,13 +649,17 @@ type Covered = Option<(String, Option<f64>)>;
 /// One capsule (a, b, radius) in the link frame.
 type Segment = (Point3<f64>, Point3<f64>, f64);
 
+/// A collision element's capsules, what they cover, and its points for a convex hull.
+type CollisionParts = (Vec<Segment>, Covered, Option<Vec<Point3<f64>>>);
+
 /// Collision geometry in the link frame as capsules: a capsule or sphere as it is, a
 /// cylinder or box covered by the tightest capsule along its principal axis, a mesh by one
-/// such capsule or, for a long or bent mesh, a few (`covering_capsules`).
+/// such capsule or, for a long or bent mesh, a few (`covering_capsules`). A box, cylinder or
+/// mesh also gives its points, for its convex hull.
 fn collision_capsules(
     collision: &urdf_rs::Collision,
     meshes: &MeshPaths<'_>,
-) -> Result<(Vec<Segment>, Covered), String> {
+) -> Result<CollisionParts, String> {
     if !finite_pose(&collision.origin) {
         return Err("<collision> origin has a non-finite value".into());
     }
@@ -674,12 +678,13 @@ fn collision_capsules(
                     radius,
                 )],
                 None,
+                None,
             ))
         }
         urdf_rs::Geometry::Sphere { radius } => {
             let radius = positive("<sphere> radius", *radius)?;
             let centre = origin * Point3::origin();
-            Ok((vec![(centre, centre, radius)], None))
+            Ok((vec![(centre, centre, radius)], None, None))
         }
         urdf_rs::Geometry::Cylinder { radius, length } => {
             // The capsule that covers a cylinder best: its axis, ends at the faces.
@@ -687,6 +692,18 @@ fn collision_capsules(
             let length = positive("<cylinder> length", *length)?;
             let half = Vector3::new(0.0, 0.0, length / 2.0);
             let volume = std::f64::consts::PI * radius * radius * length;
+            let rims = (0..2 * CYLINDER_RIM_POINTS)
+                .map(|k| {
+                    let angle = std::f64::consts::TAU * (k % CYLINDER_RIM_POINTS) as f64
+                        / CYLINDER_RIM_POINTS as f64;
+                    let z = if k < CYLINDER_RIM_POINTS {
+                        -half.z
+                    } else {
+                        half.z
+                    };
+                    origin * Point3::new(radius * angle.cos(), radius * angle.sin(), z)
+                })
+                .collect();
             Ok((
                 vec![(
                     origin * Point3::from(-half),
@@ -694,6 +711,7 @@ fn collision_capsules(
                     radius,
                 )],
                 Some(("cylinder".to_string(), Some(volume))),
+                Some(rims),
             ))
         }
         urdf_rs::Geometry::Box { size } => {
@@ -712,6 +730,7 @@ fn collision_capsules(
             Ok((
                 vec![covering_capsule(&corners)],
                 Some(("box".to_string(), Some(volume))),
+                Some(corners),
             ))
         }
         urdf_rs::Geometry::Mesh { filename, scale } => {
@@ -728,6 +747,7 @@ fn collision_capsules(
             Ok((
                 covering_capsules(&points, &mesh.triangles, MAX_CAPSULES_PER_MESH),
                 Some((format!("mesh {filename}"), (volume > 0.0).then_some(volume))),
+                Some(points),
             ))
         }
     }
@@ -1225,6 +1245,7 @@ pub(crate) fn load(text: &str, source: &Path, packages: &[PathBuf]) -> Result<Mo
         .collect();
     let mut frames = Vec::with_capacity(robot.links.len());
     let mut capsules = Vec::new();
+    let mut hulls = Vec::new();
     let mut visuals = Vec::new();
     for &l in &order {
         let link = &robot.links[l];
@@ -1238,8 +1259,16 @@ pub(crate) fn load(text: &str, source: &Path, packages: &[PathBuf]) -> Result<Mo
         bodies[body.0].inertia = bodies[body.0].inertia.combined(&inertia);
         let element = format!("link \"{}\"", link.name);
         for collision in &link.collision {
-            let (parts, covered) = collision_capsules(collision, &meshes)
+            let (parts, covered, points) = collision_capsules(collision, &meshes)
                 .map_err(|m| loader.invalid(link_at(&link.name), &element, m))?;
+            if let Some(points) = points {
+                hulls.push(CollisionHull {
+                    body,
+                    link: link.name.clone(),
+                    points: points.iter().map(|p| link_pose * p).collect(),
+                    capsules: capsules.len()..capsules.len() + parts.len(),
+                });
+            }
             // The fit is the group's: all its capsules' volume over the geometry's.
             let total: f64 = parts
                 .iter()
@@ -1327,6 +1356,7 @@ pub(crate) fn load(text: &str, source: &Path, packages: &[PathBuf]) -> Result<Mo
         bodies,
         frames,
         capsules,
+        hulls,
         visuals,
         ee_frame,
         base_pose: Pose::identity(),
@@ -1364,6 +1394,9 @@ pub(crate) fn load(text: &str, source: &Path, packages: &[PathBuf]) -> Result<Mo
     }
     Ok(model)
 }
+
+/// Points on each rim of a collision cylinder, for its convex hull.
+const CYLINDER_RIM_POINTS: usize = 64;
 
 /// The most capsules one collision mesh is covered by.
 pub const MAX_CAPSULES_PER_MESH: usize = 3;

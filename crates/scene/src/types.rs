@@ -96,6 +96,31 @@ pub struct RobotSetup {
     /// Passive joint effects simulated by the physics engine.
     pub joint_dynamics: JointDynamics,
     pub encoder_noise: EncoderNoise,
+    /// What stands for the links' collision geometry in the physics engine and the
+    /// ground-truth distances.
+    pub collision: RobotCollision,
+}
+
+/// `[robot] collision`: the shapes the physics engine and the ground-truth distances use for
+/// the links (perception, the controllers and the camera always use the capsules).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RobotCollision {
+    /// The covering capsules of every collision element (the default).
+    #[default]
+    Capsules,
+    /// The convex hull of each collision box, cylinder and mesh; capsules and spheres as
+    /// they are.
+    Convex,
+}
+
+impl RobotCollision {
+    /// The scene file's spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            RobotCollision::Capsules => "capsules",
+            RobotCollision::Convex => "convex",
+        }
+    }
 }
 
 /// Passive per-joint effects the simulated robot has and the controller's model does not

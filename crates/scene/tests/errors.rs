@@ -591,3 +591,21 @@ fn package_path_lists_folders_relative_to_the_scene() {
     .expect("found through the scene's package_path");
     assert_eq!(scene.robot.model.capsules().len(), 1);
 }
+
+#[test]
+fn robot_collision_is_capsules_or_convex() {
+    let scene = parse_scene(VALID, Path::new("scenes/x.toml")).unwrap();
+    assert_eq!(
+        scene.robot.collision,
+        workcell_scene::RobotCollision::Capsules
+    );
+    let text = VALID.replace(
+        "model = \"iiwa14\"",
+        "model = \"iiwa14\"\ncollision = \"meshes\"",
+    );
+    assert_one(
+        &text,
+        "\"meshes\"",
+        &["`collision` = \"meshes\" is not one of: capsules, convex"],
+    );
+}

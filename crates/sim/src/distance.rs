@@ -1,5 +1,6 @@
-//! Ground-truth distances between the robot's collision capsules and the parts of
-//! obstacles and people, with the closest points.
+//! Ground-truth distances between the robot's collision capsules (or, with
+//! `robot.collision = "convex"`, the convex hulls of its boxes, cylinders and meshes) and the
+//! parts of obstacles and people, with the closest points.
 //!
 //! Distances are signed: negative values are penetration depths. Sphere and capsule parts
 //! use the exact segment–point and segment–segment closest points; a box whose core segment
@@ -9,7 +10,10 @@
 
 use nalgebra::{Point3, Vector3};
 use rapier3d_f64::parry::query;
-use rapier3d_f64::parry::shape::{Cuboid, Cylinder, Segment, SegmentPointLocation};
+use rapier3d_f64::parry::shape::{
+    Ball, Capsule as ParryCapsule, ConvexPolyhedron, Cuboid, Cylinder, Segment,
+    SegmentPointLocation,
+};
 use workcell_model::{BodyId, Pose, PosedCapsule, closest_on_segment};
 use workcell_scene::{ObjectId, Shape};
 
@@ -141,6 +145,55 @@ impl PosedPart {
                 segment_convex_distance(capsule, cylinder, pose)
             }
         }
+    }
+}
+
+impl PosedPart {
+    /// Signed distance from a convex hull of the robot posed at `pose`, and the closest
+    /// points on the hull and on the part (the deepest ones when they overlap).
+    pub(crate) fn hull_distance(
+        &self,
+        hull: &ConvexPolyhedron,
+        pose: &Pose,
+    ) -> (f64, Point3<f64>, Point3<f64>) {
+        let hull_pose = convert::pose(pose);
+        let identity = rapier3d_f64::math::Pose::IDENTITY;
+        let contact = match self {
+            PosedPart::Sphere { centre, radius } => query::contact(
+                &hull_pose,
+                hull,
+                &convert::pose(&Pose::translation(centre.x, centre.y, centre.z)),
+                &Ball::new(*radius),
+                UNBOUNDED,
+            ),
+            PosedPart::Capsule { a, b, radius } => query::contact(
+                &hull_pose,
+                hull,
+                &identity,
+                &ParryCapsule::new(convert::point(a), convert::point(b), *radius),
+                UNBOUNDED,
+            ),
+            PosedPart::Box {
+                half_extents, pose, ..
+            } => query::contact(
+                &hull_pose,
+                hull,
+                &convert::pose(pose),
+                &Cuboid::new(convert::vector(half_extents)),
+                UNBOUNDED,
+            ),
+            PosedPart::Cylinder { cylinder, pose } => {
+                query::contact(&hull_pose, hull, pose, cylinder, UNBOUNDED)
+            }
+        };
+        let contact = contact
+            .expect("convex shapes are supported")
+            .expect("the prediction distance covers any cell");
+        (
+            contact.dist,
+            convert::to_point(contact.point1),
+            convert::to_point(contact.point2),
+        )
     }
 }
 

@@ -5,11 +5,14 @@ use nalgebra::{DVector, Point3, Vector3};
 use rapier3d_f64::math::{Pose as EnginePose, Rotation as EngineRotation, Vector as EngineVector};
 use rapier3d_f64::prelude::*;
 use workcell_model::{BodyId, Capsule, JointKind, Model, Pose, PosedCapsule};
-use workcell_scene::{BodyPart, ObjectId, PART_NAMES, PosedShape, Scene, Shape, Snapshot};
+use workcell_scene::{
+    BodyPart, ObjectId, PART_NAMES, PosedShape, RobotCollision, Scene, Shape, Snapshot,
+};
 
 use crate::convert;
 use crate::distance::{Distances, PairDistance, PosedPart, capsule_shape_distance};
 use crate::self_collision::excluded_pairs;
+use rapier3d_f64::parry::shape::ConvexPolyhedron;
 
 /// What went wrong while stepping.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -123,8 +126,20 @@ pub struct Simulation {
     contacts: Vec<Contact>,
     distances: Distances,
     capsules: Vec<PosedCapsule>,
+    /// Which of the model's capsules stand for the robot (all but those a convex hull
+    /// replaces), and the hulls.
+    capsule_in_use: Vec<bool>,
+    hulls: Vec<RobotHull>,
     /// The engine's pose of every robot body, read back after each step.
     link_poses: Vec<Pose>,
+}
+
+/// A collision element of the robot as its convex hull, in its body's frame.
+struct RobotHull {
+    body: BodyId,
+    /// The first capsule fitted to the same geometry (named in the distance pairs).
+    capsule: usize,
+    shape: ConvexPolyhedron,
 }
 
 /// Encodes what a collider belongs to in its user data.
@@ -269,15 +284,50 @@ impl Simulation {
         // are groups falls back to a contact-filter hook.
         let excluded = excluded_pairs(model);
         let groups = robot_groups(model.body_count(), &excluded);
-        for capsule in model.capsules() {
-            let (shape, offset) = capsule_shape(capsule);
-            let mut builder =
-                shape_collider(&shape, &offset).user_data(encode(ObjectId::Robot(capsule.body)));
+        // With `robot.collision = "convex"`, each box, cylinder and mesh is its convex hull
+        // and the capsules fitted to it step aside (a hull that cannot be built, from points
+        // all in one plane, keeps its capsules).
+        let mut hulls = Vec::new();
+        let mut capsule_in_use = vec![true; model.capsules().len()];
+        if scene.robot.collision == RobotCollision::Convex {
+            for hull in model.collision_hulls() {
+                let points: Vec<_> = hull.points.iter().map(convert::point).collect();
+                let Some(shape) = ConvexPolyhedron::from_convex_hull(&points) else {
+                    continue;
+                };
+                for k in hull.capsules.clone() {
+                    capsule_in_use[k] = false;
+                }
+                hulls.push(RobotHull {
+                    body: hull.body,
+                    capsule: hull.capsules.start,
+                    shape,
+                });
+            }
+        }
+        let robot_colliders = model
+            .capsules()
+            .iter()
+            .zip(&capsule_in_use)
+            .filter(|(_, used)| **used)
+            .map(|(capsule, _)| {
+                let (shape, offset) = capsule_shape(capsule);
+                (capsule.body, shape_collider(&shape, &offset))
+            })
+            .chain(hulls.iter().map(|hull| {
+                (
+                    hull.body,
+                    ColliderBuilder::new(SharedShape::new(hull.shape.clone())),
+                )
+            }))
+            .collect::<Vec<_>>();
+        for (body, builder) in robot_colliders {
+            let mut builder = builder.user_data(encode(ObjectId::Robot(body)));
             builder = match &groups {
-                Some(groups) => builder.collision_groups(groups[capsule.body.0]),
+                Some(groups) => builder.collision_groups(groups[body.0]),
                 None => builder.active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS),
             };
-            if capsule.body.0 == 0 {
+            if body.0 == 0 {
                 // The fixed base still reports touching scripted objects (not the floor).
                 builder = builder.active_collision_types(
                     ActiveCollisionTypes::default() | ActiveCollisionTypes::KINEMATIC_FIXED,
@@ -285,7 +335,7 @@ impl Simulation {
             }
             world
                 .colliders
-                .insert_with_parent(builder, links[capsule.body.0], &mut world.bodies);
+                .insert_with_parent(builder, links[body.0], &mut world.bodies);
         }
 
         // One multibody joint per movable joint. Joint frames put the engine's x axis on the
@@ -350,6 +400,8 @@ impl Simulation {
             contacts: Vec::new(),
             distances: Distances::default(),
             capsules: Vec::new(),
+            capsule_in_use,
+            hulls,
             link_poses: vec![Pose::identity(); model.body_count()],
         };
         sim.configure_multibody();
@@ -754,10 +806,26 @@ impl Simulation {
         for (object, part) in posed_objects(&self.scene, &self.person_parts, t) {
             let posed = PosedPart::new(&object.shape, &object.pose);
             for (k, capsule) in self.capsules.iter().enumerate() {
+                if !self.capsule_in_use[k] {
+                    continue;
+                }
                 let (distance, on_robot, on_object) = posed.distance(capsule);
                 pairs.push(PairDistance {
                     capsule: k,
                     body: capsule.body,
+                    object: object.object,
+                    part,
+                    distance,
+                    on_robot,
+                    on_object,
+                });
+            }
+            for hull in &self.hulls {
+                let pose = &self.link_poses[hull.body.0];
+                let (distance, on_robot, on_object) = posed.hull_distance(&hull.shape, pose);
+                pairs.push(PairDistance {
+                    capsule: hull.capsule,
+                    body: hull.body,
                     object: object.object,
                     part,
                     distance,

@@ -389,3 +389,47 @@ rpy_deg = [0.0, 0.0, 90.0]
     let (d, _) = sim.obstacle_distance(&Point3::new(1.0, 0.0, 0.45)).unwrap();
     assert!(close(d, -0.05, 1e-9), "{d}");
 }
+
+#[test]
+fn convex_collision_gives_a_box_links_exact_distance_where_its_capsule_is_conservative() {
+    // A link that is a 0.4 × 0.1 × 0.1 m box beside a ball of radius 5 cm whose centre is
+    // 0.2 m from the box's axis, so 0.1 m from its face.
+    let dir = std::env::temp_dir().join(format!("workcell-convex-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let urdf = dir.join("boxbot.urdf");
+    std::fs::write(
+        &urdf,
+        r#"<robot name="boxbot">
+  <link name="base"><collision><geometry><sphere radius="0.05"/></geometry></collision></link>
+  <joint name="turn" type="continuous"><parent link="base"/><child link="arm"/><axis xyz="0 0 1"/></joint>
+  <link name="arm">
+    <inertial><mass value="1.0"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><origin xyz="0.3 0 0.5"/><geometry><box size="0.4 0.1 0.1"/></geometry></collision>
+  </link>
+</robot>
+"#,
+    )
+    .unwrap();
+    let ball = "[[obstacle]]\nname = \"ball\"\nshape = \"sphere\"\nradius = 0.05\nposition = [0.3, 0.2, 0.5]\n";
+    let distance = |collision: &str| {
+        let mut text_scene = scene(urdf.to_str().unwrap(), &[0.0], ball);
+        text_scene.robot.collision = match collision {
+            "convex" => workcell_scene::RobotCollision::Convex,
+            _ => workcell_scene::RobotCollision::Capsules,
+        };
+        let sim = Simulation::new(&text_scene);
+        let pair = *sim.distances().minimum().expect("a ball in the cell");
+        (pair.distance, pair.on_robot)
+    };
+    let (convex, on_hull) = distance("convex");
+    assert!((convex - 0.1).abs() < 1e-9, "convex hull distance {convex}");
+    assert!((on_hull.y - 0.05).abs() < 1e-9, "the box's face: {on_hull}");
+    // The capsule covering the box reaches its edges: radius √(0.05² + 0.05²).
+    let (capsules, _) = distance("capsules");
+    let expected = 0.2 - 0.05_f64.hypot(0.05) - 0.05;
+    assert!(
+        (capsules - expected).abs() < 1e-9,
+        "capsule distance {capsules}"
+    );
+    assert!(capsules < convex);
+}

@@ -479,6 +479,7 @@ impl<'s> Tally<'s> {
         Metrics {
             scene: scene.name.clone(),
             seed: scene.seed,
+            robot_collision: scene.robot.collision.name(),
             completed: ticks == scene.ticks,
             sim_time_s,
             wall_time_s,

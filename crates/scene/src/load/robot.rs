@@ -8,7 +8,7 @@ use nalgebra::DVector;
 use workcell_model::Model;
 
 use crate::reader::Table;
-use crate::types::{EncoderNoise, JointDynamics, RobotSetup};
+use crate::types::{EncoderNoise, JointDynamics, RobotCollision, RobotSetup};
 
 /// `[robot]` (required); a relative model path is relative to the scene file at
 /// `scene_path`.
@@ -59,6 +59,14 @@ fn robot(t: &Table<'_, '_>, scene_path: &Path) -> Option<RobotSetup> {
             }
         }
     }
+    let collision = t.choice(
+        "collision",
+        Some(RobotCollision::Capsules),
+        &[
+            ("capsules", RobotCollision::Capsules),
+            ("convex", RobotCollision::Convex),
+        ],
+    );
     let model_ref = model_ref?;
     let model_span = t.raw("model").map_or(t.span(), |v| v.1);
     // A path is relative to the scene file; a name is looked up in assets/robots.
@@ -146,6 +154,7 @@ fn robot(t: &Table<'_, '_>, scene_path: &Path) -> Option<RobotSetup> {
             }
         }
     }
+    let collision = collision?;
     ok.then(|| RobotSetup {
         model_ref: model_ref.to_string(),
         model,
@@ -153,5 +162,6 @@ fn robot(t: &Table<'_, '_>, scene_path: &Path) -> Option<RobotSetup> {
         initial_qd,
         joint_dynamics,
         encoder_noise: noise.unwrap_or_default(),
+        collision,
     })
 }
