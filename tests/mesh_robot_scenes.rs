@@ -53,6 +53,27 @@ fn whole_arm_distancing_keeps_a_fast_hand_off_the_panda() {
 }
 
 #[test]
+fn the_kinect_sees_the_pandas_meshes_and_the_self_filter_still_removes_the_arm() {
+    // The camera renders the links' meshes (3 440 triangles) instead of their capsules.
+    // The capsule-based calibration check is off: the meshes lie up to centimetres inside
+    // the capsules, which it would take for a miscalibrated camera (docs/perception.md).
+    let seen = ["robot.seen_as=meshes", "perception.calibration_check=off"];
+    let on = run_with("s022_panda_hand_approach.toml", &seen);
+    assert_expectations_passed(&on);
+    assert!(on.contacts.is_empty(), "{:?}", on.contacts);
+    let perception = on.perception_error_m.expect("perception ran");
+    assert!(perception.mean < 0.01, "{perception:?}");
+    let mut ee_only = seen.to_vec();
+    ee_only.push("controller.avoidance.whole_arm=false");
+    let ee_only = run_with("s022_panda_hand_approach.toml", &ee_only);
+    assert!(
+        ee_only.contacts.iter().any(|c| c.object == "worker"),
+        "{:?}",
+        ee_only.contacts
+    );
+}
+
+#[test]
 fn task_transition_takes_the_panda_around_a_sphere_where_maciejewski_klein_collides() {
     let transition = run("s022_panda_spheres.toml");
     assert_expectations_passed(&transition);

@@ -22,6 +22,6 @@ pub use motion::{
 pub use person::{BodyPart, HandGoal, PART_NAMES, Person, Reach};
 pub use reader::{SceneError, SceneErrors, read_document};
 pub use seed::{Stream, stream_seed};
-pub use snapshot::{ObjectId, PosedShape, Snapshot};
+pub use snapshot::{ObjectId, PosedMesh, PosedShape, Snapshot};
 pub use types::*;
 pub use write::scene_text_with;

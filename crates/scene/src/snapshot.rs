@@ -2,7 +2,9 @@
 //! measured against. The simulator fills it; the sensor renders it without knowing the
 //! physics engine.
 
-use workcell_model::{BodyId, Pose};
+use std::sync::Arc;
+
+use workcell_model::{BodyId, Pose, TriangleMesh};
 
 use crate::types::Shape;
 
@@ -39,9 +41,26 @@ pub struct PosedShape {
     pub reflectivity: f64,
 }
 
+/// A triangle mesh posed in the world (a robot link's surface), with what it belongs to
+/// and how it looks.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PosedMesh {
+    pub object: ObjectId,
+    /// The triangles in the mesh's own frame, counter-clockwise seen from outside.
+    pub mesh: Arc<TriangleMesh>,
+    /// Pose of the mesh's frame in the world.
+    pub pose: Pose,
+    /// RGB in 0..1.
+    pub colour: [f64; 3],
+    /// Fraction of infrared light returned, 0..1.
+    pub reflectivity: f64,
+}
+
 /// Every shape in the cell at one tick.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Snapshot {
     pub tick: u64,
     pub shapes: Vec<PosedShape>,
+    /// Triangle meshes, rendered like the shapes (`[robot] seen_as = "meshes"`).
+    pub meshes: Vec<PosedMesh>,
 }

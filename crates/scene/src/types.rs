@@ -99,6 +99,30 @@ pub struct RobotSetup {
     /// What stands for the links' collision geometry in the physics engine and the
     /// ground-truth distances.
     pub collision: RobotCollision,
+    /// What the depth cameras see of the links.
+    pub seen_as: RobotSurface,
+    /// With `seen_as = "meshes"`: each visual mesh in its body's frame, with its colour.
+    pub seen_meshes: Vec<SeenMesh>,
+}
+
+/// A visual mesh of the robot as the cameras see it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SeenMesh {
+    pub body: workcell_model::BodyId,
+    /// Vertices in the body frame.
+    pub mesh: std::sync::Arc<workcell_model::TriangleMesh>,
+    /// RGB in 0..1 (the URDF's colour, or `None` for the robot's default).
+    pub colour: Option<[f64; 3]>,
+}
+
+/// `[robot] seen_as`: the surface of the links the depth cameras render.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RobotSurface {
+    /// The collision capsules (the default).
+    #[default]
+    Capsules,
+    /// The links' visual meshes (a link without one is seen as its capsules).
+    Meshes,
 }
 
 /// `[robot] collision`: the shapes the physics engine and the ground-truth distances use for

@@ -15,7 +15,7 @@ use rayon::prelude::*;
 use workcell_scene::{Intrinsics, ObjectId, Snapshot};
 
 use crate::camera::{CameraModel, undistort};
-use crate::shapes::{Prepared, RowCast, Silhouette};
+use crate::shapes::{Prepared, RowCast, Silhouette, Triangle};
 use crate::vector_units::widest;
 
 /// Low bits of a cast depth that name the primitive hit (see the module notes).
@@ -197,54 +197,80 @@ pub(crate) fn candidates(
     margin: usize,
 ) -> Vec<Candidate> {
     let (w, h) = (camera.width(), camera.height());
-    let mut out = Vec::with_capacity(snapshot.shapes.len());
+    let triangles: usize = snapshot.meshes.iter().map(|m| m.mesh.triangles.len()).sum();
+    let mut out = Vec::with_capacity(snapshot.shapes.len() + triangles / 2);
+    let mut push = |shape: Prepared, object: ObjectId, colour: [f64; 3], reflectivity: f64| {
+        let b = shape.bounds();
+        if b.max.z <= 0.0 || b.min.z > camera.range.1 || out.len() >= MAX_PRIMITIVES {
+            return; // behind the camera, or beyond the range where it could only occlude nothing
+        }
+        let (columns, rows) = if b.min.z <= 1e-6 {
+            (0..w, 0..h)
+        } else {
+            // x/z and y/z over a box in front of the camera are extreme at its corners.
+            let ratios = |lo: f64, hi: f64| {
+                let r = [lo / b.min.z, lo / b.max.z, hi / b.min.z, hi / b.max.z];
+                (
+                    r.iter().copied().fold(f64::INFINITY, f64::min),
+                    r.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                )
+            };
+            let (x0, x1) = ratios(b.min.x, b.max.x);
+            let (y0, y1) = ratios(b.min.y, b.max.y);
+            (
+                camera.columns_covering(x0, x1),
+                camera.rows_covering(y0, y1),
+            )
+        };
+        let widen = |r: std::ops::Range<usize>, n: usize| {
+            if r.is_empty() {
+                r
+            } else {
+                r.start.saturating_sub(margin)..(r.end + margin).min(n)
+            }
+        };
+        let (columns, rows) = (widen(columns, w), widen(rows, h));
+        if columns.is_empty() || rows.is_empty() {
+            return;
+        }
+        out.push(Candidate {
+            silhouette: shape.silhouette(),
+            shape,
+            object,
+            colour: colour.map(|c| (c * 255.0) as f32),
+            reflectivity,
+            columns,
+            rows,
+        });
+    };
     let mut primitives = Vec::with_capacity(3);
     for posed in &snapshot.shapes {
         primitives.clear();
         Prepared::push_all(posed, &camera.pose, &mut primitives);
         for shape in primitives.drain(..) {
-            let b = shape.bounds();
-            if b.max.z <= 0.0 || b.min.z > camera.range.1 || out.len() >= MAX_PRIMITIVES {
-                continue; // behind the camera, or beyond the range where it could only occlude nothing
+            push(shape, posed.object, posed.colour, posed.reflectivity);
+        }
+    }
+    // Meshes: each triangle that turns its outer side to the camera is a primitive of its
+    // own (docs/sensor.md, "Meshes").
+    for posed in &snapshot.meshes {
+        let in_camera = camera.pose.inverse() * posed.pose;
+        let corners: Vec<Vector3<f64>> = posed
+            .mesh
+            .vertices
+            .iter()
+            .map(|v| (in_camera * v).coords)
+            .collect();
+        for t in &posed.mesh.triangles {
+            let [a, b, c] = t.map(|i| corners[i as usize]);
+            if let Some(triangle) = Triangle::facing_camera(a, b, c) {
+                push(
+                    Prepared::Triangle(triangle),
+                    posed.object,
+                    posed.colour,
+                    posed.reflectivity,
+                );
             }
-            let (columns, rows) = if b.min.z <= 1e-6 {
-                (0..w, 0..h)
-            } else {
-                // x/z and y/z over a box in front of the camera are extreme at its corners.
-                let ratios = |lo: f64, hi: f64| {
-                    let r = [lo / b.min.z, lo / b.max.z, hi / b.min.z, hi / b.max.z];
-                    (
-                        r.iter().copied().fold(f64::INFINITY, f64::min),
-                        r.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-                    )
-                };
-                let (x0, x1) = ratios(b.min.x, b.max.x);
-                let (y0, y1) = ratios(b.min.y, b.max.y);
-                (
-                    camera.columns_covering(x0, x1),
-                    camera.rows_covering(y0, y1),
-                )
-            };
-            let widen = |r: std::ops::Range<usize>, n: usize| {
-                if r.is_empty() {
-                    r
-                } else {
-                    r.start.saturating_sub(margin)..(r.end + margin).min(n)
-                }
-            };
-            let (columns, rows) = (widen(columns, w), widen(rows, h));
-            if columns.is_empty() || rows.is_empty() {
-                continue;
-            }
-            out.push(Candidate {
-                silhouette: shape.silhouette(),
-                shape,
-                object: posed.object,
-                colour: posed.colour.map(|c| (c * 255.0) as f32),
-                reflectivity: posed.reflectivity,
-                columns,
-                rows,
-            });
         }
     }
     out

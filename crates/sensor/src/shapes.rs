@@ -51,6 +51,55 @@ pub(crate) enum Prepared {
         radius: f64,
         half_length: f64,
     },
+    /// One triangle of a mesh, turned towards the camera.
+    Triangle(Triangle),
+}
+
+/// A mesh triangle in the camera frame, set up for the ray test of Möller and Trumbore from
+/// the camera's origin.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Triangle {
+    corners: [Vector3<f64>; 3],
+    /// Edges from the first corner.
+    edges: [Vector3<f64>; 2],
+    /// Unit normal, facing the camera.
+    normal: Vector3<f64>,
+}
+
+impl Triangle {
+    /// The triangle (a, b, c), counter-clockwise seen from outside, if the camera sees its
+    /// outer side (a closed mesh's far side is hidden behind its near side).
+    pub(crate) fn facing_camera(a: Vector3<f64>, b: Vector3<f64>, c: Vector3<f64>) -> Option<Self> {
+        let edges = [b - a, c - a];
+        let normal = edges[0].cross(&edges[1]).try_normalize(EPS)?;
+        (normal.dot(&a) < 0.0).then_some(Triangle {
+            corners: [a, b, c],
+            edges,
+            normal,
+        })
+    }
+
+    /// Where the ray t·d meets the triangle (edges included, with a hair of tolerance so
+    /// that no ray slips between two triangles that share an edge).
+    #[inline(always)]
+    fn hit(&self, d: &Vector3<f64>) -> Option<f64> {
+        let p = d.cross(&self.edges[1]);
+        let det = self.edges[0].dot(&p);
+        if det.abs() < EPS {
+            return None;
+        }
+        let inverse = 1.0 / det;
+        let s = -self.corners[0];
+        let u = s.dot(&p) * inverse;
+        let q = s.cross(&self.edges[0]);
+        let v = d.dot(&q) * inverse;
+        let tolerance = 1e-9;
+        if u < -tolerance || v < -tolerance || u + v > 1.0 + tolerance {
+            return None;
+        }
+        let t = self.edges[1].dot(&q) * inverse;
+        (t > 0.0).then_some(t)
+    }
 }
 
 /// A box face turned towards the camera, set up for the entry test of rays t·d.
@@ -182,6 +231,13 @@ impl Prepared {
                     max: c0.sup(c1).sup(&c2.sup(c3)),
                 }
             }
+            Prepared::Triangle(triangle) => {
+                let [a, b, c] = &triangle.corners;
+                Bounds {
+                    min: a.inf(b).inf(c),
+                    max: a.sup(b).sup(c),
+                }
+            }
             Prepared::Enclosing {
                 to_local,
                 origin,
@@ -225,23 +281,8 @@ impl Prepared {
                 let across = Matrix3::identity() * length2 - axis * axis.transpose();
                 conic(g * g.transpose() - across * qc)
             }
-            Prepared::Face(face) => {
-                let mut polygon = Vec::with_capacity(5);
-                let corners = &face.corners;
-                for (k, p) in corners.iter().enumerate() {
-                    let q = &corners[(k + 1) % 4];
-                    if p.z >= NEAR_CLIP {
-                        polygon.push([p.x / p.z, p.y / p.z]);
-                    }
-                    // The edge crosses the clipping plane: keep the crossing point.
-                    if (p.z >= NEAR_CLIP) != (q.z >= NEAR_CLIP) {
-                        let s = (NEAR_CLIP - p.z) / (q.z - p.z);
-                        let c = p + (q - p) * s;
-                        polygon.push([c.x / NEAR_CLIP, c.y / NEAR_CLIP]);
-                    }
-                }
-                Silhouette::Polygon(polygon)
-            }
+            Prepared::Face(face) => projected_polygon(&face.corners),
+            Prepared::Triangle(triangle) => projected_polygon(&triangle.corners),
             Prepared::Enclosing { .. } | Prepared::Cylinder { .. } => Silhouette::Rectangle,
         }
     }
@@ -257,6 +298,7 @@ impl Prepared {
                 depth.is_finite().then_some(depth)
             }
             Prepared::Face(face) => face.hit(d),
+            Prepared::Triangle(triangle) => triangle.hit(d),
             Prepared::Enclosing {
                 to_local,
                 origin,
@@ -292,7 +334,7 @@ impl Prepared {
             Prepared::Capsule { a, b, radius } => {
                 Some(RowCast::Capsule(CapsuleRow::new(a, b, *radius, y)))
             }
-            Prepared::Enclosing { .. } | Prepared::Cylinder { .. } => None,
+            Prepared::Enclosing { .. } | Prepared::Cylinder { .. } | Prepared::Triangle(_) => None,
         }
     }
 
@@ -329,6 +371,7 @@ impl Prepared {
         let nearest_on_ray = |q: &Vector3<f64>| d * (q.dot(d) / d.norm_squared()).max(0.0);
         let (core, ray) = match self {
             Prepared::Face(face) => return face.normal,
+            Prepared::Triangle(triangle) => return triangle.normal,
             Prepared::Sphere { centre, .. } => (*centre, nearest_on_ray(centre)),
             Prepared::Capsule { a, b, .. } => {
                 let core = axis_point_nearest_ray(d, a, b);
@@ -358,6 +401,7 @@ impl Prepared {
     pub(crate) fn normal(&self, p: &Point3<f64>) -> Vector3<f64> {
         let n = match self {
             Prepared::Face(face) => return face.normal,
+            Prepared::Triangle(triangle) => return triangle.normal,
             Prepared::Sphere { .. } | Prepared::Capsule { .. } => {
                 return self.normals().at(&p.coords);
             }
@@ -401,6 +445,25 @@ impl Prepared {
         };
         n.try_normalize(EPS).unwrap_or(-Vector3::z())
     }
+}
+
+/// A flat convex polygon's silhouette: its corners projected onto the image plane, the part
+/// behind the near clipping plane cut away.
+fn projected_polygon(corners: &[Vector3<f64>]) -> Silhouette {
+    let mut polygon = Vec::with_capacity(corners.len() + 1);
+    for (k, p) in corners.iter().enumerate() {
+        let q = &corners[(k + 1) % corners.len()];
+        if p.z >= NEAR_CLIP {
+            polygon.push([p.x / p.z, p.y / p.z]);
+        }
+        // The edge crosses the clipping plane: keep the crossing point.
+        if (p.z >= NEAR_CLIP) != (q.z >= NEAR_CLIP) {
+            let s = (NEAR_CLIP - p.z) / (q.z - p.z);
+            let c = p + (q - p) * s;
+            polygon.push([c.x / NEAR_CLIP, c.y / NEAR_CLIP]);
+        }
+    }
+    Silhouette::Polygon(polygon)
 }
 
 /// The point of segment ab nearest the line through the camera along d (the closest points

@@ -43,7 +43,11 @@ fn wall(x: f64, angle: f64) -> PosedShape {
 }
 
 fn snapshot(shapes: Vec<PosedShape>) -> Snapshot {
-    Snapshot { tick: 0, shapes }
+    Snapshot {
+        tick: 0,
+        shapes,
+        meshes: Vec::new(),
+    }
 }
 
 #[test]
@@ -370,4 +374,105 @@ fn depth_images_are_written_as_16_bit_millimetre_pngs() {
         (frame.width, frame.height)
     );
     assert_eq!(back.into_raw(), frame.depth_mm());
+}
+
+/// The unit-free cube [-h, h]³ as a triangle mesh, counter-clockwise seen from outside.
+fn cube_mesh(h: f64) -> workcell_model::TriangleMesh {
+    let vertices = (0..8)
+        .map(|k| {
+            let c = |bit: usize| if k & bit == 0 { -h } else { h };
+            Point3::new(c(1), c(2), c(4))
+        })
+        .collect();
+    let mut triangles = Vec::new();
+    for [a, b, c, d] in [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ] {
+        triangles.push([a, b, c]);
+        triangles.push([a, c, d]);
+    }
+    workcell_model::TriangleMesh {
+        vertices,
+        triangles,
+    }
+}
+
+#[test]
+fn a_mesh_cube_renders_as_the_box_primitive_at_every_pixel() {
+    let cam = camera();
+    // Turned about two axes so that three faces show, at 1.6 m.
+    let pose = Pose::from_parts(
+        Translation3::new(1.6, 0.1, -0.05),
+        Rotation3::from_euler_angles(0.4, 0.3, 0.7),
+    );
+    let h = 0.25;
+    let primitive = render_ideal(
+        &cam,
+        &snapshot(vec![shape(
+            ObjectId::Robot(workcell_model::BodyId(1)),
+            Shape::Box {
+                half_extents: Vector3::repeat(h),
+            },
+            pose,
+        )]),
+        false,
+    );
+    let mesh = Snapshot {
+        tick: 0,
+        shapes: Vec::new(),
+        meshes: vec![workcell_scene::PosedMesh {
+            object: ObjectId::Robot(workcell_model::BodyId(1)),
+            mesh: std::sync::Arc::new(cube_mesh(h)),
+            pose,
+            colour: [0.8, 0.2, 0.2],
+            reflectivity: 0.8,
+        }],
+    };
+    let meshed = render_ideal(&cam, &mesh, false);
+    let mut seen = 0;
+    for i in 0..primitive.depth.len() {
+        let (a, b) = (primitive.depth[i], meshed.depth[i]);
+        assert!(
+            (a - b).abs() <= 1e-6 * a.max(1.0),
+            "pixel {i}: box {a} m, mesh {b} m"
+        );
+        assert_eq!(primitive.label(i), meshed.label(i), "pixel {i}");
+        assert!(
+            (primitive.incidence(i) - meshed.incidence(i)).abs() < 1e-5,
+            "pixel {i}"
+        );
+        seen += usize::from(a > 0.0);
+    }
+    assert!(seen > 10_000, "the cube covers {seen} pixels");
+
+    // Through the whole noise model (jittered rays, flying pixels, axial noise) the two give
+    // the same frame: the same surfaces, so the same draws.
+    let noisy = sensor(NoiseSettings::default(), 5);
+    let (a, b) = (
+        noisy
+            .capture(
+                &snapshot(vec![shape(
+                    ObjectId::Robot(workcell_model::BodyId(1)),
+                    Shape::Box {
+                        half_extents: Vector3::repeat(h),
+                    },
+                    pose,
+                )]),
+                3,
+            )
+            .unwrap(),
+        noisy.capture(&mesh, 3).unwrap(),
+    );
+    let differing = a
+        .depth
+        .iter()
+        .zip(&b.depth)
+        .filter(|(x, y)| (**x - **y).abs() > 1e-5)
+        .count();
+    assert!(differing <= 10, "{differing} pixels differ with noise");
 }

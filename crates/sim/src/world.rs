@@ -6,7 +6,7 @@ use rapier3d_f64::math::{Pose as EnginePose, Rotation as EngineRotation, Vector 
 use rapier3d_f64::prelude::*;
 use workcell_model::{BodyId, Capsule, JointKind, Model, Pose, PosedCapsule};
 use workcell_scene::{
-    BodyPart, ObjectId, PART_NAMES, PosedShape, RobotCollision, Scene, Shape, Snapshot,
+    BodyPart, ObjectId, PART_NAMES, PosedMesh, PosedShape, RobotCollision, Scene, Shape, Snapshot,
 };
 
 use crate::convert;
@@ -877,7 +877,23 @@ impl Simulation {
             shapes.push(floor_shape());
         }
         let model = self.model();
+        let robot = &self.scene.robot;
+        let meshes: Vec<PosedMesh> = robot
+            .seen_meshes
+            .iter()
+            .map(|seen| PosedMesh {
+                object: ObjectId::Robot(seen.body),
+                mesh: seen.mesh.clone(),
+                pose: self.link_poses[seen.body.0],
+                colour: seen.colour.unwrap_or(ROBOT_COLOUR),
+                reflectivity: ROBOT_REFLECTIVITY,
+            })
+            .collect();
         for capsule in model.capsules() {
+            // A link seen as its meshes is not also seen as its capsules.
+            if robot.seen_meshes.iter().any(|m| m.body == capsule.body) {
+                continue;
+            }
             let colour = model
                 .visuals()
                 .iter()
@@ -900,6 +916,7 @@ impl Simulation {
         Snapshot {
             tick: self.tick,
             shapes,
+            meshes,
         }
     }
 }
@@ -934,7 +951,11 @@ pub fn static_snapshot(scene: &Scene) -> Snapshot {
                 _ => false,
             }),
     );
-    Snapshot { tick: 0, shapes }
+    Snapshot {
+        tick: 0,
+        shapes,
+        meshes: Vec::new(),
+    }
 }
 
 /// Every obstacle part and person part at time `t` (people posed as `person_parts`), with

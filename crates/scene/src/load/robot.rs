@@ -5,10 +5,12 @@ use std::ops::Range;
 use std::path::Path;
 
 use nalgebra::DVector;
-use workcell_model::Model;
+use workcell_model::{Model, TriangleMesh, VisualShape};
 
 use crate::reader::Table;
-use crate::types::{EncoderNoise, JointDynamics, RobotCollision, RobotSetup};
+use crate::types::{
+    EncoderNoise, JointDynamics, RobotCollision, RobotSetup, RobotSurface, SeenMesh,
+};
 
 /// `[robot]` (required); a relative model path is relative to the scene file at
 /// `scene_path`.
@@ -65,6 +67,14 @@ fn robot(t: &Table<'_, '_>, scene_path: &Path) -> Option<RobotSetup> {
         &[
             ("capsules", RobotCollision::Capsules),
             ("convex", RobotCollision::Convex),
+        ],
+    );
+    let seen_as = t.choice(
+        "seen_as",
+        Some(RobotSurface::Capsules),
+        &[
+            ("capsules", RobotSurface::Capsules),
+            ("meshes", RobotSurface::Meshes),
         ],
     );
     let model_ref = model_ref?;
@@ -155,6 +165,35 @@ fn robot(t: &Table<'_, '_>, scene_path: &Path) -> Option<RobotSetup> {
         }
     }
     let collision = collision?;
+    let seen_as = seen_as?;
+    let mut seen_meshes = Vec::new();
+    if seen_as == RobotSurface::Meshes {
+        let span = t.raw("seen_as").map_or(t.span(), |v| v.1);
+        for visual in model.visuals() {
+            let VisualShape::Mesh { path, scale, .. } = &visual.shape else {
+                continue;
+            };
+            match TriangleMesh::load(path, scale) {
+                Ok(mut mesh) => {
+                    for v in &mut mesh.vertices {
+                        *v = visual.offset * *v;
+                    }
+                    seen_meshes.push(SeenMesh {
+                        body: visual.body,
+                        mesh: std::sync::Arc::new(mesh),
+                        colour: visual.rgba.map(|c| [c[0], c[1], c[2]]),
+                    });
+                }
+                Err(e) => {
+                    t.error(
+                        &span,
+                        format!("`seen_as = \"meshes\"`: link \"{}\": {e}", visual.link),
+                    );
+                    ok = false;
+                }
+            }
+        }
+    }
     ok.then(|| RobotSetup {
         model_ref: model_ref.to_string(),
         model,
@@ -163,5 +202,7 @@ fn robot(t: &Table<'_, '_>, scene_path: &Path) -> Option<RobotSetup> {
         joint_dynamics,
         encoder_noise: noise.unwrap_or_default(),
         collision,
+        seen_as,
+        seen_meshes,
     })
 }
