@@ -69,9 +69,9 @@ fn read(path: &Path) -> Contents {
     contents
 }
 
-#[test]
-fn a_recording_holds_geometry_camera_cloud_plots_and_a_blueprint() {
-    let scene = scene_file("full", CELL);
+/// Runs the scene `text` (written as `name`) with a recording and reads the recording.
+fn recorded(name: &str, text: &str) -> Contents {
+    let scene = scene_file(name, text);
     let out = scene.with_extension("rrd");
     let (code, stdout, stderr) = workcell(&[
         "run",
@@ -81,6 +81,12 @@ fn a_recording_holds_geometry_camera_cloud_plots_and_a_blueprint() {
     ]);
     assert_eq!(code, 0, "{stdout}{stderr}");
     let contents = read(&out);
+    contents
+}
+
+#[test]
+fn a_recording_holds_geometry_camera_cloud_plots_and_a_blueprint() {
+    let contents = recorded("full", CELL);
     let rows = |entity: &str| contents.rows.get(entity).copied().unwrap_or(0);
     // 0.4 s at 50 Hz: 20 states; 10 Hz depth and cloud: 4 frames.
     for entity in [
@@ -257,7 +263,7 @@ fn each_contact_with_a_person_is_marked_with_its_pfl_score() {
 fn a_mesh_robot_is_recorded_with_its_visual_meshes() {
     // The shipped Panda (assets/robots/panda.urdf): one mesh per link, logged once in the
     // link's frame, which the link's transform poses at every recorded step.
-    let scene = scene_file(
+    let contents = recorded(
         "panda",
         r#"
 [scene]
@@ -270,15 +276,6 @@ q = [0.0, 0.1, 0.0, -1.0, 0.0, 1.9, 0.785, 0.02]
 rate_hz = 50.0
 "#,
     );
-    let out = scene.with_extension("rrd");
-    let (code, stdout, stderr) = workcell(&[
-        "run",
-        scene.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{stdout}{stderr}");
-    let contents = read(&out);
     let meshes: Vec<&String> = contents
         .rows
         .keys()
