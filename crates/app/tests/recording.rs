@@ -80,8 +80,7 @@ fn recorded(name: &str, text: &str) -> Contents {
         out.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{stdout}{stderr}");
-    let contents = read(&out);
-    contents
+    read(&out)
 }
 
 #[test]
