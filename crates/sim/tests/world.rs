@@ -321,7 +321,8 @@ fn self_contacts_skip_neighbours_two_joints_apart() {
     let sorted = |a: BodyId, b: BodyId| (a.min(b), a.max(b));
     assert!(pairs.contains(&sorted(body("left_finger"), body("right_finger"))));
     assert!(pairs.contains(&sorted(body("left_finger"), body("thumb_link"))));
-    assert!(!pairs.contains(&sorted(body("upper"), body("right_finger"))));
+    // Three joints apart (base, upper arm, hand, finger): not neighbours.
+    assert!(!pairs.contains(&sorted(body("base"), body("right_finger"))));
 }
 
 #[test]
