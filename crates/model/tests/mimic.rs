@@ -232,4 +232,38 @@ fn bad_mimic_joints_are_refused_with_their_place() {
         "<joint name=\"thumb\" type=\"fixed\">",
     );
     assert!(load_error(&fixed).contains("a fixed joint cannot <mimic> another"));
+
+    // Following a fixed joint: there is nothing to follow.
+    let fixed_master = GRIPPER.replace(
+        "<joint name=\"finger_left\" type=\"prismatic\">",
+        "<joint name=\"finger_left\" type=\"fixed\">",
+    );
+    let message = load_error(&fixed_master);
+    assert!(
+        message.contains("joint \"finger_right\"")
+            && message.contains("<mimic joint=\"finger_left\">: that joint is fixed"),
+        "{message}"
+    );
+
+    // A joint of its own below a mimic joint would move a body the model places after the
+    // mimic bodies: refused at that joint.
+    let below = GRIPPER.replace(
+        "</robot>",
+        r#"  <joint name="fingertip" type="revolute">
+    <parent link="right_finger"/>
+    <child link="tip"/>
+    <axis xyz="1 0 0"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/>
+  </joint>
+  <link name="tip">
+    <inertial><mass value="0.01"/><inertia ixx="1e-6" ixy="0" ixz="0" iyy="1e-6" iyz="0" izz="1e-6"/></inertial>
+  </link>
+</robot>"#,
+    );
+    let message = load_error(&below);
+    assert!(
+        message.contains("joint \"fingertip\"")
+            && message.contains("is carried by the mimic joint \"finger_right\""),
+        "{message}"
+    );
 }
