@@ -286,41 +286,32 @@ impl Model {
             }
         }
         let power = |s: &Motion, f: &Force| dot3(&s.angular, &f.moment) + dot3(&s.linear, &f.force);
-        if self.has_mimic_joints() {
-            // M = Gᵀ M_bodies G, with G taking the coordinates' rates to every body joint's
-            // rate: each pair of body joints adds to the pair of coordinates that drive them.
-            for i in 1..self.bodies.len() {
-                let subspace_i = data.velocity[i];
-                let f = data.composite[i].apply(&subspace_i);
-                let (ci, fi) = self.body_coordinate(i);
-                mass[(ci, ci)] += fi * fi * power(&subspace_i, &f);
-                let mut j = i;
-                while let Some(parent) = self.bodies[j].parent {
-                    j = parent.0;
-                    if j == 0 {
-                        break;
-                    }
-                    let (cj, fj) = self.body_coordinate(j);
-                    let value = fi * fj * power(&data.velocity[j], &f);
-                    mass[(ci, cj)] += value;
-                    mass[(cj, ci)] += value;
-                }
+        // With mimic joints M = Gᵀ M_bodies G, G taking the coordinates' rates to every body
+        // joint's rate: each pair of body joints adds to the pair of coordinates that drive
+        // them (a pair may share one). Without, each entry is written once.
+        let mimic = self.has_mimic_joints();
+        let put = |mass: &mut DMatrix<f64>, row: usize, column: usize, value: f64| {
+            if mimic {
+                mass[(row, column)] += value;
+            } else {
+                mass[(row, column)] = value;
             }
-            return;
-        }
+        };
         for i in 1..self.bodies.len() {
             let subspace_i = data.velocity[i];
             let f = data.composite[i].apply(&subspace_i);
-            mass[(i - 1, i - 1)] = power(&subspace_i, &f);
+            let (ci, fi) = self.body_coordinate(i);
+            put(mass, ci, ci, fi * fi * power(&subspace_i, &f));
             let mut j = i;
             while let Some(parent) = self.bodies[j].parent {
                 j = parent.0;
                 if j == 0 {
                     break;
                 }
-                let value = power(&data.velocity[j], &f);
-                mass[(i - 1, j - 1)] = value;
-                mass[(j - 1, i - 1)] = value;
+                let (cj, fj) = self.body_coordinate(j);
+                let value = fi * fj * power(&data.velocity[j], &f);
+                put(mass, ci, cj, value);
+                put(mass, cj, ci, value);
             }
         }
     }

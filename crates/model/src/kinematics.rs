@@ -211,41 +211,52 @@ impl Model {
     ) {
         self.check_len("the Jacobian", jacobian.ncols());
         jacobian.fill(0.0);
+        // With mimic joints a column may get shares from two joints of the chain (a mimic
+        // joint and its master): they add up, each scaled by its factor.
         let mimic = self.has_mimic_joints();
         let mut current = body.0;
         while current != 0 {
-            let b = &self.bodies[current];
-            let joint = b.joint.as_ref().expect("non-base bodies have joints");
-            let pose = &data.world[current];
-            let axis = pose.rotation * joint.axis.into_inner();
+            let (linear, angular) = self.unit_joint_motion(data, current, point);
+            let (column, factor) = self.body_coordinate(current);
             if mimic {
-                // A mimic joint adds to its master's column, scaled; the master may also
-                // lie on the chain.
-                let (column, factor) = self.body_coordinate(current);
-                let (linear, angular) = if joint.kind.is_rotational() {
-                    (axis.cross(&(point.coords - pose.translation.vector)), axis)
-                } else {
-                    (axis, Vector3::zeros())
-                };
                 let mut top = jacobian.fixed_view_mut::<3, 1>(0, column);
                 top += linear * factor;
                 let mut bottom = jacobian.fixed_view_mut::<3, 1>(3, column);
                 bottom += angular * factor;
-                current = b.parent.expect("non-base bodies have parents").0;
-                continue;
-            }
-            let column = current - 1;
-            if joint.kind.is_rotational() {
-                let lever = point.coords - pose.translation.vector;
-                let linear = axis.cross(&lever);
+            } else {
                 jacobian
                     .fixed_view_mut::<3, 1>(0, column)
                     .copy_from(&linear);
-                jacobian.fixed_view_mut::<3, 1>(3, column).copy_from(&axis);
-            } else {
-                jacobian.fixed_view_mut::<3, 1>(0, column).copy_from(&axis);
+                jacobian
+                    .fixed_view_mut::<3, 1>(3, column)
+                    .copy_from(&angular);
             }
-            current = b.parent.expect("non-base bodies have parents").0;
+            current = self.bodies[current]
+                .parent
+                .expect("non-base bodies have parents")
+                .0;
+        }
+    }
+
+    /// The linear velocity of `point` and the angular velocity that body `i`'s joint gives
+    /// at unit rate, world-aligned, at the poses of the last forward kinematics.
+    #[inline]
+    fn unit_joint_motion(
+        &self,
+        data: &Data,
+        i: usize,
+        point: &Point3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let joint = self.bodies[i]
+            .joint
+            .as_ref()
+            .expect("non-base bodies have joints");
+        let pose = &data.world[i];
+        let axis = pose.rotation * joint.axis.into_inner();
+        if joint.kind.is_rotational() {
+            (axis.cross(&(point.coords - pose.translation.vector)), axis)
+        } else {
+            (axis, Vector3::zeros())
         }
     }
 
@@ -266,17 +277,12 @@ impl Model {
             let mut velocity = Vector3::zeros();
             let mut current = body.0;
             while current != 0 {
-                let b = &self.bodies[current];
-                let joint = b.joint.as_ref().expect("non-base bodies have joints");
-                let pose = &data.world[current];
-                let axis = pose.rotation * joint.axis.into_inner();
-                let rate = self.body_joint_rate(current, qd);
-                velocity += if joint.kind.is_rotational() {
-                    axis.cross(&(point.coords - pose.translation.vector)) * rate
-                } else {
-                    axis * rate
-                };
-                current = b.parent.expect("non-base bodies have parents").0;
+                let (linear, _) = self.unit_joint_motion(data, current, point);
+                velocity += linear * self.body_joint_rate(current, qd);
+                current = self.bodies[current]
+                    .parent
+                    .expect("non-base bodies have parents")
+                    .0;
             }
             return velocity;
         }
@@ -284,17 +290,7 @@ impl Model {
         for column in 0..qd.len() {
             let moving = BodyId(column + 1);
             let linear = if self.is_ancestor(moving, body) {
-                let joint = self.bodies[moving.0]
-                    .joint
-                    .as_ref()
-                    .expect("non-base bodies have joints");
-                let pose = &data.world[moving.0];
-                let axis = pose.rotation * joint.axis.into_inner();
-                if joint.kind.is_rotational() {
-                    axis.cross(&(point.coords - pose.translation.vector))
-                } else {
-                    axis
-                }
+                self.unit_joint_motion(data, moving.0, point).0
             } else {
                 Vector3::zeros()
             };
