@@ -7,7 +7,8 @@ use workcell_model::{BodyId, Data, Model, Pose};
 
 use crate::{
     AppliedForce, ControlError, ControlInput, ControlOutput, Controller, SafeStopReason,
-    add_joint_spring, check_torques, critical_joint_damping, damping_for_ratio, orientation_error,
+    add_joint_spring, check_torques, critical_joint_damping, damping_for_ratio, leave_out_fingers,
+    orientation_error,
 };
 
 /// When and how the controller stops the arm instead of avoiding: perception silent for
@@ -392,10 +393,7 @@ impl CartesianImpedance {
                 let point = data.body_pose(p.body) * p.offset;
                 let push = repulsion.force(&point, &p.obstacle, p.distance, &z_axis);
                 model.point_jacobian(data, p.body, &point, &mut self.point_jacobian);
-                // A gripper's fingers are the gripper's to move, not the repulsion's.
-                for &c in &self.fingers {
-                    self.point_jacobian.column_mut(c).fill(0.0);
-                }
+                leave_out_fingers(&mut self.point_jacobian, &self.fingers);
                 *tau += self.point_jacobian.fixed_rows::<3>(0).transpose() * push.force;
                 out.applied_forces.push(AppliedForce {
                     body: p.body,

@@ -20,7 +20,7 @@ use crate::redundancy::{
 use crate::{
     ControlError, ControlInput, ControlOutput, Controller, ObstacleEstimate, Reference,
     ReferencePhase, SafeStopReason, Signal, check_torques, critical_joint_damping,
-    orientation_error,
+    leave_out_fingers, orientation_error,
 };
 
 /// What the EE task controls.
@@ -341,10 +341,7 @@ impl KinematicControl {
                 &at_command,
                 &mut self.point_jacobian,
             );
-            // A gripper's fingers are the gripper's to move, not avoidance's.
-            for &c in &self.fingers {
-                self.point_jacobian.column_mut(c).fill(0.0);
-            }
+            leave_out_fingers(&mut self.point_jacobian, &self.fingers);
             out.push(Critical {
                 distance,
                 jacobian: top_rows(&self.point_jacobian, 3),

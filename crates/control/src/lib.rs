@@ -225,6 +225,14 @@ fn check_torques(tau: &DVector<f64>) -> Result<(), ControlError> {
     }
 }
 
+/// Zeroes the columns of a gripper's fingers (`Model::finger_coordinates`) in a control
+/// point's Jacobian: the fingers are the gripper's to move, and avoidance moves the arm.
+pub(crate) fn leave_out_fingers(jacobian: &mut nalgebra::Matrix6xX<f64>, fingers: &[usize]) {
+    for &c in fingers {
+        jacobian.column_mut(c).fill(0.0);
+    }
+}
+
 /// Clamps each torque to ±its joint's effort limit; returns the largest |τ| / limit before
 /// clamping and the joint it was on (0 and `None` when no joint has a finite limit).
 pub fn saturate(model: &Model, tau: &mut DVector<f64>) -> (f64, Option<usize>) {
