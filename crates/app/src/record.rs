@@ -17,10 +17,10 @@ use re_sdk::blueprint::{
 };
 use re_sdk::{RecordingStream, RecordingStreamBuilder};
 use workcell_control::{AppliedForce, ControlOutput};
-use workcell_model::{Model, Pose, TriangleMesh, Visual, VisualShape};
+use workcell_model::{Model, Pose};
 use workcell_perception::{Cloud, Occlusion, PerceptionOutput, PointEstimate, Stick};
 use workcell_safety::Verdict;
-use workcell_scene::{ObjectId, Scene, Shape, Snapshot};
+use workcell_scene::{ObjectId, Scene, Shape, Snapshot, VisualMesh};
 use workcell_sensor::{CameraModel, Frame};
 use workcell_sim::{Distances, Simulation};
 
@@ -233,8 +233,8 @@ fn colour(rgb: [f64; 3]) -> rr::Color {
 
 /// A visual mesh as the viewer's mesh, its vertices in the link's frame, with smooth normals
 /// (each vertex's the area-weighted sum of its triangles') and the URDF's colour.
-fn visual_mesh(mesh: &TriangleMesh, visual: &Visual) -> rr::Mesh3D {
-    let points: Vec<Point3<f64>> = mesh.vertices.iter().map(|v| visual.offset * v).collect();
+fn visual_mesh(visual: &VisualMesh) -> rr::Mesh3D {
+    let (points, mesh) = (&visual.mesh.vertices, &visual.mesh);
     let mut normals = vec![Vector3::<f64>::zeros(); points.len()];
     for t in &mesh.triangles {
         let [a, b, c] = t.map(|i| i as usize);
@@ -420,20 +420,18 @@ impl Recorder {
                 ObjectId::Obstacle(_) | ObjectId::Person { .. } => {}
             }
         }
-        self.log_visual_meshes(sim.model())
+        self.log_visual_meshes(sim.scene())
     }
 
     /// Logs each visual mesh of the robot once, in its link's frame (posed with the link).
-    fn log_visual_meshes(&self, model: &Model) -> Result<(), String> {
-        for (k, visual) in model.visuals().iter().enumerate() {
-            let VisualShape::Mesh { path, scale, .. } = &visual.shape else {
-                continue;
-            };
-            let mesh = TriangleMesh::load(path, scale)
-                .map_err(|e| format!("robot {} link \"{}\": {e}", model.name, visual.link))?;
-            let entity = format!("{}/visual_{k}", self.link_entities[visual.body.0]);
+    fn log_visual_meshes(&self, scene: &Scene) -> Result<(), String> {
+        for visual in &scene.robot.visual_meshes {
+            let entity = format!(
+                "{}/visual_{}",
+                self.link_entities[visual.body.0], visual.visual
+            );
             self.stream
-                .log_static(entity.as_str(), &visual_mesh(&mesh, visual))
+                .log_static(entity.as_str(), &visual_mesh(visual))
                 .map_err(error)?;
         }
         Ok(())

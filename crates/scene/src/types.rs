@@ -101,18 +101,21 @@ pub struct RobotSetup {
     pub collision: RobotCollision,
     /// What the depth cameras see of the links.
     pub seen_as: RobotSurface,
-    /// With `seen_as = "meshes"`: each visual mesh in its body's frame, with its colour.
-    pub seen_meshes: Vec<SeenMesh>,
+    /// The model's visual meshes, read once when the scene loads: the recording shows them,
+    /// and the depth cameras see them with `seen_as = "meshes"`.
+    pub visual_meshes: Vec<VisualMesh>,
 }
 
-/// A visual mesh of the robot as the cameras see it.
+/// A visual mesh of the robot, read from its file.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SeenMesh {
+pub struct VisualMesh {
+    /// Its index in `Model::visuals`.
+    pub visual: usize,
     pub body: workcell_model::BodyId,
     /// Vertices in the body frame.
     pub mesh: std::sync::Arc<workcell_model::TriangleMesh>,
-    /// RGB in 0..1 (the URDF's colour, or `None` for the robot's default).
-    pub colour: Option<[f64; 3]>,
+    /// RGBA in 0..1, when the URDF gives one.
+    pub rgba: Option<[f64; 4]>,
 }
 
 /// `[robot] seen_as`: the surface of the links the depth cameras render.

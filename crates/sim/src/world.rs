@@ -6,7 +6,8 @@ use rapier3d_f64::math::{Pose as EnginePose, Rotation as EngineRotation, Vector 
 use rapier3d_f64::prelude::*;
 use workcell_model::{BodyId, Capsule, JointKind, Model, Pose, PosedCapsule};
 use workcell_scene::{
-    BodyPart, ObjectId, PART_NAMES, PosedMesh, PosedShape, RobotCollision, Scene, Shape, Snapshot,
+    BodyPart, ObjectId, PART_NAMES, PosedMesh, PosedShape, RobotCollision, RobotSurface, Scene,
+    Shape, Snapshot, VisualMesh,
 };
 
 use crate::convert;
@@ -878,20 +879,23 @@ impl Simulation {
         }
         let model = self.model();
         let robot = &self.scene.robot;
-        let meshes: Vec<PosedMesh> = robot
-            .seen_meshes
+        let seen_meshes: &[VisualMesh] = match robot.seen_as {
+            RobotSurface::Meshes => &robot.visual_meshes,
+            RobotSurface::Capsules => &[],
+        };
+        let meshes: Vec<PosedMesh> = seen_meshes
             .iter()
             .map(|seen| PosedMesh {
                 object: ObjectId::Robot(seen.body),
                 mesh: seen.mesh.clone(),
                 pose: self.link_poses[seen.body.0],
-                colour: seen.colour.unwrap_or(ROBOT_COLOUR),
+                colour: seen.rgba.map_or(ROBOT_COLOUR, |c| [c[0], c[1], c[2]]),
                 reflectivity: ROBOT_REFLECTIVITY,
             })
             .collect();
         for capsule in model.capsules() {
             // A link seen as its meshes is not also seen as its capsules.
-            if robot.seen_meshes.iter().any(|m| m.body == capsule.body) {
+            if seen_meshes.iter().any(|m| m.body == capsule.body) {
                 continue;
             }
             let colour = model

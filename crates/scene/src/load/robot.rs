@@ -9,7 +9,7 @@ use workcell_model::{Model, TriangleMesh, VisualShape};
 
 use crate::reader::Table;
 use crate::types::{
-    EncoderNoise, JointDynamics, RobotCollision, RobotSetup, RobotSurface, SeenMesh,
+    EncoderNoise, JointDynamics, RobotCollision, RobotSetup, RobotSurface, VisualMesh,
 };
 
 /// `[robot]` (required); a relative model path is relative to the scene file at
@@ -166,31 +166,32 @@ fn robot(t: &Table<'_, '_>, scene_path: &Path) -> Option<RobotSetup> {
     }
     let collision = collision?;
     let seen_as = seen_as?;
-    let mut seen_meshes = Vec::new();
-    if seen_as == RobotSurface::Meshes {
-        let span = t.raw("seen_as").map_or(t.span(), |v| v.1);
-        for visual in model.visuals() {
-            let VisualShape::Mesh { path, scale, .. } = &visual.shape else {
-                continue;
-            };
-            match TriangleMesh::load(path, scale) {
-                Ok(mut mesh) => {
-                    for v in &mut mesh.vertices {
-                        *v = visual.offset * *v;
-                    }
-                    seen_meshes.push(SeenMesh {
-                        body: visual.body,
-                        mesh: std::sync::Arc::new(mesh),
-                        colour: visual.rgba.map(|c| [c[0], c[1], c[2]]),
-                    });
+    let mut visual_meshes = Vec::new();
+    for (k, visual) in model.visuals().iter().enumerate() {
+        let VisualShape::Mesh { path, scale, .. } = &visual.shape else {
+            continue;
+        };
+        match TriangleMesh::load(path, scale) {
+            Ok(mut mesh) => {
+                for v in &mut mesh.vertices {
+                    *v = visual.offset * *v;
                 }
-                Err(e) => {
-                    t.error(
-                        &span,
-                        format!("`seen_as = \"meshes\"`: link \"{}\": {e}", visual.link),
-                    );
-                    ok = false;
-                }
+                visual_meshes.push(VisualMesh {
+                    visual: k,
+                    body: visual.body,
+                    mesh: std::sync::Arc::new(mesh),
+                    rgba: visual.rgba,
+                });
+            }
+            Err(e) => {
+                t.error(
+                    &model_span,
+                    format!(
+                        "robot model \"{model_ref}\": link \"{}\": <visual> {e}",
+                        visual.link
+                    ),
+                );
+                ok = false;
             }
         }
     }
@@ -203,6 +204,6 @@ fn robot(t: &Table<'_, '_>, scene_path: &Path) -> Option<RobotSetup> {
         encoder_noise: noise.unwrap_or_default(),
         collision,
         seen_as,
-        seen_meshes,
+        visual_meshes,
     })
 }
