@@ -106,8 +106,11 @@ fn whole_run(scene: &Scene) -> Result<f64, String> {
 
 /// The scene at `path`, which must have a camera to time, and its world after one step
 /// under gravity compensation (which puts every collider in the engine's tree).
-pub(crate) fn cell_with_camera(path: &Path) -> Result<(Scene, Simulation), String> {
-    let scene = crate::check::load(path, &[])?;
+pub(crate) fn cell_with_camera(
+    path: &Path,
+    settings: &[String],
+) -> Result<(Scene, Simulation), String> {
+    let scene = crate::check::load(path, settings)?;
     if scene.cameras.is_empty() {
         return Err(format!(
             "{}: the scene has no [[camera]] to measure",
@@ -123,7 +126,7 @@ pub(crate) fn cell_with_camera(path: &Path) -> Result<(Scene, Simulation), Strin
 }
 
 pub fn run(args: &BenchArgs) -> Result<(), String> {
-    let (scene, sim) = cell_with_camera(&args.scene)?;
+    let (scene, sim) = cell_with_camera(&args.scene, &[])?;
     let camera_settings = &scene.cameras[0];
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     say!(

@@ -17,6 +17,26 @@ pub struct BenchSensorArgs {
     /// Also write the noisy depth image as a 16-bit PNG (millimetres).
     #[arg(long)]
     pub png: Option<PathBuf>,
+    /// Override a scene key, as `workcell run --set` does: `--set robot.seen_as=meshes`
+    /// (repeatable; see docs/scenes.md).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub settings: Vec<String>,
+}
+
+/// Median wall times of `frames` runs of each of `f`, run in turn, in milliseconds.
+fn median_ms_in_turn<const N: usize>(frames: u32, mut f: [&mut dyn FnMut(); N]) -> [f64; N] {
+    let mut times = [(); N].map(|_| Vec::with_capacity(frames as usize));
+    for _ in 0..frames {
+        for (f, times) in f.iter_mut().zip(&mut times) {
+            let start = std::time::Instant::now();
+            f();
+            times.push(start.elapsed());
+        }
+    }
+    times.map(|mut t| {
+        t.sort();
+        t[t.len() / 2].as_secs_f64() * 1e3
+    })
 }
 
 /// Median wall time of `frames` runs of `f`, in milliseconds.
@@ -25,15 +45,14 @@ fn median_ms(frames: u32, f: impl FnMut()) -> f64 {
 }
 
 pub fn run(args: &BenchSensorArgs) -> Result<(), String> {
-    let (scene, sim) = crate::bench::cell_with_camera(&args.scene)?;
+    let (scene, sim) = crate::bench::cell_with_camera(&args.scene, &args.settings)?;
     let camera_settings = &scene.cameras[0];
     let snapshot = sim.snapshot();
     let camera = CameraModel::from_scene(camera_settings);
     let origin = camera.pose * nalgebra::Point3::origin();
     let sensor = DepthSensor::from_scene(camera_settings, scene.seed, 0);
-    let (one, two) = (crate::bench::pool(1)?, crate::bench::pool(2)?);
+    let pools = [crate::bench::pool(1)?, crate::bench::pool(2)?];
     let mut frame = Frame::default();
-
     let baseline = median_ms(args.frames, || {
         for v in 0..camera.height() {
             for u in 0..camera.width() {
@@ -42,42 +61,98 @@ pub fn run(args: &BenchSensorArgs) -> Result<(), String> {
             }
         }
     });
-    let mut ideal = [0.0; 2];
-    let mut noisy = [0.0; 2];
-    for (k, threads) in [&one, &two].into_iter().enumerate() {
-        ideal[k] = threads.install(|| {
-            median_ms(args.frames, || {
-                render_ideal_into(&camera, &snapshot, true, &mut frame)
-            })
+    // A robot seen as its meshes is measured against the same cell with the robot seen as
+    // its capsules, a frame of each in turn so that both meet the same load on the machine.
+    let capsule_snapshot = if snapshot.meshes.is_empty() {
+        None
+    } else {
+        let mut settings = args.settings.clone();
+        settings.push("robot.seen_as=capsules".into());
+        let (_, capsule_sim) = crate::bench::cell_with_camera(&args.scene, &settings)?;
+        Some(capsule_sim.snapshot())
+    };
+    let [
+        mut ideal_ms,
+        mut noisy_ms,
+        mut capsules_ideal_ms,
+        mut capsules_noisy_ms,
+    ] = [[0.0; 2]; 4];
+    let mut capsule_frame = Frame::default();
+    for (k, threads) in pools.iter().enumerate() {
+        [ideal_ms[k], capsules_ideal_ms[k]] = threads.install(|| {
+            median_ms_in_turn(
+                args.frames,
+                [
+                    &mut || render_ideal_into(&camera, &snapshot, true, &mut frame),
+                    &mut || {
+                        if let Some(capsules) = &capsule_snapshot {
+                            render_ideal_into(&camera, capsules, true, &mut capsule_frame)
+                        }
+                    },
+                ],
+            )
         });
-        let mut index = 0;
-        noisy[k] = threads.install(|| {
-            median_ms(args.frames, || {
-                index += 1;
-                sensor.capture_into(&snapshot, index, &mut frame);
-            })
+        // Frames 1, 2, …: the same draws for meshes and capsules.
+        let (mut meshes_index, mut capsules_index) = (0, 0);
+        [noisy_ms[k], capsules_noisy_ms[k]] = threads.install(|| {
+            median_ms_in_turn(
+                args.frames,
+                [
+                    &mut || {
+                        meshes_index += 1;
+                        sensor.capture_into(&snapshot, meshes_index, &mut frame);
+                    },
+                    &mut || {
+                        if let Some(capsules) = &capsule_snapshot {
+                            capsules_index += 1;
+                            sensor.capture_into(capsules, capsules_index, &mut capsule_frame);
+                        }
+                    },
+                ],
+            )
         });
     }
+
+    let triangles: usize = snapshot.meshes.iter().map(|m| m.mesh.triangles.len()).sum();
     say!(
-        "scene \"{}\", camera {} ({}x{}), {} shapes",
+        "scene \"{}\", camera {} ({}x{}), {} shapes{}",
         scene.name,
         camera_settings.name,
         camera.width(),
         camera.height(),
-        snapshot.shapes.len()
+        snapshot.shapes.len(),
+        if triangles > 0 {
+            format!(
+                " and {} meshes of {triangles} triangles",
+                snapshot.meshes.len()
+            )
+        } else {
+            String::new()
+        }
     );
     say!("median of {} frames, ms per frame:", args.frames);
     say!(
         "  {:<44} {baseline:>8.2}",
         "baseline: engine ray cast per pixel, 1 thread"
     );
-    for (name, times) in [("ideal", ideal), ("with the scene's noise", noisy)] {
-        for (threads, ms) in [1, 2].iter().zip(times) {
-            let label = format!(
-                "{name}, {threads} thread{}",
-                if *threads == 1 { "" } else { "s" }
-            );
-            say!("  {label:<44} {ms:>8.2}");
+    let threads = |k: usize| if k == 0 { "1 thread" } else { "2 threads" };
+    for (name, times) in [("ideal", ideal_ms), ("with the scene's noise", noisy_ms)] {
+        for (k, ms) in times.iter().enumerate() {
+            say!("  {:<44} {ms:>8.2}", format!("{name}, {}", threads(k)));
+        }
+    }
+    if capsule_snapshot.is_some() {
+        for (name, capsules, meshes) in [
+            ("ideal", capsules_ideal_ms, ideal_ms),
+            ("noisy", capsules_noisy_ms, noisy_ms),
+        ] {
+            for (k, (ms, meshes)) in capsules.iter().zip(meshes).enumerate() {
+                say!(
+                    "  {:<44} {ms:>8.2}   (meshes: {:.2}x)",
+                    format!("{name}, robot as capsules, {}", threads(k)),
+                    meshes / ms
+                );
+            }
         }
     }
     if let Some(path) = &args.png {

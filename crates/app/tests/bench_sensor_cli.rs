@@ -93,3 +93,43 @@ fn workcell_bench_measures_the_frame_the_step_and_whole_runs() {
     assert_eq!(code, 2);
     assert!(stderr.contains("not a number of seconds"), "{stderr}");
 }
+
+#[test]
+fn a_robot_seen_as_meshes_is_measured_against_its_capsules() {
+    let scene = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/s022_panda_hand_approach.toml"
+    );
+    let (code, stdout, stderr) = workcell(&[
+        "bench-sensor",
+        scene,
+        "--frames",
+        "1",
+        "--set",
+        "robot.seen_as=meshes",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("meshes of 3472 triangles"), "{stdout}");
+    for line in [
+        "ideal, robot as capsules, 1 thread",
+        "noisy, robot as capsules, 2 threads",
+    ] {
+        assert!(stdout.contains(line), "{stdout}");
+    }
+    assert!(stdout.contains("(meshes: "), "{stdout}");
+
+    // Without meshes there is nothing to compare; a wrong key is refused by name.
+    let (code, stdout, _) = workcell(&["bench-sensor", scene, "--frames", "1"]);
+    assert_eq!(code, 0);
+    assert!(!stdout.contains("robot as capsules"), "{stdout}");
+    let (code, _, stderr) = workcell(&[
+        "bench-sensor",
+        scene,
+        "--frames",
+        "1",
+        "--set",
+        "robot.seen_as=triangles",
+    ]);
+    assert_ne!(code, 0);
+    assert!(stderr.contains("seen_as"), "{stderr}");
+}

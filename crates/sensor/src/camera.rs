@@ -28,6 +28,8 @@ pub struct CameraModel {
     row_centres: Vec<f64>,
     /// Whether the column intervals grow with the column (then found by bisection).
     columns_monotone: bool,
+    /// Whether the row intervals grow with the row.
+    rows_monotone: bool,
 }
 
 impl CameraModel {
@@ -62,6 +64,9 @@ impl CameraModel {
         let columns_monotone = column_x
             .windows(2)
             .all(|p| p[0].0 <= p[1].0 && p[0].1 <= p[1].1);
+        let rows_monotone = row_y
+            .windows(2)
+            .all(|p| p[0].0 <= p[1].0 && p[0].1 <= p[1].1);
         let inverse_ray_lengths = rays
             .iter()
             .map(|[x, y]| 1.0 / (x * x + y * y + 1.0).sqrt())
@@ -77,6 +82,7 @@ impl CameraModel {
             column_centres,
             row_centres,
             columns_monotone,
+            rows_monotone,
         }
     }
 
@@ -155,14 +161,12 @@ impl CameraModel {
                 return 0..0;
             }
             let w = self.width() as f64;
-            let start = lo.floor().clamp(0.0, w) as usize;
-            let end = (hi.floor() + 2.0).clamp(0.0, w) as usize;
+            let start = floor(lo).clamp(0.0, w) as usize;
+            let end = (floor(hi) + 2.0).clamp(0.0, w) as usize;
             return start..end.max(start);
         }
         if self.columns_monotone {
-            let start = self.column_x.partition_point(|c| c.1 < x_min);
-            let end = self.column_x.partition_point(|c| c.0 <= x_max);
-            start..end.max(start)
+            monotone_covering(&self.column_x, x_min, x_max)
         } else {
             covering(&self.column_x, x_min, x_max)
         }
@@ -181,9 +185,38 @@ impl CameraModel {
         }
         let w = self.width() as f64;
         // Column u sits at u = cx + fx · x: from ⌈lo⌉ + 1 to ⌊hi⌋ − 1.
-        let start = (lo.ceil() + 1.0).clamp(0.0, w) as usize;
-        let end = hi.floor().clamp(0.0, w) as usize;
+        let start = (-floor(-lo) + 1.0).clamp(0.0, w) as usize;
+        let end = floor(hi).clamp(0.0, w) as usize;
         start..end.max(start)
+    }
+
+    /// The columns and rows whose pixel-centre rays have x within `[x_min, x_max]` and y
+    /// within `[y_min, y_max]`, give or take a thousandth of a pixel (far more than any
+    /// rounding, far less than a pixel); without distortion only, else `None`.
+    pub(crate) fn pixels_within(
+        &self,
+        [x_min, x_max]: [f64; 2],
+        [y_min, y_max]: [f64; 2],
+    ) -> Option<(std::ops::Range<usize>, std::ops::Range<usize>)> {
+        if self.column_centres.is_empty() {
+            return None;
+        }
+        const SLACK: f64 = 1e-3;
+        let k = &self.intrinsics;
+        let span = |lo: f64, hi: f64, n: usize| {
+            if lo.is_nan() || hi.is_nan() || lo > hi {
+                return 0..0;
+            }
+            // Pixel centres at integers: from ⌈lo⌉ to ⌊hi⌋.
+            let n = n as f64;
+            let start = (-floor(-(lo - SLACK))).clamp(0.0, n) as usize;
+            let end = (floor(hi + SLACK) + 1.0).clamp(0.0, n) as usize;
+            start..end.max(start)
+        };
+        Some((
+            span(k.cx + k.fx * x_min, k.cx + k.fx * x_max, self.width()),
+            span(k.cy + k.fy * y_min, k.cy + k.fy * y_max, self.height()),
+        ))
     }
 
     /// Smallest and largest normalised y of the rays in row `v`.
@@ -198,8 +231,44 @@ impl CameraModel {
 
     /// Pixel rows whose rays can have normalised y within `[y_min, y_max]`.
     pub(crate) fn rows_covering(&self, y_min: f64, y_max: f64) -> std::ops::Range<usize> {
-        covering(&self.row_y, y_min, y_max)
+        if !self.row_centres.is_empty() {
+            // Row v looks along y = (v − cy) / fy; one more row each side against rounding.
+            let k = &self.intrinsics;
+            let (lo, hi) = (k.cy + k.fy * y_min, k.cy + k.fy * y_max);
+            if lo.is_nan() || hi.is_nan() || lo > hi {
+                return 0..0;
+            }
+            let h = self.height() as f64;
+            let start = floor(lo).clamp(0.0, h) as usize;
+            let end = (floor(hi) + 2.0).clamp(0.0, h) as usize;
+            return start..end.max(start);
+        }
+        if self.rows_monotone {
+            monotone_covering(&self.row_y, y_min, y_max)
+        } else {
+            covering(&self.row_y, y_min, y_max)
+        }
     }
+}
+
+/// ⌊x⌋ for a number x (not NaN), exact for |x| < 2⁶³ and, beyond, some number at least as
+/// far out (which the callers clamp to the image): without SSE4.1 (the baseline x86-64),
+/// `f64::floor` is a library call, too slow for the per-primitive culling.
+#[inline(always)]
+fn floor(x: f64) -> f64 {
+    let t = x as i64 as f64;
+    if t > x { t - 1.0 } else { t }
+}
+
+/// [`covering`] for intervals whose ends both grow with the index, by bisection (the same
+/// range: the intervals that meet `[lo, hi]` are then consecutive).
+fn monotone_covering(intervals: &[(f64, f64)], lo: f64, hi: f64) -> std::ops::Range<usize> {
+    if lo.is_nan() || hi.is_nan() {
+        return 0..0;
+    }
+    let start = intervals.partition_point(|c| c.1 < lo);
+    let end = intervals.partition_point(|c| c.0 <= hi);
+    start..end.max(start)
 }
 
 /// From the first to one past the last index whose interval meets `[lo, hi]`.

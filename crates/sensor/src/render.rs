@@ -12,10 +12,10 @@
 
 use nalgebra::Vector3;
 use rayon::prelude::*;
-use workcell_scene::{Intrinsics, ObjectId, Snapshot};
+use workcell_scene::{Intrinsics, ObjectId, PosedMesh, Snapshot};
 
 use crate::camera::{CameraModel, undistort};
-use crate::shapes::{Prepared, RowCast, Silhouette, Triangle};
+use crate::shapes::{NEAR_CLIP, Prepared, ProjectedPolygon, RowCast, Silhouette, Triangle};
 use crate::vector_units::widest;
 
 /// Low bits of a cast depth that name the primitive hit (see the module notes).
@@ -61,15 +61,13 @@ pub struct Frame {
     /// 0 grazing or nothing hit); [`Frame::incidence`] gives the angle.
     pub cos_incidence: Vec<f32>,
     /// Per pixel 0 where nothing was hit, else 1 + the index of the primitive hit in
-    /// `objects`.
+    /// `rendered`.
     hit: Vec<u32>,
-    /// What each rendered primitive belongs to.
-    objects: Vec<ObjectId>,
-    /// Each rendered primitive's colour, RGB in 0..255.
-    colours: Vec<[f32; 3]>,
-    /// The rendered primitives, in the optical frame, and the camera's intrinsics (for the
-    /// normals, computed when asked).
-    primitives: Vec<Prepared>,
+    /// The rendered primitives in the optical frame, with what each belongs to and its
+    /// colour, and the camera's intrinsics (for the normals, computed when asked).
+    rendered: Vec<Candidate>,
+    /// Working lists kept for their memory (not part of what the frame shows).
+    scratch: Scratch,
     intrinsics: Option<Intrinsics>,
 }
 
@@ -77,7 +75,7 @@ impl Frame {
     /// What pixel `i` saw (ground truth, also where the sensor gives no reading; shapes
     /// wholly beyond the far range are not rendered at all).
     pub fn label(&self, i: usize) -> Option<ObjectId> {
-        self.hit_shape(i).map(|k| self.objects[k])
+        self.hit_shape(i).map(|k| self.rendered[k].object)
     }
 
     /// [`Frame::label`] of every pixel, row-major.
@@ -94,7 +92,7 @@ impl Frame {
             return [0.0; 3];
         };
         let (x, y) = undistort(intrinsics, (i % self.width) as f64, (i / self.width) as f64);
-        let n = self.primitives[k].normal_seen(&Vector3::new(x, y, 1.0));
+        let n = self.rendered[k].shape.normal_seen(&Vector3::new(x, y, 1.0));
         [n.x as f32, n.y as f32, n.z as f32]
     }
 
@@ -103,7 +101,7 @@ impl Frame {
     /// black where nothing was hit.
     pub fn colour(&self, i: usize) -> [u8; 3] {
         match self.hit_shape(i) {
-            Some(k) => shade(&self.colours[k], self.cos_incidence[i]),
+            Some(k) => shade(&self.rendered[k].colour, self.cos_incidence[i]),
             None => [0; 3],
         }
     }
@@ -158,26 +156,42 @@ impl Frame {
         v * self.width + u
     }
 
-    /// Sizes the buffers for a `width × height` image (keeping their memory).
-    fn prepare(&mut self, camera: &CameraModel, tick: u64, objects: &[Candidate]) {
+    /// The primitives rendered into this frame.
+    pub(crate) fn rendered(&self) -> &[Candidate] {
+        &self.rendered
+    }
+
+    /// Prepares `snapshot`'s shapes for `camera` as the primitives to render (see
+    /// [`candidates`]) and sizes the buffers for a `width × height` image, keeping their
+    /// memory.
+    pub(crate) fn prepare(
+        &mut self,
+        camera: &CameraModel,
+        snapshot: &Snapshot,
+        margin: usize,
+        parallel: bool,
+    ) {
         let (width, height) = (camera.width(), camera.height());
         self.intrinsics = Some(camera.intrinsics);
         let n = width * height;
-        (self.width, self.height, self.tick) = (width, height, tick);
+        (self.width, self.height, self.tick) = (width, height, snapshot.tick);
         self.depth.resize(n, 0.0);
         self.cos_incidence.resize(n, 0.0);
         self.hit.resize(n, 0);
-        self.objects.clear();
-        self.objects.extend(objects.iter().map(|c| c.object));
-        self.colours.clear();
-        self.colours.extend(objects.iter().map(|c| c.colour));
-        self.primitives.clear();
-        self.primitives.extend(objects.iter().map(|c| c.shape));
+        candidates(
+            camera,
+            snapshot,
+            margin,
+            parallel,
+            &mut self.rendered,
+            &mut self.scratch.job_lists,
+        );
     }
 }
 
 /// A primitive in camera coordinates with the pixels it can cover: a rectangle, and within
 /// it, row by row, its silhouette.
+#[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Candidate {
     pub shape: Prepared,
     pub silhouette: Silhouette,
@@ -189,91 +203,226 @@ pub(crate) struct Candidate {
     pub rows: std::ops::Range<usize>,
 }
 
-/// Prepares the snapshot's shapes for `camera` and culls those it cannot see; `margin`
-/// widens every rectangle by that many pixels (for jittered rays).
+/// Prepares the snapshot's shapes for `camera` into `out` (reusing its memory) and culls
+/// those it cannot see; `margin` widens every rectangle by that many pixels (for jittered
+/// rays). With `parallel`, mesh triangles are prepared on the worker threads, each job into
+/// one of `job_lists` (reused, so that a frame maps no fresh memory); the list is the same,
+/// in the same order, either way.
 pub(crate) fn candidates(
     camera: &CameraModel,
     snapshot: &Snapshot,
     margin: usize,
-) -> Vec<Candidate> {
-    let (w, h) = (camera.width(), camera.height());
-    let triangles: usize = snapshot.meshes.iter().map(|m| m.mesh.triangles.len()).sum();
-    let mut out = Vec::with_capacity(snapshot.shapes.len() + triangles / 2);
-    let mut push = |shape: Prepared, object: ObjectId, colour: [f64; 3], reflectivity: f64| {
-        let b = shape.bounds();
-        if b.max.z <= 0.0 || b.min.z > camera.range.1 || out.len() >= MAX_PRIMITIVES {
-            return; // behind the camera, or beyond the range where it could only occlude nothing
-        }
-        let (columns, rows) = if b.min.z <= 1e-6 {
-            (0..w, 0..h)
-        } else {
-            // x/z and y/z over a box in front of the camera are extreme at its corners.
-            let ratios = |lo: f64, hi: f64| {
-                let r = [lo / b.min.z, lo / b.max.z, hi / b.min.z, hi / b.max.z];
-                (
-                    r.iter().copied().fold(f64::INFINITY, f64::min),
-                    r.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-                )
-            };
-            let (x0, x1) = ratios(b.min.x, b.max.x);
-            let (y0, y1) = ratios(b.min.y, b.max.y);
-            (
-                camera.columns_covering(x0, x1),
-                camera.rows_covering(y0, y1),
-            )
-        };
-        let widen = |r: std::ops::Range<usize>, n: usize| {
-            if r.is_empty() {
-                r
-            } else {
-                r.start.saturating_sub(margin)..(r.end + margin).min(n)
-            }
-        };
-        let (columns, rows) = (widen(columns, w), widen(rows, h));
-        if columns.is_empty() || rows.is_empty() {
-            return;
-        }
-        out.push(Candidate {
-            silhouette: shape.silhouette(),
-            shape,
-            object,
-            colour: colour.map(|c| (c * 255.0) as f32),
-            reflectivity,
-            columns,
-            rows,
-        });
-    };
+    parallel: bool,
+    out: &mut Vec<Candidate>,
+    job_lists: &mut Vec<Vec<Candidate>>,
+) {
+    out.clear();
     let mut primitives = Vec::with_capacity(3);
     for posed in &snapshot.shapes {
         primitives.clear();
         Prepared::push_all(posed, &camera.pose, &mut primitives);
-        for shape in primitives.drain(..) {
-            push(shape, posed.object, posed.colour, posed.reflectivity);
-        }
+        out.extend(primitives.drain(..).filter_map(|shape| {
+            candidate(
+                camera,
+                margin,
+                shape,
+                posed.object,
+                posed.colour,
+                posed.reflectivity,
+            )
+        }));
     }
     // Meshes: each triangle that turns its outer side to the camera is a primitive of its
-    // own (docs/sensor.md, "Meshes").
-    for posed in &snapshot.meshes {
-        let in_camera = camera.pose.inverse() * posed.pose;
-        let corners: Vec<Vector3<f64>> = posed
-            .mesh
-            .vertices
-            .iter()
-            .map(|v| (in_camera * v).coords)
+    // own (docs/sensor.md, "Meshes"). In parallel only with threads to share it: collecting
+    // in parallel costs a copy.
+    let meshes = &snapshot.meshes;
+    if !(parallel && rayon::current_num_threads() > 1) {
+        for posed in meshes {
+            let corners = projected_vertices(camera, posed);
+            let triangles = &posed.mesh.triangles;
+            out.extend(mesh_candidates(camera, margin, posed, &corners, triangles));
+        }
+    } else {
+        let corners: Vec<_> = meshes
+            .par_iter()
+            .map(|posed| projected_vertices(camera, posed))
             .collect();
-        for t in &posed.mesh.triangles {
-            let [a, b, c] = t.map(|i| corners[i as usize]);
-            if let Some(triangle) = Triangle::facing_camera(a, b, c) {
-                push(
-                    Prepared::Triangle(triangle),
-                    posed.object,
-                    posed.colour,
-                    posed.reflectivity,
-                );
-            }
+        // Jobs of up to TRIANGLES_PER_JOB triangles of one mesh, in order.
+        let jobs: Vec<(usize, &[[u32; 3]])> = meshes
+            .iter()
+            .enumerate()
+            .flat_map(|(m, posed)| {
+                posed
+                    .mesh
+                    .triangles
+                    .chunks(TRIANGLES_PER_JOB)
+                    .map(move |chunk| (m, chunk))
+            })
+            .collect();
+        if job_lists.len() < jobs.len() {
+            job_lists.resize_with(jobs.len(), Vec::new);
+        }
+        jobs.par_iter()
+            .zip(job_lists.par_iter_mut())
+            .for_each(|(&(m, triangles), list)| {
+                list.extend(mesh_candidates(
+                    camera,
+                    margin,
+                    &meshes[m],
+                    &corners[m],
+                    triangles,
+                ))
+            });
+        for list in job_lists.iter_mut() {
+            out.append(list);
         }
     }
-    out
+    out.truncate(MAX_PRIMITIVES);
+}
+
+/// Each vertex of `posed` in the camera frame and its projection onto the image plane
+/// (meaningful in front of the near clipping plane), shared by the triangles around it.
+fn projected_vertices(camera: &CameraModel, posed: &PosedMesh) -> Vec<(Vector3<f64>, [f64; 2])> {
+    let in_camera = camera.pose.inverse() * posed.pose;
+    posed
+        .mesh
+        .vertices
+        .iter()
+        .map(|v| {
+            let p = (in_camera * v).coords;
+            (p, [p.x / p.z, p.y / p.z])
+        })
+        .collect()
+}
+
+/// The candidates among `triangles` of `posed`, whose vertices `corners` has prepared.
+fn mesh_candidates<'a>(
+    camera: &'a CameraModel,
+    margin: usize,
+    posed: &'a PosedMesh,
+    corners: &'a [(Vector3<f64>, [f64; 2])],
+    triangles: &'a [[u32; 3]],
+) -> impl Iterator<Item = Candidate> + 'a {
+    triangles.iter().filter_map(move |t| {
+        let [a, b, c] = t.map(|i| corners[i as usize]);
+        let triangle = Triangle::facing_camera(a.0, b.0, c.0)?;
+        if a.0.z.min(b.0.z).min(c.0.z) < NEAR_CLIP {
+            // Partly behind the camera: bounds and silhouette from the clipped triangle.
+            return candidate(
+                camera,
+                margin,
+                Prepared::Triangle(triangle),
+                posed.object,
+                posed.colour,
+                posed.reflectivity,
+            );
+        }
+        triangle_candidate(camera, margin, triangle, [a, b, c], posed)
+    })
+}
+
+/// A mesh triangle wholly in front of the camera as a candidate, from its corners in the
+/// camera frame and their projections (the same silhouette as [`candidate`] finds, a tighter
+/// rectangle), unless it lies wholly beyond the range or outside the image.
+#[inline]
+fn triangle_candidate(
+    camera: &CameraModel,
+    margin: usize,
+    triangle: Triangle,
+    corners: [(Vector3<f64>, [f64; 2]); 3],
+    posed: &PosedMesh,
+) -> Option<Candidate> {
+    let [(a, pa), (b, pb), (c, pc)] = corners;
+    if a.z.min(b.z).min(c.z) > camera.range.1 {
+        return None;
+    }
+    let (w, h) = (camera.width(), camera.height());
+    // Widened for jittered rays even where no pixel centre is covered: a jittered ray may
+    // still meet it.
+    let widen = |r: std::ops::Range<usize>, n: usize| {
+        r.start.saturating_sub(margin)..(r.end.max(r.start) + margin).min(n)
+    };
+    let x = [pa[0].min(pb[0]).min(pc[0]), pa[0].max(pb[0]).max(pc[0])];
+    let y = [pa[1].min(pb[1]).min(pc[1]), pa[1].max(pb[1]).max(pc[1])];
+    // The pixels whose centres it can cover, or (with distortion) whose rays it can meet.
+    let (columns, rows) = camera.pixels_within(x, y).unwrap_or_else(|| {
+        (
+            camera.columns_covering(x[0], x[1]),
+            camera.rows_covering(y[0], y[1]),
+        )
+    });
+    let (columns, rows) = (widen(columns, w), widen(rows, h));
+    if columns.is_empty() || rows.is_empty() {
+        return None;
+    }
+    Some(Candidate {
+        silhouette: Silhouette::Polygon(ProjectedPolygon::triangle([pa, pb, pc])),
+        shape: Prepared::Triangle(triangle),
+        object: posed.object,
+        colour: posed.colour.map(|c| (c * 255.0) as f32),
+        reflectivity: posed.reflectivity,
+        columns,
+        rows,
+    })
+}
+
+/// Mesh triangles prepared per parallel job.
+const TRIANGLES_PER_JOB: usize = 1024;
+
+/// `shape` with the pixels it can cover, unless it lies behind the camera, wholly beyond its
+/// range (where it could only occlude nothing) or outside the image.
+#[inline]
+fn candidate(
+    camera: &CameraModel,
+    margin: usize,
+    shape: Prepared,
+    object: ObjectId,
+    colour: [f64; 3],
+    reflectivity: f64,
+) -> Option<Candidate> {
+    let (w, h) = (camera.width(), camera.height());
+    let b = shape.bounds();
+    if b.max.z <= 0.0 || b.min.z > camera.range.1 {
+        return None;
+    }
+    let (columns, rows) = if b.min.z <= 1e-6 {
+        (0..w, 0..h)
+    } else {
+        // x/z and y/z over a box in front of the camera are extreme at its corners.
+        let ratios = |lo: f64, hi: f64| {
+            let r = [lo / b.min.z, lo / b.max.z, hi / b.min.z, hi / b.max.z];
+            (
+                r.iter().copied().fold(f64::INFINITY, f64::min),
+                r.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            )
+        };
+        let (x0, x1) = ratios(b.min.x, b.max.x);
+        let (y0, y1) = ratios(b.min.y, b.max.y);
+        (
+            camera.columns_covering(x0, x1),
+            camera.rows_covering(y0, y1),
+        )
+    };
+    let widen = |r: std::ops::Range<usize>, n: usize| {
+        if r.is_empty() {
+            r
+        } else {
+            r.start.saturating_sub(margin)..(r.end + margin).min(n)
+        }
+    };
+    let (columns, rows) = (widen(columns, w), widen(rows, h));
+    if columns.is_empty() || rows.is_empty() {
+        return None;
+    }
+    Some(Candidate {
+        silhouette: shape.silhouette(),
+        shape,
+        object,
+        colour: colour.map(|c| (c * 255.0) as f32),
+        reflectivity,
+        columns,
+        rows,
+    })
 }
 
 /// Sub-pixel offsets of the rays of one row, in normalised image coordinates, drawn from
@@ -302,24 +451,29 @@ pub(crate) struct JitterPass<'a> {
 /// depths, and shaded from the jittered hits.
 pub(crate) fn render_into(
     camera: &CameraModel,
-    candidates: &[Candidate],
-    tick: u64,
+    snapshot: &Snapshot,
     parallel: bool,
     jitter: Option<JitterPass<'_>>,
     frame: &mut Frame,
 ) {
     let (w, h) = (camera.width(), camera.height());
-    frame.prepare(camera, tick, candidates);
+    let margin = if jitter.is_some() { JITTER_PIXELS } else { 0 };
+    frame.prepare(camera, snapshot, margin, parallel);
     let band_rows = if jitter.is_some() {
         JITTERED_BAND_ROWS
     } else {
         BAND_ROWS
     };
+    frame
+        .scratch
+        .bands
+        .fill(&frame.rendered, band_rows, margin, h);
+    let (candidates, bands) = (&frame.rendered, &frame.scratch.bands);
     let chunk = band_rows * w;
     let band = |(index, ((depth, cos), hit)): (usize, BandOut<'_>)| {
         let rows = index * band_rows..((index + 1) * band_rows).min(h);
         let out = BandSlices { depth, cos, hit };
-        render_band(camera, candidates, rows, jitter, out);
+        render_band(camera, candidates, bands.band(index), rows, jitter, out);
     };
     frame
         .depth
@@ -329,6 +483,70 @@ pub(crate) fn render_into(
         .enumerate()
         .with_min_len(if parallel { 1 } else { usize::MAX })
         .for_each(band);
+}
+
+/// A frame's working lists, kept between frames for their memory. Two frames that show the
+/// same are equal whatever their working lists hold.
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    /// Which candidates each band of rows tests.
+    bands: BandLists,
+    /// Per parallel job of mesh triangles, its candidates before they join the frame's list
+    /// (empty between frames).
+    job_lists: Vec<Vec<Candidate>>,
+}
+
+impl PartialEq for Scratch {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+/// Per band of rows, the candidates whose rows meet it (or the rows around it that its
+/// jittered rays can reach): a band tests only those, not every primitive of the frame.
+#[derive(Debug, Clone, Default)]
+struct BandLists {
+    /// Band b's candidates are `members[starts[b]..starts[b + 1]]`, in ascending order.
+    starts: Vec<usize>,
+    members: Vec<u32>,
+}
+
+impl BandLists {
+    /// Lists `candidates` for bands of `band_rows` rows of an image `height` rows high,
+    /// each band reaching `reach` rows beyond its own.
+    fn fill(&mut self, candidates: &[Candidate], band_rows: usize, reach: usize, height: usize) {
+        let bands = height.div_ceil(band_rows);
+        let of = |c: &Candidate| {
+            let first = c.rows.start.saturating_sub(reach) / band_rows;
+            let last = ((c.rows.end - 1 + reach) / band_rows).min(bands - 1);
+            first..=last
+        };
+        self.starts.clear();
+        self.starts.resize(bands + 1, 0);
+        for c in candidates {
+            for b in of(c) {
+                self.starts[b + 1] += 1;
+            }
+        }
+        for b in 0..bands {
+            self.starts[b + 1] += self.starts[b];
+        }
+        self.members.clear();
+        self.members.resize(self.starts[bands], 0);
+        // Filled in candidate order, each band from its start onwards.
+        let mut next = self.starts[..bands].to_vec();
+        for (k, c) in candidates.iter().enumerate() {
+            for b in of(c) {
+                self.members[next[b]] = k as u32;
+                next[b] += 1;
+            }
+        }
+    }
+
+    /// The candidates band `b` tests.
+    fn band(&self, b: usize) -> &[u32] {
+        &self.members[self.starts[b]..self.starts[b + 1]]
+    }
 }
 
 /// One band's output slices as the zipped parallel iterator hands them out.
@@ -431,6 +649,12 @@ fn silhouette_columns(
     y1: f64,
     margin: f64,
 ) -> std::ops::Range<usize> {
+    if matches!(candidate.shape, Prepared::Triangle(_))
+        && candidate.columns.len() <= NARROW_TRIANGLE_COLUMNS
+    {
+        // As `cast_triangle` does: a narrow triangle's whole rectangle.
+        return candidate.columns.clone();
+    }
     match candidate.silhouette.x_extent(y0, y1) {
         Some((lo, hi)) => extent_columns(camera, candidate, lo - margin, hi + margin),
         None => 0..0,
@@ -454,6 +678,7 @@ fn extent_columns(
 fn render_band(
     camera: &CameraModel,
     candidates: &[Candidate],
+    listed: &[u32],
     rows: std::ops::Range<usize>,
     jitter: Option<JitterPass<'_>>,
     out: BandSlices<'_>,
@@ -468,10 +693,10 @@ fn render_band(
                 let w = camera.width();
                 let pixel_rays = PixelRays(camera);
                 let cast = refill(&mut buffers.cast, rows.len() * w, f64::INFINITY);
-                cast_band(camera, candidates, &rows, &pixel_rays, cast);
+                cast_band(camera, candidates, listed, &rows, &pixel_rays, cast);
                 return shade_band(candidates, &rows, w, &pixel_rays, cast, out);
             };
-            render_jittered_band(camera, candidates, rows, jitter, out, &mut buffers);
+            render_jittered_band(camera, candidates, listed, rows, jitter, out, &mut buffers);
         },
     );
     BUFFERS.set(buffers);
@@ -523,6 +748,7 @@ fn refill<T: Copy>(buffer: &mut Vec<T>, n: usize, value: T) -> &mut [T] {
 fn render_jittered_band(
     camera: &CameraModel,
     candidates: &[Candidate],
+    listed: &[u32],
     rows: std::ops::Range<usize>,
     jitter: JitterPass<'_>,
     out: BandSlices<'_>,
@@ -546,7 +772,7 @@ fn render_jittered_band(
         spans,
     } = buffers;
     let ideal = refill(ideal, halo.len() * w, f64::INFINITY);
-    cast_band(camera, candidates, &halo, &pixel_rays, ideal);
+    cast_band(camera, candidates, listed, &halo, &pixel_rays, ideal);
     let first = (rows.start - halo.start) * w;
     let band_ideal = &ideal[first..first + rows.len() * w];
 
@@ -645,25 +871,30 @@ fn render_jittered_band(
         }
         spans.clear();
         spans.extend(
-            candidates
+            listed
                 .iter()
-                .enumerate()
+                .map(|&k| (k as usize, &candidates[k as usize]))
                 .filter(|(_, c)| c.rows.contains(&v))
                 .map(|(k, c)| (k, jittered.columns(c, v)))
                 .filter(|(_, columns)| !columns.is_empty()),
         );
-        for (u, _) in recast.iter().enumerate().filter(|(_, again)| **again) {
-            let d = Vector3::new(xs[u], ys[u], 1.0);
-            let mut nearest = f64::INFINITY;
-            for (k, columns) in spans.iter() {
-                if columns.contains(&u)
-                    && let Some(t) = candidates[*k].shape.hit(&d)
-                {
+        // Primitive by primitive over its columns (the nearest hit is the same in any
+        // order: hits on different primitives never pack to the same value).
+        for (cast, _) in cast
+            .iter_mut()
+            .zip(recast.iter())
+            .filter(|(_, again)| **again)
+        {
+            *cast = f64::INFINITY;
+        }
+        for (k, columns) in spans.iter() {
+            let shape = &candidates[*k].shape;
+            for u in columns.clone().filter(|&u| recast[u]) {
+                if let Some(t) = shape.hit(&Vector3::new(xs[u], ys[u], 1.0)) {
                     let t = pack(t, *k as u64 + 1);
-                    nearest = if t < nearest { t } else { nearest };
+                    cast[u] = if t < cast[u] { t } else { cast[u] };
                 }
             }
-            cast[u] = nearest;
         }
     }
     shade_band(candidates, &rows, w, &jittered, cast, out);
@@ -735,14 +966,20 @@ fn uniform_neighbourhoods(
 fn cast_band(
     camera: &CameraModel,
     candidates: &[Candidate],
+    listed: &[u32],
     rows: &std::ops::Range<usize>,
     rays: &impl Rays,
     cast: &mut [f64],
 ) {
     let w = camera.width();
     let centres = rays.separable();
-    for (k, c) in candidates.iter().enumerate() {
+    for &k in listed {
+        let c = &candidates[k as usize];
         let code = k as u64 + 1;
+        if let (Prepared::Triangle(triangle), Some((xs, ys))) = (&c.shape, centres) {
+            cast_triangle(camera, c, triangle, rows, xs, ys, code, cast);
+            continue;
+        }
         for v in rows.start.max(c.rows.start)..rows.end.min(c.rows.end) {
             let row = &mut cast[(v - rows.start) * w..(v - rows.start + 1) * w];
             let row_cast = centres.and_then(|(xs, ys)| Some((xs, ys[v], c.shape.row(ys[v])?)));
@@ -817,6 +1054,50 @@ fn cast_band(
     }
 }
 
+/// Triangles whose rectangle is at most this many columns wide are tested on every pixel of
+/// it (cheaper than finding each row's span).
+const NARROW_TRIANGLE_COLUMNS: usize = 8;
+
+/// Casts the rows of `rows` that candidate `c`, a mesh triangle, may cover, for rays through
+/// the pixel centres (x of every column `xs`, y of every row `ys`).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn cast_triangle(
+    camera: &CameraModel,
+    c: &Candidate,
+    triangle: &Triangle,
+    rows: &std::ops::Range<usize>,
+    xs: &[f64],
+    ys: &[f64],
+    code: u64,
+    cast: &mut [f64],
+) {
+    let w = camera.width();
+    let narrow = c.columns.len() <= NARROW_TRIANGLE_COLUMNS;
+    for v in rows.start.max(c.rows.start)..rows.end.min(c.rows.end) {
+        let y = ys[v];
+        // Most mesh triangles cover a few pixels: their rectangle is tested whole, cheaper
+        // than finding the row's span.
+        let columns = if narrow {
+            c.columns.clone()
+        } else {
+            match c.silhouette.x_extent(y, y) {
+                Some((lo, hi)) => extent_columns(camera, c, lo, hi),
+                None => continue,
+            }
+        };
+        let row = &mut cast[(v - rows.start) * w..(v - rows.start + 1) * w];
+        let along = triangle.row(y);
+        nearest_along_row(
+            &xs[columns.clone()],
+            &mut row[columns],
+            code,
+            #[inline(always)]
+            |x| along.depth(x),
+        );
+    }
+}
+
 /// Keeps in `row` the nearer of its hits and those of `depth` (+∞ on a miss) at the rays
 /// of abscissae `xs`.
 #[inline(always)]
@@ -867,11 +1148,10 @@ fn shade_band(
                 continue;
             };
             let inverse_lengths = rays.inverse_lengths(v);
-            if let (Some(face), Some((xs, y)), Some(inverse_lengths)) =
-                (c.shape.as_face(), flat_row, inverse_lengths)
+            if let (Some(n), Some((xs, y)), Some(inverse_lengths)) =
+                (c.shape.flat_normal(), flat_row, inverse_lengths)
             {
                 // −n · d is linear along the row.
-                let n = face.normal();
                 let (slope, base) = (-n.x, -(n.y * y + n.z));
                 for ((cos, x), inverse) in out.cos[pixels]
                     .iter_mut()
@@ -882,10 +1162,9 @@ fn shade_band(
                 }
                 continue;
             }
-            if let (Some(face), Some((xs, ys))) = (c.shape.as_face(), rays.row_rays(v)) {
-                // −n · d / |d| with the face's constant normal, summed as `dot` and
-                // `norm` sum (so the same to the bit as the general case below).
-                let n = face.normal();
+            if let (Some(n), Some((xs, ys))) = (c.shape.flat_normal(), rays.row_rays(v)) {
+                // −n · d / |d| with the constant normal, summed as `dot` and `norm` sum (so
+                // the same to the bit as the general case below).
                 for ((cos, &x), &y) in out.cos[pixels]
                     .iter_mut()
                     .zip(&xs[columns.clone()])
@@ -941,8 +1220,7 @@ pub fn render_ideal_into(
     parallel: bool,
     frame: &mut Frame,
 ) {
-    let list = candidates(camera, snapshot, 0);
-    render_into(camera, &list, snapshot.tick, parallel, None, frame);
+    render_into(camera, snapshot, parallel, None, frame);
 }
 
 #[cfg(test)]
@@ -1007,7 +1285,6 @@ mod tests {
                 *offset = [s.0 * lx, s.1 * ly];
             }
         };
-        let list = candidates(&camera, &snapshot, JITTER_PIXELS);
         let mut fast = Frame::default();
         let mut exact = Frame::default();
         for (frame, recast_everywhere) in [(&mut fast, false), (&mut exact, true)] {
@@ -1015,7 +1292,7 @@ mod tests {
                 draw: &draw,
                 recast_everywhere,
             };
-            render_into(&camera, &list, 0, true, Some(pass), frame);
+            render_into(&camera, &snapshot, true, Some(pass), frame);
         }
         let n = fast.depth.len();
         let differ = (0..n)

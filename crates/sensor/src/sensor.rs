@@ -8,9 +8,7 @@ use workcell_scene::{Camera, NoiseSettings, Snapshot, Stream, stream_seed};
 
 use crate::camera::CameraModel;
 use crate::draws::Draws;
-use crate::render::{
-    Candidate, Frame, JitterPass, candidates, jitter_limit, render_into, shape_of,
-};
+use crate::render::{Frame, JitterPass, jitter_limit, render_into, shape_of};
 use crate::vector_units::widest;
 
 /// arccos x for 0 ≤ x ≤ 1 within 2e-8 rad (Abramowitz & Stegun 4.4.46), several times
@@ -140,11 +138,9 @@ impl DepthSensor {
                     },
                 )
             };
-            let list = candidates(camera, snapshot, 2);
             render_into(
                 camera,
-                &list,
-                snapshot.tick,
+                snapshot,
                 self.parallel,
                 Some(JitterPass {
                     draw: &jitter,
@@ -152,11 +148,10 @@ impl DepthSensor {
                 }),
                 out,
             );
-            self.apply_effects(out, &list, frame);
+            self.apply_effects(out, frame);
         } else {
-            let list = candidates(camera, snapshot, 0);
-            render_into(camera, &list, snapshot.tick, self.parallel, None, out);
-            self.apply_effects(out, &list, frame);
+            render_into(camera, snapshot, self.parallel, None, out);
+            self.apply_effects(out, frame);
         }
         true
     }
@@ -165,19 +160,20 @@ impl DepthSensor {
     /// filter, offset, dropout and quantisation, in the order the hardware produces them.
     /// Each pass works row by row (in parallel when allowed) with one random stream per
     /// row and pass; a pass that is switched off draws nothing.
-    fn apply_effects(&self, f: &mut Frame, list: &[Candidate], frame: u64) {
+    fn apply_effects(&self, f: &mut Frame, frame: u64) {
         let noise = self.noise;
         let (w, h) = (f.width, f.height);
         let jobs = if self.parallel { 1 } else { usize::MAX };
         let cos_grazing = noise.grazing_limit_deg.to_radians().cos() as f32;
-        let (depth, cos_incidence, hits) = f.depth_with_hits();
 
         // Per pixel: cut-offs, axial noise, dropout (marked -1 and removed after the
         // neighbourhood effects, which must not see it as a surface).
-        let reflective: Vec<bool> = list
+        let reflective: Vec<bool> = f
+            .rendered()
             .iter()
             .map(|c| c.reflectivity >= noise.min_reflectivity)
             .collect();
+        let (depth, cos_incidence, hits) = f.depth_with_hits();
         each_row(
             depth,
             w,

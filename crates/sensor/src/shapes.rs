@@ -20,7 +20,7 @@ fn dot_ray(r: &Vector3<f64>, d: &Vector3<f64>) -> f64 {
 const EPS: f64 = 1e-12;
 
 /// Face polygons are clipped to z ≥ this (m) before projection.
-const NEAR_CLIP: f64 = 1e-6;
+pub(crate) const NEAR_CLIP: f64 = 1e-6;
 
 /// One ray-castable primitive in the camera frame. A box becomes the faces it turns towards
 /// the camera (a ray from outside enters through exactly one of them), so that each face
@@ -56,26 +56,42 @@ pub(crate) enum Prepared {
 }
 
 /// A mesh triangle in the camera frame, set up for the ray test of Möller and Trumbore from
-/// the camera's origin.
+/// the camera's origin. For a ray d its determinant and the barycentric numerators are dot
+/// products with d, kept as three vectors, so that along a row of rays (y fixed) each is
+/// linear in x.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Triangle {
     corners: [Vector3<f64>; 3],
-    /// Edges from the first corner.
-    edges: [Vector3<f64>; 2],
     /// Unit normal, facing the camera.
     normal: Vector3<f64>,
+    /// With edges e₁ = b − a, e₂ = c − a and s = −a: the determinant e₁ · (d × e₂) = d ·
+    /// (e₂ × e₁), the first barycentric numerator s · (d × e₂) = d · (e₂ × s) and the second
+    /// d · (s × e₁).
+    determinant: Vector3<f64>,
+    first: Vector3<f64>,
+    second: Vector3<f64>,
+    /// e₂ · (s × e₁): the hit's depth times the determinant.
+    depth_numerator: f64,
 }
 
 impl Triangle {
     /// The triangle (a, b, c), counter-clockwise seen from outside, if the camera sees its
     /// outer side (a closed mesh's far side is hidden behind its near side).
     pub(crate) fn facing_camera(a: Vector3<f64>, b: Vector3<f64>, c: Vector3<f64>) -> Option<Self> {
-        let edges = [b - a, c - a];
-        let normal = edges[0].cross(&edges[1]).try_normalize(EPS)?;
-        (normal.dot(&a) < 0.0).then_some(Triangle {
+        let (e1, e2) = (b - a, c - a);
+        let normal = e1.cross(&e2).try_normalize(EPS)?;
+        if normal.dot(&a) >= 0.0 {
+            return None;
+        }
+        let s = -a;
+        let second = s.cross(&e1);
+        Some(Triangle {
             corners: [a, b, c],
-            edges,
             normal,
+            determinant: e2.cross(&e1),
+            first: e2.cross(&s),
+            second,
+            depth_numerator: e2.dot(&second),
         })
     }
 
@@ -83,22 +99,51 @@ impl Triangle {
     /// that no ray slips between two triangles that share an edge).
     #[inline(always)]
     fn hit(&self, d: &Vector3<f64>) -> Option<f64> {
-        let p = d.cross(&self.edges[1]);
-        let det = self.edges[0].dot(&p);
-        if det.abs() < EPS {
-            return None;
+        let t = self.row(d.y).depth(d.x);
+        t.is_finite().then_some(t)
+    }
+
+    /// The test along the row of rays at height y.
+    #[inline(always)]
+    pub(crate) fn row(&self, y: f64) -> TriangleRow {
+        let linear = |r: &Vector3<f64>| [r.x, r.y * y + r.z];
+        TriangleRow {
+            determinant: linear(&self.determinant),
+            first: linear(&self.first),
+            second: linear(&self.second),
+            depth_numerator: self.depth_numerator,
         }
-        let inverse = 1.0 / det;
-        let s = -self.corners[0];
-        let u = s.dot(&p) * inverse;
-        let q = s.cross(&self.edges[0]);
-        let v = d.dot(&q) * inverse;
+    }
+}
+
+/// A triangle's test along one row of rays: determinant and barycentric numerators linear
+/// in x.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct TriangleRow {
+    determinant: [f64; 2],
+    first: [f64; 2],
+    second: [f64; 2],
+    depth_numerator: f64,
+}
+
+impl TriangleRow {
+    /// The depth where the ray (x, y, 1) meets the triangle, or +∞ on a miss. Branch-free,
+    /// so that a row of pixels vectorises.
+    #[inline(always)]
+    pub(crate) fn depth(&self, x: f64) -> f64 {
+        let at = |form: &[f64; 2]| form[0] * x + form[1];
+        let determinant = at(&self.determinant);
+        let inverse = 1.0 / determinant;
+        let (u, v) = (at(&self.first) * inverse, at(&self.second) * inverse);
+        let t = self.depth_numerator * inverse;
         let tolerance = 1e-9;
-        if u < -tolerance || v < -tolerance || u + v > 1.0 + tolerance {
-            return None;
-        }
-        let t = self.edges[1].dot(&q) * inverse;
-        (t > 0.0).then_some(t)
+        // `&` rather than `&&`: no branches; NaN fails every comparison.
+        let inside = (determinant.abs() >= EPS)
+            & (u >= -tolerance)
+            & (v >= -tolerance)
+            & (u + v <= 1.0 + tolerance)
+            & (t > 0.0);
+        if inside { t } else { f64::INFINITY }
     }
 }
 
@@ -130,7 +175,7 @@ pub(crate) struct Bounds {
 
 /// A region of the normalised image plane (x, y) that contains every ray able to hit a
 /// primitive.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub(crate) enum Silhouette {
     /// Nothing tighter than the primitive's bounding rectangle.
     Rectangle,
@@ -138,7 +183,38 @@ pub(crate) enum Silhouette {
     /// (the rays that meet a sphere, or the infinite cylinder around a capsule).
     Conic(Matrix3<f64>),
     /// A convex polygon (vertices in order).
-    Polygon(Vec<[f64; 2]>),
+    Polygon(ProjectedPolygon),
+}
+
+/// The vertices of a flat face or triangle projected onto the image plane, in order: at
+/// most five (a quadrilateral cut by the near clipping plane), held inline so that a mesh's
+/// thousands of triangles allocate nothing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ProjectedPolygon {
+    vertices: [[f64; 2]; 5],
+    len: usize,
+}
+
+impl ProjectedPolygon {
+    /// A triangle whose corners, all in front of the near clipping plane, project to
+    /// `corners` (as [`Prepared::silhouette`] would find them).
+    pub(crate) fn triangle(corners: [[f64; 2]; 3]) -> Self {
+        let mut polygon = ProjectedPolygon {
+            vertices: [[0.0; 2]; 5],
+            len: 0,
+        };
+        corners.into_iter().for_each(|corner| polygon.push(corner));
+        polygon
+    }
+
+    fn push(&mut self, vertex: [f64; 2]) {
+        self.vertices[self.len] = vertex;
+        self.len += 1;
+    }
+
+    fn vertices(&self) -> &[[f64; 2]] {
+        &self.vertices[..self.len]
+    }
 }
 
 impl Prepared {
@@ -313,6 +389,16 @@ impl Prepared {
         }
     }
 
+    /// The outward unit normal of a flat primitive (a box face or a mesh triangle), the same
+    /// everywhere on it.
+    pub(crate) fn flat_normal(&self) -> Option<Vector3<f64>> {
+        match self {
+            Prepared::Face(face) => Some(face.normal),
+            Prepared::Triangle(triangle) => Some(triangle.normal),
+            _ => None,
+        }
+    }
+
     /// The face, if this is a flat face (whose rows the renderer casts in closed form).
     pub(crate) fn as_face(&self) -> Option<&Face> {
         match self {
@@ -334,6 +420,7 @@ impl Prepared {
             Prepared::Capsule { a, b, radius } => {
                 Some(RowCast::Capsule(CapsuleRow::new(a, b, *radius, y)))
             }
+            // Triangles are cast on their own (see `TriangleRow`).
             Prepared::Enclosing { .. } | Prepared::Cylinder { .. } | Prepared::Triangle(_) => None,
         }
     }
@@ -450,7 +537,11 @@ impl Prepared {
 /// A flat convex polygon's silhouette: its corners projected onto the image plane, the part
 /// behind the near clipping plane cut away.
 fn projected_polygon(corners: &[Vector3<f64>]) -> Silhouette {
-    let mut polygon = Vec::with_capacity(corners.len() + 1);
+    debug_assert!(corners.len() <= 4);
+    let mut polygon = ProjectedPolygon {
+        vertices: [[0.0; 2]; 5],
+        len: 0,
+    };
     for (k, p) in corners.iter().enumerate() {
         let q = &corners[(k + 1) % corners.len()];
         if p.z >= NEAR_CLIP {
@@ -576,7 +667,8 @@ impl Silhouette {
                     }
                 }
             }
-            Silhouette::Polygon(vertices) => {
+            Silhouette::Polygon(polygon) => {
+                let vertices = polygon.vertices();
                 // A hair of tolerance, as the faces' own inside tests have.
                 let (y0, y1) = (y0 - 1e-12 * (y0.abs() + 1.0), y1 + 1e-12 * (y1.abs() + 1.0));
                 for (k, p) in vertices.iter().enumerate() {
@@ -741,11 +833,6 @@ pub(crate) struct FaceRow {
 }
 
 impl Face {
-    /// Outward unit normal in the camera frame.
-    pub(crate) fn normal(&self) -> Vector3<f64> {
-        self.normal
-    }
-
     #[inline(always)]
     fn hit(&self, d: &Vector3<f64>) -> Option<f64> {
         let along = dot_ray(&self.rows[0], d);

@@ -476,3 +476,100 @@ fn a_mesh_cube_renders_as_the_box_primitive_at_every_pixel() {
         .count();
     assert!(differing <= 10, "{differing} pixels differ with noise");
 }
+
+/// A sphere of radius `r` as a latitude–longitude triangle mesh (vertices on the sphere),
+/// counter-clockwise seen from outside.
+fn sphere_mesh(r: f64, rings: u32, sectors: u32) -> workcell_model::TriangleMesh {
+    use std::f64::consts::PI;
+    let mut vertices = vec![Point3::new(0.0, 0.0, r), Point3::new(0.0, 0.0, -r)];
+    for i in 1..rings {
+        let polar = PI * i as f64 / rings as f64;
+        for j in 0..sectors {
+            let azimuth = 2.0 * PI * j as f64 / sectors as f64;
+            vertices.push(Point3::new(
+                r * polar.sin() * azimuth.cos(),
+                r * polar.sin() * azimuth.sin(),
+                r * polar.cos(),
+            ));
+        }
+    }
+    let at = |i: u32, j: u32| 2 + (i - 1) * sectors + j % sectors;
+    let mut triangles = Vec::new();
+    for j in 0..sectors {
+        triangles.push([0, at(1, j), at(1, j + 1)]);
+        triangles.push([1, at(rings - 1, j + 1), at(rings - 1, j)]);
+        for i in 1..rings - 1 {
+            let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
+            triangles.push([a, b, c]);
+            triangles.push([a, c, d]);
+        }
+    }
+    workcell_model::TriangleMesh {
+        vertices,
+        triangles,
+    }
+}
+
+#[test]
+fn a_fine_mesh_renders_the_same_on_any_thread_count_and_close_to_its_sphere() {
+    let cam = camera();
+    let (r, centre) = (0.3, Pose::translation(1.5, 0.1, 0.05));
+    // 16 000 triangles, each a few pixels: prepared in parallel jobs when threads allow.
+    let mesh = sphere_mesh(r, 64, 128);
+    assert!(mesh.triangles.len() > 16_000);
+    let meshed = Snapshot {
+        tick: 0,
+        shapes: vec![wall(3.0, 0.2)],
+        meshes: vec![workcell_scene::PosedMesh {
+            object: ObjectId::Obstacle(1),
+            mesh: std::sync::Arc::new(mesh),
+            pose: centre,
+            colour: [0.8, 0.2, 0.2],
+            reflectivity: 0.8,
+        }],
+    };
+    let serial = render_ideal(&cam, &meshed, false);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let parallel = pool.install(|| render_ideal(&cam, &meshed, true));
+    assert!(serial == parallel, "one and two threads differ");
+    let noise = NoiseSettings::default();
+    let mut one = sensor(noise, 4);
+    one.parallel = false;
+    let two = sensor(noise, 4);
+    let (a, b) = (
+        one.capture(&meshed, 2).unwrap(),
+        pool.install(|| two.capture(&meshed, 2).unwrap()),
+    );
+    assert!(a == b, "noisy frames differ between one and two threads");
+
+    // Against the true sphere: the mesh's chords lie inside it, by at most the sagitta of
+    // a cell's diagonal, r (1 − cos(δ/2)) with δ ≤ π/64 · √2 (about 0.15 mm here),
+    // lengthened along a ray by 1 / cos(incidence).
+    let sphere = render_ideal(
+        &cam,
+        &snapshot(vec![
+            wall(3.0, 0.2),
+            shape(ObjectId::Obstacle(1), Shape::Sphere { radius: r }, centre),
+        ]),
+        false,
+    );
+    let sagitta = r * (1.0 - (std::f64::consts::PI / 64.0 * 2f64.sqrt() / 2.0).cos());
+    let mut compared = 0;
+    for i in 0..sphere.depth.len() {
+        if sphere.label(i) != Some(ObjectId::Obstacle(1)) || sphere.incidence(i) > 1.2 {
+            continue;
+        }
+        assert_eq!(serial.label(i), sphere.label(i), "pixel {i}");
+        let (exact, meshed) = (sphere.depth[i] as f64, serial.depth[i] as f64);
+        let allowed = sagitta / (sphere.incidence(i) as f64).cos() + 1e-6;
+        assert!(
+            meshed >= exact - 1e-6 && meshed <= exact + allowed,
+            "pixel {i}: sphere {exact} m, mesh {meshed} m (allowed {allowed})"
+        );
+        compared += 1;
+    }
+    assert!(compared > 10_000, "{compared} pixels compared");
+}
