@@ -54,12 +54,27 @@ fn whole_arm_distancing_keeps_a_fast_hand_off_the_panda() {
 
 #[test]
 fn the_kinect_sees_the_pandas_meshes_and_the_self_filter_still_removes_the_arm() {
-    // The camera renders the links' meshes (3 440 triangles) instead of their capsules.
-    // The capsule-based calibration check is off: the meshes lie up to centimetres inside
-    // the capsules, which it would take for a miscalibrated camera (docs/perception.md).
-    let seen = ["robot.seen_as=meshes", "perception.calibration_check=off"];
+    // The camera renders the links' meshes (3 472 triangles) instead of their capsules;
+    // the calibration check (on, as by default) compares the readings with the meshes, which
+    // lie up to centimetres inside the capsules (docs/perception.md, "Calibration check").
+    let seen = ["robot.seen_as=meshes"];
     let on = run_with("s022_panda_hand_approach.toml", &seen);
     assert_expectations_passed(&on);
+    let health = on.sensor_health.as_ref().expect("a camera ran");
+    assert!(!health.calibration_fault);
+    assert!(health.calibration_residual_m.unwrap() < 0.003, "{health:?}");
+    // A 5 cm calibration error is still found on the meshes and stops the arm.
+    let miscalibrated = run_with(
+        "s022_panda_hand_approach.toml",
+        &[
+            "robot.seen_as=meshes",
+            "camera.kinect.calibration_error.position=[0.05, 0.0, 0.0]",
+        ],
+    );
+    let health = miscalibrated.sensor_health.as_ref().expect("a camera ran");
+    assert!(health.calibration_fault);
+    assert!(health.calibration_residual_m.unwrap() > 0.01, "{health:?}");
+    assert_eq!(miscalibrated.safe_stop_reasons, ["calibration"]);
     assert!(on.contacts.is_empty(), "{:?}", on.contacts);
     let perception = on.perception_error_m.expect("perception ran");
     assert!(perception.mean < 0.01, "{perception:?}");

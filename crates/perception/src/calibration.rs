@@ -2,14 +2,20 @@
 //! (docs/perception.md, "Calibration check").
 //!
 //! The robot's pose is known from its joints, so its surface in the image is a free
-//! calibration target. Every reading near the robot's capsules is compared with the nearest
-//! capsule surface: with a correct camera pose the readings lie on it up to the sensor's
-//! noise; with a pose error they lie off it by about that error. The residual is the median
-//! of the unsigned distances; a few Gauss–Newton steps of a point-to-surface fit estimate
-//! the shift of the robot's image that the pose error causes.
+//! calibration target. Every reading near the robot's surface (its capsules, or the meshes
+//! the camera sees) is compared with the nearest point of that surface: with a correct
+//! camera pose the readings lie on it up to the sensor's noise; with a pose error they lie
+//! off it by about that error. The residual is the median of the unsigned distances; a few
+//! Gauss–Newton steps of a point-to-surface fit estimate the shift of the robot's image that
+//! the pose error causes.
+
+use std::sync::Arc;
 
 use nalgebra::{Matrix3, Point3, Vector3};
-use workcell_model::{PosedCapsule, closest_on_segment};
+use parry3d_f64::math::Vector as EngineVector;
+use parry3d_f64::query::PointQuery;
+use parry3d_f64::shape::TriMesh;
+use workcell_model::{BodyId, Pose, PosedCapsule, TriangleMesh, closest_on_segment};
 
 /// When the check runs and what it tolerates.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -96,6 +102,45 @@ pub fn calibration_estimate(
                 .filter(|(_, d)| *d <= settings.band)
         })
         .collect();
+    fit(settings, &near, |p| surface_distance(capsules, p))
+}
+
+/// [`calibration_estimate`] against the robot's meshes (`meshes`, posed by the body poses
+/// `poses`), for a camera that sees the robot's true surface rather than its covering
+/// `capsules`. The capsules pick the candidates cheaply (a reading within the band of a
+/// mesh inside them is within the band outside them); at most twice the fit's points are
+/// then measured against the meshes.
+pub fn calibration_estimate_on_meshes(
+    settings: &CalibrationSettings,
+    meshes: &RobotMeshes,
+    poses: &[Pose],
+    capsules: &[PosedCapsule],
+    points: &[Point3<f64>],
+) -> Option<CalibrationEstimate> {
+    let candidates: Vec<&Point3<f64>> = points
+        .iter()
+        .filter(|p| surface_distance(capsules, p).is_some_and(|(d, _)| d <= settings.band))
+        .collect();
+    if candidates.len() < settings.min_points.max(1) {
+        return None;
+    }
+    let every = candidates.len().div_ceil(2 * MAX_FIT_POINTS);
+    let surface = |p: &Point3<f64>| meshes.nearest(poses, p, settings.band);
+    let near: Vec<(Point3<f64>, f64)> = candidates
+        .into_iter()
+        .step_by(every)
+        .filter_map(|p| surface(p).map(|(d, _)| (*p, d)))
+        .collect();
+    fit(settings, &near, surface)
+}
+
+/// The residual and offset of the readings `near` (each with its unsigned distance from the
+/// surface), `surface` giving the signed distance and the direction away from the surface.
+fn fit(
+    settings: &CalibrationSettings,
+    near: &[(Point3<f64>, f64)],
+    surface: impl Fn(&Point3<f64>) -> Option<(f64, Vector3<f64>)>,
+) -> Option<CalibrationEstimate> {
     if near.len() < settings.min_points.max(1) {
         return None;
     }
@@ -114,7 +159,7 @@ pub fn calibration_estimate(
         let mut normal = Matrix3::<f64>::zeros();
         let mut rhs = Vector3::<f64>::zeros();
         for p in &sample {
-            let Some((d, n)) = surface_distance(capsules, &(p + t)) else {
+            let Some((d, n)) = surface(&(p + t)) else {
                 continue;
             };
             if d.abs() > settings.band {
@@ -144,4 +189,80 @@ pub fn calibration_estimate(
         points: near.len(),
         offset: -t,
     })
+}
+
+/// The surface meshes of the robot's links, each with a bounding-volume tree for
+/// nearest-point queries: what the calibration check compares with when the camera sees
+/// the meshes (docs/perception.md, "Calibration check").
+#[derive(Clone)]
+pub struct RobotMeshes {
+    links: Vec<(BodyId, TriMesh)>,
+}
+
+impl std::fmt::Debug for RobotMeshes {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RobotMeshes")
+            .field("links", &self.links.len())
+            .finish()
+    }
+}
+
+impl RobotMeshes {
+    /// The meshes, each in the frame of its body. A mesh without triangles has no surface
+    /// to compare with and is left out.
+    pub fn new(meshes: &[(BodyId, Arc<TriangleMesh>)]) -> Self {
+        let links = meshes
+            .iter()
+            .filter_map(|(body, mesh)| {
+                let vertices = mesh
+                    .vertices
+                    .iter()
+                    .map(|v| EngineVector::new(v.x, v.y, v.z))
+                    .collect();
+                // Without flags the only refusal is an empty index list.
+                let tree = TriMesh::new(vertices, mesh.triangles.clone()).ok()?;
+                Some((*body, tree))
+            })
+            .collect();
+        RobotMeshes { links }
+    }
+
+    /// Distance (m, unsigned) of world point `p` from the nearest mesh surface within
+    /// `max`, with the unit direction from that surface point to `p` (zero on the surface,
+    /// to within 10⁻¹² m); `None` beyond `max`. Links are posed by `poses` (the world pose
+    /// of every body).
+    pub fn nearest(
+        &self,
+        poses: &[Pose],
+        p: &Point3<f64>,
+        max: f64,
+    ) -> Option<(f64, Vector3<f64>)> {
+        let mut best: Option<(f64, Vector3<f64>)> = None;
+        for (body, mesh) in &self.links {
+            let pose = &poses[body.0];
+            let local = pose.inverse_transform_point(p);
+            let within = best.map_or(max, |(d, _)| d);
+            let Some(projection) = mesh.project_local_point_with_max_dist(
+                EngineVector::new(local.x, local.y, local.z),
+                false,
+                within,
+            ) else {
+                continue;
+            };
+            let q = projection.point;
+            let away = local - Point3::new(q.x, q.y, q.z);
+            let d = away.norm();
+            if d <= within && best.is_none_or(|(b, _)| d < b) {
+                // On the surface the direction is undefined: zero, which the fit's normal
+                // equations ignore.
+                let direction = if d > 1e-12 {
+                    away / d
+                } else {
+                    Vector3::zeros()
+                };
+                best = Some((d, pose.rotation * direction));
+            }
+        }
+        best
+    }
 }

@@ -31,7 +31,8 @@ mod zone;
 
 pub use background::{Background, BackgroundPixel, BackgroundSettings, Comparison};
 pub use calibration::{
-    CalibrationCheck, CalibrationEstimate, CalibrationSettings, calibration_estimate,
+    CalibrationCheck, CalibrationEstimate, CalibrationSettings, RobotMeshes, calibration_estimate,
+    calibration_estimate_on_meshes,
 };
 pub use health::{FrameHealth, HealthMonitor, HealthSettings, SensorFault};
 pub use unknown::{PixelState, SampledImage, UnknownZone, unknown_zone};

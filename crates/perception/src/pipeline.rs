@@ -6,7 +6,8 @@ use workcell_sensor::{CameraModel, Frame};
 
 use crate::background::{Background, BackgroundPixel, BackgroundSettings, Comparison};
 use crate::calibration::{
-    CalibrationCheck, CalibrationEstimate, CalibrationSettings, calibration_estimate,
+    CalibrationCheck, CalibrationEstimate, CalibrationSettings, RobotMeshes, calibration_estimate,
+    calibration_estimate_on_meshes,
 };
 use crate::health::{FrameHealth, HealthMonitor, HealthSettings, SensorFault};
 use crate::self_filter::capsule_bounds;
@@ -172,6 +173,9 @@ pub struct Perception {
     /// The start check's residuals so far, and its verdict once given.
     calibration_residuals: Vec<f64>,
     calibration_verdict: Option<bool>,
+    /// The robot's meshes, when the camera sees them rather than the capsules: the
+    /// calibration check compares with them.
+    robot_meshes: Option<RobotMeshes>,
     /// Work buffers: the foreground cloud, the robot's readings, the sampled pixel states,
     /// one zone's stand-in points.
     cloud: Cloud,
@@ -239,12 +243,19 @@ impl Perception {
             health: HealthMonitor::default(),
             calibration_residuals: Vec::new(),
             calibration_verdict: None,
+            robot_meshes: None,
             cloud: Cloud::default(),
             robot_readings: Vec::new(),
             image: SampledImage::default(),
             entries: Vec::new(),
             capsules: Vec::new(),
         }
+    }
+
+    /// The robot's surface as the camera sees it is `meshes` (each in its body's frame),
+    /// not its capsules: the calibration check compares the readings with them.
+    pub fn compare_with_meshes(&mut self, meshes: RobotMeshes) {
+        self.robot_meshes = Some(meshes);
     }
 
     /// The background model as it stands.
@@ -482,7 +493,16 @@ impl Perception {
             // The robot's readings and the foreground near it: with a pose error some of
             // the robot's image escapes the self-filter.
             self.robot_readings.extend_from_slice(&self.cloud.points);
-            calibration_estimate(&c, &self.capsules, &self.robot_readings)
+            match &self.robot_meshes {
+                Some(meshes) => calibration_estimate_on_meshes(
+                    &c,
+                    meshes,
+                    self.data.body_poses(),
+                    &self.capsules,
+                    &self.robot_readings,
+                ),
+                None => calibration_estimate(&c, &self.capsules, &self.robot_readings),
+            }
         } else {
             None
         };

@@ -3,7 +3,7 @@
 //! labels as the truth), the unknown fraction of a zone, sensor health and the calibration
 //! check.
 
-use nalgebra::{Point3, Translation3};
+use nalgebra::{Point3, Translation3, Vector3};
 use workcell_model::{Data, Pose};
 use workcell_perception::{
     Background, BackgroundSettings, CalibrationCheck, CalibrationSettings, Comparison,
@@ -305,4 +305,99 @@ fn the_calibration_check_finds_5_cm_and_passes_1_cm() {
         "{:?}",
         large.offset
     );
+}
+
+#[test]
+fn the_calibration_check_measures_readings_against_meshes() {
+    use std::sync::Arc;
+    use workcell_model::{BodyId, PosedCapsule, TriangleMesh};
+    use workcell_perception::{RobotMeshes, calibration_estimate_on_meshes};
+    // A 0.2 m cube mesh on body 1, posed at (1, 0, 0.5); its covering capsule reaches well
+    // beyond it, as a link's capsule does beyond its mesh.
+    let h = 0.1;
+    let vertices = (0..8)
+        .map(|k| {
+            let c = |bit: usize| if k & bit == 0 { -h } else { h };
+            Point3::new(c(1), c(2), c(4))
+        })
+        .collect();
+    let mut triangles = Vec::new();
+    for [a, b, c, d] in [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ] {
+        triangles.push([a, b, c]);
+        triangles.push([a, c, d]);
+    }
+    let meshes = RobotMeshes::new(&[(
+        BodyId(1),
+        Arc::new(TriangleMesh {
+            vertices,
+            triangles,
+        }),
+    )]);
+    let poses = [Pose::identity(), Pose::translation(1.0, 0.0, 0.5)];
+    let capsule = PosedCapsule {
+        body: BodyId(1),
+        a: Point3::new(1.0, 0.0, 0.4),
+        b: Point3::new(1.0, 0.0, 0.6),
+        radius: 0.2,
+    };
+    // The distance to the nearest face, and the direction away from it.
+    let (d, n) = meshes
+        .nearest(&poses, &Point3::new(1.13, 0.02, 0.5), 0.1)
+        .unwrap();
+    assert!((d - 0.03).abs() < 1e-12 && (n - Vector3::x()).norm() < 1e-12);
+    let (d, _) = meshes
+        .nearest(&poses, &Point3::new(1.05, 0.0, 0.5), 0.1)
+        .unwrap();
+    assert!(
+        (d - 0.05).abs() < 1e-12,
+        "inside, 5 cm from the +x face: {d}"
+    );
+    assert!(
+        meshes
+            .nearest(&poses, &Point3::new(1.3, 0.0, 0.5), 0.1)
+            .is_none()
+    );
+
+    // Readings on the three faces a camera at -x, -y, +z sees; then shifted 1 cm into the
+    // cube through each of them.
+    let settings = CalibrationSettings::default();
+    let mut readings = Vec::new();
+    for i in 0..40 {
+        for j in 0..40 {
+            let (s, t) = (-h + 0.2 * i as f64 / 39.0, -h + 0.2 * j as f64 / 39.0);
+            for local in [
+                Vector3::new(-h, s, t),
+                Vector3::new(s, -h, t),
+                Vector3::new(s, t, h),
+            ] {
+                readings.push(Point3::new(1.0, 0.0, 0.5) + local);
+            }
+        }
+    }
+    let exact =
+        calibration_estimate_on_meshes(&settings, &meshes, &poses, &[capsule], &readings).unwrap();
+    assert!(
+        exact.residual < 1e-9 && exact.offset.norm() < 1e-6,
+        "{exact:?}"
+    );
+    let shift = Vector3::new(0.01, 0.01, -0.01);
+    let shifted: Vec<_> = readings.iter().map(|p| p + shift).collect();
+    let off =
+        calibration_estimate_on_meshes(&settings, &meshes, &poses, &[capsule], &shifted).unwrap();
+    assert!((off.offset - shift).norm() < 2e-3, "{off:?}");
+    // Most readings lie 1 cm inside a face; those near an edge are nearer another.
+    assert!(
+        off.residual > 0.007 && off.residual <= 0.01 + 1e-9,
+        "{off:?}"
+    );
+    // Against the covering capsule instead, the exact readings already look off.
+    let on_capsules = calibration_estimate(&settings, &[capsule], &readings).unwrap();
+    assert!(on_capsules.residual > 0.05, "{on_capsules:?}");
 }

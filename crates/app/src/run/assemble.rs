@@ -11,10 +11,10 @@ use workcell_control::{
     ZeroTorque,
 };
 use workcell_model::{Data, Model};
-use workcell_perception::{Perception, StickDetector};
+use workcell_perception::{Perception, RobotMeshes, StickDetector};
 use workcell_scene::{
-    BackgroundSource, CalibrationSetting, ControllerSettings, MotionScript, ObstacleSetting, Scene,
-    UnknownSetting,
+    BackgroundSource, CalibrationSetting, ControllerSettings, MotionScript, ObstacleSetting,
+    RobotSurface, Scene, UnknownSetting,
 };
 use workcell_sensor::{CameraModel, DepthSensor};
 use workcell_sim::{Simulation, static_snapshot};
@@ -336,14 +336,21 @@ fn perception_source(scene: &Scene, whole_arm: bool) -> ObstacleSource {
     } else {
         Vec::new()
     };
+    let mut pipeline =
+        Perception::with_background(&scene.robot.model, believed, settings, declared);
+    if scene.robot.seen_as == RobotSurface::Meshes {
+        // The camera sees the meshes: the calibration check compares with them.
+        let meshes: Vec<_> = scene
+            .robot
+            .visual_meshes
+            .iter()
+            .map(|m| (m.body, m.mesh.clone()))
+            .collect();
+        pipeline.compare_with_meshes(RobotMeshes::new(&meshes));
+    }
     ObstacleSource::Perception {
         camera,
-        pipeline: Box::new(Perception::with_background(
-            &scene.robot.model,
-            believed,
-            settings,
-            declared,
-        )),
+        pipeline: Box::new(pipeline),
     }
 }
 
