@@ -231,8 +231,18 @@ fn stale_warning(scene: &Scene) -> Option<String> {
         }
         _ => None,
     };
-    let (Some(limit), Some(camera)) = (stale_after, scene.cameras.get(scene.perception.camera))
-    else {
+    // The slowest of the cameras perception reads.
+    let slowest = scene
+        .perception
+        .cameras
+        .iter()
+        .filter_map(|&c| scene.cameras.get(c))
+        .max_by(|a, b| {
+            let age =
+                |c: &workcell_scene::Camera| 1.0 / c.rate_hz + c.latency_ticks as f64 * scene.step;
+            age(a).total_cmp(&age(b))
+        });
+    let (Some(limit), Some(camera)) = (stale_after, slowest) else {
         return None;
     };
     let latency = camera.latency_ticks as f64 * scene.step;

@@ -204,6 +204,9 @@ pub struct Metrics {
     pub safe_stop_by_reason_s: BTreeMap<String, f64>,
     /// The perception camera's health (`None` without perception frames).
     pub sensor_health: Option<SensorHealth>,
+    /// With several cameras read, each one's health (the first is `sensor_health`); empty
+    /// otherwise, and then left out of the JSON.
+    pub sensor_health_by_camera: Vec<SensorHealth>,
     /// The joint and time of that largest ratio.
     pub max_torque_at: Option<(String, f64)>,
     pub timing_us: Timing,
@@ -223,7 +226,7 @@ impl Metrics {
         for (pair, d) in &self.min_distance_m {
             min_distance.insert(pair.clone(), (*d).into());
         }
-        serde_json::json!({
+        let mut json = serde_json::json!({
             "scene": self.scene,
             "seed": self.seed,
             "robot_collision": self.robot_collision,
@@ -252,7 +255,11 @@ impl Metrics {
             "sensor_health": self.sensor_health,
             "timing_us": self.timing_us,
             "expectations": self.expectations,
-        })
+        });
+        if !self.sensor_health_by_camera.is_empty() {
+            json["sensor_health_by_camera"] = serde_json::json!(self.sensor_health_by_camera);
+        }
+        json
     }
 
     /// A short table for the terminal.

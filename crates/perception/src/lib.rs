@@ -21,6 +21,7 @@ mod background;
 mod calibration;
 mod cloud;
 mod distance;
+mod fusion;
 mod health;
 mod kalman;
 mod pipeline;
@@ -34,6 +35,7 @@ pub use calibration::{
     CalibrationCheck, CalibrationEstimate, CalibrationSettings, RobotMeshes, calibration_estimate,
     calibration_estimate_on_meshes,
 };
+pub use fusion::{CameraView, FusedOutput, FusionSettings, fuse};
 pub use health::{FrameHealth, HealthMonitor, HealthSettings, SensorFault};
 pub use unknown::{PixelState, SampledImage, UnknownZone, unknown_zone};
 

@@ -33,6 +33,11 @@ pub struct PerceptionSettings {
     pub unknown: UnknownPolicy,
     pub health: HealthSettings,
     pub calibration: CalibrationSettings,
+    /// This camera is one of several whose estimates are fused ([`fuse`](crate::fuse)):
+    /// under the conservative unknown policy the estimates come from readings alone and the
+    /// unknown stretches of every zone are reported for the fusion to weigh against the
+    /// other cameras (docs/perception.md, "Several cameras").
+    pub fusion: bool,
 }
 
 /// What perception does with the parts of a zone the camera cannot see.
@@ -80,6 +85,7 @@ impl Default for PerceptionSettings {
             unknown: UnknownPolicy::Conservative,
             health: HealthSettings::default(),
             calibration: CalibrationSettings::default(),
+            fusion: false,
         }
     }
 }
@@ -142,6 +148,13 @@ pub struct PerceptionOutput {
     /// Whether the calibration check has found the believed pose wrong.
     pub calibration_fault: bool,
     pub stop: Option<PerceptionStop>,
+    /// Every control point in the world at the measured joint angles (in
+    /// [`Perception::control_points`] order).
+    pub positions: Vec<Point3<f64>>,
+    /// With [`PerceptionSettings::fusion`] and the conservative policy: per control point,
+    /// the unknown stretches of its zone (world segments, from the camera's side) that are
+    /// not in the robot's own shadow; empty otherwise.
+    pub unknown_stretches: Vec<Vec<[Point3<f64>; 2]>>,
 }
 
 impl PerceptionOutput {
@@ -267,6 +280,11 @@ impl Perception {
         &self.control_points
     }
 
+    /// The camera as this pipeline believes it.
+    pub fn camera(&self) -> &CameraModel {
+        &self.camera
+    }
+
     /// Processes a frame exposed at `frame_time`, with the joint angles measured then.
     pub fn process(
         &mut self,
@@ -296,13 +314,28 @@ impl Perception {
         let origin = Point3::from(self.camera.pose.translation.vector);
         let mut points = Vec::new();
         let mut unknown = Vec::new();
+        let mut positions = Vec::with_capacity(self.control_points.len());
+        let mut unknown_stretches = Vec::new();
         for (point, track) in self.control_points.iter().zip(&mut self.tracks) {
             let position = self.data.body_pose(point.body) * point.offset;
+            positions.push(position);
             self.entries.clear();
             if s.unknown != UnknownPolicy::Off {
-                let entries =
-                    (s.unknown == UnknownPolicy::Conservative).then_some(&mut self.entries);
-                let zone = unknown_zone(&self.camera, &self.image, &position, radius, entries);
+                let conservative = s.unknown == UnknownPolicy::Conservative;
+                // Fused, the stretches stand for the unknown space, not stand-in points.
+                let entries = (conservative && !s.fusion).then_some(&mut self.entries);
+                let mut stretches = Vec::new();
+                let zone = unknown_zone(
+                    &self.camera,
+                    &self.image,
+                    &position,
+                    radius,
+                    entries,
+                    (conservative && s.fusion).then_some(&mut stretches),
+                );
+                if conservative && s.fusion {
+                    unknown_stretches.push(stretches);
+                }
                 unknown.push(zone.fraction());
                 // Nothing can stand inside the robot itself.
                 let (filter, capsules) = (&s.self_filter, &self.capsules);
@@ -380,6 +413,8 @@ impl Perception {
             calibration,
             calibration_fault,
             stop,
+            positions,
+            unknown_stretches,
         }
     }
 

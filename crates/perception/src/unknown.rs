@@ -87,12 +87,16 @@ impl UnknownZone {
 /// zone nearest the centre, as if that stretch were occupied (the gray area of Flacco et al.
 /// applied to missing data). Rays in the robot's own shadow and rays outside the image count
 /// as unknown but give no stand-in; a zone reaching behind the camera is wholly unknown.
+/// With `stretches`, every ray that would give a stand-in also gives its whole unknown
+/// stretch inside the zone (world points, from the camera's side), for fusion with other
+/// cameras (docs/perception.md, "Several cameras").
 pub fn unknown_zone(
     camera: &CameraModel,
     image: &SampledImage,
     centre: &Point3<f64>,
     radius: f64,
     mut stand_ins: Option<&mut Vec<Point3<f64>>>,
+    mut stretches: Option<&mut Vec<[Point3<f64>; 2]>>,
 ) -> UnknownZone {
     let c = camera.pose.inverse_transform_point(centre);
     let origin = Point3::from(camera.pose.translation.vector);
@@ -177,6 +181,11 @@ pub fn unknown_zone(
                         let t = b.clamp(entry.max(0.0), end.max(entry.max(0.0)));
                         let point = direction * t;
                         points.push(origin + camera.pose.rotation * point);
+                    }
+                    if let (Some(stretches), true) = (stretches.as_deref_mut(), stand_in) {
+                        let (from, to) = (entry.max(0.0), end.max(entry.max(0.0)));
+                        let world = |t: f64| origin + camera.pose.rotation * (direction * t);
+                        stretches.push([world(from), world(to)]);
                     }
                 }
             }

@@ -330,9 +330,14 @@ impl Scene {
     /// limit of the camera perception reads, else [`Camera::MIN_STALE_LIMIT`].
     pub fn stale_after(&self, setting: Option<f64>) -> f64 {
         setting.unwrap_or_else(|| {
-            self.cameras
-                .get(self.perception.camera)
-                .map_or(Camera::MIN_STALE_LIMIT, |c| c.stale_limit(self.step))
+            // With several cameras, the slowest one's.
+            self.perception
+                .cameras
+                .iter()
+                .filter_map(|&c| self.cameras.get(c))
+                .map(|c| c.stale_limit(self.step))
+                .reduce(f64::max)
+                .unwrap_or(Camera::MIN_STALE_LIMIT)
         })
     }
 }
@@ -745,8 +750,10 @@ impl Default for AvoidanceSettings {
 /// Perception settings (`[perception]`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PerceptionConfig {
-    /// The camera perception uses (index into the scene's cameras).
-    pub camera: usize,
+    /// The cameras perception reads (indices into the scene's cameras, in the order given;
+    /// every camera of the scene unless `camera` or `cameras` names some). With more than
+    /// one, their estimates are fused (docs/perception.md, "Several cameras").
+    pub cameras: Vec<usize>,
     pub stride: usize,
     pub self_filter_margin: f64,
     pub zone_diameter: f64,
@@ -817,7 +824,7 @@ impl Default for StickConfig {
 impl Default for PerceptionConfig {
     fn default() -> Self {
         PerceptionConfig {
-            camera: 0,
+            cameras: Vec::new(),
             stride: 2,
             self_filter_margin: 0.03,
             zone_diameter: 1.1,

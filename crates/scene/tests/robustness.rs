@@ -244,3 +244,47 @@ fn devices_and_directories_are_refused_before_reading() {
         assert!(message.contains("not a regular file"), "{message}");
     }
 }
+
+#[test]
+fn perception_reads_every_camera_unless_told_and_names_bad_lists() {
+    let second = CAMERA
+        .replace("name = \"kinect\"", "name = \"kinect_back\"")
+        .replace("position = [2.0, 0.0, 1.5]", "position = [-2.0, 0.0, 1.5]");
+    let two = format!("{VALID}{CAMERA}{second}");
+    let path = Path::new("scenes/x.toml");
+    let scene = parse_scene(&two, path).expect("valid");
+    assert_eq!(scene.perception.cameras, [0, 1], "every camera by default");
+    let back = parse_scene(
+        &format!("{two}\n[perception]\ncameras = [\"kinect_back\"]\n"),
+        path,
+    )
+    .expect("valid");
+    assert_eq!(back.perception.cameras, [1]);
+    let one = parse_scene(
+        &format!("{two}\n[perception]\ncamera = \"kinect_back\"\n"),
+        path,
+    )
+    .expect("valid");
+    assert_eq!(one.perception.cameras, [1]);
+    for (table, at, part) in [
+        (
+            "[perception]\ncamera = \"kinect\"\ncameras = [\"kinect\"]\n",
+            "[\"kinect\"]",
+            "not both",
+        ),
+        (
+            "[perception]\ncameras = [\"kinect\", \"kinect_side\"]\n",
+            "\"kinect_side\"",
+            "no camera named `kinect_side` (the cameras: kinect, kinect_back)",
+        ),
+        (
+            "[perception]\ncameras = [\"kinect\", \"kinect\"]\n",
+            "\"kinect\"]",
+            "listed twice",
+        ),
+        ("[perception]\ncameras = []\n", "[]", "at least one camera"),
+        ("[perception]\ncameras = [3]\n", "3]", "lists camera names"),
+    ] {
+        one_error_at(&format!("{two}\n{table}"), at, &[part]);
+    }
+}

@@ -11,7 +11,7 @@ use workcell_control::{
     ZeroTorque,
 };
 use workcell_model::{Data, Model};
-use workcell_perception::{Perception, RobotMeshes, StickDetector};
+use workcell_perception::{FusionSettings, Perception, RobotMeshes, StickDetector};
 use workcell_scene::{
     BackgroundSource, CalibrationSetting, ControllerSettings, MotionScript, ObstacleSetting,
     RobotSurface, Scene, UnknownSetting,
@@ -19,7 +19,7 @@ use workcell_scene::{
 use workcell_sensor::{CameraModel, DepthSensor};
 use workcell_sim::{Simulation, static_snapshot};
 
-use super::frames::FrameReader;
+use super::frames::{FrameReader, Fusion};
 use super::ground_truth::GroundTruth;
 use super::parameters::{
     impedance_gains, kinematic_control, perception_settings, reference_of, repulsion, safe_stop,
@@ -92,10 +92,10 @@ pub enum ObstacleSource {
     None,
     /// The simulation's exact geometry, at every tick.
     GroundTruth,
-    /// The depth-image pipeline of Nascimento et al. on a camera's frames.
+    /// The depth-image pipeline of Nascimento et al. on the frames of one camera or more
+    /// (their estimates fused).
     Perception {
-        camera: usize,
-        pipeline: Box<Perception>,
+        pipelines: Vec<(usize, Box<Perception>)>,
     },
     /// The stick detector of Wang et al. on a camera's colour image; a frame that misses
     /// the stick keeps the last detection for `hold` seconds.
@@ -109,13 +109,12 @@ pub enum ObstacleSource {
 }
 
 impl ObstacleSource {
-    /// The camera whose frames are read, if any.
-    pub fn camera(&self) -> Option<usize> {
+    /// The cameras whose frames are read.
+    pub fn cameras(&self) -> Vec<usize> {
         match self {
-            ObstacleSource::None | ObstacleSource::GroundTruth => None,
-            ObstacleSource::Perception { camera, .. } | ObstacleSource::Stick { camera, .. } => {
-                Some(*camera)
-            }
+            ObstacleSource::None | ObstacleSource::GroundTruth => Vec::new(),
+            ObstacleSource::Perception { pipelines } => pipelines.iter().map(|(c, _)| *c).collect(),
+            ObstacleSource::Stick { camera, .. } => vec![*camera],
         }
     }
 
@@ -131,11 +130,9 @@ impl ObstacleSource {
         match self {
             ObstacleSource::None => "none".to_string(),
             ObstacleSource::GroundTruth => "ground truth (the simulation's geometry)".to_string(),
-            ObstacleSource::Perception {
-                camera: c,
-                pipeline,
-            } => {
-                let points = pipeline.control_points().len();
+            ObstacleSource::Perception { pipelines } => {
+                let points = pipelines[0].1.control_points().len();
+                let cameras: Vec<String> = pipelines.iter().map(|(c, _)| camera(c)).collect();
                 let p = &scene.perception;
                 let unknown = match p.unknown {
                     UnknownSetting::Conservative => "conservative".to_string(),
@@ -154,10 +151,11 @@ impl ObstacleSource {
                     CalibrationSetting::Off => "off",
                 };
                 format!(
-                    "the depth perception pipeline on {}, {points} control point{}; \
+                    "the depth perception pipeline on {}{}, {points} control point{}; \
                      background {background}, unknown space {unknown}, calibration check \
                      {calibration}, sensor faults {}",
-                    camera(c),
+                    cameras.join(" and "),
+                    if cameras.len() > 1 { ", fused" } else { "" },
                     if points == 1 { "" } else { "s" },
                     if p.sensor_fault_stop {
                         "stop the arm"
@@ -180,8 +178,30 @@ impl ObstacleSource {
         match self {
             ObstacleSource::None => Feed::None,
             ObstacleSource::GroundTruth => Feed::EveryTick(Box::new(GroundTruth::default())),
-            ObstacleSource::Perception { camera, pipeline } => {
-                Feed::Frames(camera, Box::new(PerceptionReader::new(pipeline)))
+            ObstacleSource::Perception { pipelines } => {
+                let fusion = (pipelines.len() > 1).then(|| {
+                    let first = &pipelines[0].1;
+                    let p = &scene.perception;
+                    Box::new(Fusion::new(
+                        &scene.robot.model,
+                        first.control_points().to_vec(),
+                        FusionSettings {
+                            stop_fraction: (p.unknown == UnknownSetting::Stop)
+                                .then_some(p.unknown_stop_fraction),
+                            ..FusionSettings::default()
+                        },
+                        first.settings.self_filter,
+                    ))
+                });
+                let readers = pipelines
+                    .into_iter()
+                    .map(|(camera, pipeline)| {
+                        let reader: Box<dyn FrameReader> =
+                            Box::new(PerceptionReader::new(pipeline));
+                        (camera, reader)
+                    })
+                    .collect();
+                Feed::Frames(readers, fusion)
             }
             ObstacleSource::Stick {
                 camera,
@@ -189,8 +209,11 @@ impl ObstacleSource {
                 believed,
                 hold,
             } => Feed::Frames(
-                camera,
-                Box::new(StickReader::new(scene, detector, *believed, hold)),
+                vec![(
+                    camera,
+                    Box::new(StickReader::new(scene, detector, *believed, hold)),
+                )],
+                None,
             ),
         }
     }
@@ -202,9 +225,9 @@ pub(crate) enum Feed {
     None,
     /// It reads the simulation itself at every tick.
     EveryTick(Box<dyn SimulationReader>),
-    /// It reads the frames of the camera with this index as they are exposed; its readings
-    /// reach the controller after the camera's latency.
-    Frames(usize, Box<dyn FrameReader>),
+    /// It reads the frames of the cameras with these indices as they are exposed; their
+    /// readings reach the controller after each camera's latency, fused when several.
+    Frames(Vec<(usize, Box<dyn FrameReader>)>, Option<Box<Fusion>>),
 }
 
 /// An obstacle source that reads the simulation at every tick, with no camera between.
@@ -296,7 +319,7 @@ impl Assembly {
         // a camera's estimate goes stale for it when it does for the controller.
         assembly.ssm = SsmPlan::new(
             scene,
-            assembly.obstacles.camera(),
+            &assembly.obstacles.cameras(),
             stale_after,
             assembly.ee_reference.end_time(),
         );
@@ -311,47 +334,56 @@ fn held_ee(model: &Model, posture: &DVector<f64>) -> EeReference {
     EeReference::Held(model.ee_pose(&data).translation.vector)
 }
 
-/// The `[perception]` camera and the camera model perception believes (the scene camera
-/// at its calibrated pose); `None` in a scene without cameras.
+/// The first `[perception]` camera and the camera model perception believes (the scene
+/// camera at its calibrated pose); `None` in a scene without cameras.
 fn believed_camera(scene: &Scene) -> Option<(usize, CameraModel)> {
-    let index = scene.perception.camera;
-    let camera = scene.cameras.get(index)?;
-    Some((
-        index,
-        CameraModel::from_scene(camera).with_pose(camera.believed_pose),
-    ))
+    let index = *scene.perception.cameras.first()?;
+    Some((index, believed_model(scene, index)))
 }
 
-/// The depth pipeline of `[perception]` on its camera (none without a camera).
+/// Camera `index` of the scene as perception believes it (at its calibrated pose).
+fn believed_model(scene: &Scene, index: usize) -> CameraModel {
+    let camera = &scene.cameras[index];
+    CameraModel::from_scene(camera).with_pose(camera.believed_pose)
+}
+
+/// The depth pipeline of `[perception]` on each of its cameras (none without a camera);
+/// with several, each reports for the fusion.
 fn perception_source(scene: &Scene, whole_arm: bool) -> ObstacleSource {
-    let Some((camera, believed)) = believed_camera(scene) else {
+    let cameras = &scene.perception.cameras;
+    if cameras.is_empty() {
         return ObstacleSource::None;
-    };
-    let c = &scene.cameras[camera];
-    let n = &c.noise;
-    let noisy = n.axial || n.lateral_mm > 0.0 || n.pixel_dropout > 0.0;
-    let settings = perception_settings(&scene.perception, whole_arm, c.rate_hz, noisy);
-    let declared = if scene.perception.background.declared() {
-        declared_background(scene, camera)
-    } else {
-        Vec::new()
-    };
-    let mut pipeline =
-        Perception::with_background(&scene.robot.model, believed, settings, declared);
-    if scene.robot.seen_as == RobotSurface::Meshes {
-        // The camera sees the meshes: the calibration check compares with them.
-        let meshes: Vec<_> = scene
-            .robot
-            .visual_meshes
-            .iter()
-            .map(|m| (m.body, m.mesh.clone()))
-            .collect();
-        pipeline.compare_with_meshes(RobotMeshes::new(&meshes));
     }
-    ObstacleSource::Perception {
-        camera,
-        pipeline: Box::new(pipeline),
-    }
+    let pipelines = cameras
+        .iter()
+        .map(|&camera| {
+            let believed = believed_model(scene, camera);
+            let c = &scene.cameras[camera];
+            let n = &c.noise;
+            let noisy = n.axial || n.lateral_mm > 0.0 || n.pixel_dropout > 0.0;
+            let mut settings = perception_settings(&scene.perception, whole_arm, c.rate_hz, noisy);
+            settings.fusion = cameras.len() > 1;
+            let declared = if scene.perception.background.declared() {
+                declared_background(scene, camera)
+            } else {
+                Vec::new()
+            };
+            let mut pipeline =
+                Perception::with_background(&scene.robot.model, believed, settings, declared);
+            if scene.robot.seen_as == RobotSurface::Meshes {
+                // The camera sees the meshes: the calibration check compares with them.
+                let meshes: Vec<_> = scene
+                    .robot
+                    .visual_meshes
+                    .iter()
+                    .map(|m| (m.body, m.mesh.clone()))
+                    .collect();
+                pipeline.compare_with_meshes(RobotMeshes::new(&meshes));
+            }
+            (camera, Box::new(pipeline))
+        })
+        .collect();
+    ObstacleSource::Perception { pipelines }
 }
 
 /// The declared background of camera `index`: the static cell (the floor and the `static`

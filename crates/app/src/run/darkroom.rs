@@ -213,10 +213,11 @@ mod tests {
         let scene = load_scene(path).expect("the scene loads");
         let sensor = DepthSensor::from_scene(&scene.cameras[0], scene.seed, 0);
         let reader = || {
-            let Feed::Frames(camera, reader) = Assembly::new(&scene).obstacles.into_feed(&scene)
+            let Feed::Frames(mut readers, None) = Assembly::new(&scene).obstacles.into_feed(&scene)
             else {
-                panic!("perception reads the camera's frames");
+                panic!("perception reads the camera's frames, unfused");
             };
+            let (camera, reader) = readers.pop().expect("one reader");
             assert_eq!(camera, 0);
             Some(reader)
         };

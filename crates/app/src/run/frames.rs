@@ -13,7 +13,10 @@ use std::thread::Scope;
 
 use nalgebra::DVector;
 use workcell_control::ObstacleEstimate;
-use workcell_model::Model;
+use workcell_model::{Data, Model, PosedCapsule};
+use workcell_perception::{
+    CameraView, ControlPoint, FusedOutput, FusionSettings, SelfFilter, fuse,
+};
 use workcell_scene::{Camera, Scene};
 use workcell_sensor::{DepthSensor, Frame};
 use workcell_sim::Simulation;
@@ -58,6 +61,48 @@ pub(crate) trait Reading: Send {
     fn health(&self) -> Option<HealthSample> {
         None
     }
+
+    /// The reading as the fusion of several cameras takes it, if it can be fused.
+    fn view(&self) -> Option<CameraView<'_>> {
+        None
+    }
+}
+
+/// How the readings of several cameras become one estimate.
+pub(crate) struct Fusion {
+    pub control_points: Vec<ControlPoint>,
+    pub settings: FusionSettings,
+    /// Points inside the robot (its capsules, inflated by this filter) hold no obstacle.
+    pub self_filter: SelfFilter,
+    data: Data,
+    capsules: Vec<PosedCapsule>,
+}
+
+impl Fusion {
+    pub fn new(
+        model: &Model,
+        control_points: Vec<ControlPoint>,
+        settings: FusionSettings,
+        self_filter: SelfFilter,
+    ) -> Self {
+        Fusion {
+            control_points,
+            settings,
+            self_filter,
+            data: Data::new(model),
+            capsules: Vec::new(),
+        }
+    }
+
+    /// The fused estimate of `views`, with the robot at the measured joints `q`.
+    fn fuse(&mut self, model: &Model, q: &DVector<f64>, views: &[CameraView<'_>]) -> FusedOutput {
+        model.forward_kinematics(&mut self.data, q);
+        model.posed_capsules(&self.data, &mut self.capsules);
+        let (filter, capsules) = (&self.self_filter, &self.capsules);
+        fuse(&self.control_points, views, &self.settings, |p| {
+            filter.is_robot(capsules, p)
+        })
+    }
 }
 
 /// The scene's cameras as sensors, each with its own random streams.
@@ -83,6 +128,10 @@ struct Channel<'scope> {
     /// The first tick whose exposure is recorded with its depth image.
     next_depth: u64,
     camera: &'scope Camera,
+    /// Readings with the tick they are due at, in exposure order.
+    in_flight: VecDeque<(u64, Box<dyn Reading>)>,
+    /// The newest reading that is due.
+    latest: Option<Box<dyn Reading>>,
 }
 
 /// What the pipeline counted and timed, for the metrics.
@@ -94,8 +143,8 @@ pub(crate) struct FrameStats {
     pub reading: Stopwatch,
     /// |estimated − true distance| over the frames that had both.
     pub error: ErrorStats,
-    /// The read camera's health over its frames.
-    pub health: HealthStats,
+    /// Each read camera's health over its frames, by camera index.
+    pub health: std::collections::BTreeMap<usize, HealthStats>,
 }
 
 /// Every camera's frames, from exposure (at the ticks the camera's rate fixes) through
@@ -106,21 +155,22 @@ pub(crate) struct FramePipeline<'scope, 'env> {
     channels: Vec<Channel<'scope>>,
     /// Record depth images no more often than every this many ticks.
     depth_every: Option<u64>,
-    /// Readings with the tick they are due at, in exposure order.
-    in_flight: VecDeque<(u64, Box<dyn Reading>)>,
-    /// The newest reading that is due.
-    latest: Option<Box<dyn Reading>>,
+    /// With several cameras read: how their readings become one estimate, and the newest
+    /// fused one (recomputed when a camera's newest reading changes).
+    fusion: Option<Box<Fusion>>,
+    fused: Option<ObstacleEstimate>,
     pub stats: FrameStats,
 }
 
 impl<'scope, 'env> FramePipeline<'scope, 'env> {
-    /// The pipeline of `scene`'s cameras (`sensors`), `reader` reading one camera's frames;
-    /// frames develop on threads of `scope`.
+    /// The pipeline of `scene`'s cameras (`sensors`), `readers` reading some cameras'
+    /// frames (fused by `fusion` when more than one); frames develop on threads of `scope`.
     pub fn new(
         scope: &'scope Scope<'scope, 'env>,
         scene: &'scope Scene,
         sensors: &'scope [DepthSensor],
-        mut reader: Option<(usize, Box<dyn FrameReader>)>,
+        mut readers: Vec<(usize, Box<dyn FrameReader>)>,
+        fusion: Option<Box<Fusion>>,
         recorder: Option<&'scope Recorder>,
         depth_every: Option<u64>,
     ) -> Self {
@@ -129,9 +179,10 @@ impl<'scope, 'env> FramePipeline<'scope, 'env> {
             .zip(&scene.cameras)
             .enumerate()
             .map(|(c, (sensor, camera))| {
-                let reader = reader
-                    .take_if(|(camera, _)| *camera == c)
-                    .map(|(_, reader)| reader);
+                let reader = readers
+                    .iter()
+                    .position(|(camera, _)| *camera == c)
+                    .map(|k| readers.swap_remove(k).1);
                 Channel {
                     sensor,
                     read: reader.is_some(),
@@ -141,6 +192,8 @@ impl<'scope, 'env> FramePipeline<'scope, 'env> {
                     next_frame: 0,
                     next_depth: 0,
                     camera,
+                    in_flight: VecDeque::new(),
+                    latest: None,
                 }
             })
             .collect();
@@ -149,8 +202,8 @@ impl<'scope, 'env> FramePipeline<'scope, 'env> {
             recorder,
             channels,
             depth_every,
-            in_flight: VecDeque::new(),
-            latest: None,
+            fusion,
+            fused: None,
             stats: FrameStats::default(),
         }
     }
@@ -214,12 +267,53 @@ impl<'scope, 'env> FramePipeline<'scope, 'env> {
         Ok(())
     }
 
-    /// The newest reading due by `tick`, if one has arrived.
-    pub fn delivered(&mut self, tick: u64) -> Option<&mut (dyn Reading + 'static)> {
-        while self.in_flight.front().is_some_and(|(due, _)| *due <= tick) {
-            self.latest = self.in_flight.pop_front().map(|(_, reading)| reading);
+    /// Writes into `out` the estimate the controller has at `tick`, with the joints `q`
+    /// measured then: the newest reading due by then, or with several cameras the fusion
+    /// of each camera's newest; `out` stays as it was until a reading has arrived.
+    pub fn estimate(
+        &mut self,
+        tick: u64,
+        model: &Model,
+        q: &DVector<f64>,
+        out: &mut Option<ObstacleEstimate>,
+    ) {
+        let mut changed = false;
+        for channel in &mut self.channels {
+            while channel
+                .in_flight
+                .front()
+                .is_some_and(|(due, _)| *due <= tick)
+            {
+                channel.latest = channel.in_flight.pop_front().map(|(_, reading)| reading);
+                changed = true;
+            }
         }
-        self.latest.as_deref_mut()
+        let Some(fusion) = &mut self.fusion else {
+            if let Some(reading) = self
+                .channels
+                .iter_mut()
+                .find_map(|channel| channel.latest.as_deref_mut())
+            {
+                reading.estimate(model, q, out.get_or_insert_with(Default::default));
+            }
+            return;
+        };
+        if changed {
+            let views: Vec<CameraView<'_>> = self
+                .channels
+                .iter()
+                .filter_map(|channel| channel.latest.as_ref()?.view())
+                .collect();
+            let fused = fusion.fuse(model, q, &views);
+            self.fused = Some(super::perceived::estimate_of(
+                fused.frame_time,
+                &fused.points,
+                fused.stop,
+            ));
+        }
+        if let Some(fused) = &self.fused {
+            out.get_or_insert_with(Default::default).clone_from(fused);
+        }
     }
 
     /// Collects every frame still developing when the run ends at `tick`, so that it is
@@ -263,7 +357,7 @@ impl<'scope, 'env> FramePipeline<'scope, 'env> {
         }
         if !developed.captured {
             if self.channels[c].read {
-                self.stats.health.dropped += 1;
+                self.stats.health.entry(c).or_default().dropped += 1;
             }
             return Ok(());
         }
@@ -273,12 +367,14 @@ impl<'scope, 'env> FramePipeline<'scope, 'env> {
                 self.stats.error.add(error);
             }
             if let Some(sample) = reading.health() {
-                self.stats.health.add(time, &sample);
+                self.stats.health.entry(c).or_default().add(time, &sample);
             }
             if let Some(recorder) = self.recorder {
                 recording.time(|| reading.record(recorder, time))?;
             }
-            self.in_flight.push_back((exposure.due, reading));
+            self.channels[c]
+                .in_flight
+                .push_back((exposure.due, reading));
         }
         if let (Some(recorder), Some(interval), Some(png)) =
             (self.recorder, self.depth_every, developed.depth_png.take())

@@ -106,13 +106,13 @@ pub fn run_assembled(
         .as_ref()
         .filter(|plan| plan.enabled)
         .map(|plan| Supervision::new(&scene.robot.model, scene.step, plan));
-    let (every_tick, reader) = match obstacles.into_feed(scene) {
-        Feed::None => (None, None),
-        Feed::EveryTick(source) => (Some(source), None),
-        Feed::Frames(camera, reader) => (None, Some((camera, reader))),
+    let (every_tick, readers, fusion) = match obstacles.into_feed(scene) {
+        Feed::None => (None, Vec::new(), None),
+        Feed::EveryTick(source) => (Some(source), Vec::new(), None),
+        Feed::Frames(readers, fusion) => (None, readers, fusion),
     };
     // A supervisor over a controller that sees no obstacles reads the ground truth itself.
-    let supervised_truth = (supervision.is_some() && every_tick.is_none() && reader.is_none())
+    let supervised_truth = (supervision.is_some() && every_tick.is_none() && readers.is_empty())
         .then(|| (GroundTruth::default(), ObstacleEstimate::default()));
     let sensors = frames::sensors(scene);
     // Record every `record_every` ticks; depth images no more often than `depth_every`.
@@ -138,7 +138,8 @@ pub fn run_assembled(
             scope,
             scene,
             &sensors,
-            reader,
+            readers,
+            fusion,
             recorder,
             every(scene.record.depth_rate_hz),
         );
@@ -291,9 +292,8 @@ impl<'s> Run<'s> {
         if let Some(source) = &mut self.every_tick {
             let estimate = self.estimate.get_or_insert_with(Default::default);
             source.estimate(&self.sim, time, estimate);
-        } else if let Some(reading) = frames.delivered(tick) {
-            let estimate = self.estimate.get_or_insert_with(Default::default);
-            reading.estimate(self.model, &self.q_measured, estimate);
+        } else {
+            frames.estimate(tick, self.model, &self.q_measured, &mut self.estimate);
         }
     }
 

@@ -239,6 +239,8 @@ pub(crate) fn perception_settings(
             threshold: p.calibration_threshold,
             ..CalibrationSettings::default()
         },
+        // Set by the run's assembly when it reads several cameras.
+        fusion: false,
     }
 }
 

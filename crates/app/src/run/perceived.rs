@@ -2,11 +2,15 @@
 //! frames: its estimate per control point, scored at the EE against the ground truth at
 //! exposure.
 
+use std::sync::Arc;
+
 use nalgebra::DVector;
 use workcell_control::{ControlPointEstimate, ObstacleEstimate, ObstacleKind, SafeStopReason};
 use workcell_model::Model;
-use workcell_perception::{ControlPoint, Perception, PerceptionOutput, PerceptionStop};
-use workcell_sensor::Frame;
+use workcell_perception::{
+    CameraView, ControlPoint, Perception, PerceptionOutput, PerceptionStop, PointEstimate,
+};
+use workcell_sensor::{CameraModel, Frame};
 use workcell_sim::Simulation;
 
 use super::frames::{FrameReader, Reading};
@@ -18,12 +22,23 @@ pub(crate) struct PerceptionReader {
     pipeline: Box<Perception>,
     /// The EE control point, whose estimate is compared with the ground truth.
     ee_point: ControlPoint,
+    /// With several cameras: the camera as the pipeline believes it, shared by every
+    /// reading, which also keeps its frame's depth image for the fusion.
+    fused: Option<Arc<CameraModel>>,
 }
 
 impl PerceptionReader {
     pub fn new(pipeline: Box<Perception>) -> Self {
         let ee_point = pipeline.control_points()[0];
-        PerceptionReader { pipeline, ee_point }
+        let fused = pipeline
+            .settings
+            .fusion
+            .then(|| Arc::new(pipeline.camera().clone()));
+        PerceptionReader {
+            pipeline,
+            ee_point,
+            fused,
+        }
     }
 }
 
@@ -52,7 +67,11 @@ impl FrameReader for PerceptionReader {
             .zip(truth)
             .map(|(ee, truth)| (ee.distance.direct - truth).abs());
         Box::new(Perceived {
-            estimate: estimate_of(&output),
+            estimate: estimate_of(output.frame_time, &output.points, output.stop),
+            view: self
+                .fused
+                .as_ref()
+                .map(|camera| (camera.clone(), frame.depth.clone())),
             output,
             error,
         })
@@ -65,6 +84,8 @@ struct Perceived {
     /// The controller's view of it.
     estimate: ObstacleEstimate,
     error: Option<f64>,
+    /// For the fusion of several cameras: the believed camera and the frame's depth.
+    view: Option<(Arc<CameraModel>, Vec<f32>)>,
 }
 
 impl Reading for Perceived {
@@ -74,6 +95,15 @@ impl Reading for Perceived {
 
     fn record(&self, recorder: &Recorder, time: f64) -> Result<(), String> {
         recorder.log_perception(time, &self.output)
+    }
+
+    fn view(&self) -> Option<CameraView<'_>> {
+        let (camera, depth) = self.view.as_ref()?;
+        Some(CameraView {
+            output: &self.output,
+            camera,
+            depth,
+        })
     }
 
     fn health(&self) -> Option<HealthSample> {
@@ -97,12 +127,16 @@ impl Reading for Perceived {
     }
 }
 
-/// The controller's view of a perception output.
-fn estimate_of(output: &PerceptionOutput) -> ObstacleEstimate {
+/// The controller's view of perception's estimates from a frame exposed at `frame_time`
+/// (one camera's or several cameras' fused).
+pub(crate) fn estimate_of(
+    frame_time: f64,
+    points: &[PointEstimate],
+    stop: Option<PerceptionStop>,
+) -> ObstacleEstimate {
     ObstacleEstimate {
-        frame_time: output.frame_time,
-        points: output
-            .points
+        frame_time,
+        points: points
             .iter()
             .map(|p| ControlPointEstimate {
                 body: p.control_point.body,
@@ -113,7 +147,7 @@ fn estimate_of(output: &PerceptionOutput) -> ObstacleEstimate {
                 kind: ObstacleKind::Unknown,
             })
             .collect(),
-        stop: output.stop.map(|stop| match stop {
+        stop: stop.map(|stop| match stop {
             PerceptionStop::SensorFault(_) => SafeStopReason::SensorFault,
             PerceptionStop::UnknownZone => SafeStopReason::UnknownZone,
             PerceptionStop::Calibration => SafeStopReason::Calibration,

@@ -52,13 +52,13 @@ pub struct SsmPlan {
 }
 
 impl SsmPlan {
-    /// The plan of `scene` whose obstacle estimates come from camera `camera` (none: the
-    /// ground truth), stale after `stale_after` seconds, with a reference trajectory that
+    /// The plan of `scene` whose obstacle estimates come from the cameras `cameras` (none:
+    /// the ground truth; several: the slowest sets the reaction time), stale after `stale_after` seconds, with a reference trajectory that
     /// ends at `task_end` (s), if any. `Ok(None)` when there is nothing to monitor (SSM off
     /// and no person); an error when T_s and S_s are needed from a stop test that cannot run.
     pub fn new(
         scene: &Scene,
-        camera: Option<usize>,
+        cameras: &[usize],
         stale_after: f64,
         task_end: Option<f64>,
     ) -> Result<Option<SsmPlan>, String> {
@@ -66,12 +66,15 @@ impl SsmPlan {
         if !s.enabled && scene.people.is_empty() {
             return Ok(None);
         }
-        let camera = camera.map(|c| &scene.cameras[c]);
         let reaction_time = s.reaction_time.unwrap_or_else(|| {
             scene.step
-                + camera.map_or(0.0, |c| {
-                    1.0 / c.rate_hz + c.latency_ticks as f64 * scene.step
-                })
+                + cameras
+                    .iter()
+                    .map(|&c| {
+                        let c = &scene.cameras[c];
+                        1.0 / c.rate_hz + c.latency_ticks as f64 * scene.step
+                    })
+                    .fold(0.0, f64::max)
         });
         let (stopping, stopping_from) = match s.stopping_time {
             Some(time) => (
@@ -98,10 +101,14 @@ impl SsmPlan {
                 }
             }
         };
-        let intrusion = s
-            .intrusion
-            .unwrap_or_else(|| camera.map_or(0.0, |c| intrusion_distance(scene, c)));
-        let sensing_uncertainty = s.sensing_uncertainty.unwrap_or(if camera.is_some() {
+        let intrusion = s.intrusion.unwrap_or_else(|| {
+            // With several cameras, the coarsest one's.
+            cameras
+                .iter()
+                .map(|&c| intrusion_distance(scene, &scene.cameras[c]))
+                .fold(0.0, f64::max)
+        });
+        let sensing_uncertainty = s.sensing_uncertainty.unwrap_or(if !cameras.is_empty() {
             SsmSettings::CAMERA_SENSING_UNCERTAINTY
         } else {
             0.0
@@ -131,7 +138,7 @@ impl SsmPlan {
             enabled: s.enabled,
             violation_speed: s.violation_speed,
             stopping_from,
-            stale_after: camera.is_some().then_some(stale_after),
+            stale_after: (!cameras.is_empty()).then_some(stale_after),
             task_end,
         }))
     }

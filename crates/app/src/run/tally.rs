@@ -509,10 +509,20 @@ impl<'s> Tally<'s> {
                 .iter()
                 .map(|(k, ticks)| (k.to_string(), *ticks as f64 * scene.step))
                 .collect(),
-            sensor_health: scene
-                .cameras
-                .get(scene.perception.camera)
-                .and_then(|c| frames.health.summary(&c.name)),
+            sensor_health: frames
+                .health
+                .iter()
+                .next()
+                .and_then(|(&c, health)| health.summary(&scene.cameras[c].name)),
+            sensor_health_by_camera: if frames.health.len() > 1 {
+                frames
+                    .health
+                    .iter()
+                    .filter_map(|(&c, health)| health.summary(&scene.cameras[c].name))
+                    .collect()
+            } else {
+                Vec::new()
+            },
             max_torque_at: self
                 .max_torque
                 .1

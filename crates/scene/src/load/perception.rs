@@ -14,7 +14,10 @@ pub(super) fn section(
     declared: &[String],
 ) -> Option<PerceptionConfig> {
     let Some(t) = root.opt_table("perception", "[perception]") else {
-        return Some(PerceptionConfig::default());
+        return Some(PerceptionConfig {
+            cameras: (0..cameras.len()).collect(),
+            ..PerceptionConfig::default()
+        });
     };
     let p = perception(&t, cameras, declared);
     t.finish();
@@ -28,14 +31,15 @@ fn perception(
     declared: &[String],
 ) -> Option<PerceptionConfig> {
     let d = PerceptionConfig::default();
-    let camera = match t.opt_str("camera") {
-        Some((name, span)) => match cameras.iter().position(|c| c.name == name) {
+    // A camera by name: its index, or `None` (reported) when there is none of that name.
+    let find = |name: &str, span: &std::ops::Range<usize>| -> Option<usize> {
+        match cameras.iter().position(|c| c.name == name) {
             Some(i) => Some(i),
             // That camera is in error: its own message says why.
             None if declared.iter().any(|n| n == name) => None,
             None => {
                 t.error(
-                    &span,
+                    span,
                     format!(
                         "no camera named `{name}` (the cameras: {})",
                         if declared.is_empty() {
@@ -47,8 +51,49 @@ fn perception(
                 );
                 None
             }
-        },
-        None => Some(d.camera),
+        }
+    };
+    let one = t.opt_str("camera");
+    let several = t.opt_array("cameras");
+    let camera_list = match (one, several) {
+        (Some(_), Some((_, span))) => {
+            t.error(
+                &span,
+                "give `camera` (one) or `cameras` (a list), not both".to_string(),
+            );
+            None
+        }
+        (Some((name, span)), None) => find(name, &span).map(|i| vec![i]),
+        (None, Some((items, span))) => {
+            let mut list = Vec::new();
+            let mut ok = true;
+            for (value, item_span) in items {
+                match value {
+                    toml::de::DeValue::String(name) => match find(name.as_ref(), &item_span) {
+                        Some(i) if list.contains(&i) => {
+                            t.error(&item_span, format!("camera `{name}` is listed twice"));
+                            ok = false;
+                        }
+                        Some(i) => list.push(i),
+                        None => ok = false,
+                    },
+                    _ => {
+                        t.error(
+                            &item_span,
+                            "`cameras` lists camera names, e.g. [\"kinect_front\", \"kinect_back\"]",
+                        );
+                        ok = false;
+                    }
+                }
+            }
+            if ok && list.is_empty() {
+                t.error(&span, "`cameras` must name at least one camera".to_string());
+                ok = false;
+            }
+            ok.then_some(list)
+        }
+        // Every camera of the scene.
+        (None, None) => Some((0..cameras.len()).collect()),
     };
     let count = |key: &str, default: usize| -> Option<usize> {
         match t.opt_u64(key) {
@@ -126,7 +171,7 @@ fn perception(
         .sub_table("stick", "[perception.stick]", stick_config)
         .map(|s| s.unwrap_or(d.stick));
     Some(PerceptionConfig {
-        camera: camera?,
+        cameras: camera_list?,
         stride: stride?,
         self_filter_margin: self_filter_margin?,
         zone_diameter: zone_diameter?,
