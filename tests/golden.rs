@@ -41,6 +41,8 @@ const SCENES: &[(&str, Option<f64>)] = &[
     ("s018_walk_in.toml", Some(3.0)),
     ("s022_panda_hand_approach.toml", Some(2.0)),
     ("s022_panda_spheres.toml", None),
+    ("s023_camera_covered.toml", Some(2.0)),
+    ("s023_reach_under_the_arm.toml", Some(2.0)),
 ];
 
 /// Golden runs of a scene with `--set` settings: the name of the golden file, the scene,
@@ -200,5 +202,7 @@ golden! {
     s018_walk_in: "s018_walk_in",
     s022_panda_hand_approach: "s022_panda_hand_approach",
     s022_panda_spheres: "s022_panda_spheres",
+    s023_camera_covered: "s023_camera_covered",
+    s023_reach_under_the_arm: "s023_reach_under_the_arm",
     s002_occluded_box_faults: "s002_occluded_box_faults",
 }

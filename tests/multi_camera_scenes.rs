@@ -1,0 +1,45 @@
+//! Several cameras fused (docs/perception.md, "Several cameras"): a reach the overhead
+//! Kinect alone misses is avoided with a second camera, and a covered camera drops out of
+//! the fusion while the other keeps the cell safe, each against its single-camera twin.
+
+mod common;
+
+use common::*;
+
+const TOP_ONLY: &str = "perception.cameras=[\"kinect_top\"]";
+
+#[test]
+fn a_second_camera_sees_the_hand_the_overhead_one_misses() {
+    let fused = run("s023_reach_under_the_arm.toml");
+    assert_expectations_passed(&fused);
+    assert!(fused.contacts.is_empty(), "{:?}", fused.contacts);
+    assert_eq!(fused.sensor_health_by_camera.len(), 2);
+    // The overhead camera alone: the hand reaches the arm.
+    let alone = run_with("s023_reach_under_the_arm.toml", &[TOP_ONLY]);
+    assert!(
+        alone.contacts.iter().any(|c| c.object == "worker"),
+        "{:?}",
+        alone.contacts
+    );
+    assert!(alone.sensor_health_by_camera.is_empty());
+}
+
+#[test]
+fn a_covered_camera_drops_out_and_the_other_keeps_the_cell_safe() {
+    let fused = run("s023_camera_covered.toml");
+    assert_expectations_passed(&fused);
+    let health = &fused.sensor_health_by_camera;
+    let (top, side) = (&health[0], &health[1]);
+    assert_eq!(
+        (top.camera.as_str(), side.camera.as_str()),
+        ("kinect_top", "kinect_side")
+    );
+    // Covered from 0.8 s of 3 s at 30 Hz: most of its frames are blinded, none of the other's.
+    assert!(top.fault_frames["blinded"] > 50, "{top:?}");
+    assert!(side.fault_frames.is_empty(), "{side:?}");
+    assert!(fused.safe_stop_reasons.is_empty());
+    // Alone, the covered camera stops the arm for the rest of the run.
+    let alone = run_with("s023_camera_covered.toml", &[TOP_ONLY]);
+    assert_eq!(alone.safe_stop_reasons, ["sensor_fault"]);
+    assert!(alone.safe_stop_by_reason_s["sensor_fault"] > 2.0);
+}
