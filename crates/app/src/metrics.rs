@@ -105,6 +105,8 @@ pub struct Timing {
     pub controller: Option<f64>,
     pub sensor_frame: Option<f64>,
     pub perception_frame: Option<f64>,
+    /// Fusing several cameras' newest readings (on the loop's thread), per fusion.
+    pub fusion: Option<f64>,
     pub recording: Option<f64>,
 }
 

@@ -183,6 +183,9 @@ pub fn fuse(
     }
 }
 
+/// Unknown stretches of one zone walked per camera at most (taken evenly).
+const MAX_STRETCHES: usize = 1024;
+
 /// The point nearest `position`, closer than `bound`, on any trusted camera's unknown
 /// stretches of zone `k` that no other trusted camera sees (and not inside the robot).
 fn nearest_unknown(
@@ -193,11 +196,38 @@ fn nearest_unknown(
     bound: f64,
     inside_robot: &impl Fn(&Point3<f64>) -> bool,
 ) -> Option<Point3<f64>> {
-    let mut best: Option<(f64, Point3<f64>)> = None;
+    // Every camera's stretches, nearest first (by the distance of their point nearest the
+    // control point): once an unknown point is found, no stretch farther than it can hold
+    // a nearer one.
+    let mut order: Vec<(f64, usize, &[Point3<f64>; 2], f64)> = Vec::new();
     for (a, view) in views.iter().enumerate() {
         let Some(stretches) = view.output.unknown_stretches.get(k) else {
             continue;
         };
+        // Neighbouring rays' stretches all but coincide: at most MAX_STRETCHES per camera.
+        let every = stretches.len().div_ceil(MAX_STRETCHES).max(1);
+        for stretch in stretches.iter().step_by(every) {
+            let [from, to] = stretch;
+            let along = to - from;
+            let length2 = along.norm_squared();
+            let s0 = if length2 > 0.0 {
+                ((position - from).dot(&along) / length2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let nearest = (from + along * s0 - position).norm();
+            if nearest < bound {
+                order.push((nearest, a, stretch, s0));
+            }
+        }
+    }
+    order.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let mut best: Option<(f64, Point3<f64>)> = None;
+    for (nearest, a, [from, to], s0) in order {
+        let within = best.map_or(bound, |(b, _)| b);
+        if nearest >= within {
+            break;
+        }
         let unknown_to_all = |p: &Point3<f64>| {
             !inside_robot(p)
                 && views
@@ -205,36 +235,28 @@ fn nearest_unknown(
                     .enumerate()
                     .all(|(b, other)| b == a || !other.sees(p, settings.seen_tolerance))
         };
-        for [from, to] in stretches {
-            // The distance from the control point grows both ways from the stretch's point
-            // nearest it: walk out each way to the first point every camera leaves unknown,
-            // or to the nearest point found so far.
-            let along = to - from;
-            let length = along.norm();
-            let s0 = if length > 0.0 {
-                ((position - from).dot(&along) / (length * length)).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let steps = (length / settings.step).ceil().max(1.0);
-            for direction in [-1.0, 1.0] {
-                let mut n = 0.0;
-                loop {
-                    let s = s0 + direction * n / steps;
-                    if !(0.0..=1.0).contains(&s) {
-                        break;
-                    }
-                    let p = from + along * s;
-                    let d = (p - position).norm();
-                    if d >= best.map_or(bound, |(b, _)| b) {
-                        break;
-                    }
-                    if unknown_to_all(&p) {
-                        best = Some((d, p));
-                        break;
-                    }
-                    n += 1.0;
+        // The distance from the control point grows both ways from the stretch's point
+        // nearest it: walk out each way to the first point every camera leaves unknown, or
+        // to the nearest point found so far.
+        let along = to - from;
+        let steps = (along.norm() / settings.step).ceil().max(1.0);
+        for direction in [-1.0, 1.0] {
+            let mut n = 0.0;
+            loop {
+                let s = s0 + direction * n / steps;
+                if !(0.0..=1.0).contains(&s) {
+                    break;
                 }
+                let p = from + along * s;
+                let d = (p - position).norm();
+                if d >= best.map_or(bound, |(b, _)| b) {
+                    break;
+                }
+                if unknown_to_all(&p) {
+                    best = Some((d, p));
+                    break;
+                }
+                n += 1.0;
             }
         }
     }

@@ -141,6 +141,8 @@ pub(crate) struct FrameStats {
     pub captured: u64,
     pub sensing: Stopwatch,
     pub reading: Stopwatch,
+    /// Fusing the cameras' newest readings, when several are read.
+    pub fusing: Stopwatch,
     /// |estimated − true distance| over the frames that had both.
     pub error: ErrorStats,
     /// Each read camera's health over its frames, by camera index.
@@ -304,7 +306,7 @@ impl<'scope, 'env> FramePipeline<'scope, 'env> {
                 .iter()
                 .filter_map(|channel| channel.latest.as_ref()?.view())
                 .collect();
-            let fused = fusion.fuse(model, q, &views);
+            let fused = self.stats.fusing.time(|| fusion.fuse(model, q, &views));
             self.fused = Some(super::perceived::estimate_of(
                 fused.frame_time,
                 &fused.points,

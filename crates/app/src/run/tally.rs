@@ -532,6 +532,7 @@ impl<'s> Tally<'s> {
                 controller: control.mean_us(),
                 sensor_frame: frames.sensing.mean_us(),
                 perception_frame: frames.reading.mean_us(),
+                fusion: frames.fusing.mean_us(),
                 recording: recording.mean_us(),
             },
             expectations,
