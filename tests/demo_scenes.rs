@@ -103,6 +103,7 @@ fn the_same_seed_gives_the_same_metrics() {
             controller: None,
             sensor_frame: None,
             perception_frame: None,
+            fusion: None,
             recording: None,
         };
         m
