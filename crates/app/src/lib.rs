@@ -3,6 +3,7 @@
 //! [`run::run_scene`] runs a scene as `workcell run` does, so tests can run scenes through
 //! the same code path and check the [`metrics::Metrics`].
 
+pub mod coverage;
 pub mod falsify;
 pub mod metrics;
 pub mod output;

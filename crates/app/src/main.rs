@@ -11,6 +11,7 @@ macro_rules! say {
 mod bench;
 mod bench_sensor;
 mod check;
+mod coverage_command;
 mod falsify_command;
 mod inspect;
 mod list;
@@ -62,6 +63,9 @@ enum Command {
     /// Search a scenario family's parameters for the draw that breaks a method (cross-entropy,
     /// against random or Halton search), and write the worst as scene files.
     Falsify(falsify_command::FalsifyArgs),
+    /// Which part of a cylinder about the robot the scene's cameras see, and which none does
+    /// (for placing cameras); optionally a PNG top view of the unseen region.
+    Coverage(coverage_command::CoverageArgs),
 }
 
 /// How a command ended, when its input was good.
@@ -92,6 +96,7 @@ fn main() -> ExitCode {
         Command::Sweep(args) => sweep_command::run(&args).map(|()| Outcome::Passed),
         Command::Report(args) => report_command::run(&args).map(|()| Outcome::Passed),
         Command::Falsify(args) => falsify_command::run(&args).map(|()| Outcome::Passed),
+        Command::Coverage(args) => coverage_command::run(&args).map(|()| Outcome::Passed),
     };
     match result {
         Ok(Outcome::Passed) => ExitCode::SUCCESS,

@@ -43,6 +43,9 @@ pub enum Sink<'a> {
     Viewer,
 }
 
+/// Grid spacing (m) of the unseen region a recording shows.
+const COVERAGE_SPACING: f64 = 0.1;
+
 /// A recording in progress.
 pub struct Recorder {
     stream: RecordingStream,
@@ -420,7 +423,33 @@ impl Recorder {
                 ObjectId::Obstacle(_) | ObjectId::Person { .. } => {}
             }
         }
-        self.log_visual_meshes(sim.scene())
+        self.log_visual_meshes(sim.scene())?;
+        self.log_coverage(sim.scene())
+    }
+
+    /// Logs, once, the points about the robot that no camera sees (docs/perception.md,
+    /// "Placing cameras"), as translucent dots on a 10 cm grid.
+    fn log_coverage(&self, scene: &Scene) -> Result<(), String> {
+        if scene.cameras.is_empty() {
+            return Ok(());
+        }
+        let settings = crate::coverage::CoverageSettings {
+            spacing: COVERAGE_SPACING,
+            ..Default::default()
+        };
+        let found = crate::coverage::coverage(scene, &settings)?;
+        let points: Vec<[f32; 3]> = found
+            .unseen_points()
+            .map(|p| [p.x as f32, p.y as f32, p.z as f32])
+            .collect();
+        self.stream
+            .log_static(
+                "world/coverage/unseen",
+                &rr::Points3D::new(points)
+                    .with_radii([(COVERAGE_SPACING / 6.0) as f32])
+                    .with_colors([rr::Color::from_unmultiplied_rgba(150, 20, 20, 70)]),
+            )
+            .map_err(error)
     }
 
     /// Logs each visual mesh of the robot once, in its link's frame (posed with the link).

@@ -1,0 +1,300 @@
+//! Where the cameras see the cell, and where none does (docs/perception.md, "Placing
+//! cameras"): a grid of points in an upright cylinder about the robot's base, each seen by
+//! a camera when it lies in its image and range and nothing of the cell (the floor, the
+//! obstacles where they start, the robot at its posture) stands between. People are left
+//! out: they come and go. So are points inside the robot, where no one can be.
+
+use std::path::Path;
+
+use nalgebra::{Point3, Vector3};
+use plotters::prelude::*;
+use workcell_model::{Data, PosedCapsule};
+use workcell_scene::{ObjectId, Scene, Snapshot};
+use workcell_sensor::{CameraModel, Frame, render_ideal};
+use workcell_sim::Simulation;
+
+/// The grid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoverageSettings {
+    /// Radius (m) of the cylinder about the robot's base, and its height above the floor.
+    pub radius: f64,
+    pub height: f64,
+    /// Grid spacing (m).
+    pub spacing: f64,
+}
+
+impl Default for CoverageSettings {
+    fn default() -> Self {
+        CoverageSettings {
+            radius: 1.5,
+            height: 2.0,
+            spacing: 0.05,
+        }
+    }
+}
+
+impl CoverageSettings {
+    /// The settings' own errors, naming the option.
+    pub fn check(&self) -> Result<(), String> {
+        for (name, value) in [
+            ("--radius", self.radius),
+            ("--height", self.height),
+            ("--spacing", self.spacing),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(format!(
+                    "{name} must be a positive number of metres, not {value}"
+                ));
+            }
+        }
+        let columns = (2.0 * self.radius / self.spacing).powi(2);
+        let layers = self.height / self.spacing;
+        if columns * layers > 2e7 {
+            return Err(format!(
+                "a {} m grid in a cylinder of radius {} m and height {} m has about {:.0} \
+                 million points (at most 20): take a larger --spacing",
+                self.spacing,
+                self.radius,
+                self.height,
+                columns * layers * std::f64::consts::FRAC_PI_4 / 1e6
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Which cameras see each grid point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Coverage {
+    pub settings: CoverageSettings,
+    /// The cylinder's axis (the robot base's x, y).
+    pub centre: [f64; 2],
+    pub cameras: Vec<String>,
+    /// The grid points (world), and per point a bit per camera that sees it.
+    pub points: Vec<Point3<f64>>,
+    pub seen_by: Vec<u64>,
+    /// Grid points left out for lying inside the robot.
+    pub inside_robot: usize,
+}
+
+impl Coverage {
+    /// The fraction of the points camera `c` sees.
+    pub fn seen_by_camera(&self, c: usize) -> f64 {
+        self.fraction(|bits| bits & (1 << c) != 0)
+    }
+
+    /// The fraction seen by at least one camera.
+    pub fn seen(&self) -> f64 {
+        self.fraction(|bits| bits != 0)
+    }
+
+    /// The fraction no camera sees.
+    pub fn unseen(&self) -> f64 {
+        self.fraction(|bits| bits == 0)
+    }
+
+    /// The points no camera sees.
+    pub fn unseen_points(&self) -> impl Iterator<Item = &Point3<f64>> {
+        self.points
+            .iter()
+            .zip(&self.seen_by)
+            .filter(|(_, bits)| **bits == 0)
+            .map(|(p, _)| p)
+    }
+
+    /// The fraction no camera sees between heights `low` and `high`.
+    pub fn unseen_between(&self, low: f64, high: f64) -> f64 {
+        let band: Vec<u64> = self
+            .points
+            .iter()
+            .zip(&self.seen_by)
+            .filter(|(p, _)| p.z >= low && p.z < high)
+            .map(|(_, b)| *b)
+            .collect();
+        if band.is_empty() {
+            return 0.0;
+        }
+        band.iter().filter(|b| **b == 0).count() as f64 / band.len() as f64
+    }
+
+    fn fraction(&self, keep: impl Fn(u64) -> bool) -> f64 {
+        if self.seen_by.is_empty() {
+            return 0.0;
+        }
+        self.seen_by.iter().filter(|b| keep(**b)).count() as f64 / self.seen_by.len() as f64
+    }
+}
+
+/// The grid points of `settings` about `centre`, bottom layer half a spacing above the floor.
+fn grid(settings: &CoverageSettings, centre: [f64; 2]) -> Vec<Point3<f64>> {
+    let s = settings.spacing;
+    let n = (settings.radius / s).floor() as i64;
+    let layers = (settings.height / s).floor() as i64;
+    let mut points = Vec::new();
+    for k in 0..layers {
+        let z = (k as f64 + 0.5) * s;
+        for i in -n..=n {
+            for j in -n..=n {
+                let (x, y) = (i as f64 * s, j as f64 * s);
+                if x * x + y * y <= settings.radius * settings.radius {
+                    points.push(Point3::new(centre[0] + x, centre[1] + y, z));
+                }
+            }
+        }
+    }
+    points
+}
+
+/// The cell as the coverage sees it: everything at the start but the people.
+fn layout(scene: &Scene) -> Snapshot {
+    let mut snapshot = Simulation::new(scene).snapshot();
+    snapshot
+        .shapes
+        .retain(|shape| !matches!(shape.object, ObjectId::Person { .. }));
+    snapshot
+}
+
+/// Whether camera `camera`, whose ideal frame of the layout is `frame`, sees `p`: it lies
+/// in the image and the range, and the first surface along its pixel's ray is at `p` or
+/// beyond it (within `tolerance`), or there is none.
+fn sees(camera: &CameraModel, frame: &Frame, p: &Point3<f64>, tolerance: f64) -> bool {
+    let Some((u, v, z)) = camera.project(p) else {
+        return false;
+    };
+    if z < camera.range.0 || z > camera.range.1 {
+        return false;
+    }
+    let (u, v) = (u.round(), v.round());
+    if !(0.0..camera.width() as f64).contains(&u) || !(0.0..camera.height() as f64).contains(&v) {
+        return false;
+    }
+    let depth = frame.depth[frame.index(u as usize, v as usize)] as f64;
+    depth == 0.0 || depth >= z - tolerance
+}
+
+/// The coverage of `scene`'s cameras over the grid of `settings`, with the robot at its
+/// initial posture.
+pub fn coverage(scene: &Scene, settings: &CoverageSettings) -> Result<Coverage, String> {
+    settings.check()?;
+    if scene.cameras.is_empty() {
+        return Err("the scene has no [[camera]] to measure".into());
+    }
+    if scene.cameras.len() > 64 {
+        return Err("at most 64 cameras are measured".into());
+    }
+    let model = &scene.robot.model;
+    let base = model.base_pose.translation.vector;
+    let centre = [base.x, base.y];
+    let snapshot = layout(scene);
+    let mut data = Data::new(model);
+    model.forward_kinematics(&mut data, &scene.robot.initial_q);
+    let mut capsules: Vec<PosedCapsule> = Vec::new();
+    model.posed_capsules(&data, &mut capsules);
+    let inside = |p: &Point3<f64>| {
+        capsules
+            .iter()
+            .any(|c| (p - workcell_model::closest_on_segment(p, &c.a, &c.b)).norm() <= c.radius)
+    };
+    let all = grid(settings, centre);
+    let inside_robot = all.iter().filter(|p| inside(p)).count();
+    let points: Vec<Point3<f64>> = all.into_iter().filter(|p| !inside(p)).collect();
+    let mut seen_by = vec![0u64; points.len()];
+    // Half a grid cell: a point on a surface is seen.
+    let tolerance = settings.spacing / 2.0;
+    for (c, camera) in scene.cameras.iter().enumerate() {
+        let model = CameraModel::from_scene(camera);
+        let frame = render_ideal(&model, &snapshot, true);
+        for (p, bits) in points.iter().zip(&mut seen_by) {
+            if sees(&model, &frame, p, tolerance) {
+                *bits |= 1 << c;
+            }
+        }
+    }
+    Ok(Coverage {
+        settings: *settings,
+        centre,
+        cameras: scene.cameras.iter().map(|c| c.name.clone()).collect(),
+        points,
+        seen_by,
+        inside_robot,
+    })
+}
+
+/// A top view of the unseen region: per grid column, the fraction of its points no camera
+/// sees (white none, dark red all), with the robot's base and the cameras marked.
+pub fn top_view_png(coverage: &Coverage, scene: &Scene, path: &Path) -> Result<(), String> {
+    crate::report::register_font()?;
+    let s = coverage.settings;
+    let fail = |e: &dyn std::fmt::Display| format!("cannot draw {}: {e}", path.display());
+    // Columns by their grid indices.
+    let mut columns: std::collections::BTreeMap<(i64, i64), (u32, u32)> = Default::default();
+    for (p, bits) in coverage.points.iter().zip(&coverage.seen_by) {
+        let key = (
+            ((p.x - coverage.centre[0]) / s.spacing).round() as i64,
+            ((p.y - coverage.centre[1]) / s.spacing).round() as i64,
+        );
+        let entry = columns.entry(key).or_default();
+        entry.0 += 1;
+        entry.1 += u32::from(*bits == 0);
+    }
+    let [cx, cy] = coverage.centre;
+    let reach = s.radius * 1.15;
+    let area = BitMapBackend::new(path, (800, 800)).into_drawing_area();
+    area.fill(&WHITE).map_err(|e| fail(&e))?;
+    let mut chart = ChartBuilder::on(&area)
+        .caption(
+            format!(
+                "{}: unseen by every camera ({:.1} % of the cylinder)",
+                scene.name,
+                100.0 * coverage.unseen()
+            ),
+            ("sans-serif", 22),
+        )
+        .margin(16)
+        .x_label_area_size(40)
+        .y_label_area_size(48)
+        .build_cartesian_2d(cx - reach..cx + reach, cy - reach..cy + reach)
+        .map_err(|e| fail(&e))?;
+    chart
+        .configure_mesh()
+        .light_line_style(WHITE)
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .draw()
+        .map_err(|e| fail(&e))?;
+    let half = s.spacing / 2.0;
+    chart
+        .draw_series(columns.iter().map(|(&(i, j), &(total, unseen))| {
+            let f = unseen as f64 / total.max(1) as f64;
+            let shade = |full: u8| (255.0 - f * (255.0 - full as f64)).round() as u8;
+            let (x, y) = (cx + i as f64 * s.spacing, cy + j as f64 * s.spacing);
+            Rectangle::new(
+                [(x - half, y - half), (x + half, y + half)],
+                RGBColor(shade(140), shade(20), shade(20)).filled(),
+            )
+        }))
+        .map_err(|e| fail(&e))?;
+    chart
+        .draw_series(std::iter::once(Circle::new((cx, cy), 6, BLACK.filled())))
+        .map_err(|e| fail(&e))?;
+    for camera in &scene.cameras {
+        let position = camera.pose.translation.vector;
+        let forward = camera.pose.rotation * Vector3::z();
+        let tip = (position.x + 0.3 * forward.x, position.y + 0.3 * forward.y);
+        let at = (position.x, position.y);
+        chart
+            .draw_series([PathElement::new([at, tip], BLUE.stroke_width(3))])
+            .map_err(|e| fail(&e))?;
+        chart
+            .draw_series(std::iter::once(Circle::new(at, 5, BLUE.filled())))
+            .map_err(|e| fail(&e))?;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                camera.name.clone(),
+                (at.0, at.1),
+                ("sans-serif", 16),
+            )))
+            .map_err(|e| fail(&e))?;
+    }
+    area.present().map_err(|e| fail(&e))
+}

@@ -1,0 +1,175 @@
+//! `workcell coverage` against geometry worked out by hand: one camera straight above a box
+//! on the floor, whose shadow is what the camera cannot see; and the command's output,
+//! PNG and errors.
+
+mod common;
+
+use common::{scene_file, workcell};
+use nalgebra::{Point3, Vector3};
+use workcell_app::coverage::{CoverageSettings, coverage};
+use workcell_model::{Data, closest_between_segments};
+use workcell_scene::parse_scene;
+use workcell_sensor::CameraModel;
+
+/// A camera 3 m above the robot's base looking straight down, and a box on the floor beside
+/// the robot.
+const CELL: &str = r#"
+[scene]
+name = "one camera, one box"
+duration = 1.0
+floor = true
+[robot]
+model = "iiwa14"
+q = [0.0, 0.6, 0.0, -1.2, 0.0, 0.9, 0.0]
+[[camera]]
+name = "above"
+preset = "kinect_v2"
+position = [0.0, 0.0, 3.0]
+look_at = [0.0, 0.0, 0.0]
+up = [1.0, 0.0, 0.0]
+[[obstacle]]
+name = "box"
+shape = "box"
+half_extents = [0.2, 0.15, 0.4]
+position = [-0.6, 0.4, 0.4]
+"#;
+
+/// Whether the segment from `a` to `b` passes through the axis-aligned box `lo`..`hi`
+/// (the slab test).
+fn crosses_box(a: &Point3<f64>, b: &Point3<f64>, lo: &Vector3<f64>, hi: &Vector3<f64>) -> bool {
+    let d = b - a;
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for k in 0..3 {
+        if d[k].abs() < 1e-15 {
+            if a[k] < lo[k] || a[k] > hi[k] {
+                return false;
+            }
+            continue;
+        }
+        let (u, v) = ((lo[k] - a[k]) / d[k], (hi[k] - a[k]) / d[k]);
+        t0 = t0.max(u.min(v));
+        t1 = t1.min(u.max(v));
+    }
+    t0 <= t1
+}
+
+#[test]
+fn one_camera_sees_all_but_the_shadow_of_a_box_to_within_the_grid() {
+    let scene = parse_scene(CELL, std::path::Path::new("cell.toml")).expect("valid");
+    let settings = CoverageSettings {
+        radius: 1.2,
+        height: 1.6,
+        spacing: 0.05,
+    };
+    let found = coverage(&scene, &settings).expect("measured");
+    let camera = CameraModel::from_scene(&scene.cameras[0]);
+    let eye = Point3::from(camera.pose.translation.vector);
+    let (lo, hi) = (Vector3::new(-0.8, 0.25, 0.0), Vector3::new(-0.4, 0.55, 0.8));
+    let model = &scene.robot.model;
+    let mut data = Data::new(model);
+    model.forward_kinematics(&mut data, &scene.robot.initial_q);
+    let mut capsules = Vec::new();
+    model.posed_capsules(&data, &mut capsules);
+    // Seen by hand: in the image and range, and the sight line (up to the point) crosses
+    // neither the box nor a capsule of the robot.
+    let expected = |p: &Point3<f64>| {
+        let Some((u, v, z)) = camera.project(p) else {
+            return false;
+        };
+        let in_view = (0.0..camera.width() as f64 - 0.5).contains(&u.round())
+            && (0.0..camera.height() as f64 - 0.5).contains(&v.round())
+            && (camera.range.0..=camera.range.1).contains(&z);
+        // Stop short of the point, so that one on a surface is seen.
+        let short = p + (eye - p).normalize() * (settings.spacing / 2.0);
+        in_view
+            && !crosses_box(&eye, &short, &lo, &hi)
+            && capsules.iter().all(|c| {
+                let (s, q) = closest_between_segments(&eye, &short, &c.a, &c.b);
+                (s - q).norm() > c.radius
+            })
+    };
+    let mut shadow = 0;
+    let mut off_boundary = Vec::new();
+    for (p, bits) in found.points.iter().zip(&found.seen_by) {
+        let (seen, want) = (*bits != 0, expected(p));
+        shadow += usize::from(!want && crosses_box(&eye, p, &lo, &hi));
+        if seen != want {
+            // Only where the hand-worked answer flips within a grid step.
+            let s = settings.spacing;
+            let flips = [
+                Vector3::x(),
+                -Vector3::x(),
+                Vector3::y(),
+                -Vector3::y(),
+                Vector3::z(),
+                -Vector3::z(),
+            ]
+            .iter()
+            .any(|step| expected(&(p + step * s)) != want);
+            if !flips {
+                off_boundary.push(*p);
+            }
+        }
+    }
+    assert!(shadow > 1000, "the box casts a shadow of {shadow} points");
+    assert!(
+        off_boundary.is_empty(),
+        "{} points: {:?}",
+        off_boundary.len(),
+        &off_boundary[..off_boundary.len().min(5)]
+    );
+    // The camera sees most of the cylinder but not all.
+    assert!((0.5..0.95).contains(&found.seen()), "{}", found.seen());
+    assert!((found.seen() + found.unseen() - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn the_command_prints_the_fractions_and_draws_the_unseen_region() {
+    let path = scene_file("coverage", CELL);
+    let png = path.with_extension("png");
+    let (code, stdout, stderr) = workcell(&[
+        "coverage",
+        path.to_str().unwrap(),
+        "--spacing",
+        "0.1",
+        "--png",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    for line in [
+        "seen by above",
+        "seen by at least one",
+        "seen by none",
+        "unseen at 0.0-0.5 m",
+    ] {
+        assert!(stdout.contains(line), "{stdout}");
+    }
+    let bytes = std::fs::read(&png).expect("the PNG");
+    assert_eq!(&bytes[1..4], b"PNG");
+    // As JSON, the same fractions.
+    let (code, stdout, _) = workcell(&[
+        "coverage",
+        path.to_str().unwrap(),
+        "--spacing",
+        "0.1",
+        "--json",
+    ]);
+    assert_eq!(code, 0);
+    let json: serde_json::Value = serde_json::from_str(&stdout).expect("JSON");
+    let (seen, unseen) = (
+        json["seen"].as_f64().unwrap(),
+        json["unseen"].as_f64().unwrap(),
+    );
+    assert!((seen + unseen - 1.0).abs() < 1e-12);
+    assert_eq!(json["seen_by_camera"]["above"].as_f64().unwrap(), seen);
+    // Bad options are named.
+    let (code, _, stderr) = workcell(&["coverage", path.to_str().unwrap(), "--spacing", "0"]);
+    assert_eq!(code, 2);
+    assert!(
+        stderr.contains("--spacing must be a positive number"),
+        "{stderr}"
+    );
+    let (code, _, stderr) = workcell(&["coverage", path.to_str().unwrap(), "--spacing", "0.001"]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("million points"), "{stderr}");
+}
