@@ -628,9 +628,20 @@ impl Recorder {
 
     /// Logs what perception made of a frame exposed at `time`: per control point the
     /// filtered nearest obstacle point, the segment to it, and the safety contour where the
-    /// obstacle is in front of the point; the smallest estimated distance as a plot.
-    pub fn log_perception(&self, time: f64, output: &PerceptionOutput) -> Result<(), String> {
+    /// obstacle is in front of the point; the smallest estimated distance as a plot. With
+    /// several cameras fused, each camera's under its name (`perception/<camera>/…`,
+    /// `plots/distance/estimated_<camera>`, `plots/sensor/<camera>/…`).
+    pub fn log_perception(
+        &self,
+        time: f64,
+        output: &PerceptionOutput,
+        camera: Option<&str>,
+    ) -> Result<(), String> {
         let stream = &self.stream;
+        let (scope, suffix) = match camera {
+            Some(name) => (format!("/{name}"), format!("_{name}")),
+            None => (String::new(), String::new()),
+        };
         stream.set_duration_secs("sim_time", time);
         let obstacles: Vec<[f32; 3]> = output.points.iter().map(|p| point(&p.obstacle)).collect();
         let segments: Vec<[[f32; 3]; 2]> = output
@@ -645,7 +656,7 @@ impl Recorder {
             .collect();
         stream
             .log(
-                "perception/nearest",
+                format!("perception{scope}/nearest"),
                 &rr::Points3D::new(obstacles)
                     .with_colors([rr::Color::from_rgb(255, 220, 0)])
                     .with_radii([0.012]),
@@ -653,7 +664,7 @@ impl Recorder {
             .map_err(error)?;
         stream
             .log(
-                "perception/segments",
+                format!("perception{scope}/segments"),
                 &rr::LineStrips3D::new(segments)
                     .with_colors([rr::Color::from_rgb(255, 220, 0)])
                     .with_radii([0.002]),
@@ -661,7 +672,7 @@ impl Recorder {
             .map_err(error)?;
         stream
             .log(
-                "perception/contour",
+                format!("perception{scope}/contour"),
                 &rr::Ellipsoids3D::from_centers_and_radii(
                     contours.iter().map(|p| point(&p.obstacle)),
                     contours.iter().map(|p| p.distance.contour as f32),
@@ -672,7 +683,7 @@ impl Recorder {
         if let Some(nearest) = output.nearest() {
             stream
                 .log(
-                    "plots/distance/estimated",
+                    format!("plots/distance/estimated{suffix}"),
                     &rr::Scalars::single(nearest.distance.distance),
                 )
                 .map_err(error)?;
@@ -681,26 +692,26 @@ impl Recorder {
         // missing, how much of the zones is unknown, and the calibration residual.
         let health = &output.health;
         let mut figures = vec![
-            ("plots/sensor/valid_fraction", health.valid_fraction),
-            (
-                "plots/sensor/background_mismatch",
-                health.background_mismatch,
-            ),
-            ("plots/sensor/unknown_fraction", output.max_unknown()),
+            ("valid_fraction", health.valid_fraction),
+            ("background_mismatch", health.background_mismatch),
+            ("unknown_fraction", output.max_unknown()),
         ];
         if let Some(c) = &output.calibration {
-            figures.push(("plots/sensor/calibration_residual_m", c.residual));
-        }
-        for (entity, value) in figures {
-            stream
-                .log(entity, &rr::Scalars::single(value))
-                .map_err(error)?;
+            figures.push(("calibration_residual_m", c.residual));
         }
         // 1 while perception asks for a stop (the metrics name the reasons).
-        let stop = if output.stop.is_some() { 1.0 } else { 0.0 };
-        stream
-            .log("plots/sensor/stop_requested", &rr::Scalars::single(stop))
-            .map_err(error)?;
+        figures.push((
+            "stop_requested",
+            if output.stop.is_some() { 1.0 } else { 0.0 },
+        ));
+        for (name, value) in figures {
+            stream
+                .log(
+                    format!("plots/sensor{scope}/{name}"),
+                    &rr::Scalars::single(value),
+                )
+                .map_err(error)?;
+        }
         Ok(())
     }
 

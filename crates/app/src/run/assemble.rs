@@ -196,8 +196,9 @@ impl ObstacleSource {
                 let readers = pipelines
                     .into_iter()
                     .map(|(camera, pipeline)| {
+                        let name = &scene.cameras[camera].name;
                         let reader: Box<dyn FrameReader> =
-                            Box::new(PerceptionReader::new(pipeline));
+                            Box::new(PerceptionReader::new(pipeline, name));
                         (camera, reader)
                     })
                     .collect();

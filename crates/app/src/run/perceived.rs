@@ -23,17 +23,19 @@ pub(crate) struct PerceptionReader {
     /// The EE control point, whose estimate is compared with the ground truth.
     ee_point: ControlPoint,
     /// With several cameras: the camera as the pipeline believes it, shared by every
-    /// reading, which also keeps its frame's depth image for the fusion.
-    fused: Option<Arc<CameraModel>>,
+    /// reading, which also keeps its frame's depth image for the fusion; and its name, which
+    /// its readings are recorded under.
+    fused: Option<(Arc<CameraModel>, Arc<str>)>,
 }
 
 impl PerceptionReader {
-    pub fn new(pipeline: Box<Perception>) -> Self {
+    /// The reader of `pipeline` on the camera called `camera`.
+    pub fn new(pipeline: Box<Perception>, camera: &str) -> Self {
         let ee_point = pipeline.control_points()[0];
         let fused = pipeline
             .settings
             .fusion
-            .then(|| Arc::new(pipeline.camera().clone()));
+            .then(|| (Arc::new(pipeline.camera().clone()), Arc::from(camera)));
         PerceptionReader {
             pipeline,
             ee_point,
@@ -71,7 +73,7 @@ impl FrameReader for PerceptionReader {
             view: self
                 .fused
                 .as_ref()
-                .map(|camera| (camera.clone(), frame.depth.clone())),
+                .map(|(camera, name)| (camera.clone(), frame.depth.clone(), name.clone())),
             output,
             error,
         })
@@ -84,8 +86,9 @@ struct Perceived {
     /// The controller's view of it.
     estimate: ObstacleEstimate,
     error: Option<f64>,
-    /// For the fusion of several cameras: the believed camera and the frame's depth.
-    view: Option<(Arc<CameraModel>, Vec<f32>)>,
+    /// For the fusion of several cameras: the believed camera, the frame's depth and the
+    /// camera's name.
+    view: Option<(Arc<CameraModel>, Vec<f32>, Arc<str>)>,
 }
 
 impl Reading for Perceived {
@@ -94,11 +97,12 @@ impl Reading for Perceived {
     }
 
     fn record(&self, recorder: &Recorder, time: f64) -> Result<(), String> {
-        recorder.log_perception(time, &self.output)
+        let camera = self.view.as_ref().map(|(_, _, name)| &**name);
+        recorder.log_perception(time, &self.output, camera)
     }
 
     fn view(&self) -> Option<CameraView<'_>> {
-        let (camera, depth) = self.view.as_ref()?;
+        let (camera, depth, _) = self.view.as_ref()?;
         Some(CameraView {
             output: &self.output,
             camera,
