@@ -230,5 +230,63 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         side_by_side[1],
         side_by_side.iter().sum::<f64>()
     );
+    several_cameras(args)
+}
+
+/// Whole runs with 1, 2 and 3 cameras, each read by perception for whole-arm distancing
+/// and fused: the scene's first camera, turned about the robot's base by 120° for each
+/// one added (docs/perception.md, "Several cameras").
+fn several_cameras(args: &BenchArgs) -> Result<(), String> {
+    let avoiding: Vec<String> = [
+        "controller.kind=cartesian_impedance",
+        "controller.avoidance.strategy=distancing",
+        "controller.avoidance.whole_arm=true",
+    ]
+    .map(String::from)
+    .to_vec();
+    let base = crate::check::load(&args.scene, &avoiding)?;
+    let first = base
+        .cameras
+        .first()
+        .ok_or("the scene has no [[camera]]")?
+        .clone();
+    let axis = base.robot.model.base_pose.translation.vector;
+    say!(
+        "whole runs of {} s with perception on every camera, fused (× real time; ms per frame \
+         and camera, developed beside the loop):",
+        args.seconds
+    );
+    for n in 1..=3usize {
+        let mut scene = base.clone();
+        scene.ticks = Scene::ticks_for(args.seconds, scene.step)?;
+        scene.cameras = (0..n)
+            .map(|k| {
+                let turn = workcell_model::Pose::from_parts(
+                    nalgebra::Translation3::new(axis.x, axis.y, 0.0),
+                    nalgebra::Rotation3::from_axis_angle(
+                        &nalgebra::Vector3::z_axis(),
+                        k as f64 * std::f64::consts::TAU / 3.0,
+                    ),
+                ) * workcell_model::Pose::translation(-axis.x, -axis.y, 0.0);
+                let mut camera = first.clone();
+                camera.name = format!("{}_{k}", first.name);
+                camera.pose = turn * first.pose;
+                camera.believed_pose = turn * first.believed_pose;
+                camera
+            })
+            .collect();
+        scene.perception.cameras = (0..n).collect();
+        let start = Instant::now();
+        let metrics = run_scene(&scene, None).map_err(|e| e.to_string())?;
+        let factor = metrics.sim_time_s / start.elapsed().as_secs_f64();
+        let ms = |us: Option<f64>| us.map_or("-".to_string(), |us| format!("{:.2}", us / 1e3));
+        say!(
+            "  {n} camera{:<2} {factor:>6.2}   sensor {:>6}   perception {:>6}   fusion {:>6}",
+            if n == 1 { "" } else { "s" },
+            ms(metrics.timing_us.sensor_frame),
+            ms(metrics.timing_us.perception_frame),
+            ms(metrics.timing_us.fusion),
+        );
+    }
     Ok(())
 }

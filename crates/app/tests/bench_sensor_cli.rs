@@ -86,6 +86,9 @@ fn workcell_bench_measures_the_frame_the_step_and_whole_runs() {
         "whole runs of 0.05 s",
         "no camera",
         "two single-threaded runs side by side",
+        "with perception on every camera, fused",
+        "1 camera ",
+        "3 cameras",
     ] {
         assert!(stdout.contains(part), "{part:?} missing from:\n{stdout}");
     }

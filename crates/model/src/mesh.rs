@@ -86,6 +86,34 @@ impl TriangleMesh {
         })
     }
 
+    /// The axis-aligned box from `low` to `high` as a closed mesh (8 vertices, 12
+    /// triangles, counter-clockwise seen from outside): for tests and generated cells.
+    pub fn cuboid(low: Point3<f64>, high: Point3<f64>) -> TriangleMesh {
+        let vertices = (0..8)
+            .map(|k| {
+                let pick =
+                    |axis: usize, bit: usize| if k & bit == 0 { low[axis] } else { high[axis] };
+                Point3::new(pick(0, 1), pick(1, 2), pick(2, 4))
+            })
+            .collect();
+        let mut triangles = Vec::with_capacity(12);
+        for [a, b, c, d] in [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ] {
+            triangles.push([a, b, c]);
+            triangles.push([a, c, d]);
+        }
+        TriangleMesh {
+            vertices,
+            triangles,
+        }
+    }
+
     /// The volume a closed mesh encloses (the divergence theorem over its triangles; its
     /// magnitude, whichever way they wind).
     pub fn volume(&self) -> f64 {

@@ -418,22 +418,9 @@ fn box_mesh(
     triangles: &mut Vec<[u32; 3]>,
 ) {
     let first = points.len() as u32;
-    for k in 0..8 {
-        let pick = |axis: usize, bit: usize| if k & bit == 0 { low[axis] } else { high[axis] };
-        points.push(Point3::new(pick(0, 1), pick(1, 2), pick(2, 4)));
-    }
-    for quad in [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ] {
-        let [a, b, c, d] = quad.map(|i| first + i);
-        triangles.push([a, b, c]);
-        triangles.push([a, c, d]);
-    }
+    let cuboid = TriangleMesh::cuboid(Point3::from(low), Point3::from(high));
+    points.extend(cuboid.vertices);
+    triangles.extend(cuboid.triangles.iter().map(|t| t.map(|i| first + i)));
 }
 
 #[test]

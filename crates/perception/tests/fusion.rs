@@ -77,11 +77,7 @@ fn cell() -> Scene {
 
 /// Camera `c`'s first frame (noise off) and what its own pipeline (reporting for a fusion,
 /// or alone; EE control point only; the floor and walls declared as background) makes of it.
-fn perceive(
-    scene: &Scene,
-    c: usize,
-    settings: PerceptionSettings,
-) -> (Frame, PerceptionOutput, Perception) {
+fn perceive(scene: &Scene, c: usize, settings: PerceptionSettings) -> Seen {
     let sim = Simulation::new(scene);
     let mut sensor = DepthSensor::from_scene(&scene.cameras[c], 7, c);
     sensor.noise = sensor.noise.without_noise();
@@ -101,7 +97,28 @@ fn perceive(
         declared,
     );
     let output = perception.process(&frame, &scene.robot.initial_q, 0.0);
-    (frame, output, perception)
+    Seen {
+        frame,
+        output,
+        pipeline: perception,
+    }
+}
+
+/// A camera's frame, its pipeline's output, and the pipeline.
+struct Seen {
+    frame: Frame,
+    output: PerceptionOutput,
+    pipeline: Perception,
+}
+
+impl Seen {
+    fn view(&self) -> CameraView<'_> {
+        CameraView {
+            output: &self.output,
+            camera: self.pipeline.camera(),
+            depth: &self.frame.depth,
+        }
+    }
 }
 
 /// Whether a point lies inside the robot (its capsules with the self-filter's margin) at
@@ -135,21 +152,10 @@ fn seen_distance(output: &PerceptionOutput) -> Option<f64> {
 #[test]
 fn the_fused_distance_is_never_above_a_cameras_own() {
     let scene = cell();
-    let (front_frame, front, front_pipeline) = perceive(&scene, 0, fused_settings());
-    let (back_frame, back, back_pipeline) = perceive(&scene, 1, fused_settings());
-    let views = [
-        CameraView {
-            output: &front,
-            camera: front_pipeline.camera(),
-            depth: &front_frame.depth,
-        },
-        CameraView {
-            output: &back,
-            camera: back_pipeline.camera(),
-            depth: &back_frame.depth,
-        },
-    ];
-    let points = front_pipeline.control_points();
+    let front = perceive(&scene, 0, fused_settings());
+    let back = perceive(&scene, 1, fused_settings());
+    let views = [front.view(), back.view()];
+    let points = front.pipeline.control_points();
     let fused = fuse(
         points,
         &views,
@@ -158,7 +164,7 @@ fn the_fused_distance_is_never_above_a_cameras_own() {
     );
     assert_eq!(fused.used, [true, true]);
     let fused_distance = fused.points[0].distance.distance;
-    for (name, own) in [("front", &front), ("back", &back)] {
+    for (name, own) in [("front", &front.output), ("back", &back.output)] {
         let own = seen_distance(own).expect("both cameras see the ball");
         assert!(
             fused_distance <= own,
@@ -166,7 +172,7 @@ fn the_fused_distance_is_never_above_a_cameras_own() {
         );
     }
     // The fused unknown fraction is no more than either camera's.
-    assert!(fused.unknown[0] <= front.unknown[0].min(back.unknown[0]));
+    assert!(fused.unknown[0] <= front.output.unknown[0].min(back.output.unknown[0]));
 }
 
 #[test]
@@ -177,25 +183,19 @@ fn a_point_one_camera_alone_sees_is_still_found() {
         unknown: UnknownPolicy::Off,
         ..fused_settings()
     };
-    let (narrow_frame, narrow, narrow_pipeline) = perceive(&scene, 2, readings);
-    let (back_frame, back, back_pipeline) = perceive(&scene, 1, readings);
+    let narrow = perceive(&scene, 2, readings);
+    let back = perceive(&scene, 1, readings);
     // The narrow camera sees no reading near the hand: the ball is outside its image.
-    assert_eq!(seen_distance(&narrow), None, "{:?}", narrow.points);
-    let back_distance = seen_distance(&back).expect("the back camera sees the ball");
-    let views = [
-        CameraView {
-            output: &narrow,
-            camera: narrow_pipeline.camera(),
-            depth: &narrow_frame.depth,
-        },
-        CameraView {
-            output: &back,
-            camera: back_pipeline.camera(),
-            depth: &back_frame.depth,
-        },
-    ];
+    assert_eq!(
+        seen_distance(&narrow.output),
+        None,
+        "{:?}",
+        narrow.output.points
+    );
+    let back_distance = seen_distance(&back.output).expect("the back camera sees the ball");
+    let views = [narrow.view(), back.view()];
     let fused = fuse(
-        narrow_pipeline.control_points(),
+        narrow.pipeline.control_points(),
         &views,
         &FusionSettings::default(),
         inside_robot(&scene),
@@ -210,20 +210,9 @@ fn a_point_one_camera_alone_sees_is_still_found() {
 #[test]
 fn unknown_space_is_only_what_no_camera_sees() {
     let scene = cell();
-    let (front_frame, front, front_pipeline) = perceive(&scene, 0, fused_settings());
-    let (back_frame, back, back_pipeline) = perceive(&scene, 1, fused_settings());
-    let views = [
-        CameraView {
-            output: &front,
-            camera: front_pipeline.camera(),
-            depth: &front_frame.depth,
-        },
-        CameraView {
-            output: &back,
-            camera: back_pipeline.camera(),
-            depth: &back_frame.depth,
-        },
-    ];
+    let front = perceive(&scene, 0, fused_settings());
+    let back = perceive(&scene, 1, fused_settings());
+    let views = [front.view(), back.view()];
     // Each camera alone has the ball's shadow as unknown space, and part of it the other
     // camera sees.
     for (a, b) in [(0, 1), (1, 0)] {
@@ -242,7 +231,7 @@ fn unknown_space_is_only_what_no_camera_sees() {
         );
     }
     let settings = FusionSettings::default();
-    let points = front_pipeline.control_points();
+    let points = front.pipeline.control_points();
     let fused = fuse(points, &views, &settings, inside_robot(&scene));
     // Whatever the fusion keeps as unknown, neither camera sees.
     for p in fused.points.iter().filter(|p| p.unseen) {
@@ -256,9 +245,9 @@ fn unknown_space_is_only_what_no_camera_sees() {
     // camera's alone, since each sees part of what the other leaves unknown.
     let unknown_only: Vec<PerceptionOutput> = [&front, &back]
         .into_iter()
-        .map(|o| PerceptionOutput {
+        .map(|seen| PerceptionOutput {
             points: Vec::new(),
-            ..o.clone()
+            ..seen.output.clone()
         })
         .collect();
     let unknown_views: Vec<CameraView<'_>> = unknown_only

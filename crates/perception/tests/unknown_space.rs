@@ -315,31 +315,8 @@ fn the_calibration_check_measures_readings_against_meshes() {
     // A 0.2 m cube mesh on body 1, posed at (1, 0, 0.5); its covering capsule reaches well
     // beyond it, as a link's capsule does beyond its mesh.
     let h = 0.1;
-    let vertices = (0..8)
-        .map(|k| {
-            let c = |bit: usize| if k & bit == 0 { -h } else { h };
-            Point3::new(c(1), c(2), c(4))
-        })
-        .collect();
-    let mut triangles = Vec::new();
-    for [a, b, c, d] in [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ] {
-        triangles.push([a, b, c]);
-        triangles.push([a, c, d]);
-    }
-    let meshes = RobotMeshes::new(&[(
-        BodyId(1),
-        Arc::new(TriangleMesh {
-            vertices,
-            triangles,
-        }),
-    )]);
+    let cube = TriangleMesh::cuboid(Point3::new(-h, -h, -h), Point3::new(h, h, h));
+    let meshes = RobotMeshes::new(&[(BodyId(1), Arc::new(cube))]);
     let poses = [Pose::identity(), Pose::translation(1.0, 0.0, 0.5)];
     let capsule = PosedCapsule {
         body: BodyId(1),

@@ -153,17 +153,9 @@ impl CameraModel {
     /// Pixel columns whose rays can have normalised x within `[x_min, x_max]`.
     pub(crate) fn columns_covering(&self, x_min: f64, x_max: f64) -> std::ops::Range<usize> {
         if !self.column_centres.is_empty() {
-            // Column u looks along x = (u − cx) / fx; one more column each side against
-            // rounding.
+            // Column u looks along x = (u − cx) / fx.
             let k = &self.intrinsics;
-            let (lo, hi) = (k.cx + k.fx * x_min, k.cx + k.fx * x_max);
-            if lo.is_nan() || hi.is_nan() || lo > hi {
-                return 0..0;
-            }
-            let w = self.width() as f64;
-            let start = floor(lo).clamp(0.0, w) as usize;
-            let end = (floor(hi) + 2.0).clamp(0.0, w) as usize;
-            return start..end.max(start);
+            return pixels_near(k.cx + k.fx * x_min, k.cx + k.fx * x_max, self.width());
         }
         if self.columns_monotone {
             monotone_covering(&self.column_x, x_min, x_max)
@@ -232,16 +224,9 @@ impl CameraModel {
     /// Pixel rows whose rays can have normalised y within `[y_min, y_max]`.
     pub(crate) fn rows_covering(&self, y_min: f64, y_max: f64) -> std::ops::Range<usize> {
         if !self.row_centres.is_empty() {
-            // Row v looks along y = (v − cy) / fy; one more row each side against rounding.
+            // Row v looks along y = (v − cy) / fy.
             let k = &self.intrinsics;
-            let (lo, hi) = (k.cy + k.fy * y_min, k.cy + k.fy * y_max);
-            if lo.is_nan() || hi.is_nan() || lo > hi {
-                return 0..0;
-            }
-            let h = self.height() as f64;
-            let start = floor(lo).clamp(0.0, h) as usize;
-            let end = (floor(hi) + 2.0).clamp(0.0, h) as usize;
-            return start..end.max(start);
+            return pixels_near(k.cy + k.fy * y_min, k.cy + k.fy * y_max, self.height());
         }
         if self.rows_monotone {
             monotone_covering(&self.row_y, y_min, y_max)
@@ -249,6 +234,19 @@ impl CameraModel {
             covering(&self.row_y, y_min, y_max)
         }
     }
+}
+
+/// The pixels (of `n` in a row or column, centres at 0, 1, …) from ⌊lo⌋ to ⌊hi⌋ + 1: one
+/// more each side of those whose centres lie in `[lo, hi]`, against rounding.
+#[inline]
+fn pixels_near(lo: f64, hi: f64, n: usize) -> std::ops::Range<usize> {
+    if lo.is_nan() || hi.is_nan() || lo > hi {
+        return 0..0;
+    }
+    let n = n as f64;
+    let start = floor(lo).clamp(0.0, n) as usize;
+    let end = (floor(hi) + 2.0).clamp(0.0, n) as usize;
+    start..end.max(start)
 }
 
 /// ⌊x⌋ for a number x (not NaN), exact for |x| < 2⁶³ and, beyond, some number at least as

@@ -376,30 +376,9 @@ fn depth_images_are_written_as_16_bit_millimetre_pngs() {
     assert_eq!(back.into_raw(), frame.depth_mm());
 }
 
-/// The unit-free cube [-h, h]³ as a triangle mesh, counter-clockwise seen from outside.
+/// The cube [-h, h]³ as a triangle mesh, counter-clockwise seen from outside.
 fn cube_mesh(h: f64) -> workcell_model::TriangleMesh {
-    let vertices = (0..8)
-        .map(|k| {
-            let c = |bit: usize| if k & bit == 0 { -h } else { h };
-            Point3::new(c(1), c(2), c(4))
-        })
-        .collect();
-    let mut triangles = Vec::new();
-    for [a, b, c, d] in [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ] {
-        triangles.push([a, b, c]);
-        triangles.push([a, c, d]);
-    }
-    workcell_model::TriangleMesh {
-        vertices,
-        triangles,
-    }
+    workcell_model::TriangleMesh::cuboid(Point3::new(-h, -h, -h), Point3::new(h, h, h))
 }
 
 #[test]
