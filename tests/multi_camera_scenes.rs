@@ -43,3 +43,19 @@ fn a_covered_camera_drops_out_and_the_other_keeps_the_cell_safe() {
     assert_eq!(alone.safe_stop_reasons, ["sensor_fault"]);
     assert!(alone.safe_stop_by_reason_s["sensor_fault"] > 2.0);
 }
+
+#[test]
+fn cameras_at_their_own_rates_and_latencies_are_fused_on_their_newest_frames() {
+    // The side camera at half the rate and 50 ms late: each camera keeps its own pace.
+    let slow = run_with(
+        "s023_reach_under_the_arm.toml",
+        &[
+            "camera.kinect_side.rate_hz=15",
+            "camera.kinect_side.latency_ticks=50",
+        ],
+    );
+    let health = &slow.sensor_health_by_camera;
+    assert_eq!((health[0].frames, health[1].frames), (90, 45));
+    assert!(health[1].longest_frame_gap_s > 0.06 && health[1].longest_frame_gap_s < 0.07);
+    assert!(slow.contacts.is_empty(), "{:?}", slow.contacts);
+}
