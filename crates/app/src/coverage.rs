@@ -75,6 +75,40 @@ pub struct Coverage {
     pub seen_by: Vec<u64>,
     /// Grid points left out for lying inside the robot.
     pub inside_robot: usize,
+    /// Over the postures of a run, if measured: per point, whether some posture left it
+    /// unseen by every camera, and whether every posture did.
+    pub over_run: Option<OverRun>,
+}
+
+/// Coverage over the robot's postures during a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OverRun {
+    /// Postures measured (every [`OVER_RUN_INTERVAL`] s of the run).
+    pub postures: usize,
+    pub unseen_sometimes: Vec<bool>,
+    pub unseen_always: Vec<bool>,
+}
+
+/// How often (s of simulated time) a run's posture is measured.
+pub const OVER_RUN_INTERVAL: f64 = 0.1;
+
+impl OverRun {
+    /// The fraction of the points some posture leaves unseen.
+    pub fn unseen_sometimes(&self) -> f64 {
+        share(&self.unseen_sometimes)
+    }
+
+    /// The fraction every posture leaves unseen.
+    pub fn unseen_always(&self) -> f64 {
+        share(&self.unseen_always)
+    }
+}
+
+fn share(flags: &[bool]) -> f64 {
+    if flags.is_empty() {
+        return 0.0;
+    }
+    flags.iter().filter(|f| **f).count() as f64 / flags.len() as f64
 }
 
 impl Coverage {
@@ -145,13 +179,53 @@ fn grid(settings: &CoverageSettings, centre: [f64; 2]) -> Vec<Point3<f64>> {
     points
 }
 
-/// The cell as the coverage sees it: everything at the start but the people.
-fn layout(scene: &Scene) -> Snapshot {
-    let mut snapshot = Simulation::new(scene).snapshot();
+/// The cell as the coverage sees it: everything at the start but the people, the robot at
+/// `q`.
+fn layout(scene: &Scene, q: &nalgebra::DVector<f64>) -> Snapshot {
+    let mut posed = scene.clone();
+    posed.robot.initial_q = q.clone();
+    let mut snapshot = Simulation::new(&posed).snapshot();
     snapshot
         .shapes
         .retain(|shape| !matches!(shape.object, ObjectId::Person { .. }));
     snapshot
+}
+
+/// The robot's capsules at `q`.
+fn capsules_at(scene: &Scene, q: &nalgebra::DVector<f64>) -> Vec<PosedCapsule> {
+    let model = &scene.robot.model;
+    let mut data = Data::new(model);
+    model.forward_kinematics(&mut data, q);
+    let mut capsules = Vec::new();
+    model.posed_capsules(&data, &mut capsules);
+    capsules
+}
+
+fn inside(capsules: &[PosedCapsule], p: &Point3<f64>) -> bool {
+    capsules
+        .iter()
+        .any(|c| (p - workcell_model::closest_on_segment(p, &c.a, &c.b)).norm() <= c.radius)
+}
+
+/// Per point, a bit for each camera that sees it with the robot at `q`.
+fn seen_at(
+    scene: &Scene,
+    q: &nalgebra::DVector<f64>,
+    points: &[Point3<f64>],
+    tolerance: f64,
+) -> Vec<u64> {
+    let snapshot = layout(scene, q);
+    let mut seen_by = vec![0u64; points.len()];
+    for (c, camera) in scene.cameras.iter().enumerate() {
+        let model = CameraModel::from_scene(camera);
+        let frame = render_ideal(&model, &snapshot, true);
+        for (p, bits) in points.iter().zip(&mut seen_by) {
+            if sees(&model, &frame, p, tolerance) {
+                *bits |= 1 << c;
+            }
+        }
+    }
+    seen_by
 }
 
 /// Whether camera `camera`, whose ideal frame of the layout is `frame`, sees `p`: it lies
@@ -185,31 +259,13 @@ pub fn coverage(scene: &Scene, settings: &CoverageSettings) -> Result<Coverage, 
     let model = &scene.robot.model;
     let base = model.base_pose.translation.vector;
     let centre = [base.x, base.y];
-    let snapshot = layout(scene);
-    let mut data = Data::new(model);
-    model.forward_kinematics(&mut data, &scene.robot.initial_q);
-    let mut capsules: Vec<PosedCapsule> = Vec::new();
-    model.posed_capsules(&data, &mut capsules);
-    let inside = |p: &Point3<f64>| {
-        capsules
-            .iter()
-            .any(|c| (p - workcell_model::closest_on_segment(p, &c.a, &c.b)).norm() <= c.radius)
-    };
+    let capsules = capsules_at(scene, &scene.robot.initial_q);
     let all = grid(settings, centre);
-    let inside_robot = all.iter().filter(|p| inside(p)).count();
-    let points: Vec<Point3<f64>> = all.into_iter().filter(|p| !inside(p)).collect();
-    let mut seen_by = vec![0u64; points.len()];
+    let inside_robot = all.iter().filter(|p| inside(&capsules, p)).count();
+    let points: Vec<Point3<f64>> = all.into_iter().filter(|p| !inside(&capsules, p)).collect();
     // Half a grid cell: a point on a surface is seen.
     let tolerance = settings.spacing / 2.0;
-    for (c, camera) in scene.cameras.iter().enumerate() {
-        let model = CameraModel::from_scene(camera);
-        let frame = render_ideal(&model, &snapshot, true);
-        for (p, bits) in points.iter().zip(&mut seen_by) {
-            if sees(&model, &frame, p, tolerance) {
-                *bits |= 1 << c;
-            }
-        }
-    }
+    let seen_by = seen_at(scene, &scene.robot.initial_q, &points, tolerance);
     Ok(Coverage {
         settings: *settings,
         centre,
@@ -217,7 +273,36 @@ pub fn coverage(scene: &Scene, settings: &CoverageSettings) -> Result<Coverage, 
         points,
         seen_by,
         inside_robot,
+        over_run: None,
     })
+}
+
+/// [`coverage`], and over the robot's `postures` during a run (a point the robot fills at
+/// a posture counts as not unseen there: no one can be in it).
+pub fn coverage_over(
+    scene: &Scene,
+    settings: &CoverageSettings,
+    postures: &[nalgebra::DVector<f64>],
+) -> Result<Coverage, String> {
+    let mut found = coverage(scene, settings)?;
+    let tolerance = settings.spacing / 2.0;
+    let n = found.points.len();
+    let (mut sometimes, mut always) = (vec![false; n], vec![!postures.is_empty(); n]);
+    for q in postures {
+        let capsules = capsules_at(scene, q);
+        let seen = seen_at(scene, q, &found.points, tolerance);
+        for (k, p) in found.points.iter().enumerate() {
+            let unseen = seen[k] == 0 && !inside(&capsules, p);
+            sometimes[k] |= unseen;
+            always[k] &= unseen;
+        }
+    }
+    found.over_run = Some(OverRun {
+        postures: postures.len(),
+        unseen_sometimes: sometimes,
+        unseen_always: always,
+    });
+    Ok(found)
 }
 
 /// A top view of the unseen region: per grid column, the fraction of its points no camera

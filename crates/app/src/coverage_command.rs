@@ -4,7 +4,11 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use workcell_app::coverage::{CoverageSettings, coverage, top_view_png};
+use nalgebra::DVector;
+use workcell_app::coverage::{
+    CoverageSettings, OVER_RUN_INTERVAL, coverage, coverage_over, top_view_png,
+};
+use workcell_app::run::{Observer, run_scene_observed};
 
 #[derive(Debug, Args)]
 pub struct CoverageArgs {
@@ -29,6 +33,26 @@ pub struct CoverageArgs {
     /// Print one JSON object instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// Also run the scene and measure at the robot's posture every 0.1 s: which points
+    /// some posture leaves unseen, and which every one does.
+    #[arg(long)]
+    pub over_run: bool,
+}
+
+/// The robot's posture every [`OVER_RUN_INTERVAL`] seconds of a run.
+struct Postures {
+    every: u64,
+    ticks: u64,
+    taken: Vec<DVector<f64>>,
+}
+
+impl Observer for Postures {
+    fn posture(&mut self, _time: f64, q: &DVector<f64>) {
+        if self.ticks.is_multiple_of(self.every) {
+            self.taken.push(q.clone());
+        }
+        self.ticks += 1;
+    }
 }
 
 pub fn run(args: &CoverageArgs) -> Result<(), String> {
@@ -38,8 +62,18 @@ pub fn run(args: &CoverageArgs) -> Result<(), String> {
         height: args.height,
         spacing: args.spacing,
     };
-    let found =
-        coverage(&scene, &settings).map_err(|e| format!("{}: {e}", args.scene.display()))?;
+    let in_file = |e: String| format!("{}: {e}", args.scene.display());
+    let found = if args.over_run {
+        let mut postures = Postures {
+            every: ((OVER_RUN_INTERVAL / scene.step).round() as u64).max(1),
+            ticks: 0,
+            taken: Vec::new(),
+        };
+        run_scene_observed(&scene, None, &mut postures).map_err(|e| in_file(e.to_string()))?;
+        coverage_over(&scene, &settings, &postures.taken).map_err(in_file)?
+    } else {
+        coverage(&scene, &settings).map_err(in_file)?
+    };
     let bands: Vec<(f64, f64)> = {
         let step = 0.5;
         let n = (settings.height / step).ceil() as usize;
@@ -76,6 +110,12 @@ pub fn run(args: &CoverageArgs) -> Result<(), String> {
             "seen": found.seen(),
             "unseen": found.unseen(),
             "unseen_by_height": by_height,
+            "over_run": found.over_run.as_ref().map(|o| serde_json::json!({
+                "postures": o.postures,
+                "interval_s": OVER_RUN_INTERVAL,
+                "unseen_sometimes": o.unseen_sometimes(),
+                "unseen_always": o.unseen_always(),
+            })),
         });
         say!("{}", serde_json::to_string_pretty(&json).expect("JSON"));
     } else {
@@ -108,6 +148,22 @@ pub fn run(args: &CoverageArgs) -> Result<(), String> {
                 "    {:<26} {:>6.1} %",
                 format!("unseen at {low:.1}-{high:.1} m"),
                 100.0 * found.unseen_between(low, high)
+            );
+        }
+        if let Some(run) = &found.over_run {
+            say!(
+                "  over the run ({} postures, every {OVER_RUN_INTERVAL} s):",
+                run.postures
+            );
+            say!(
+                "    {:<26} {:>6.1} %",
+                "unseen at some time",
+                100.0 * run.unseen_sometimes()
+            );
+            say!(
+                "    {:<26} {:>6.1} %",
+                "unseen throughout",
+                100.0 * run.unseen_always()
             );
         }
     }

@@ -173,3 +173,40 @@ fn the_command_prints_the_fractions_and_draws_the_unseen_region() {
     assert_eq!(code, 2);
     assert!(stderr.contains("million points"), "{stderr}");
 }
+
+#[test]
+fn over_a_run_the_unseen_points_are_those_of_the_postures_the_robot_took() {
+    let path = scene_file("coverage_run", CELL);
+    let measure = |settings: &[&str]| {
+        let mut args = vec![
+            "coverage",
+            path.to_str().unwrap(),
+            "--spacing",
+            "0.1",
+            "--over-run",
+            "--json",
+        ];
+        for s in settings {
+            args.extend(["--set", s]);
+        }
+        let (code, stdout, stderr) = workcell(&args);
+        assert_eq!(code, 0, "{stderr}");
+        let json: serde_json::Value = serde_json::from_str(&stdout).expect("JSON");
+        let run = &json["over_run"];
+        (
+            json["unseen"].as_f64().unwrap(),
+            run["unseen_sometimes"].as_f64().unwrap(),
+            run["unseen_always"].as_f64().unwrap(),
+            run["postures"].as_u64().unwrap(),
+        )
+    };
+    // Held still, every posture is the first: the same points unseen throughout.
+    let (still, sometimes, always, postures) = measure(&["controller.kind=gravity_compensation"]);
+    assert_eq!(postures, 10, "one second, every 0.1 s");
+    assert!((sometimes - still).abs() < 0.002 && (always - still).abs() < 0.002);
+    // Without torques the arm falls: its shadow moves, so some points are unseen only at
+    // times, and fewer throughout than at any one posture.
+    let (start, sometimes, always, _) = measure(&["controller.kind=none"]);
+    assert!(sometimes > always + 0.003, "{sometimes} {always}");
+    assert!(always <= start + 1e-9 && sometimes >= start - 0.002);
+}

@@ -57,6 +57,9 @@ pub trait Observer {
     /// Called after every tick with the controller's signals and the simulated time they
     /// were computed at (the tick's start).
     fn signals(&mut self, _time: f64, _signals: &[Signal]) {}
+    /// Called after every tick with the robot's joint positions at its end (simulated
+    /// time `time`).
+    fn posture(&mut self, _time: f64, _q: &DVector<f64>) {}
     /// True when the run should end after the current tick (e.g. on Ctrl-C).
     fn stop_requested(&self) -> bool {
         false
@@ -148,6 +151,7 @@ pub fn run_assembled(
             run.tick(tick, &mut frames, &mut tally)?;
             ticks_done = tick + 1;
             observer.signals(scene.time_of(tick), &run.output.signals);
+            observer.posture(scene.time_of(ticks_done), run.sim.q());
             observer.after_tick(ticks_done);
             if observer.stop_requested() {
                 break;
