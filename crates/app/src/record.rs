@@ -715,6 +715,31 @@ impl Recorder {
         Ok(())
     }
 
+    /// Logs, at a fusion of several cameras at `time`, the fused estimate's age (that of its
+    /// oldest frame, `plots/sensor/age_s/fused`) and each camera's newest frame's
+    /// (`plots/sensor/age_s/<camera>`), in seconds.
+    pub fn log_fusion_ages<'n>(
+        &self,
+        time: f64,
+        fused: f64,
+        cameras: impl Iterator<Item = (&'n str, f64)>,
+    ) -> Result<(), String> {
+        let stream = &self.stream;
+        stream.set_duration_secs("sim_time", time);
+        stream
+            .log("plots/sensor/age_s/fused", &rr::Scalars::single(fused))
+            .map_err(error)?;
+        for (name, age) in cameras {
+            stream
+                .log(
+                    format!("plots/sensor/age_s/{name}"),
+                    &rr::Scalars::single(age),
+                )
+                .map_err(error)?;
+        }
+        Ok(())
+    }
+
     /// Logs speed and separation monitoring at `time`: per person the true separation S
     /// and S_p (`plots/ssm/<person>/separation_m`, `…/protective_m`), and, with the
     /// supervisor on, the margin it saw, the reference's rate and the protective stop.

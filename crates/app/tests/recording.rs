@@ -292,3 +292,44 @@ rate_hz = 50.0
         "posed every step"
     );
 }
+
+#[test]
+fn fused_cameras_are_recorded_each_under_its_name_with_their_ages_and_the_unseen_region() {
+    let scene = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/s023_reach_under_the_arm.toml"
+    );
+    let out = std::env::temp_dir().join(format!("workcell-fused-{}.rrd", std::process::id()));
+    let (code, stdout, stderr) = workcell(&[
+        "run",
+        scene,
+        "--duration",
+        "0.5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let contents = read(&out);
+    std::fs::remove_file(&out).ok();
+    let rows = |entity: &str| contents.rows.get(entity).copied().unwrap_or(0);
+    // 0.5 s at 30 Hz: 15 frames per camera, each camera's perception under its name.
+    for camera in ["kinect_top", "kinect_side"] {
+        assert_eq!(
+            rows(&format!("/perception/{camera}/nearest")),
+            15,
+            "{camera}"
+        );
+        assert_eq!(rows(&format!("/plots/sensor/{camera}/valid_fraction")), 15);
+        assert!(
+            rows(&format!("/plots/sensor/age_s/{camera}")) > 0,
+            "{camera}"
+        );
+    }
+    assert!(rows("/plots/sensor/age_s/fused") > 0);
+    assert_eq!(
+        rows("/perception/nearest"),
+        0,
+        "nothing logged over another camera"
+    );
+    assert_eq!(rows("/world/coverage/unseen"), 1, "the unseen region, once");
+}

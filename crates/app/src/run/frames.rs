@@ -269,16 +269,18 @@ impl<'scope, 'env> FramePipeline<'scope, 'env> {
         Ok(())
     }
 
-    /// Writes into `out` the estimate the controller has at `tick`, with the joints `q`
-    /// measured then: the newest reading due by then, or with several cameras the fusion
-    /// of each camera's newest; `out` stays as it was until a reading has arrived.
+    /// Writes into `out` the estimate the controller has at `tick` (simulated time
+    /// `time`), with the joints `q` measured then: the newest reading due by then, or with
+    /// several cameras the fusion of each camera's newest, whose ages are recorded;
+    /// `out` stays as it was until a reading has arrived. An error is the recording's.
     pub fn estimate(
         &mut self,
         tick: u64,
+        time: f64,
         model: &Model,
         q: &DVector<f64>,
         out: &mut Option<ObstacleEstimate>,
-    ) {
+    ) -> Result<(), String> {
         let mut changed = false;
         for channel in &mut self.channels {
             while channel
@@ -298,15 +300,25 @@ impl<'scope, 'env> FramePipeline<'scope, 'env> {
             {
                 reading.estimate(model, q, out.get_or_insert_with(Default::default));
             }
-            return;
+            return Ok(());
         };
         if changed {
-            let views: Vec<CameraView<'_>> = self
+            let (names, views): (Vec<&str>, Vec<CameraView<'_>>) = self
                 .channels
                 .iter()
-                .filter_map(|channel| channel.latest.as_ref()?.view())
-                .collect();
+                .filter_map(|channel| {
+                    let view = channel.latest.as_ref()?.view()?;
+                    Some((channel.camera.name.as_str(), view))
+                })
+                .unzip();
             let fused = self.stats.fusing.time(|| fusion.fuse(model, q, &views));
+            if let Some(recorder) = self.recorder {
+                let ages = names
+                    .iter()
+                    .zip(&fused.frame_times)
+                    .map(|(name, frame_time)| (*name, time - frame_time));
+                recorder.log_fusion_ages(time, time - fused.frame_time, ages)?;
+            }
             self.fused = Some(super::perceived::estimate_of(
                 fused.frame_time,
                 &fused.points,
@@ -316,6 +328,7 @@ impl<'scope, 'env> FramePipeline<'scope, 'env> {
         if let Some(fused) = &self.fused {
             out.get_or_insert_with(Default::default).clone_from(fused);
         }
+        Ok(())
     }
 
     /// Collects every frame still developing when the run ends at `tick`, so that it is

@@ -248,7 +248,7 @@ impl<'s> Run<'s> {
         let time = self.scene.time_of(tick);
         self.measure();
         frames.expose(tick, time, &self.sim, &self.q_measured, &mut self.recording)?;
-        self.estimate_obstacles(tick, time, frames);
+        self.estimate_obstacles(tick, time, frames)?;
         let verdict = self.supervise(time);
         let phase = verdict
             .as_ref()
@@ -292,13 +292,21 @@ impl<'s> Run<'s> {
 
     /// The obstacle estimate for this tick: from the simulation, or from the newest reading
     /// that is due, seen from the measured joints.
-    fn estimate_obstacles(&mut self, tick: u64, time: f64, frames: &mut FramePipeline<'_, '_>) {
+    fn estimate_obstacles(
+        &mut self,
+        tick: u64,
+        time: f64,
+        frames: &mut FramePipeline<'_, '_>,
+    ) -> Result<(), RunError> {
         if let Some(source) = &mut self.every_tick {
             let estimate = self.estimate.get_or_insert_with(Default::default);
             source.estimate(&self.sim, time, estimate);
         } else {
-            frames.estimate(tick, self.model, &self.q_measured, &mut self.estimate);
+            frames
+                .estimate(tick, time, self.model, &self.q_measured, &mut self.estimate)
+                .map_err(|message| RunError::Failed { tick, message })?;
         }
+        Ok(())
     }
 
     /// The speed and separation supervisor's verdict for this tick, if it is on: from the
