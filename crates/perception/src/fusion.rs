@@ -145,7 +145,7 @@ pub fn fuse(
         if fraction.is_finite() {
             unknown.push(fraction);
         }
-        // The nearest point that every camera leaves unknown, no nearer than the seen one.
+        // The nearest point every camera leaves unknown, if it is nearer than the readings.
         let bound = seen.map_or(f64::INFINITY, |p| p.distance.distance);
         let unseen = position.and_then(|position| {
             nearest_unknown(k, &position, &trusted, settings, bound, &inside_robot)
