@@ -34,15 +34,28 @@ fn positive_seconds(text: &str) -> Result<f64, String> {
 
 /// Median wall time of `rounds` runs of `f` (s).
 pub(crate) fn median_s(rounds: u32, mut f: impl FnMut()) -> f64 {
-    let mut times: Vec<Duration> = (0..rounds)
-        .map(|_| {
+    let [seconds] = medians_in_turn_s(rounds, [&mut f]);
+    seconds
+}
+
+/// Median wall times (s) of `rounds` runs of each of `f`, one of each in turn, so that all
+/// meet the same load on the machine.
+pub(crate) fn medians_in_turn_s<const N: usize>(
+    rounds: u32,
+    mut f: [&mut dyn FnMut(); N],
+) -> [f64; N] {
+    let mut times = [(); N].map(|_| Vec::with_capacity(rounds as usize));
+    for _ in 0..rounds {
+        for (f, times) in f.iter_mut().zip(&mut times) {
             let start = Instant::now();
             f();
-            start.elapsed()
-        })
-        .collect();
-    times.sort();
-    times[times.len() / 2].as_secs_f64()
+            times.push(start.elapsed());
+        }
+    }
+    times.map(|mut t: Vec<Duration>| {
+        t.sort();
+        t[t.len() / 2].as_secs_f64()
+    })
 }
 
 pub(crate) fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {

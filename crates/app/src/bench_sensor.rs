@@ -24,19 +24,8 @@ pub struct BenchSensorArgs {
 }
 
 /// Median wall times of `frames` runs of each of `f`, run in turn, in milliseconds.
-fn median_ms_in_turn<const N: usize>(frames: u32, mut f: [&mut dyn FnMut(); N]) -> [f64; N] {
-    let mut times = [(); N].map(|_| Vec::with_capacity(frames as usize));
-    for _ in 0..frames {
-        for (f, times) in f.iter_mut().zip(&mut times) {
-            let start = std::time::Instant::now();
-            f();
-            times.push(start.elapsed());
-        }
-    }
-    times.map(|mut t| {
-        t.sort();
-        t[t.len() / 2].as_secs_f64() * 1e3
-    })
+fn median_ms_in_turn<const N: usize>(frames: u32, f: [&mut dyn FnMut(); N]) -> [f64; N] {
+    crate::bench::medians_in_turn_s(frames, f).map(|s| s * 1e3)
 }
 
 /// Median wall time of `frames` runs of `f`, in milliseconds.

@@ -9,6 +9,7 @@ use std::path::Path;
 use nalgebra::{Point3, Vector3};
 use plotters::prelude::*;
 use workcell_model::{Data, PosedCapsule};
+use workcell_perception::SelfFilter;
 use workcell_scene::{ObjectId, Scene, Snapshot};
 use workcell_sensor::{CameraModel, Frame, render_ideal};
 use workcell_sim::Simulation;
@@ -201,10 +202,9 @@ fn capsules_at(scene: &Scene, q: &nalgebra::DVector<f64>) -> Vec<PosedCapsule> {
     capsules
 }
 
+/// Whether `p` lies inside the robot's `capsules` (not inflated).
 fn inside(capsules: &[PosedCapsule], p: &Point3<f64>) -> bool {
-    capsules
-        .iter()
-        .any(|c| (p - workcell_model::closest_on_segment(p, &c.a, &c.b)).norm() <= c.radius)
+    SelfFilter { margin: 0.0 }.is_robot(capsules, p)
 }
 
 /// Per point, a bit for each camera that sees it with the robot at `q`.
@@ -232,17 +232,13 @@ fn seen_at(
 /// in the image and the range, and the first surface along its pixel's ray is at `p` or
 /// beyond it (within `tolerance`), or there is none.
 fn sees(camera: &CameraModel, frame: &Frame, p: &Point3<f64>, tolerance: f64) -> bool {
-    let Some((u, v, z)) = camera.project(p) else {
+    let Some((u, v, z)) = camera.pixel_of(p) else {
         return false;
     };
     if z < camera.range.0 || z > camera.range.1 {
         return false;
     }
-    let (u, v) = (u.round(), v.round());
-    if !(0.0..camera.width() as f64).contains(&u) || !(0.0..camera.height() as f64).contains(&v) {
-        return false;
-    }
-    let depth = frame.depth[frame.index(u as usize, v as usize)] as f64;
+    let depth = frame.depth[frame.index(u, v)] as f64;
     depth == 0.0 || depth >= z - tolerance
 }
 

@@ -29,15 +29,10 @@ impl CameraView<'_> {
     /// reading is at `p` or beyond it (give or take `tolerance`), so the camera knows what is
     /// there, free space or a surface it reports itself.
     pub fn sees(&self, p: &Point3<f64>, tolerance: f64) -> bool {
-        let Some((u, v, z)) = self.camera.project(p) else {
+        let Some((u, v, z)) = self.camera.pixel_of(p) else {
             return false;
         };
-        let (w, h) = (self.camera.width() as f64, self.camera.height() as f64);
-        let (u, v) = (u.round(), v.round());
-        if !(0.0..w).contains(&u) || !(0.0..h).contains(&v) {
-            return false;
-        }
-        let reading = self.depth[v as usize * self.camera.width() + u as usize] as f64;
+        let reading = self.depth[v * self.camera.width() + u] as f64;
         reading > 0.0 && reading >= z - tolerance
     }
 

@@ -139,6 +139,16 @@ impl CameraModel {
         Some((u, v, p.z))
     }
 
+    /// The pixel (column, row) nearest the image position of the world point `p`, and `p`'s
+    /// depth, when `p` lies in front of the camera and projects into the image.
+    pub fn pixel_of(&self, p: &Point3<f64>) -> Option<(usize, usize, f64)> {
+        let (u, v, z) = self.project(p)?;
+        let (u, v) = (u.round(), v.round());
+        let inside =
+            (0.0..self.width() as f64).contains(&u) && (0.0..self.height() as f64).contains(&v);
+        inside.then_some((u as usize, v as usize, z))
+    }
+
     /// The point in the optical frame seen at image position (u, v) with depth z.
     pub fn back_project_camera(&self, u: f64, v: f64, z: f64) -> Point3<f64> {
         let (x, y) = undistort(&self.intrinsics, u, v);

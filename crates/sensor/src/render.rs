@@ -652,7 +652,8 @@ fn silhouette_columns(
     if matches!(candidate.shape, Prepared::Triangle(_))
         && candidate.columns.len() <= NARROW_TRIANGLE_COLUMNS
     {
-        // As `cast_triangle` does: a narrow triangle's whole rectangle.
+        // Most mesh triangles cover a few pixels: their rectangle is tested whole, cheaper
+        // than finding the span of each row.
         return candidate.columns.clone();
     }
     match candidate.silhouette.x_extent(y0, y1) {
@@ -1073,19 +1074,9 @@ fn cast_triangle(
     cast: &mut [f64],
 ) {
     let w = camera.width();
-    let narrow = c.columns.len() <= NARROW_TRIANGLE_COLUMNS;
     for v in rows.start.max(c.rows.start)..rows.end.min(c.rows.end) {
         let y = ys[v];
-        // Most mesh triangles cover a few pixels: their rectangle is tested whole, cheaper
-        // than finding the row's span.
-        let columns = if narrow {
-            c.columns.clone()
-        } else {
-            match c.silhouette.x_extent(y, y) {
-                Some((lo, hi)) => extent_columns(camera, c, lo, hi),
-                None => continue,
-            }
-        };
+        let columns = silhouette_columns(camera, c, y, y, 0.0);
         let row = &mut cast[(v - rows.start) * w..(v - rows.start + 1) * w];
         let along = triangle.row(y);
         nearest_along_row(

@@ -355,6 +355,17 @@ fn perception_source(scene: &Scene, whole_arm: bool) -> ObstacleSource {
     if cameras.is_empty() {
         return ObstacleSource::None;
     }
+    // The cameras see the meshes: the calibration check compares with them (their trees
+    // built once for every camera).
+    let robot_meshes = (scene.robot.seen_as == RobotSurface::Meshes).then(|| {
+        let meshes: Vec<_> = scene
+            .robot
+            .visual_meshes
+            .iter()
+            .map(|m| (m.body, m.mesh.clone()))
+            .collect();
+        RobotMeshes::new(&meshes)
+    });
     let pipelines = cameras
         .iter()
         .map(|&camera| {
@@ -371,15 +382,8 @@ fn perception_source(scene: &Scene, whole_arm: bool) -> ObstacleSource {
             };
             let mut pipeline =
                 Perception::with_background(&scene.robot.model, believed, settings, declared);
-            if scene.robot.seen_as == RobotSurface::Meshes {
-                // The camera sees the meshes: the calibration check compares with them.
-                let meshes: Vec<_> = scene
-                    .robot
-                    .visual_meshes
-                    .iter()
-                    .map(|m| (m.body, m.mesh.clone()))
-                    .collect();
-                pipeline.compare_with_meshes(RobotMeshes::new(&meshes));
+            if let Some(meshes) = &robot_meshes {
+                pipeline.compare_with_meshes(meshes.clone());
             }
             (camera, Box::new(pipeline))
         })
