@@ -43,6 +43,7 @@ const SCENES: &[(&str, Option<f64>)] = &[
     ("s022_panda_spheres.toml", None),
     ("s023_camera_covered.toml", Some(2.0)),
     ("s023_reach_under_the_arm.toml", Some(2.0)),
+    ("s023_walk_in_from_behind.toml", Some(2.7)),
 ];
 
 /// Golden runs of a scene with `--set` settings: the name of the golden file, the scene,
@@ -204,5 +205,6 @@ golden! {
     s022_panda_spheres: "s022_panda_spheres",
     s023_camera_covered: "s023_camera_covered",
     s023_reach_under_the_arm: "s023_reach_under_the_arm",
+    s023_walk_in_from_behind: "s023_walk_in_from_behind",
     s002_occluded_box_faults: "s002_occluded_box_faults",
 }

@@ -1,12 +1,42 @@
 //! Several cameras fused (docs/perception.md, "Several cameras"): a reach the overhead
-//! Kinect alone misses is avoided with a second camera, and a covered camera drops out of
-//! the fusion while the other keeps the cell safe, each against its single-camera twin.
+//! Kinect alone misses is avoided with a second camera, so is a worker walking in from
+//! behind the robot, and a covered camera drops out of the fusion while the other keeps the
+//! cell safe, each against its single-camera twin.
 
 mod common;
 
 use common::*;
 
 const TOP_ONLY: &str = "perception.cameras=[\"kinect_top\"]";
+const FRONT_ONLY: &str = "perception.cameras=[\"kinect_front\"]";
+
+#[test]
+fn a_worker_walking_in_from_behind_is_seen_by_the_back_camera() {
+    let fused = run("s023_walk_in_from_behind.toml");
+    assert_expectations_passed(&fused);
+    assert!(fused.contacts.is_empty(), "{:?}", fused.contacts);
+    // The front camera alone cannot see behind the robot: the hand touches the upper arm.
+    let alone = run_with("s023_walk_in_from_behind.toml", &[FRONT_ONLY]);
+    assert!(
+        alone
+            .contacts
+            .iter()
+            .any(|c| c.object == "worker" && c.robot_link == "iiwa_link_3"),
+        "{:?}",
+        alone.contacts
+    );
+}
+
+#[test]
+fn an_empty_two_camera_cell_leaves_the_arm_where_it_is() {
+    // The first second, before the worker comes near: nothing is seen and nothing near the
+    // arm is unknown. The readings the noise drops along the pedestal's outline and on the
+    // far floor are foretold by the declared background (docs/perception.md, "Background
+    // model"), not taken for unknown space the arm would flee.
+    let quiet = run_with("s023_walk_in_from_behind.toml", &["scene.duration=1.0"]);
+    assert_eq!(quiet.max_repulsive_force_n, 0.0);
+    assert!(quiet.ee_error_m.max < 1e-3, "{:?}", quiet.ee_error_m);
+}
 
 #[test]
 fn a_second_camera_sees_the_hand_the_overhead_one_misses() {

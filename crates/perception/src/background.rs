@@ -41,6 +41,26 @@ impl Default for BackgroundSettings {
     }
 }
 
+/// The static cell as the camera should see it, declared rather than learned.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DeclaredBackground {
+    /// Depth (m, along the optical axis) per pixel of the static surface seen there; 0 where
+    /// nothing is declared, negative where the static cell gives no reading. Empty: none.
+    pub depth: Vec<f32>,
+    /// Per pixel, whether the sensor's noise may leave the declared surface without a
+    /// reading (near the range limit, where the edge filter may drop it); empty: nowhere.
+    pub may_fall_silent: Vec<bool>,
+}
+
+impl From<Vec<f32>> for DeclaredBackground {
+    fn from(depth: Vec<f32>) -> Self {
+        DeclaredBackground {
+            depth,
+            may_fall_silent: Vec::new(),
+        }
+    }
+}
+
 /// What the background says about one pixel.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum BackgroundPixel {
@@ -48,6 +68,10 @@ pub enum BackgroundPixel {
     Unknown,
     /// A static surface at this depth (m, along the optical axis).
     Surface(f32),
+    /// A static surface at this depth that does not always give a reading: the sensor's
+    /// noise may drop it (declared), or it read in some learning frames only. A reading is
+    /// compared with it as with a surface; its silence says nothing new.
+    Marginal(f32),
     /// Learning saw no reading here (beyond the range, too dark, grazing): the pixel never
     /// reports anything, so its silence says nothing new.
     NeverValid,
@@ -76,6 +100,8 @@ pub struct Background {
     /// The declared background (0 where nothing declared), kept for the pixels learning
     /// leaves out.
     declared: Vec<f32>,
+    /// Per pixel: its surface does not always give a reading.
+    marginal: Vec<bool>,
     /// Learning: nearest reading, readings seen, and whether the robot covered the pixel.
     nearest: Vec<f32>,
     readings: Vec<u16>,
@@ -87,25 +113,36 @@ pub struct Background {
 }
 
 impl Background {
-    /// A background for a `width × height` camera, from a declared depth image (0 where
-    /// nothing is declared; empty for none), learning `settings.learn_frames` frames.
+    /// A background for a `width × height` camera, from a declared background (a depth
+    /// image, 0 where nothing is declared, empty for none; and where its surfaces may fall
+    /// silent), learning `settings.learn_frames` frames.
     pub fn new(
         width: usize,
         height: usize,
-        declared: Vec<f32>,
+        declared: impl Into<DeclaredBackground>,
         settings: BackgroundSettings,
     ) -> Self {
         let n = width * height;
+        let DeclaredBackground {
+            depth: declared,
+            may_fall_silent: marginal,
+        } = declared.into();
         let declared = if declared.len() == n {
             declared
         } else {
             vec![0.0; n]
+        };
+        let marginal = if marginal.len() == n {
+            marginal
+        } else {
+            vec![false; n]
         };
         let learning = settings.learn_frames > 0;
         Background {
             settings,
             depth: declared.clone(),
             declared,
+            marginal,
             nearest: if learning {
                 vec![f32::INFINITY; n]
             } else {
@@ -162,8 +199,10 @@ impl Background {
             if self.robot[i] {
                 continue;
             }
-            if 2 * self.readings[i] as usize >= frames {
+            let readings = self.readings[i] as usize;
+            if 2 * readings >= frames {
                 self.depth[i] = self.nearest[i];
+                self.marginal[i] |= readings < frames;
             } else if self.declared[i] <= 0.0 {
                 self.depth[i] = -1.0;
             }
@@ -177,7 +216,9 @@ impl Background {
     /// The background of pixel `i`.
     pub fn pixel(&self, i: usize) -> BackgroundPixel {
         let z = self.depth[i];
-        if z > 0.0 {
+        if z > 0.0 && self.marginal[i] {
+            BackgroundPixel::Marginal(z)
+        } else if z > 0.0 {
             BackgroundPixel::Surface(z)
         } else if z < 0.0 {
             BackgroundPixel::NeverValid
@@ -218,7 +259,7 @@ impl Background {
 
     /// Compares pixel `i`'s reading `z` (> 0) with its background.
     pub fn compare(&self, i: usize, z: f32) -> Comparison {
-        let BackgroundPixel::Surface(b) = self.pixel(i) else {
+        let (BackgroundPixel::Surface(b) | BackgroundPixel::Marginal(b)) = self.pixel(i) else {
             return Comparison::NoBackground;
         };
         let tolerance = self.tolerance(b as f64);

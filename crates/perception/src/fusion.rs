@@ -230,10 +230,15 @@ fn nearest_unknown(
                     .enumerate()
                     .all(|(b, other)| b == a || !other.sees(p, settings.seen_tolerance))
         };
+        // A stretch whose point nearest the control point lies inside the robot gives no
+        // stand-in, as for a camera on its own (docs/perception.md, "Unknown space").
+        let along = to - from;
+        if inside_robot(&(from + along * s0)) {
+            continue;
+        }
         // The distance from the control point grows both ways from the stretch's point
         // nearest it: walk out each way to the first point every camera leaves unknown, or
         // to the nearest point found so far.
-        let along = to - from;
         let steps = (along.norm() / settings.step).ceil().max(1.0);
         for direction in [-1.0, 1.0] {
             let mut n = 0.0;

@@ -30,7 +30,9 @@ mod stick;
 mod unknown;
 mod zone;
 
-pub use background::{Background, BackgroundPixel, BackgroundSettings, Comparison};
+pub use background::{
+    Background, BackgroundPixel, BackgroundSettings, Comparison, DeclaredBackground,
+};
 pub use calibration::{
     CalibrationCheck, CalibrationEstimate, CalibrationSettings, RobotMeshes, calibration_estimate,
     calibration_estimate_on_meshes,

@@ -4,7 +4,9 @@ use nalgebra::{DVector, Point3, Vector3};
 use workcell_model::{BodyId, Data, Model, PosedCapsule, closest_between_segments};
 use workcell_sensor::{CameraModel, Frame};
 
-use crate::background::{Background, BackgroundPixel, BackgroundSettings, Comparison};
+use crate::background::{
+    Background, BackgroundPixel, BackgroundSettings, Comparison, DeclaredBackground,
+};
 use crate::calibration::{
     CalibrationCheck, CalibrationEstimate, CalibrationSettings, RobotMeshes, calibration_estimate,
     calibration_estimate_on_meshes,
@@ -231,12 +233,13 @@ impl Perception {
     }
 
     /// A pipeline with a declared background: the depth (m) per pixel of the static cell as
-    /// seen through `camera`, 0 where nothing static is seen.
+    /// seen through `camera`, 0 where nothing static is seen, and where its surfaces may
+    /// fall silent ([`DeclaredBackground`]).
     pub fn with_background(
         model: &Model,
         camera: CameraModel,
         settings: PerceptionSettings,
-        declared: Vec<f32>,
+        declared: impl Into<DeclaredBackground>,
     ) -> Self {
         let control_points = control_points(model, settings.whole_arm);
         let background = Background::new(
@@ -469,6 +472,9 @@ impl Perception {
                     }
                     let (state, range) = match background {
                         BackgroundPixel::NeverValid => (PixelState::Silent, 0.0),
+                        // A surface that does not always read: its silence is the noise,
+                        // not missing data.
+                        BackgroundPixel::Marginal(_) => (PixelState::Silent, 0.0),
                         BackgroundPixel::Surface(b) => {
                             counts.mismatched += 1;
                             (PixelState::Blind, b as f64 * length)

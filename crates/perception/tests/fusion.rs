@@ -85,7 +85,7 @@ fn perceive(scene: &Scene, c: usize, settings: PerceptionSettings) -> Seen {
     let background = sensor
         .capture(&workcell_sim::static_snapshot(scene), 0)
         .expect("a frame");
-    let declared = background
+    let declared: Vec<f32> = background
         .depth
         .iter()
         .map(|&z| if z > 0.0 { z } else { -1.0 })

@@ -902,7 +902,7 @@ fn render_jittered_band(
 }
 
 /// How far, in pixels, a jittered ray may leave its pixel centre (see [`jitter_limit`]).
-const JITTER_PIXELS: usize = 2;
+pub(crate) const JITTER_PIXELS: usize = 2;
 
 /// Per pixel of `rows`: whether every pixel within JITTER_PIXELS (a square) saw the same
 /// primitive in the ideal cast `ideal` of the rows `halo`. Then a jittered ray, which stays

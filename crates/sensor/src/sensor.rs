@@ -8,7 +8,7 @@ use workcell_scene::{Camera, NoiseSettings, Snapshot, Stream, stream_seed};
 
 use crate::camera::CameraModel;
 use crate::draws::Draws;
-use crate::render::{Frame, JitterPass, jitter_limit, render_into, shape_of};
+use crate::render::{Frame, JITTER_PIXELS, JitterPass, jitter_limit, render_into, shape_of};
 use crate::vector_units::widest;
 
 /// arccos x for 0 ≤ x ≤ 1 within 2e-8 rad (Abramowitz & Stegun 4.4.46), several times
@@ -96,6 +96,60 @@ impl DepthSensor {
             self.seed,
             Stream::FrameRow { frame, row },
         )))
+    }
+
+    /// Per pixel of `ideal` (a frame of this camera without noise, the cut-offs applied),
+    /// whether this sensor's noise may leave it without a reading although the ideal frame
+    /// has one: the axial noise, `sigmas` standard deviations of it, may take the depth out
+    /// of the range; with the edge filter, make the 3 × 3 neighbourhood jump by more than
+    /// its threshold (a surface seen at a grazing angle far away, the edges of what the
+    /// frame shows); or lateral noise may move the ray onto a neighbour without a reading.
+    /// The neighbourhoods are widened by as far as lateral noise may move a ray. Random
+    /// dropout is left out: it may strike anywhere.
+    pub fn may_fall_silent(&self, ideal: &Frame, sigmas: f64) -> Vec<bool> {
+        let (w, h) = (ideal.width, ideal.height);
+        let noise = &self.noise;
+        let (near, far) = self.camera.range;
+        let jitter = if noise.lateral_mm > 0.0 {
+            JITTER_PIXELS
+        } else {
+            0
+        };
+        let reach = jitter + usize::from(noise.edge_filter);
+        let spread: Vec<f64> = (0..w * h)
+            .map(|i| {
+                let z = ideal.depth[i] as f64;
+                if z > 0.0 && noise.axial {
+                    sigmas * axial_sigma(z, ideal.incidence(i) as f64)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let threshold = noise.edge_threshold_m;
+        (0..w * h)
+            .map(|i| {
+                let z = ideal.depth[i] as f64;
+                if z <= 0.0 {
+                    return false;
+                }
+                let s = spread[i];
+                if z + s >= far || z - s <= near {
+                    return true;
+                }
+                let (u, v) = (i % w, i / w);
+                (v.saturating_sub(reach)..(v + reach + 1).min(h)).any(|r| {
+                    (u.saturating_sub(reach)..(u + reach + 1).min(w)).any(|c| {
+                        let n = ideal.depth[r * w + c] as f64;
+                        if n <= 0.0 {
+                            // A ray moved onto it finds no reading.
+                            return r.abs_diff(v).max(c.abs_diff(u)) <= jitter;
+                        }
+                        noise.edge_filter && (n - z).abs() + s.hypot(spread[r * w + c]) > threshold
+                    })
+                })
+            })
+            .collect()
     }
 
     /// Captures frame number `frame` of `snapshot`; `None` when the frame is dropped.

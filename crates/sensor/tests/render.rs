@@ -317,6 +317,64 @@ fn flying_pixels_appear_at_edges_and_the_edge_filter_removes_them() {
 }
 
 #[test]
+fn the_pixels_noise_may_silence_are_foretold_from_the_ideal_frame() {
+    // A floor 1.5 m below the camera running out to the range limit at a grazing angle, a
+    // post in front of a wall just inside the range (4.47 m): the readings the noise drops
+    // are at the wall, on the far floor and along the post's outline.
+    let floor = shape(
+        ObjectId::Floor,
+        Shape::Box {
+            half_extents: Vector3::new(20.0, 20.0, 0.05),
+        },
+        Pose::translation(0.0, 0.0, -1.55),
+    );
+    let post = shape(
+        ObjectId::Obstacle(1),
+        Shape::Box {
+            half_extents: Vector3::new(0.1, 0.2, 0.6),
+        },
+        Pose::translation(1.5, 0.0, -0.9),
+    );
+    let s = snapshot(vec![floor, post, wall(4.47, 0.0)]);
+    let noise = NoiseSettings {
+        edge_filter: true,
+        ..NoiseSettings::default()
+    };
+    let ideal = sensor(noise.without_noise(), 0).capture(&s, 0).unwrap();
+    let noisy = sensor(noise, 5);
+    let foretold = noisy.may_fall_silent(&ideal, 4.0);
+    let (mut silenced, mut missed) = (0, 0);
+    for frame in 0..10 {
+        let f = noisy.capture(&s, frame).unwrap();
+        for (i, (&z, &expected)) in f.depth.iter().zip(&ideal.depth).enumerate() {
+            if expected > 0.0 && z == 0.0 {
+                silenced += 1;
+                missed += usize::from(!foretold[i]);
+            }
+        }
+    }
+    assert!(
+        silenced > 10_000,
+        "{silenced} readings dropped by the noise"
+    );
+    assert!(
+        missed * 1000 <= silenced,
+        "{missed} of {silenced} dropped readings not foretold"
+    );
+    // Most of what the camera reads is reliable: the near floor and the post's face.
+    let readings = ideal.depth.iter().filter(|&&z| z > 0.0).count();
+    let marked = foretold.iter().filter(|&&m| m).count();
+    assert!(
+        marked * 2 < readings,
+        "{marked} of {readings} pixels marked"
+    );
+    let near_floor = ideal.index(256, 420);
+    let post_face = ideal.index(256, 300);
+    assert!(ideal.depth[near_floor] > 0.0 && !foretold[near_floor]);
+    assert!(ideal.depth[post_face] > 0.0 && !foretold[post_face]);
+}
+
+#[test]
 fn frames_depend_on_the_seed_and_not_on_threads() {
     let s = snapshot(vec![
         wall(3.0, 0.3),

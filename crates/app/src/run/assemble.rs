@@ -11,7 +11,9 @@ use workcell_control::{
     ZeroTorque,
 };
 use workcell_model::{Data, Model};
-use workcell_perception::{FusionSettings, Perception, RobotMeshes, StickDetector};
+use workcell_perception::{
+    DeclaredBackground, FusionSettings, Perception, RobotMeshes, StickDetector,
+};
 use workcell_scene::{
     BackgroundSource, CalibrationSetting, ControllerSettings, MotionScript, ObstacleSetting,
     RobotSurface, Scene, UnknownSetting,
@@ -378,7 +380,7 @@ fn perception_source(scene: &Scene, whole_arm: bool) -> ObstacleSource {
             let declared = if scene.perception.background.declared() {
                 declared_background(scene, camera)
             } else {
-                Vec::new()
+                DeclaredBackground::default()
             };
             let mut pipeline =
                 Perception::with_background(&scene.robot.model, believed, settings, declared);
@@ -395,25 +397,38 @@ fn perception_source(scene: &Scene, whole_arm: bool) -> ObstacleSource {
 /// obstacles) rendered through the pose perception believes, with the sensor's cut-offs
 /// (range, grazing, reflectivity) but no noise. Per pixel the depth (m), or -1 where the
 /// static cell gives no reading (nothing static there, or a surface out of range, too dark
-/// or seen at a grazing angle).
-fn declared_background(scene: &Scene, index: usize) -> Vec<f32> {
+/// or seen at a grazing angle); and where the camera's noise may leave a surface of it
+/// without a reading (within as many standard deviations of the axial noise as the
+/// background's tolerance allows: docs/perception.md, "Background model").
+fn declared_background(scene: &Scene, index: usize) -> DeclaredBackground {
     let camera = &scene.cameras[index];
-    let sensor = DepthSensor {
-        camera: CameraModel::from_scene(camera).with_pose(camera.believed_pose),
+    let model = CameraModel::from_scene(camera).with_pose(camera.believed_pose);
+    let ideal = DepthSensor {
+        camera: model.clone(),
         noise: camera.noise.without_noise(),
         seed: 0,
         parallel: true,
     };
-    let Some(frame) = sensor.capture(&static_snapshot(scene), 0) else {
-        return Vec::new();
+    let Some(frame) = ideal.capture(&static_snapshot(scene), 0) else {
+        return DeclaredBackground::default();
     };
-    // Where no static surface gives a reading, none is expected: silence there is not
-    // missing data (a cell without a floor looks into the void).
-    frame
-        .depth
-        .iter()
-        .map(|&z| if z > 0.0 { z } else { -1.0 })
-        .collect()
+    let noisy = DepthSensor {
+        camera: model,
+        noise: camera.noise,
+        seed: 0,
+        parallel: true,
+    };
+    let sigmas = scene.perception.background_sigma_factor;
+    DeclaredBackground {
+        may_fall_silent: noisy.may_fall_silent(&frame, sigmas),
+        // Where no static surface gives a reading, none is expected: silence there is not
+        // missing data (a cell without a floor looks into the void).
+        depth: frame
+            .depth
+            .iter()
+            .map(|&z| if z > 0.0 { z } else { -1.0 })
+            .collect(),
+    }
 }
 
 /// The stick detector of `[perception.stick]` on the `[perception]` camera.
