@@ -242,6 +242,18 @@ fn sees(camera: &CameraModel, frame: &Frame, p: &Point3<f64>, tolerance: f64) ->
     depth == 0.0 || depth >= z - tolerance
 }
 
+/// `scene` with the cameras perception reads (`[perception] cameras`, every camera by
+/// default) as its only cameras: the ones whose coverage counts.
+pub fn perceived_cameras(scene: &Scene) -> Scene {
+    let mut measured = scene.clone();
+    if !scene.perception.cameras.is_empty() {
+        measured.cameras = (scene.perception.cameras.iter())
+            .map(|&c| scene.cameras[c].clone())
+            .collect();
+    }
+    measured
+}
+
 /// The coverage of `scene`'s cameras over the grid of `settings`, with the robot at its
 /// initial posture.
 pub fn coverage(scene: &Scene, settings: &CoverageSettings) -> Result<Coverage, String> {

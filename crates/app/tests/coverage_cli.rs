@@ -175,6 +175,32 @@ fn the_command_prints_the_fractions_and_draws_the_unseen_region() {
 }
 
 #[test]
+fn only_the_cameras_perception_reads_are_measured() {
+    let scene = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenes/s023_walk_in_from_behind.toml");
+    let measure = |set: &[&str]| {
+        let mut args = vec![
+            "coverage",
+            scene.to_str().unwrap(),
+            "--spacing",
+            "0.2",
+            "--json",
+        ];
+        args.extend_from_slice(set);
+        let (code, stdout, stderr) = workcell(&args);
+        assert_eq!(code, 0, "{stderr}");
+        serde_json::from_str::<serde_json::Value>(&stdout).expect("JSON")
+    };
+    let both = measure(&[]);
+    let front = measure(&["--set", "perception.cameras=[\"kinect_front\"]"]);
+    let cameras = |j: &serde_json::Value| j["seen_by_camera"].as_object().unwrap().len();
+    assert_eq!((cameras(&both), cameras(&front)), (2, 1));
+    assert_eq!(front["seen"], both["seen_by_camera"]["kinect_front"]);
+    // The back camera sees much of what the front one cannot.
+    assert!(both["seen"].as_f64().unwrap() > front["seen"].as_f64().unwrap() + 0.3);
+}
+
+#[test]
 fn over_a_run_the_unseen_points_are_those_of_the_postures_the_robot_took() {
     let path = scene_file("coverage_run", CELL);
     let measure = |settings: &[&str]| {
