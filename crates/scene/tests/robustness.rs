@@ -288,3 +288,13 @@ fn perception_reads_every_camera_unless_told_and_names_bad_lists() {
         one_error_at(&format!("{two}\n{table}"), at, &[part]);
     }
 }
+
+#[test]
+fn a_scenario_family_given_as_a_scene_is_named_as_one() {
+    let family = "# a family\n\n[family]\nname = \"walk_in\"\nbase = \"../scenes/s018_walk_in.toml\"\n\n[[approach]]\nkind = \"walk_in\"\nperson = \"worker\"\n\n[[method]]\nname = \"on\"\nset = [\"ssm.enabled=true\"]\n";
+    one_error_at(
+        family,
+        "[family]",
+        &["scenario family, not a scene", "workcell sweep"],
+    );
+}

@@ -97,6 +97,17 @@ fn validate(text: &str, source: &Path, settings: &[String]) -> Result<Scene, Sce
 
 /// The whole scene: its sections in the order the format lists them.
 fn build(root: &Table<'_, '_>, source: &Path) -> Option<Scene> {
+    if let Some((_, span)) = root.raw("family") {
+        // A scenario family has its own format and commands: say so, not that its every
+        // table is an unknown key.
+        root.error(
+            &span,
+            "this is a scenario family, not a scene: `workcell sweep` runs it and `workcell \
+             falsify` searches it (docs/benchmarks.md)",
+        );
+        root.skip_unknown_keys();
+        return None;
+    }
     let header = header(root, source);
     let robot = robot::section(root, source);
     // Entries in error are left out; cross-checks know their names, so that an entry's
