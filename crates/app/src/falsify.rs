@@ -39,7 +39,7 @@ pub fn resolved(kind: Robustness, metrics: &Metrics) -> Robustness {
 }
 
 /// The smallest distance between the robot and any of the scene's people (m).
-fn distance_to_people(scene: &Scene, metrics: &Metrics) -> Option<f64> {
+pub fn distance_to_people(scene: &Scene, metrics: &Metrics) -> Option<f64> {
     metrics
         .min_distance_m
         .iter()
@@ -59,6 +59,7 @@ pub fn robustness(kind: Robustness, scene: &Scene, metrics: &Metrics) -> Result<
         Robustness::MinDistance => metrics
             .min_distance_overall_m
             .ok_or_else(|| "no obstacle or person to measure a distance to".to_string()),
+        Robustness::PersonDistance => distance_to_people(scene, metrics).ok_or_else(no_people),
         Robustness::SsmMargin => {
             let ssm = metrics.ssm.as_ref().ok_or_else(no_people)?;
             // A robot that never moved towards a person is as far from failing as the

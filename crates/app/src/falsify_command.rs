@@ -278,7 +278,7 @@ fn evaluate(
         Ok(scene) => match run_scene(&scene, None) {
             Err(error) => (Row::of_error(&draw, &method.name, error.to_string()), None),
             Ok(metrics) => match falsify::robustness(family.robustness, &scene, &metrics) {
-                Ok(r) => (Row::of_run(&draw, &method.name, &metrics), Some(r)),
+                Ok(r) => (Row::of_run(&draw, &method.name, &scene, &metrics), Some(r)),
                 Err(why) => (Row::of_error(&draw, &method.name, why), None),
             },
         },

@@ -17,6 +17,7 @@ use arrow_array::{
 use arrow_schema::{DataType, Field, Schema};
 use parquet::arrow::ArrowWriter;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use workcell_scene::Scene;
 use workcell_study::{Draw, Family, Value};
 
 use crate::metrics::Metrics;
@@ -128,6 +129,9 @@ pub struct Row {
     pub real_time_factor: f64,
     pub min_distance_m: Option<f64>,
     pub min_distance_time_s: Option<f64>,
+    /// The smallest robot–person distance (m; `None` without people): unlike
+    /// `min_distance_m`, not held down by a fixture next to the robot (its pedestal).
+    pub min_person_distance_m: Option<f64>,
     pub contacts: u64,
     pub first_contact_s: Option<f64>,
     /// Contacts with people over their body region's PFL limits.
@@ -160,8 +164,8 @@ pub fn parameters(draw: &Draw) -> Vec<(String, Value)> {
 }
 
 impl Row {
-    /// The row of a run that ended with `metrics`.
-    pub fn of_run(draw: &Draw, method: &str, metrics: &Metrics) -> Row {
+    /// The row of a run of `scene` that ended with `metrics`.
+    pub fn of_run(draw: &Draw, method: &str, scene: &Scene, metrics: &Metrics) -> Row {
         let ssm = metrics.ssm.as_ref();
         Row {
             run: draw.run,
@@ -176,6 +180,7 @@ impl Row {
             real_time_factor: metrics.real_time_factor,
             min_distance_m: metrics.min_distance_overall_m,
             min_distance_time_s: metrics.min_distance_time_s,
+            min_person_distance_m: crate::falsify::distance_to_people(scene, metrics),
             contacts: metrics.contacts.len() as u64,
             first_contact_s: metrics.contacts.iter().map(|c| c.time_s).reduce(f64::min),
             pfl_failures: metrics.pfl.iter().filter(|e| !e.passed).count() as u64,
@@ -203,6 +208,7 @@ impl Row {
             real_time_factor: 0.0,
             min_distance_m: None,
             min_distance_time_s: None,
+            min_person_distance_m: None,
             contacts: 0,
             first_contact_s: None,
             pfl_failures: 0,
@@ -227,7 +233,7 @@ pub const FAMILY_FILE: &str = "workcell.family_file";
 pub const FAMILY_NAME: &str = "workcell.family_name";
 
 /// The figure columns after `run`, `method`, `seed` and the parameters.
-const FIGURES: [&str; 18] = [
+const FIGURES: [&str; 19] = [
     "error",
     "completed",
     "passed",
@@ -236,6 +242,7 @@ const FIGURES: [&str; 18] = [
     "real_time_factor",
     "min_distance_m",
     "min_distance_time_s",
+    "min_person_distance_m",
     "contacts",
     "first_contact_s",
     "pfl_failures",
@@ -300,7 +307,7 @@ pub fn batch(family: &Family, rows: &[Row]) -> Result<RecordBatch, String> {
     let flags = |f: &dyn Fn(&Row) -> bool| -> ArrayRef {
         Arc::new(BooleanArray::from_iter(rows.iter().map(|r| Some(f(r)))))
     };
-    let figures: [(DataType, ArrayRef); 18] = [
+    let figures: [(DataType, ArrayRef); 19] = [
         (
             DataType::Utf8,
             Arc::new(StringArray::from_iter(rows.iter().map(|r| r.error.clone()))),
@@ -312,6 +319,7 @@ pub fn batch(family: &Family, rows: &[Row]) -> Result<RecordBatch, String> {
         (DataType::Float64, floats(&|r| Some(r.real_time_factor))),
         (DataType::Float64, floats(&|r| r.min_distance_m)),
         (DataType::Float64, floats(&|r| r.min_distance_time_s)),
+        (DataType::Float64, floats(&|r| r.min_person_distance_m)),
         (DataType::UInt64, counts(&|r| Some(r.contacts))),
         (DataType::Float64, floats(&|r| r.first_contact_s)),
         (DataType::UInt64, counts(&|r| Some(r.pfl_failures))),

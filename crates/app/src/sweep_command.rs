@@ -208,7 +208,7 @@ fn run_row(family: &Family, run: u64, method: &str, metrics_to: Option<&PathBuf>
                     );
                 }
             }
-            Row::of_run(&draw, method, &metrics)
+            Row::of_run(&draw, method, &scene, &metrics)
         }
         Err(error) => Row::of_error(&draw, method, error.to_string()),
     }

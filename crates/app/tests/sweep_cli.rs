@@ -200,6 +200,15 @@ fn a_report_sums_the_sweep_up_and_its_worst_scene_repeats_its_run_exactly() {
     let family = family("report");
     let out = out_dir("report");
     assert_eq!(sweep_into(&family, &out, &[]).0, 0);
+    // The worker is the cell's only object: its distance is the run's smallest distance.
+    for row in rows(&out) {
+        let value = |name: &str| {
+            let prefix = format!("{name}=");
+            let cell = row.iter().find(|c| c.starts_with(&prefix)).expect(name);
+            cell[prefix.len()..].to_string()
+        };
+        assert_eq!(value("min_person_distance_m"), value("min_distance_m"));
+    }
     let (code, stdout, stderr) = workcell(&["report", out.to_str().unwrap(), "--worst", "1"]);
     assert_eq!(code, 0, "{stdout}{stderr}");
     let report = std::fs::read_to_string(out.join("report.md")).expect("report.md is written");

@@ -50,6 +50,9 @@ pub enum Robustness {
     Auto,
     /// The smallest robot–obstacle or robot–person distance (m; negative in contact).
     MinDistance,
+    /// The smallest robot–person distance (m; negative when the robot touched a person):
+    /// for cells whose fixtures stand close to the robot.
+    PersonDistance,
     /// The smallest S − S_p at which the robot moved towards a person (m; negative when it
     /// moved towards someone inside S_p).
     SsmMargin,
@@ -66,6 +69,7 @@ impl Robustness {
         match self {
             Robustness::Auto => "auto",
             Robustness::MinDistance => "min_distance",
+            Robustness::PersonDistance => "person_distance",
             Robustness::SsmMargin => "ssm_margin",
             Robustness::PflMargin => "pfl_margin",
             Robustness::EeError { .. } => "ee_error",
@@ -326,6 +330,7 @@ fn robustness(root: &Table<'_, '_>) -> Option<Robustness> {
     enum Kind {
         Auto,
         MinDistance,
+        PersonDistance,
         SsmMargin,
         PflMargin,
         EeError,
@@ -336,6 +341,7 @@ fn robustness(root: &Table<'_, '_>) -> Option<Robustness> {
         &[
             ("auto", Kind::Auto),
             ("min_distance", Kind::MinDistance),
+            ("person_distance", Kind::PersonDistance),
             ("ssm_margin", Kind::SsmMargin),
             ("pfl_margin", Kind::PflMargin),
             ("ee_error", Kind::EeError),
@@ -354,6 +360,7 @@ fn robustness(root: &Table<'_, '_>) -> Option<Robustness> {
     Some(match (kind?, at_most?) {
         (Kind::Auto, _) => Robustness::Auto,
         (Kind::MinDistance, _) => Robustness::MinDistance,
+        (Kind::PersonDistance, _) => Robustness::PersonDistance,
         (Kind::SsmMargin, _) => Robustness::SsmMargin,
         (Kind::PflMargin, _) => Robustness::PflMargin,
         (Kind::EeError, at_most) => Robustness::EeError { at_most },

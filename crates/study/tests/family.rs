@@ -568,3 +568,16 @@ fn approaches_that_name_what_the_base_scene_lacks_are_refused_at_the_key() {
         "{message}"
     );
 }
+
+#[test]
+fn the_two_camera_family_searches_the_distance_to_people() {
+    let family =
+        load_family(benchmarks().join("walk_in_two_cameras.toml")).expect("the family loads");
+    assert_eq!(
+        family.robustness,
+        workcell_study::Robustness::PersonDistance
+    );
+    assert_eq!(family.robustness.as_str(), "person_distance");
+    let methods: Vec<&str> = family.methods.iter().map(|m| m.name.as_str()).collect();
+    assert_eq!(methods, ["front_camera", "two_cameras"]);
+}
