@@ -21,6 +21,9 @@ pub struct SweepRow {
     pub error: Option<String>,
     pub failed: bool,
     pub min_distance_m: Option<f64>,
+    /// The smallest robot–person distance (`None` without people, or in a table from
+    /// before the column).
+    pub min_person_distance_m: Option<f64>,
     pub contacts: u64,
     pub first_contact_s: Option<f64>,
     pub pfl_failures: u64,
@@ -32,6 +35,15 @@ pub struct SweepRow {
     /// The draw's numeric parameters (quantities, whole or not, and approaches), by column
     /// name.
     pub parameters: Vec<(String, f64)>,
+}
+
+impl SweepRow {
+    /// The distance a report measures the run by: to the nearest person where the run had
+    /// people (a fixture beside the robot, such as its pedestal, does not hold it down),
+    /// else to the nearest object.
+    pub fn closeness_m(&self) -> Option<f64> {
+        self.min_person_distance_m.or(self.min_distance_m)
+    }
 }
 
 /// Every row of the sweep parts (`*.parquet`) in `dir`.
@@ -107,6 +119,7 @@ pub(crate) fn rows_of(batch: &RecordBatch) -> Result<Vec<SweepRow>, String> {
         .clone();
     let (runs, methods, errors) = (counts("run")?, texts("method")?, texts("error")?);
     let (distances, first_contacts) = (floats("min_distance_m")?, floats("first_contact_s")?);
+    let person_distances = floats("min_person_distance_m").ok();
     let (contacts, pfl) = (counts("contacts")?, counts("pfl_failures")?);
     let robot_contacts = counts("robot_contacts").ok();
     let (ssm, sim, wall) = (
@@ -138,6 +151,7 @@ pub(crate) fn rows_of(batch: &RecordBatch) -> Result<Vec<SweepRow>, String> {
             error: errors[i].clone(),
             failed: failed.value(i),
             min_distance_m: distances[i],
+            min_person_distance_m: person_distances.as_ref().and_then(|d| d[i]),
             contacts: contacts[i],
             first_contact_s: first_contacts[i],
             pfl_failures: pfl[i],
@@ -164,10 +178,15 @@ pub fn plot(rows: &[SweepRow], family: &str, dir: &Path) -> Result<Vec<PathBuf>,
     methods.sort();
     methods.dedup();
     let colour = |k: usize| Palette99::pick(k).to_rgba();
-    let distances: Vec<f64> = rows.iter().filter_map(|r| r.min_distance_m).collect();
+    let distances: Vec<f64> = rows.iter().filter_map(|r| r.closeness_m()).collect();
     if distances.is_empty() {
         return Ok(Vec::new());
     }
+    let axis = if rows.iter().any(|r| r.min_person_distance_m.is_some()) {
+        "minimum robot–person distance (m)"
+    } else {
+        "minimum robot–object distance (m)"
+    };
     let (low, high) = distances
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &d| {
@@ -194,7 +213,7 @@ pub fn plot(rows: &[SweepRow], family: &str, dir: &Path) -> Result<Vec<PathBuf>,
             .map_err(|e| fail(&e))?;
         chart
             .configure_mesh()
-            .x_desc("minimum robot–object distance (m)")
+            .x_desc(axis)
             .y_desc("fraction of runs at most this close")
             .draw()
             .map_err(|e| fail(&e))?;
@@ -202,7 +221,7 @@ pub fn plot(rows: &[SweepRow], family: &str, dir: &Path) -> Result<Vec<PathBuf>,
             let mut mine: Vec<f64> = rows
                 .iter()
                 .filter(|r| r.method == *method)
-                .filter_map(|r| r.min_distance_m)
+                .filter_map(|r| r.closeness_m())
                 .collect();
             mine.sort_by(f64::total_cmp);
             let n = mine.len() as f64;
@@ -242,7 +261,7 @@ pub fn plot(rows: &[SweepRow], family: &str, dir: &Path) -> Result<Vec<PathBuf>,
                 .filter(|r| r.method == method)
                 .filter_map(|r| {
                     let x = r.parameters.iter().find(|(n, _)| n == name)?.1;
-                    Some((x, r.min_distance_m?))
+                    Some((x, r.closeness_m()?))
                 })
                 .collect()
         };
@@ -280,7 +299,7 @@ pub fn plot(rows: &[SweepRow], family: &str, dir: &Path) -> Result<Vec<PathBuf>,
             chart
                 .configure_mesh()
                 .x_desc(name)
-                .y_desc("minimum robot–object distance (m)")
+                .y_desc(axis)
                 .draw()
                 .map_err(|e| fail(&e))?;
             // Contact: below zero.
@@ -388,8 +407,7 @@ pub fn summarise(rows: &[SweepRow]) -> Vec<Summary> {
         .into_iter()
         .map(|((family, method), rows)| {
             let count = |f: &dyn Fn(&SweepRow) -> bool| rows.iter().filter(|r| f(r)).count() as u64;
-            let mut min_distances: Vec<f64> =
-                rows.iter().filter_map(|r| r.min_distance_m).collect();
+            let mut min_distances: Vec<f64> = rows.iter().filter_map(|r| r.closeness_m()).collect();
             min_distances.sort_by(f64::total_cmp);
             let mut first_contacts: Vec<f64> =
                 rows.iter().filter_map(|r| r.first_contact_s).collect();

@@ -60,7 +60,7 @@ pub fn run(args: &ReportArgs) -> Result<(), String> {
                      | method | run | minimum distance (m) | contacts | scene |\n|---|---|---|---|---|\n";
             for (row, path) in exported {
                 let distance = row
-                    .min_distance_m
+                    .closeness_m()
                     .map_or("-".to_string(), |d| format!("{d:.4}"));
                 let shown = path
                     .strip_prefix(&out)
@@ -102,7 +102,8 @@ fn write_family(text: &mut String, family: &str, file: &Path, summaries: &[&Summ
     let _ = write!(
         text,
         "\n## Family `{family}`\n\n{}\n\n\
-         Rates with their Wilson 95 % intervals; distances over the runs that had one.\n\n\
+         Rates with their Wilson 95 % intervals; distances over the runs that had one, to \
+         the nearest person where the runs have people, else to the nearest object.\n\n\
          | method | runs | errors | failed | touched | robot moved into a person | \
          SSM: time inside S_p | PFL over the limit | \
          minimum distance 5th pct / median (m) | first contact, median (s) |\n\
@@ -178,12 +179,12 @@ fn export_worst<'r>(
         let mut candidates: Vec<&SweepRow> = rows
             .iter()
             .filter(|r| r.family == family_name && r.method == method_name && r.error.is_none())
-            .filter(|r| r.min_distance_m.is_some())
+            .filter(|r| r.closeness_m().is_some())
             .collect();
         candidates.sort_by(|a, b| {
-            a.min_distance_m
+            a.closeness_m()
                 .unwrap_or(f64::INFINITY)
-                .total_cmp(&b.min_distance_m.unwrap_or(f64::INFINITY))
+                .total_cmp(&b.closeness_m().unwrap_or(f64::INFINITY))
                 .then(a.run.cmp(&b.run))
         });
         for (k, row) in candidates.into_iter().take(n).enumerate() {
@@ -197,8 +198,7 @@ fn export_worst<'r>(
                  # it loads to the scene the sweep ran, so `workcell run` on this file repeats it.\n\n",
                 row.run,
                 file.display(),
-                row.min_distance_m
-                    .map_or("-".to_string(), |d| d.to_string()),
+                row.closeness_m().map_or("-".to_string(), |d| d.to_string()),
                 row.contacts,
             );
             std::fs::write(&path, header + &scene)
