@@ -1,7 +1,9 @@
 //! The whole perception step for one depth frame, with its state between frames.
 
 use nalgebra::{DVector, Point3, Vector3};
-use workcell_model::{BodyId, Data, Model, PosedCapsule, closest_between_segments};
+use workcell_model::{
+    BodyId, Data, Model, PosedCapsule, closest_between_segments, closest_on_segment,
+};
 use workcell_sensor::{CameraModel, Frame};
 
 use crate::background::{
@@ -446,6 +448,10 @@ impl Perception {
             margin: s.background.learn_margin,
         };
         let origin = Point3::from(self.camera.pose.translation.vector);
+        // A ball holding every capsule inflated to the silhouette-edge distance: a ray that
+        // misses it passes no capsule near enough, and is not tested against each.
+        let edge = s.self_filter.margin + ROBOT_EDGE;
+        let robot_ball = bounding_ball(&self.capsules, edge);
         let mut counts = Counts::default();
         for v in (0..frame.height).step_by(stride) {
             for u in (0..frame.width).step_by(stride) {
@@ -462,11 +468,17 @@ impl Perception {
                     // angles drop those) is the robot's own shadow, not missing data.
                     let far = origin
                         + self.camera.pose.rotation * (self.camera.ray(u, v) * self.camera.range.1);
-                    if self.capsules.iter().any(|c| {
-                        let (on_ray, on_axis) = closest_between_segments(&origin, &far, &c.a, &c.b);
-                        let r = c.radius + s.self_filter.margin + ROBOT_EDGE;
-                        (on_ray - on_axis).norm_squared() <= r * r
-                    }) {
+                    let near_robot = robot_ball.is_some_and(|(centre, radius)| {
+                        (closest_on_segment(&centre, &origin, &far) - centre).norm() <= radius
+                    });
+                    if near_robot
+                        && self.capsules.iter().any(|c| {
+                            let (on_ray, on_axis) =
+                                closest_between_segments(&origin, &far, &c.a, &c.b);
+                            let r = c.radius + edge;
+                            (on_ray - on_axis).norm_squared() <= r * r
+                        })
+                    {
                         self.image.set(u, v, PixelState::Robot, 0.0);
                         continue;
                     }
@@ -567,6 +579,23 @@ impl Perception {
         };
         (estimate, fault)
     }
+}
+
+/// A ball (centre, radius) holding every one of `capsules` inflated by `inflation`, with a
+/// millimetre to spare for rounding; `None` without capsules.
+fn bounding_ball(capsules: &[PosedCapsule], inflation: f64) -> Option<(Point3<f64>, f64)> {
+    let first = capsules.first()?;
+    let (mut lo, mut hi) = (first.a.coords, first.a.coords);
+    for c in capsules {
+        lo = lo.inf(&c.a.coords).inf(&c.b.coords);
+        hi = hi.sup(&c.a.coords).sup(&c.b.coords);
+    }
+    let centre = Point3::from((lo + hi) / 2.0);
+    let radius = capsules
+        .iter()
+        .map(|c| (c.a - centre).norm().max((c.b - centre).norm()) + c.radius)
+        .fold(0.0, f64::max);
+    Some((centre, radius + inflation + 1e-3))
 }
 
 /// How far beyond the self-filter's capsules (m) a pixel without a reading still counts as
