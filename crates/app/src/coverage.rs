@@ -248,8 +248,9 @@ pub fn perceived_cameras(scene: &Scene) -> Scene {
     let mut measured = scene.clone();
     if !scene.perception.cameras.is_empty() {
         measured.cameras = (scene.perception.cameras.iter())
-            .map(|&c| scene.cameras[c].clone())
+            .filter_map(|&c| scene.cameras.get(c).cloned())
             .collect();
+        measured.perception.cameras = (0..measured.cameras.len()).collect();
     }
     measured
 }

@@ -24,6 +24,9 @@ pub struct SweepRow {
     /// The smallest robot–person distance (`None` without people, or in a table from
     /// before the column).
     pub min_person_distance_m: Option<f64>,
+    /// The family's runs are measured by their distance to people: every row of the
+    /// family with a distance also has one to a person ([`read_sweep`] sets it).
+    pub measured_to_people: bool,
     pub contacts: u64,
     pub first_contact_s: Option<f64>,
     pub pfl_failures: u64,
@@ -38,11 +41,15 @@ pub struct SweepRow {
 }
 
 impl SweepRow {
-    /// The distance a report measures the run by: to the nearest person where the run had
-    /// people (a fixture beside the robot, such as its pedestal, does not hold it down),
-    /// else to the nearest object.
+    /// The distance a report measures the run by: to the nearest person where the
+    /// family's runs have people (a fixture beside the robot, such as its pedestal, does
+    /// not hold it down), else to the nearest object; the same for every row of a family.
     pub fn closeness_m(&self) -> Option<f64> {
-        self.min_person_distance_m.or(self.min_distance_m)
+        if self.measured_to_people {
+            self.min_person_distance_m
+        } else {
+            self.min_distance_m
+        }
     }
 }
 
@@ -61,11 +68,21 @@ pub fn read_sweep(dir: &Path) -> Result<Vec<SweepRow>, String> {
             dir.display()
         ));
     }
-    let mut rows = Vec::new();
+    let mut rows: Vec<SweepRow> = Vec::new();
     for part in parts {
         for batch in read_batches(&part)? {
             rows.extend(rows_of(&batch).map_err(|why| format!("{}: {why}", part.display()))?);
         }
+    }
+    // Per family: to people only if every run with a distance has one to a person (parts
+    // from before the column, or draws without people, keep the family on objects).
+    let families: BTreeMap<String, bool> = rows.iter().fold(BTreeMap::new(), |mut m, r| {
+        let to_people = r.min_distance_m.is_none() || r.min_person_distance_m.is_some();
+        *m.entry(r.family.clone()).or_insert(true) &= to_people;
+        m
+    });
+    for row in &mut rows {
+        row.measured_to_people = families[&row.family];
     }
     Ok(rows)
 }
@@ -119,7 +136,11 @@ pub(crate) fn rows_of(batch: &RecordBatch) -> Result<Vec<SweepRow>, String> {
         .clone();
     let (runs, methods, errors) = (counts("run")?, texts("method")?, texts("error")?);
     let (distances, first_contacts) = (floats("min_distance_m")?, floats("first_contact_s")?);
-    let person_distances = floats("min_person_distance_m").ok();
+    // A table from before the column has none; one that has it must hold floats.
+    let person_distances = match batch.column_by_name("min_person_distance_m") {
+        Some(_) => Some(floats("min_person_distance_m")?),
+        None => None,
+    };
     let (contacts, pfl) = (counts("contacts")?, counts("pfl_failures")?);
     let robot_contacts = counts("robot_contacts").ok();
     let (ssm, sim, wall) = (
@@ -152,6 +173,7 @@ pub(crate) fn rows_of(batch: &RecordBatch) -> Result<Vec<SweepRow>, String> {
             failed: failed.value(i),
             min_distance_m: distances[i],
             min_person_distance_m: person_distances.as_ref().and_then(|d| d[i]),
+            measured_to_people: false,
             contacts: contacts[i],
             first_contact_s: first_contacts[i],
             pfl_failures: pfl[i],
@@ -182,7 +204,7 @@ pub fn plot(rows: &[SweepRow], family: &str, dir: &Path) -> Result<Vec<PathBuf>,
     if distances.is_empty() {
         return Ok(Vec::new());
     }
-    let axis = if rows.iter().any(|r| r.min_person_distance_m.is_some()) {
+    let axis = if rows.iter().any(|r| r.measured_to_people) {
         "minimum robot–person distance (m)"
     } else {
         "minimum robot–object distance (m)"

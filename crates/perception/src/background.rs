@@ -68,9 +68,9 @@ pub enum BackgroundPixel {
     Unknown,
     /// A static surface at this depth (m, along the optical axis).
     Surface(f32),
-    /// A static surface at this depth that does not always give a reading: the sensor's
-    /// noise may drop it (declared), or it read in some learning frames only. A reading is
-    /// compared with it as with a surface; its silence says nothing new.
+    /// A static surface at this depth that the sensor's noise may keep from reading (as
+    /// the declared background foretells). A reading is compared with it as with a
+    /// surface; its silence says nothing new.
     Marginal(f32),
     /// Learning saw no reading here (beyond the range, too dark, grazing): the pixel never
     /// reports anything, so its silence says nothing new.
@@ -199,10 +199,8 @@ impl Background {
             if self.robot[i] {
                 continue;
             }
-            let readings = self.readings[i] as usize;
-            if 2 * readings >= frames {
+            if 2 * self.readings[i] as usize >= frames {
                 self.depth[i] = self.nearest[i];
-                self.marginal[i] |= readings < frames;
             } else if self.declared[i] <= 0.0 {
                 self.depth[i] = -1.0;
             }

@@ -460,7 +460,7 @@ impl Perception {
                 counts.sampled += 1;
                 let background = self.background.pixel(i);
                 let length = self.camera.ray(u, v).norm();
-                if let BackgroundPixel::Surface(_) = background {
+                if let BackgroundPixel::Surface(_) | BackgroundPixel::Marginal(_) = background {
                     counts.known += 1;
                 }
                 if z <= 0.0 {

@@ -7,8 +7,8 @@ use nalgebra::{Point3, Translation3, Vector3};
 use workcell_model::{Data, Pose};
 use workcell_perception::{
     Background, BackgroundSettings, CalibrationCheck, CalibrationSettings, Comparison,
-    HealthMonitor, HealthSettings, Perception, PerceptionSettings, PerceptionStop, SensorFault,
-    UnknownPolicy, calibration_estimate,
+    DeclaredBackground, HealthMonitor, HealthSettings, Perception, PerceptionSettings,
+    PerceptionStop, SensorFault, UnknownPolicy, calibration_estimate,
 };
 use workcell_scene::{ObjectId, Scene, parse_scene};
 use workcell_sensor::{CameraModel, DepthSensor, Frame};
@@ -136,6 +136,67 @@ fn the_declared_floor_keeps_an_empty_cell_free_of_obstacle_points() {
     );
     let out = bare.process(&f, &scene.robot.initial_q, 0.0);
     assert!(out.points.iter().any(|p| p.obstacle.z.abs() < 0.01));
+}
+
+#[test]
+fn silence_the_declared_background_foretells_is_no_unknown_space_and_no_mismatch() {
+    let scene = cell();
+    let sim = Simulation::new(&scene);
+    let sensor = DepthSensor::from_scene(&scene.cameras[0], 5, 0);
+    let mut quiet = sensor.clone();
+    quiet.noise = quiet.noise.without_noise();
+    let declared = quiet
+        .capture(&workcell_sim::static_snapshot(&scene), 0)
+        .unwrap()
+        .depth;
+    // The floor seen about the EE gives no reading in this frame (as far floor near the
+    // range limit would).
+    let mut f = frame(&sensor, &sim, 1);
+    let settings = PerceptionSettings::default();
+    let model = &scene.robot.model;
+    let open =
+        Perception::with_background(model, sensor.camera.clone(), settings, declared.clone())
+            .process(&f, &scene.robot.initial_q, 0.0);
+    let (u0, v0, _) = sensor
+        .camera
+        .pixel_of(&open.positions[0])
+        .expect("the EE is in view");
+    let mut silenced = vec![false; declared.len()];
+    for v in v0.saturating_sub(40)..(v0 + 40).min(f.height) {
+        for u in u0.saturating_sub(40)..(u0 + 40).min(f.width) {
+            let i = f.index(u, v);
+            if declared[i] > 0.0 && (f.depth[i] - declared[i]).abs() < 0.03 {
+                f.depth[i] = 0.0;
+                silenced[i] = true;
+            }
+        }
+    }
+    assert!(silenced.iter().filter(|&&s| s).count() > 1000);
+    // Not foretold: the silence is unknown space and a mismatch.
+    let plain =
+        Perception::with_background(model, sensor.camera.clone(), settings, declared.clone())
+            .process(&f, &scene.robot.initial_q, 0.0);
+    assert!(
+        plain.unknown[0] > open.unknown[0] + 0.1,
+        "{} {}",
+        plain.unknown[0],
+        open.unknown[0]
+    );
+    assert!(plain.health.background_mismatch > open.health.background_mismatch + 0.01);
+    // Foretold (marginal pixels): as if the floor had been read.
+    let marked = DeclaredBackground {
+        depth: declared.clone(),
+        may_fall_silent: silenced,
+    };
+    let foretold = Perception::with_background(model, sensor.camera.clone(), settings, marked)
+        .process(&f, &scene.robot.initial_q, 0.0);
+    assert!(
+        (foretold.unknown[0] - open.unknown[0]).abs() < 0.02,
+        "{} {}",
+        foretold.unknown[0],
+        open.unknown[0]
+    );
+    assert!(foretold.health.background_mismatch <= open.health.background_mismatch + 1e-3);
 }
 
 /// A box in front of the EE, between it and the camera, or the camera covered.

@@ -100,12 +100,14 @@ impl DepthSensor {
 
     /// Per pixel of `ideal` (a frame of this camera without noise, the cut-offs applied),
     /// whether this sensor's noise may leave it without a reading although the ideal frame
-    /// has one: the axial noise, `sigmas` standard deviations of it, may take the depth out
-    /// of the range; with the edge filter, make the 3 × 3 neighbourhood jump by more than
-    /// its threshold (a surface seen at a grazing angle far away, the edges of what the
-    /// frame shows); or lateral noise may move the ray onto a neighbour without a reading.
-    /// The neighbourhoods are widened by as far as lateral noise may move a ray. Random
-    /// dropout is left out: it may strike anywhere.
+    /// has one: the axial noise, `sigmas` standard deviations of it, may take the depth
+    /// (with the offset) out of the range; with the edge filter, make the 3 × 3
+    /// neighbourhood jump by more than its threshold (a surface seen at a grazing angle far
+    /// away, the edges of what the frame shows), or the neighbourhood holds a surface beyond
+    /// the range, which the filter sees before the cut-off; or lateral noise may move the
+    /// ray onto a neighbour without a reading. The neighbourhoods are widened by a pixel for
+    /// flying pixels (a mixed depth from one pixel further) and by as far as lateral noise
+    /// may move a ray. Random dropout is left out: it may strike anywhere.
     pub fn may_fall_silent(&self, ideal: &Frame, sigmas: f64) -> Vec<bool> {
         let (w, h) = (ideal.width, ideal.height);
         let noise = &self.noise;
@@ -115,7 +117,12 @@ impl DepthSensor {
         } else {
             0
         };
-        let reach = jitter + usize::from(noise.edge_filter);
+        let reach = if noise.edge_filter {
+            1 + jitter + usize::from(noise.flying_pixels)
+        } else {
+            jitter
+        };
+        let offset = noise.offset_m;
         let spread: Vec<f64> = (0..w * h)
             .map(|i| {
                 let z = ideal.depth[i] as f64;
@@ -134,18 +141,21 @@ impl DepthSensor {
                     return false;
                 }
                 let s = spread[i];
-                if z + s >= far || z - s <= near {
+                if z + offset + s >= far || z + offset - s <= near {
                     return true;
                 }
                 let (u, v) = (i % w, i / w);
                 (v.saturating_sub(reach)..(v + reach + 1).min(h)).any(|r| {
                     (u.saturating_sub(reach)..(u + reach + 1).min(w)).any(|c| {
-                        let n = ideal.depth[r * w + c] as f64;
+                        let j = r * w + c;
+                        let n = ideal.depth[j] as f64;
                         if n <= 0.0 {
-                            // A ray moved onto it finds no reading.
-                            return r.abs_diff(v).max(c.abs_diff(u)) <= jitter;
+                            // A ray moved onto it finds no reading; a surface cut off by
+                            // the range is still a depth to the edge filter.
+                            return r.abs_diff(v).max(c.abs_diff(u)) <= jitter
+                                || (noise.edge_filter && ideal.label(j).is_some());
                         }
-                        noise.edge_filter && (n - z).abs() + s.hypot(spread[r * w + c]) > threshold
+                        noise.edge_filter && (n - z).abs() + s.hypot(spread[j]) > threshold
                     })
                 })
             })
