@@ -10,7 +10,7 @@ use nalgebra::{Point3, Vector3};
 use plotters::prelude::*;
 use workcell_model::{Data, PosedCapsule};
 use workcell_perception::SelfFilter;
-use workcell_scene::{ObjectId, Scene, Snapshot};
+use workcell_scene::{Camera, ObjectId, Scene, Snapshot};
 use workcell_sensor::{CameraModel, Frame, render_ideal};
 use workcell_sim::Simulation;
 
@@ -216,7 +216,7 @@ fn seen_at(
 ) -> Vec<u64> {
     let snapshot = layout(scene, q);
     let mut seen_by = vec![0u64; points.len()];
-    for (c, camera) in scene.cameras.iter().enumerate() {
+    for (c, camera) in measured_cameras(scene).enumerate() {
         let model = CameraModel::from_scene(camera);
         let frame = render_ideal(&model, &snapshot, true);
         for (p, bits) in points.iter().zip(&mut seen_by) {
@@ -242,27 +242,24 @@ fn sees(camera: &CameraModel, frame: &Frame, p: &Point3<f64>, tolerance: f64) ->
     depth == 0.0 || depth >= z - tolerance
 }
 
-/// `scene` with the cameras perception reads (`[perception] cameras`, every camera by
-/// default) as its only cameras: the ones whose coverage counts.
-pub fn perceived_cameras(scene: &Scene) -> Scene {
-    let mut measured = scene.clone();
-    if !scene.perception.cameras.is_empty() {
-        measured.cameras = (scene.perception.cameras.iter())
-            .filter_map(|&c| scene.cameras.get(c).cloned())
-            .collect();
-        measured.perception.cameras = (0..measured.cameras.len()).collect();
-    }
-    measured
+/// The cameras whose coverage counts: those perception reads (`[perception] cameras`,
+/// every camera of the scene by default).
+fn measured_cameras(scene: &Scene) -> impl Iterator<Item = &Camera> {
+    let read = &scene.perception.cameras;
+    (scene.cameras.iter().enumerate())
+        .filter(move |(c, _)| read.is_empty() || read.contains(c))
+        .map(|(_, camera)| camera)
 }
 
-/// The coverage of `scene`'s cameras over the grid of `settings`, with the robot at its
-/// initial posture.
+/// The coverage of the cameras perception reads in `scene` over the grid of `settings`,
+/// with the robot at its initial posture.
 pub fn coverage(scene: &Scene, settings: &CoverageSettings) -> Result<Coverage, String> {
     settings.check()?;
-    if scene.cameras.is_empty() {
+    let cameras = measured_cameras(scene).count();
+    if cameras == 0 {
         return Err("the scene has no [[camera]] to measure".into());
     }
-    if scene.cameras.len() > 64 {
+    if cameras > 64 {
         return Err("at most 64 cameras are measured".into());
     }
     let model = &scene.robot.model;
@@ -278,7 +275,7 @@ pub fn coverage(scene: &Scene, settings: &CoverageSettings) -> Result<Coverage, 
     Ok(Coverage {
         settings: *settings,
         centre,
-        cameras: scene.cameras.iter().map(|c| c.name.clone()).collect(),
+        cameras: measured_cameras(scene).map(|c| c.name.clone()).collect(),
         points,
         seen_by,
         inside_robot,
@@ -371,7 +368,7 @@ pub fn top_view_png(coverage: &Coverage, scene: &Scene, path: &Path) -> Result<(
     chart
         .draw_series(std::iter::once(Circle::new((cx, cy), 6, BLACK.filled())))
         .map_err(|e| fail(&e))?;
-    for camera in &scene.cameras {
+    for camera in measured_cameras(scene) {
         let position = camera.pose.translation.vector;
         let forward = camera.pose.rotation * Vector3::z();
         let tip = (position.x + 0.3 * forward.x, position.y + 0.3 * forward.y);

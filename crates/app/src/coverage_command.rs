@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use clap::Args;
 use nalgebra::DVector;
 use workcell_app::coverage::{
-    CoverageSettings, OVER_RUN_INTERVAL, coverage, coverage_over, perceived_cameras, top_view_png,
+    CoverageSettings, OVER_RUN_INTERVAL, coverage, coverage_over, top_view_png,
 };
 use workcell_app::run::{Observer, run_scene_observed};
 
@@ -63,7 +63,6 @@ pub fn run(args: &CoverageArgs) -> Result<(), String> {
         spacing: args.spacing,
     };
     let in_file = |e: String| format!("{}: {e}", args.scene.display());
-    let measured = perceived_cameras(&scene);
     let found = if args.over_run {
         let mut postures = Postures {
             every: ((OVER_RUN_INTERVAL / scene.step).round() as u64).max(1),
@@ -71,9 +70,9 @@ pub fn run(args: &CoverageArgs) -> Result<(), String> {
             taken: Vec::new(),
         };
         run_scene_observed(&scene, None, &mut postures).map_err(|e| in_file(e.to_string()))?;
-        coverage_over(&measured, &settings, &postures.taken).map_err(in_file)?
+        coverage_over(&scene, &settings, &postures.taken).map_err(in_file)?
     } else {
-        coverage(&measured, &settings).map_err(in_file)?
+        coverage(&scene, &settings).map_err(in_file)?
     };
     let bands: Vec<(f64, f64)> = {
         let step = 0.5;
@@ -169,7 +168,7 @@ pub fn run(args: &CoverageArgs) -> Result<(), String> {
         }
     }
     if let Some(path) = &args.png {
-        top_view_png(&found, &measured, path)?;
+        top_view_png(&found, &scene, path)?;
         if !args.json {
             say!(
                 "top view of the unseen region written to {}",

@@ -437,8 +437,7 @@ impl Recorder {
             spacing: COVERAGE_SPACING,
             ..Default::default()
         };
-        let found =
-            crate::coverage::coverage(&crate::coverage::perceived_cameras(scene), &settings)?;
+        let found = crate::coverage::coverage(scene, &settings)?;
         let points: Vec<[f32; 3]> = found
             .unseen_points()
             .map(|p| [p.x as f32, p.y as f32, p.z as f32])

@@ -584,12 +584,10 @@ impl Perception {
 /// A ball (centre, radius) holding every one of `capsules` inflated by `inflation`, with a
 /// millimetre to spare for rounding; `None` without capsules.
 fn bounding_ball(capsules: &[PosedCapsule], inflation: f64) -> Option<(Point3<f64>, f64)> {
-    let first = capsules.first()?;
-    let (mut lo, mut hi) = (first.a.coords, first.a.coords);
-    for c in capsules {
-        lo = lo.inf(&c.a.coords).inf(&c.b.coords);
-        hi = hi.sup(&c.a.coords).sup(&c.b.coords);
+    if capsules.is_empty() {
+        return None;
     }
+    let (lo, hi) = capsule_bounds(capsules, 0.0);
     let centre = Point3::from((lo + hi) / 2.0);
     let radius = capsules
         .iter()

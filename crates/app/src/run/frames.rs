@@ -157,10 +157,9 @@ pub(crate) struct FramePipeline<'scope, 'env> {
     channels: Vec<Channel<'scope>>,
     /// Record depth images no more often than every this many ticks.
     depth_every: Option<u64>,
-    /// With several cameras read: how their readings become one estimate, and the newest
-    /// fused one (recomputed when a camera's newest reading changes).
+    /// With several cameras read: how their readings become one estimate (made again
+    /// when a camera's newest reading changes).
     fusion: Option<Box<Fusion>>,
-    fused: Option<ObstacleEstimate>,
     pub stats: FrameStats,
 }
 
@@ -205,7 +204,6 @@ impl<'scope, 'env> FramePipeline<'scope, 'env> {
             channels,
             depth_every,
             fusion,
-            fused: None,
             stats: FrameStats::default(),
         }
     }
@@ -319,14 +317,12 @@ impl<'scope, 'env> FramePipeline<'scope, 'env> {
                     .map(|(name, frame_time)| (*name, time - frame_time));
                 recorder.log_fusion_ages(time, time - fused.frame_time, ages)?;
             }
-            self.fused = Some(super::perceived::estimate_of(
+            // Only this pipeline writes `out`: it holds the fused estimate until the next.
+            *out = Some(super::perceived::estimate_of(
                 fused.frame_time,
                 &fused.points,
                 fused.stop,
             ));
-        }
-        if let Some(fused) = &self.fused {
-            out.get_or_insert_with(Default::default).clone_from(fused);
         }
         Ok(())
     }
