@@ -6,7 +6,9 @@
 pub use workcell_control as control;
 pub use workcell_model as model;
 pub use workcell_perception as perception;
+pub use workcell_run as run;
 pub use workcell_safety as safety;
 pub use workcell_scene as scene;
 pub use workcell_sensor as sensor;
 pub use workcell_sim as sim;
+pub use workcell_study as study;

@@ -65,7 +65,7 @@ fn the_walk_by_keeps_clear_and_its_minimum_distance_is_the_scripted_one() {
     let reported = metrics
         .min_distance_m
         .iter()
-        .filter(|(k, _)| k.ends_with("|visitor"))
+        .filter(|(pair, _)| pair.object == "visitor")
         .map(|(_, d)| *d);
     let reported = reported.fold(f64::INFINITY, f64::min);
     println!("reported {reported:.6} m, scripted closest approach {closest:.6} m");
@@ -95,10 +95,10 @@ fn the_benchmark_cell_holds_the_arm_still() {
 
 #[test]
 fn the_same_seed_gives_the_same_metrics() {
-    let strip = |mut m: workcell_app::metrics::Metrics| {
+    let strip = |mut m: workcell::run::metrics::Metrics| {
         m.wall_time_s = 0.0;
         m.real_time_factor = 0.0;
-        m.timing_us = workcell_app::metrics::Timing {
+        m.timing_us = workcell::run::metrics::Timing {
             physics_step: None,
             controller: None,
             sensor_frame: None,
@@ -110,7 +110,7 @@ fn the_same_seed_gives_the_same_metrics() {
     };
     let mut scene = scene("demo_person_walkby.toml");
     scene.ticks = 600;
-    let a = strip(workcell_app::run::run_scene(&scene, None).unwrap());
-    let b = strip(workcell_app::run::run_scene(&scene, None).unwrap());
+    let a = strip(workcell::run::run_scene(&scene).unwrap());
+    let b = strip(workcell::run::run_scene(&scene).unwrap());
     assert_eq!(a, b);
 }

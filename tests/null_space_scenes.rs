@@ -69,7 +69,7 @@ latency_ticks = 33
         );
         let scene = workcell::scene::parse_scene(&text, &scene_path("s004_spheres.toml"))
             .unwrap_or_else(|e| panic!("{e}"));
-        workcell_app::run::run_scene(&scene, None).unwrap()
+        workcell::run::run_scene(&scene).unwrap()
     };
     let transition = seen("task_transition");
     assert_expectations_passed(&transition);
@@ -136,11 +136,15 @@ struct SignalLog {
     samples: Vec<(f64, Option<f64>, Option<f64>)>,
 }
 
-impl workcell_app::run::Observer for SignalLog {
-    fn signals(&mut self, time: f64, signals: &[workcell::control::Signal]) {
+impl workcell::run::Observer for SignalLog {
+    fn after_tick(&mut self, progress: &workcell::run::observer::Progress<'_>) {
+        let signals = &progress.output.signals;
         let get = |name: &str| signals.iter().find(|s| s.name == name).map(|s| s.value);
-        self.samples
-            .push((time, get("elbow_error_m"), get("obstacle_distance_m")));
+        self.samples.push((
+            progress.started_at,
+            get("elbow_error_m"),
+            get("obstacle_distance_m"),
+        ));
     }
 }
 
@@ -148,7 +152,7 @@ impl workcell_app::run::Observer for SignalLog {
 fn the_parallel_system_lets_the_elbow_dodge_the_seen_stick_and_restores_it() {
     let scene = common::scene("s000_stick.toml");
     let mut log = SignalLog::default();
-    let metrics = workcell_app::run::run_scene_observed(&scene, None, &mut log).unwrap();
+    let metrics = workcell::run::run_observed(&scene, &mut log).unwrap();
     assert_expectations_passed(&metrics);
     assert!(metrics.contacts.is_empty(), "{:?}", metrics.contacts);
     // The stick detector saw the stick, and measured its skeleton distance closely.

@@ -92,7 +92,7 @@ fn a_blind_camera_stops_the_arm() {
 }
 
 /// Horizontal distance of the EE from where it was held, at the end of a run.
-fn lateral(metrics: &workcell_app::metrics::Metrics) -> f64 {
+fn lateral(metrics: &workcell::run::metrics::Metrics) -> f64 {
     let [x, y, _] = metrics.ee_error_m.last_offset;
     x.hypot(y)
 }

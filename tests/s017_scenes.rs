@@ -16,7 +16,7 @@ const PAPERS: [&str; 4] = [
     "perception.calibration_check=off",
 ];
 
-fn stop_time(metrics: &workcell_app::metrics::Metrics, reason: &str) -> f64 {
+fn stop_time(metrics: &workcell::run::metrics::Metrics, reason: &str) -> f64 {
     metrics
         .safe_stop_by_reason_s
         .get(reason)

@@ -5,7 +5,7 @@
 mod common;
 
 use common::*;
-use workcell_app::metrics::{Metrics, SsmMetrics};
+use workcell::run::metrics::{Metrics, SsmMetrics};
 
 fn ssm(metrics: &Metrics) -> &SsmMetrics {
     metrics

@@ -5,9 +5,9 @@
 
 use std::path::PathBuf;
 
+use workcell::run::metrics::Metrics;
+use workcell::run::run_scene;
 use workcell::scene::{Scene, load_scene, load_scene_with};
-use workcell_app::metrics::Metrics;
-use workcell_app::run::run_scene;
 
 /// A file under the repository's `scenes/`.
 pub fn scene_path(name: &str) -> PathBuf {
@@ -23,7 +23,7 @@ pub fn scene(name: &str) -> Scene {
 
 /// Runs `scenes/<name>` to its end.
 pub fn run(name: &str) -> Metrics {
-    run_scene(&scene(name), None).unwrap_or_else(|e| panic!("{name} failed: {e}"))
+    run_scene(&scene(name)).unwrap_or_else(|e| panic!("{name} failed: {e}"))
 }
 
 /// Runs `scenes/<name>` with `--set`-style settings, as `workcell run --set` does.
@@ -31,7 +31,7 @@ pub fn run_with(name: &str, settings: &[&str]) -> Metrics {
     let settings: Vec<String> = settings.iter().map(|s| s.to_string()).collect();
     let scene = load_scene_with(scene_path(name), &settings)
         .unwrap_or_else(|e| panic!("{name} with {settings:?} does not load:\n{e}"));
-    run_scene(&scene, None).unwrap_or_else(|e| panic!("{name} failed: {e}"))
+    run_scene(&scene).unwrap_or_else(|e| panic!("{name} failed: {e}"))
 }
 
 /// The measured value of the `[[expect]]` check called `name`.

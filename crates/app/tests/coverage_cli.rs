@@ -6,8 +6,8 @@ mod common;
 
 use common::{scene_file, workcell};
 use nalgebra::{Point3, Vector3};
-use workcell_app::coverage::{CoverageSettings, coverage};
 use workcell_model::{Data, closest_between_segments};
+use workcell_run::coverage::{CoverageSettings, coverage};
 use workcell_scene::parse_scene;
 use workcell_sensor::CameraModel;
 

@@ -6,7 +6,7 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use common::workcell;
-use workcell_app::sweep;
+use workcell_app::studies::table;
 
 /// A short walk-in family judged by the minimum distance: a worker from any direction, fast
 /// enough to meet the arm within the 1.5 s each run lasts.
@@ -54,7 +54,7 @@ fn falsify(family: &Path, out: &Path, extra: &[&str]) -> (i32, String, String) {
 
 fn evaluations(dir: &Path) -> Vec<Vec<String>> {
     let mut rows = Vec::new();
-    for batch in sweep::read_batches(&dir.join("evaluations.parquet")).expect("the table reads") {
+    for batch in table::read_batches(&dir.join("evaluations.parquet")).expect("the table reads") {
         rows.extend(common::cells(&batch));
     }
     rows

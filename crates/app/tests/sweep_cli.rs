@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use common::workcell;
-use workcell_app::sweep;
+use workcell_app::studies::{sweep, table};
 
 /// A short walk-in family: a worker from any direction, close and fast enough to meet the
 /// arm within the 1.5 s each run lasts.
@@ -44,7 +44,7 @@ fn rows(dir: &Path) -> Vec<Vec<String>> {
         .collect();
     parts.sort();
     for part in parts {
-        for batch in sweep::read_batches(&part).expect("a part reads") {
+        for batch in table::read_batches(&part).expect("a part reads") {
             rows.extend(common::cells(&batch));
         }
     }
@@ -234,8 +234,9 @@ fn a_report_sums_the_sweep_up_and_its_worst_scene_repeats_its_run_exactly() {
         assert!(path.exists(), "no plot against {parameter}");
     }
     // The closest supervised run, written out, runs to the same minimum distance.
-    let rows = workcell_app::report::read_sweep(&out).expect("the sweep reads");
-    let closest = rows
+    let families = workcell_app::studies::table::read_sweep(&out).expect("the sweep reads");
+    let closest = families[0]
+        .rows
         .iter()
         .filter(|r| r.method == "supervised")
         .filter_map(|r| r.min_distance_m)

@@ -81,7 +81,7 @@ impl ParallelSystem {
 
 /// How the strategy resolves the redundancy.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Method {
+pub enum RedundancyMethod {
     /// q̇ = J⁺ẋ, obstacles ignored.
     Tracking,
     /// The gradient projection of Meharikebede (seed 003), with the gain K₀.
@@ -94,14 +94,14 @@ pub enum Method {
     ParallelSystem(ParallelSystem),
 }
 
-impl Method {
+impl RedundancyMethod {
     pub fn name(&self) -> &'static str {
         match self {
-            Method::Tracking => "tracking",
-            Method::GradientProjection { .. } => "gradient_projection",
-            Method::MaciejewskiKlein(_) => "maciejewski_klein",
-            Method::TaskTransition(_) => "task_transition",
-            Method::ParallelSystem(_) => "parallel_system",
+            RedundancyMethod::Tracking => "tracking",
+            RedundancyMethod::GradientProjection { .. } => "gradient_projection",
+            RedundancyMethod::MaciejewskiKlein(_) => "maciejewski_klein",
+            RedundancyMethod::TaskTransition(_) => "task_transition",
+            RedundancyMethod::ParallelSystem(_) => "parallel_system",
         }
     }
 }
@@ -140,7 +140,7 @@ pub struct KinematicSettings {
     pub task: EeTask,
     /// K (1/s) on the EE error.
     pub task_gain: f64,
-    pub method: Method,
+    pub method: RedundancyMethod,
     pub tracking: JointTracking,
     pub damping: Damping,
     /// q_d stays this far (rad or m) inside the joint limits.
@@ -285,12 +285,13 @@ impl KinematicControl {
         let mut commanded = Data::new(model);
         model.forward_kinematics(&mut commanded, &posture);
         let home = model.ee_pose(&commanded);
-        let parallel = matches!(settings.method, Method::ParallelSystem(_)).then(|| ParallelCopy {
-            q: posture.clone(),
-            data: Data::new(model),
-            last_distance: None,
-            rate: 0.0,
-        });
+        let parallel =
+            matches!(settings.method, RedundancyMethod::ParallelSystem(_)).then(|| ParallelCopy {
+                q: posture.clone(),
+                data: Data::new(model),
+                last_distance: None,
+                rate: 0.0,
+            });
         KinematicControl {
             model: model.clone(),
             settings,
@@ -411,23 +412,23 @@ impl KinematicControl {
         let obstacle = self.obstacle_task(&points);
         self.report.distance = obstacle.as_ref().map(|o| o.distance);
         let resolved: Resolved = match self.settings.method {
-            Method::Tracking => redundancy::tracking(task_now, damping)?,
-            Method::GradientProjection { gain } => {
+            RedundancyMethod::Tracking => redundancy::tracking(task_now, damping)?,
+            RedundancyMethod::GradientProjection { gain } => {
                 gradient_projection(task_now, obstacle.as_ref(), gain, damping)?
             }
-            Method::MaciejewskiKlein(transition) => {
+            RedundancyMethod::MaciejewskiKlein(transition) => {
                 self.report.priority = obstacle
                     .as_ref()
                     .map_or(0.0, |o| transition.priority(o.distance));
                 maciejewski_klein(task_now, obstacle.as_ref(), &transition, damping)?
             }
-            Method::TaskTransition(transition) => {
+            RedundancyMethod::TaskTransition(transition) => {
                 self.report.priority = obstacle
                     .as_ref()
                     .map_or(0.0, |o| transition.priority(o.distance));
                 task_transition(task_now, obstacle.as_ref(), &transition, damping)?
             }
-            Method::ParallelSystem(parallel) => {
+            RedundancyMethod::ParallelSystem(parallel) => {
                 self.parallel_step(task_now, &target, &points, &parallel, dt)?
             }
         };

@@ -23,7 +23,7 @@ pub use cartesian::{
 };
 pub use fuzzy::FuzzyBlend;
 pub use kinematic::{
-    EeTask, JointTracking, KinematicControl, KinematicSettings, Method, ParallelSystem,
+    EeTask, JointTracking, KinematicControl, KinematicSettings, ParallelSystem, RedundancyMethod,
 };
 pub use redundancy::Transition;
 

@@ -5,7 +5,8 @@
 use nalgebra::{DVector, Point3, UnitQuaternion, Vector3};
 use workcell_control::{
     ControlInput, ControlOutput, Controller, EeTask, JointTracking, KinematicControl,
-    KinematicSettings, Method, ObstacleEstimate, ReferencePhase, SafeStopReason, saturate,
+    KinematicSettings, ObstacleEstimate, RedundancyMethod, ReferencePhase, SafeStopReason,
+    saturate,
 };
 use workcell_model::linalg::Damping;
 use workcell_model::{Data, Pose};
@@ -26,7 +27,7 @@ fn settings(stale_after: Option<f64>) -> KinematicSettings {
     KinematicSettings {
         task: EeTask::Position,
         task_gain: 10.0,
-        method: Method::Tracking,
+        method: RedundancyMethod::Tracking,
         tracking: JointTracking::ComputedTorque {
             kp: DVector::from_element(7, 400.0),
             kd: DVector::from_element(7, 40.0),

@@ -3,7 +3,7 @@
 //!
 //! * [`Model`]: the immutable kinematic tree (bodies, joints, inertias, limits, frames,
 //!   collision capsules), built from URDF by [`Model::from_urdf_file`]. Fixed joints are merged
-//!   into their parent body; every URDF link stays addressable as a [`Frame`].
+//!   into their parent body; every URDF link stays addressable as a [`LinkFrame`].
 //! * [`Data`]: everything that changes with the state (link poses, work buffers). The
 //!   algorithms take `q`, `q̇`, `q̈` explicitly and write into caller-owned outputs; they do
 //!   not allocate.
@@ -53,7 +53,7 @@ pub use mesh::{
     package_path_from_environment, resolve_mesh_path,
 };
 pub use model::{
-    Body, BodyId, Capsule, CapsuleFit, CollisionHull, Frame, FrameId, Joint, JointKind, Mimic,
+    Body, BodyId, Capsule, CapsuleFit, CollisionHull, FrameId, Joint, JointKind, LinkFrame, Mimic,
     Model, Pose, PosedCapsule, RigidInertia, Visual, VisualShape,
 };
 pub use urdf::{MAX_CAPSULES_PER_MESH, MINIMUM_LINK_MASS, MINIMUM_LINK_RADIUS};

@@ -231,7 +231,7 @@ pub(crate) fn finger_bodies(bodies: &[Body]) -> Vec<bool> {
 
 /// A named frame: one per URDF link, attached to the body the link was merged into.
 #[derive(Debug, Clone)]
-pub struct Frame {
+pub struct LinkFrame {
     /// The URDF link name.
     pub name: String,
     pub body: BodyId,
@@ -342,7 +342,7 @@ pub struct Model {
     pub(crate) bodies: Vec<Body>,
     /// Number of coordinates: bodies 1..=dof have one each, the rest mimic one of them.
     pub(crate) dof: usize,
-    pub(crate) frames: Vec<Frame>,
+    pub(crate) frames: Vec<LinkFrame>,
     pub(crate) capsules: Vec<Capsule>,
     pub(crate) hulls: Vec<CollisionHull>,
     pub(crate) visuals: Vec<Visual>,
@@ -432,12 +432,12 @@ impl Model {
     }
 
     /// All named frames (one per URDF link).
-    pub fn frames(&self) -> &[Frame] {
+    pub fn frames(&self) -> &[LinkFrame] {
         &self.frames
     }
 
     /// One frame.
-    pub fn frame(&self, id: FrameId) -> &Frame {
+    pub fn frame(&self, id: FrameId) -> &LinkFrame {
         &self.frames[id.0]
     }
 

@@ -14,8 +14,8 @@ use crate::mesh::{
     package_path_from_environment, resolve_mesh_path,
 };
 use crate::model::{
-    AxisKind, Body, BodyId, Capsule, CapsuleFit, CollisionHull, Frame, FrameId, Joint, JointKind,
-    Mimic, Model, OriginRotation, Pose, RigidInertia, Visual, VisualShape,
+    AxisKind, Body, BodyId, Capsule, CapsuleFit, CollisionHull, FrameId, Joint, JointKind,
+    LinkFrame, Mimic, Model, OriginRotation, Pose, RigidInertia, Visual, VisualShape,
 };
 use crate::spatial::SpatialInertia;
 
@@ -1250,7 +1250,7 @@ pub(crate) fn load(text: &str, source: &Path, packages: &[PathBuf]) -> Result<Mo
     for &l in &order {
         let link = &robot.links[l];
         let (body, link_pose) = placement[l].expect("all links placed");
-        frames.push(Frame {
+        frames.push(LinkFrame {
             name: link.name.clone(),
             body,
             offset: link_pose,
@@ -1464,7 +1464,7 @@ fn movable_body(
 /// A frame named `*_ee` if any; otherwise the last frame of the deepest chain, leaving out
 /// a gripper's fingers: bodies moved by a mimic joint, and a body whose joint a mimic joint
 /// beside it (not carried by it) follows.
-fn choose_ee_frame(frames: &[Frame], bodies: &[Body]) -> FrameId {
+fn choose_ee_frame(frames: &[LinkFrame], bodies: &[Body]) -> FrameId {
     if let Some(i) = frames.iter().position(|f| f.name.ends_with("_ee")) {
         return FrameId(i);
     }

@@ -5,6 +5,7 @@
 //! what scenes script: [`MotionScript`] (timed waypoints, linear or minimum-jerk, held,
 //! looped or back-and-forth) and [`Person`] (capsule figures that walk and reach).
 
+mod describe;
 mod load;
 pub mod motion;
 pub mod person;

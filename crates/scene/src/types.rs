@@ -440,12 +440,53 @@ impl ShapePart {
     }
 }
 
+/// The `shape` of an obstacle, as the file names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ShapeKind {
+    Box,
+    Sphere,
+    Capsule,
+    /// A capsule with a default radius, which the stick detector looks for.
+    Stick,
+    Cylinder,
+    /// An open box: a floor and four walls.
+    Container,
+    /// Parts of the other kinds (but containers).
+    Compound,
+}
+
+impl ShapeKind {
+    /// Every kind, in the order the format lists them.
+    pub const ALL: [ShapeKind; 7] = [
+        ShapeKind::Box,
+        ShapeKind::Sphere,
+        ShapeKind::Capsule,
+        ShapeKind::Stick,
+        ShapeKind::Cylinder,
+        ShapeKind::Container,
+        ShapeKind::Compound,
+    ];
+
+    /// The scene file's spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            ShapeKind::Box => "box",
+            ShapeKind::Sphere => "sphere",
+            ShapeKind::Capsule => "capsule",
+            ShapeKind::Stick => "stick",
+            ShapeKind::Cylinder => "cylinder",
+            ShapeKind::Container => "container",
+            ShapeKind::Compound => "compound",
+        }
+    }
+}
+
 /// A rigid object that moves as scripted (or stands still).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Obstacle {
     pub name: String,
-    /// What the `shape` key said (`box`, `container`, …), for reports.
-    pub kind: String,
+    /// What the `shape` key said.
+    pub kind: ShapeKind,
     pub parts: Vec<ShapePart>,
     pub colour: [f64; 3],
     /// Fraction of infrared light returned, 0..1 (low values give no depth reading).
@@ -483,6 +524,83 @@ pub enum ControllerSettings {
     /// A velocity-level redundancy-resolution strategy over a joint-level inner loop (the
     /// methods of Wang et al., Meharikebede and Shen et al.; seeds 000, 003, 004).
     RedundancyResolution(RedundancySettings),
+}
+
+/// Where a controller's obstacle estimates come from (docs/scenes.md, "[controller]").
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EstimateSource {
+    /// No estimate.
+    None,
+    /// The simulation's exact geometry, at every tick.
+    GroundTruth,
+    /// The depth pipeline of `[perception]` on its cameras; control points along every
+    /// link with `whole_arm`, else at the EE only.
+    Perception { whole_arm: bool },
+    /// The stick detector of `[perception.stick]` on the first `[perception]` camera.
+    Stick,
+}
+
+impl EstimateSource {
+    /// Whether the estimates come from a camera's frames.
+    pub fn from_camera(self) -> bool {
+        matches!(
+            self,
+            EstimateSource::Perception { .. } | EstimateSource::Stick
+        )
+    }
+}
+
+/// How a scene's controller uses obstacle estimates: the one rule the loader (a camera is
+/// needed), the run's assembly (what to build) and `workcell check` (what to warn about)
+/// all read.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObstacleUse {
+    pub source: EstimateSource,
+    /// The controller acts on the estimates (else they are only measured: perception
+    /// watches a Cartesian impedance controller without avoidance, to report how well the
+    /// obstacle was seen).
+    pub acted_on: bool,
+    /// The controller's `stale_after` (s), when it sets one.
+    pub stale_after: Option<f64>,
+}
+
+impl ControllerSettings {
+    /// Where this controller's obstacle estimates come from and whether it acts on them.
+    pub fn obstacle_use(&self) -> ObstacleUse {
+        let none = ObstacleUse {
+            source: EstimateSource::None,
+            acted_on: false,
+            stale_after: None,
+        };
+        match self {
+            ControllerSettings::None
+            | ControllerSettings::GravityCompensation
+            | ControllerSettings::JointImpedance { .. } => none,
+            ControllerSettings::CartesianImpedance(c) => ObstacleUse {
+                source: EstimateSource::Perception {
+                    whole_arm: c.avoidance.whole_arm,
+                },
+                acted_on: c.avoidance.enabled,
+                stale_after: c.stale_after,
+            },
+            ControllerSettings::RedundancyResolution(r) => ObstacleUse {
+                source: match r.obstacles {
+                    ObstacleSetting::GroundTruth => EstimateSource::GroundTruth,
+                    ObstacleSetting::Perception => EstimateSource::Perception { whole_arm: true },
+                    ObstacleSetting::Stick => EstimateSource::Stick,
+                },
+                acted_on: true,
+                stale_after: r.stale_after,
+            },
+        }
+    }
+}
+
+impl Scene {
+    /// Where the controller's obstacle estimates come from ([`ControllerSettings::obstacle_use`]).
+    pub fn obstacle_use(&self) -> ObstacleUse {
+        self.controller.obstacle_use()
+    }
 }
 
 /// `kind = "cartesian_impedance"`.

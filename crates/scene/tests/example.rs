@@ -34,7 +34,7 @@ fn the_example_scene_loads_as_documented() {
     let names: Vec<&str> = scene.obstacles.iter().map(|o| o.name.as_str()).collect();
     assert_eq!(names, ["table", "pole", "crate", "tool"]);
     let crate_ = &scene.obstacles[2];
-    assert_eq!(crate_.kind, "container");
+    assert_eq!(crate_.kind, workcell_scene::ShapeKind::Container);
     assert_eq!(crate_.parts.len(), 5);
     assert!(!crate_.motion.is_static());
     // Back and forth: at 4 s the crate is back where it started.

@@ -25,25 +25,21 @@ pub(super) fn section(
     };
     let ee_start = robot.map(RobotSetup::ee_start);
     let c = controller(&t, robot.map(|r| &r.model), ee_start);
-    if let Some(ControllerSettings::CartesianImpedance(cartesian)) = &c
-        && cartesian.avoidance.enabled
-        && cameras.is_empty()
-    {
-        t.error(
-            &t.span(),
-            "avoidance needs a [[camera]] for perception to see obstacles \
-             (or set [controller.avoidance] enabled = false)",
-        );
-    }
-    if let Some(ControllerSettings::RedundancyResolution(r)) = &c
-        && r.obstacles != ObstacleSetting::GroundTruth
-        && cameras.is_empty()
-    {
-        let span = t.raw("obstacles").map_or(t.span(), |v| v.1);
-        t.error(
-            &span,
-            "obstacles from a camera need a [[camera]] (or obstacles = \"ground_truth\")",
-        );
+    if let Some(settings) = &c {
+        let uses = settings.obstacle_use();
+        if uses.acted_on && uses.source.from_camera() && cameras.is_empty() {
+            match settings {
+                ControllerSettings::CartesianImpedance(_) => t.error(
+                    &t.span(),
+                    "avoidance needs a [[camera]] for perception to see obstacles \
+                     (or set [controller.avoidance] enabled = false)",
+                ),
+                _ => t.error(
+                    &t.raw("obstacles").map_or(t.span(), |v| v.1),
+                    "obstacles from a camera need a [[camera]] (or obstacles = \"ground_truth\")",
+                ),
+            }
+        }
     }
     t.finish();
     c

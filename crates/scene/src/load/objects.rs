@@ -6,7 +6,7 @@ use nalgebra::{Point3, UnitQuaternion};
 use super::motion::waypoint_list;
 use crate::motion::MotionScript;
 use crate::reader::Table;
-use crate::types::{Obstacle, Shape, ShapePart};
+use crate::types::{Obstacle, Shape, ShapeKind, ShapePart};
 
 pub(super) fn obstacle(t: &Table<'_, '_>, name: &str) -> Option<Obstacle> {
     let shape = shape_parts(t);
@@ -54,17 +54,8 @@ pub(super) fn obstacle(t: &Table<'_, '_>, name: &str) -> Option<Obstacle> {
 }
 
 /// The shape keys of a table (`shape` plus its dimensions) as obstacle parts.
-fn shape_parts(t: &Table<'_, '_>) -> Option<(String, Vec<ShapePart>)> {
-    let kinds = [
-        "box",
-        "sphere",
-        "capsule",
-        "stick",
-        "cylinder",
-        "container",
-        "compound",
-    ];
-    let choices: Vec<(&str, &str)> = kinds.iter().map(|k| (*k, *k)).collect();
+fn shape_parts(t: &Table<'_, '_>) -> Option<(ShapeKind, Vec<ShapePart>)> {
+    let choices: Vec<(&str, ShapeKind)> = ShapeKind::ALL.iter().map(|k| (k.name(), *k)).collect();
     let kind = t.kind_choice("shape", None, &choices)?;
     let single = |shape: Option<Shape>| shape.map(|s| vec![ShapePart::at_origin(s)]);
     let axis_capsule = |default_radius: Option<f64>| -> Option<Shape> {
@@ -92,7 +83,7 @@ fn shape_parts(t: &Table<'_, '_>) -> Option<(String, Vec<ShapePart>)> {
         })
     };
     let parts = match kind {
-        "box" => {
+        ShapeKind::Box => {
             let half = t.opt_vec3("half_extents");
             match half {
                 Some((h, span)) if h.iter().any(|v| *v <= 0.0) => {
@@ -116,13 +107,13 @@ fn shape_parts(t: &Table<'_, '_>) -> Option<(String, Vec<ShapePart>)> {
                 }
             }
         }
-        "sphere" => single(
+        ShapeKind::Sphere => single(
             t.positive("radius", None)
                 .map(|radius| Shape::Sphere { radius }),
         ),
-        "capsule" => single(axis_capsule(None)),
-        "stick" => single(axis_capsule(Some(Shape::DEFAULT_STICK_RADIUS))),
-        "cylinder" => {
+        ShapeKind::Capsule => single(axis_capsule(None)),
+        ShapeKind::Stick => single(axis_capsule(Some(Shape::DEFAULT_STICK_RADIUS))),
+        ShapeKind::Cylinder => {
             let radius = t.positive("radius", None);
             let length = t.positive("length", None);
             single(radius.zip(length).map(|(radius, l)| Shape::Cylinder {
@@ -130,7 +121,7 @@ fn shape_parts(t: &Table<'_, '_>) -> Option<(String, Vec<ShapePart>)> {
                 half_length: l / 2.0,
             }))
         }
-        "container" => {
+        ShapeKind::Container => {
             let inner = t.opt_vec3("inner_size");
             let wall = t.positive("wall", Some(ShapePart::DEFAULT_CONTAINER_WALL));
             match (inner, wall) {
@@ -150,7 +141,7 @@ fn shape_parts(t: &Table<'_, '_>) -> Option<(String, Vec<ShapePart>)> {
                 _ => None,
             }
         }
-        "compound" => {
+        ShapeKind::Compound => {
             let mut parts = Vec::new();
             let tables = t.tables("parts", &format!("{} part", t.context));
             if tables.is_empty() {
@@ -163,7 +154,7 @@ fn shape_parts(t: &Table<'_, '_>) -> Option<(String, Vec<ShapePart>)> {
             for p in tables {
                 let offset = p.pose();
                 match shape_parts(&p) {
-                    Some((k, sub)) if k != "compound" && k != "container" => {
+                    Some((k, sub)) if !matches!(k, ShapeKind::Compound | ShapeKind::Container) => {
                         parts.extend(sub.into_iter().map(|s| ShapePart {
                             offset: offset * s.offset,
                             shape: s.shape,
@@ -182,7 +173,6 @@ fn shape_parts(t: &Table<'_, '_>) -> Option<(String, Vec<ShapePart>)> {
             }
             complete.then_some(parts)
         }
-        _ => None,
     }?;
-    Some((kind.to_string(), parts))
+    Some((kind, parts))
 }

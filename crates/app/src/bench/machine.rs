@@ -1,0 +1,198 @@
+//! `workcell bench`: the camera frame (ideal, noisy; 1 and all threads), the physics step
+//! (arm alone, cell), whole runs and two side by side, and whole runs with 1, 2 and 3
+//! cameras fused.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use workcell_run::run_scene;
+use workcell_scene::Scene;
+use workcell_sensor::{CameraModel, DepthSensor, Frame, render_ideal_into};
+
+use super::timing::{cell_with_camera, median_s, pool, step_us, tell, vector_units, whole_run};
+
+/// What `workcell bench` measures.
+#[derive(Debug, Clone)]
+pub struct BenchRequest {
+    /// The scene measured; its first camera is the one timed.
+    pub scene: PathBuf,
+    /// Frames timed per variant (the median is printed).
+    pub frames: u32,
+    /// Simulated seconds of each whole run.
+    pub seconds: f64,
+}
+
+pub fn bench(args: &BenchRequest, say: &mut dyn FnMut(String)) -> Result<(), String> {
+    let (scene, sim) = cell_with_camera(&args.scene, &[])?;
+    let camera_settings = &scene.cameras[0];
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    tell!(
+        say,
+        "workcell bench: scene \"{}\", {} cores, {} ({}), {} build",
+        scene.name,
+        cores,
+        vector_units(),
+        std::env::consts::ARCH,
+        if cfg!(debug_assertions) {
+            "debug"
+        } else {
+            "release"
+        }
+    );
+
+    // The frame: the cell after one step, ideal and with the scene's noise.
+    let snapshot = sim.snapshot();
+    let camera = CameraModel::from_scene(camera_settings);
+    let sensor = DepthSensor::from_scene(camera_settings, scene.seed, 0);
+    let mut frame = Frame::default();
+    let thread_counts = if cores > 1 { vec![1, cores] } else { vec![1] };
+    tell!(
+        say,
+        "frame, camera {} ({}x{}), median of {} (ms):",
+        camera_settings.name,
+        camera.width(),
+        camera.height(),
+        args.frames
+    );
+    // Where the renderer uses AVX2, also one thread without it (the same frames).
+    let mut variants: Vec<(usize, bool)> = thread_counts.iter().map(|&t| (t, true)).collect();
+    if workcell_sensor::wide_vector_units() {
+        variants.push((1, false));
+    }
+    for (threads, wide) in variants {
+        workcell_sensor::allow_wide_vector_units(wide);
+        let workers = pool(threads)?;
+        let ideal_ms = workers.install(|| {
+            median_s(args.frames, || {
+                render_ideal_into(&camera, &snapshot, true, &mut frame)
+            })
+        }) * 1e3;
+        let mut index = 0;
+        let noisy_ms = workers.install(|| {
+            median_s(args.frames, || {
+                index += 1;
+                sensor.capture_into(&snapshot, index, &mut frame);
+            })
+        }) * 1e3;
+        tell!(
+            say,
+            "  {threads} thread{:<2} ideal {ideal_ms:>7.2}   noisy {noisy_ms:>7.2}   noisy / ideal {:>5.2}{}",
+            if threads == 1 { "" } else { "s" },
+            noisy_ms / ideal_ms,
+            if wide { "" } else { "   (SSE2 only)" }
+        );
+    }
+    workcell_sensor::allow_wide_vector_units(true);
+
+    // The physics step: the arm alone, and in the cell.
+    let mut alone = scene.clone();
+    alone.obstacles.clear();
+    alone.people.clear();
+    alone.cameras.clear();
+    tell!(
+        say,
+        "physics step, held by gravity compensation (µs): arm alone {:.1}, in the cell {:.1}",
+        step_us(&alone)?,
+        step_us(&scene)?
+    );
+
+    // Whole runs, without recording.
+    let mut timed = scene.clone();
+    timed.ticks = Scene::ticks_for(args.seconds, scene.step)?;
+    let mut clean = timed.clone();
+    for camera in &mut clean.cameras {
+        camera.noise = camera.noise.without_noise();
+    }
+    let mut blind = timed.clone();
+    blind.cameras.clear();
+    tell!(
+        say,
+        "whole runs of {} s, no recording (× real time):",
+        args.seconds
+    );
+    tell!(
+        say,
+        "  the scene's noise {:>6.1}   ideal camera {:>6.1}   no camera {:>6.1}",
+        whole_run(&timed)?,
+        whole_run(&clean)?,
+        whole_run(&blind)?
+    );
+    // Two single-threaded runs side by side, as a sweep would run them.
+    let side_by_side: Result<Vec<f64>, String> = std::thread::scope(|s| {
+        let runs: Vec<_> = (0..2)
+            .map(|_| s.spawn(|| pool(1)?.install(|| whole_run(&timed))))
+            .collect();
+        runs.into_iter()
+            .map(|r| r.join().map_err(|_| "a run panicked".to_string())?)
+            .collect()
+    });
+    let side_by_side = side_by_side?;
+    tell!(
+        say,
+        "  two single-threaded runs side by side: {:.1} + {:.1} = {:.1} simulated s per wall s",
+        side_by_side[0],
+        side_by_side[1],
+        side_by_side.iter().sum::<f64>()
+    );
+    several_cameras(args, say)
+}
+
+/// Whole runs with 1, 2 and 3 cameras, each read by perception for whole-arm distancing
+/// and fused: the scene's first camera, turned about the robot's base by 120° for each
+/// one added (docs/perception.md, "Several cameras").
+fn several_cameras(args: &BenchRequest, say: &mut dyn FnMut(String)) -> Result<(), String> {
+    let avoiding: Vec<String> = [
+        "controller.kind=cartesian_impedance",
+        "controller.avoidance.strategy=distancing",
+        "controller.avoidance.whole_arm=true",
+    ]
+    .map(String::from)
+    .to_vec();
+    let base = crate::load_scene(&args.scene, &avoiding)?;
+    let first = base
+        .cameras
+        .first()
+        .ok_or("the scene has no [[camera]]")?
+        .clone();
+    let axis = base.robot.model.base_pose.translation.vector;
+    tell!(
+        say,
+        "whole runs of {} s with perception on every camera, fused (× real time; ms per frame \
+         and camera, developed beside the loop):",
+        args.seconds
+    );
+    for n in 1..=3usize {
+        let mut scene = base.clone();
+        scene.ticks = Scene::ticks_for(args.seconds, scene.step)?;
+        scene.cameras = (0..n)
+            .map(|k| {
+                let turn = workcell_model::Pose::from_parts(
+                    nalgebra::Translation3::new(axis.x, axis.y, 0.0),
+                    nalgebra::Rotation3::from_axis_angle(
+                        &nalgebra::Vector3::z_axis(),
+                        k as f64 * std::f64::consts::TAU / 3.0,
+                    ),
+                ) * workcell_model::Pose::translation(-axis.x, -axis.y, 0.0);
+                let mut camera = first.clone();
+                camera.name = format!("{}_{k}", first.name);
+                camera.pose = turn * first.pose;
+                camera.believed_pose = turn * first.believed_pose;
+                camera
+            })
+            .collect();
+        scene.perception.cameras = (0..n).collect();
+        let start = Instant::now();
+        let metrics = run_scene(&scene).map_err(|e| e.to_string())?;
+        let factor = metrics.sim_time_s / start.elapsed().as_secs_f64();
+        let ms = |us: Option<f64>| us.map_or("-".to_string(), |us| format!("{:.2}", us / 1e3));
+        tell!(
+            say,
+            "  {n} camera{:<2} {factor:>6.2}   sensor {:>6}   perception {:>6}   fusion {:>6}",
+            if n == 1 { "" } else { "s" },
+            ms(metrics.timing_us.sensor_frame),
+            ms(metrics.timing_us.perception_frame),
+            ms(metrics.timing_us.fusion),
+        );
+    }
+    Ok(())
+}

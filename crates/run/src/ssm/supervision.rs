@@ -1,0 +1,119 @@
+//! The supervisor acting on the run: every control point's separation from what the
+//! controller's estimate says may be a person, the verdict, and the protective stop's brake
+//! in place of the controller's torques.
+
+use nalgebra::{DVector, Vector3};
+use workcell_control::{
+    ControlOutput, ObstacleEstimate, ObstacleKind, ProtectiveBrake, ReferencePhase,
+};
+use workcell_model::{Data, Model};
+use workcell_safety::{Separation, Supervisor, Verdict};
+
+use super::SsmPlan;
+
+/// The speed of a point moving at `velocity` along `direction` (towards the other point),
+/// or its whole speed when the direction is undefined (the points coincide).
+pub(super) fn speed_towards(velocity: &Vector3<f64>, direction: &Vector3<f64>) -> f64 {
+    let length = direction.norm();
+    if length > 1e-9 {
+        velocity.dot(direction) / length
+    } else {
+        velocity.norm()
+    }
+}
+
+/// The supervisor acting on the run: the reference's phase for the controller, and the
+/// protective stop's brake in place of the controller's torques.
+pub(crate) struct Supervision {
+    supervisor: Supervisor,
+    stale_after: Option<f64>,
+    brake: ProtectiveBrake,
+    data: Data,
+    separations: Vec<Separation>,
+}
+
+impl Supervision {
+    pub fn new(model: &Model, step: f64, plan: &SsmPlan) -> Self {
+        Supervision {
+            supervisor: Supervisor::new(plan.settings.clone()),
+            stale_after: plan.stale_after,
+            brake: ProtectiveBrake::new(model, step),
+            data: Data::new(model),
+            separations: Vec::new(),
+        }
+    }
+
+    /// The verdict at `time` for the estimate seen from the measured joints: every control
+    /// point's separation from an obstacle point that may be a person, its speed and its
+    /// speed towards that point and, when measured, the obstacle's speed towards it. A
+    /// camera's estimate that has not arrived yet or is stale leaves the supervisor blind,
+    /// and the robot stops.
+    pub fn supervise(
+        &mut self,
+        model: &Model,
+        q: &DVector<f64>,
+        qd: &DVector<f64>,
+        estimate: Option<&ObstacleEstimate>,
+        time: f64,
+    ) -> Verdict {
+        self.separations.clear();
+        let measured = self.supervisor.settings.parameters.human_speed.measured;
+        let blind = self.stale_after.is_some_and(|limit| {
+            estimate.is_none_or(|e| {
+                // An age that is not a number is stale too.
+                let age = time - e.frame_time;
+                age.is_nan() || age > limit
+            })
+        });
+        if blind {
+            self.separations.push(Separation::BLIND);
+        } else if let Some(estimate) = estimate {
+            model.forward_kinematics(&mut self.data, q);
+            for p in estimate
+                .points
+                .iter()
+                .filter(|p| p.kind != ObstacleKind::Object)
+            {
+                let point = self.data.body_pose(p.body) * p.offset;
+                let v = model.point_velocity(&self.data, p.body, &point, qd);
+                let towards = p.obstacle - point;
+                self.separations.push(Separation {
+                    distance: p.distance,
+                    robot_speed: v.norm(),
+                    robot_speed_towards: speed_towards(&v, &towards),
+                    human_speed: measured.then(|| speed_towards(&p.obstacle_velocity, &-towards)),
+                });
+            }
+        }
+        self.supervisor.update(time, &self.separations)
+    }
+
+    /// Acts on the controller's `output` for `verdict`: while the protective stop holds,
+    /// the brake's torques replace the controller's (no force of its own is applied).
+    pub fn act(
+        &mut self,
+        verdict: &Verdict,
+        q: &DVector<f64>,
+        qd: &DVector<f64>,
+        output: &mut ControlOutput,
+    ) {
+        if verdict.stopped {
+            self.brake.torques(q, qd, &mut output.torques);
+            output.applied_forces.clear();
+        } else {
+            self.brake.release();
+        }
+    }
+
+    pub fn stops(&self) -> u64 {
+        self.supervisor.stops()
+    }
+}
+
+/// The phase for the controller from a verdict.
+pub(crate) fn phase_of(verdict: &Verdict) -> ReferencePhase {
+    ReferencePhase {
+        time: verdict.phase,
+        rate: verdict.rate,
+    }
+}
