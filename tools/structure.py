@@ -157,7 +157,10 @@ def resolve(path, here, tree, exported, depth=0):
     module = landing(path, here, tree)
     if module is None or depth > 8:
         return module
-    again = exported.get(module, {}).get(path.split("::")[-1])
+    # The item named past the module (a path may go on to a method or a variant).
+    segments = [s for s in path.split("::") if s not in ("crate", "super", "self")]
+    rest = [s for s in segments if s not in module] or [segments[-1]]
+    again = exported.get(module, {}).get(rest[0])
     if again is not None and again != path:
         target = resolve(again, module, tree, exported, depth + 1)
         if target is not None:
