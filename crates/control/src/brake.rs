@@ -68,7 +68,7 @@ impl ProtectiveBrake {
         }
         self.model
             .inverse_dynamics(&mut self.data, q, qd, &self.acceleration, tau);
-        crate::saturate(&self.model, tau);
+        crate::controller::saturate(&self.model, tau);
     }
 
     /// The posture held, once the arm stands.

@@ -3,13 +3,14 @@
 
 use nalgebra::{DMatrix, DVector, Matrix6xX, Point3, Vector3, Vector6};
 use workcell_model::linalg::{Damping, task_space_inertia};
-use workcell_model::{BodyId, Data, Model, Pose};
+use workcell_model::{Data, Model, Pose};
 
-use crate::{
-    AppliedForce, ControlError, ControlInput, ControlOutput, Controller, SafeStopReason,
-    add_joint_spring, check_torques, critical_joint_damping, damping_for_ratio, leave_out_fingers,
-    orientation_error,
+use crate::controller::{
+    AppliedForce, ControlError, ControlInput, ControlOutput, Controller, Reference,
+    add_joint_spring, check_torques, critical_joint_damping, damping_for_ratio,
+    estimate_stop_reason, leave_out_fingers, orientation_error,
 };
+use crate::safe_stop::SafeStopReason;
 
 /// When and how the controller stops the arm instead of avoiding: perception silent for
 /// longer than `stale_after`, an invalid estimate, or non-finite task torques. The arm then
@@ -29,69 +30,6 @@ impl Default for SafeStop {
             stale_after: 0.2,
             stiffness: 200.0,
         }
-    }
-}
-
-/// One point of the robot and the obstacle nearest to it, as perception estimated them.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ControlPointEstimate {
-    /// The body the control point is fixed to.
-    pub body: BodyId,
-    /// The control point in the body's frame.
-    pub offset: Point3<f64>,
-    /// The obstacle point (world).
-    pub obstacle: Point3<f64>,
-    /// The distance to use (occlusion handling included; may be below the direct distance).
-    pub distance: f64,
-    /// The obstacle point's estimated velocity (m/s, world; zero when not estimated).
-    pub obstacle_velocity: Vector3<f64>,
-    /// What the obstacle point belongs to, as far as the source knows.
-    pub kind: ObstacleKind,
-}
-
-/// What an estimated obstacle point belongs to: a depth camera cannot tell, the
-/// simulation's ground truth can.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ObstacleKind {
-    Unknown,
-    Person,
-    /// An object that is not a person (a box, a fixture, a tool).
-    Object,
-}
-
-/// What perception last told the controller.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct ObstacleEstimate {
-    /// Simulated time of the camera frame it came from (s).
-    pub frame_time: f64,
-    /// One entry per control point that has an obstacle in its zone.
-    pub points: Vec<ControlPointEstimate>,
-    /// Perception's own request to stop the arm (it cannot trust or see enough), if any.
-    pub stop: Option<SafeStopReason>,
-}
-
-/// Why a controller that depends on perception must stop at `input`: no estimate or one
-/// older than `stale_after` (s, from its frame's exposure), one holding a non-finite value,
-/// or one that asks for a stop itself.
-pub(crate) fn estimate_stop_reason(
-    input: &ControlInput<'_>,
-    stale_after: f64,
-) -> Option<SafeStopReason> {
-    let Some(estimate) = input.obstacles else {
-        return (input.time > stale_after).then_some(SafeStopReason::StalePerception);
-    };
-    let valid = estimate.frame_time.is_finite()
-        && estimate.points.iter().all(|p| {
-            p.distance.is_finite()
-                && p.obstacle.coords.iter().all(|v| v.is_finite())
-                && p.offset.coords.iter().all(|v| v.is_finite())
-        });
-    if !valid {
-        Some(SafeStopReason::InvalidEstimate)
-    } else if input.time - estimate.frame_time > stale_after {
-        Some(SafeStopReason::StalePerception)
-    } else {
-        estimate.stop
     }
 }
 
@@ -203,9 +141,6 @@ impl Default for ImpedanceGains {
         }
     }
 }
-
-/// A moving EE reference: pose, linear and angular velocity (world) at a time.
-pub type Reference = Box<dyn Fn(f64) -> (Pose, Vector3<f64>, Vector3<f64>) + Send>;
 
 /// τ = Jᵀ(K e − D ẋ + F) + g(q) + N(K_n (q₀ − q) − D_n q̇): a spring-damper holding the EE
 /// pose (position and orientation), repulsive forces F superposed at their control points

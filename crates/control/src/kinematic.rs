@@ -11,17 +11,18 @@ use nalgebra::{DMatrix, DVector, Matrix6xX, Point3, Vector3};
 use workcell_model::linalg::Damping;
 use workcell_model::{BodyId, Data, Model, Pose};
 
-use crate::cartesian::estimate_stop_reason;
+use crate::controller::{
+    ControlError, ControlInput, ControlOutput, Controller, Reference, ReferencePhase, Signal,
+    check_torques, critical_joint_damping, estimate_stop_reason, leave_out_fingers,
+    orientation_error,
+};
+use crate::estimate::ObstacleEstimate;
 use crate::fuzzy::FuzzyBlend;
 use crate::redundancy::{
     self, ObstacleTask, Resolved, Task, Transition, gradient_projection, maciejewski_klein,
     parallel_system, task_transition,
 };
-use crate::{
-    ControlError, ControlInput, ControlOutput, Controller, ObstacleEstimate, Reference,
-    ReferencePhase, SafeStopReason, Signal, check_torques, critical_joint_damping,
-    leave_out_fingers, orientation_error,
-};
+use crate::safe_stop::SafeStopReason;
 
 /// What the EE task controls.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -11,7 +11,7 @@
 use nalgebra::{DMatrix, DVector};
 use workcell_model::linalg::{Damping, damped_pseudo_inverse, null_space_projector};
 
-use crate::ControlError;
+use crate::controller::ControlError;
 use crate::fuzzy::falling_cosine;
 
 /// The EE task at one instant.

@@ -38,6 +38,7 @@ mod kinematics;
 pub mod linalg;
 mod mesh;
 mod model;
+mod rigid;
 pub mod robots;
 mod spatial;
 mod urdf;

@@ -5,7 +5,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::model::{Pose, RigidInertia};
+use crate::rigid::{Pose, RigidInertia};
 
 /// `m v` for a 3×3 matrix, written out: nalgebra's generic product does not unroll as well
 /// in these hot loops.

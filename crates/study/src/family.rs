@@ -12,7 +12,7 @@ use workcell_scene::{
 
 use crate::approach::{self, Approach};
 use crate::cell::BaseCell;
-use crate::draw::{Draw, Value};
+use crate::values::{Draw, Value};
 
 /// How one quantity is drawn.
 #[derive(Debug, Clone, PartialEq)]

@@ -12,12 +12,13 @@ mod cell;
 mod draw;
 mod family;
 mod search;
+mod values;
 
 pub use approach::{
     Approach, ApproachDraw, ArrivalReach, ArrivalReachDraw, HandReach, HandReachDraw,
     ObjectApproach, ObjectApproachDraw, WalkIn, WalkInDraw,
 };
 pub use cell::Target;
-pub use draw::{Draw, Drawn, Value};
 pub use family::{Distribution, Family, Method, Quantity, Robustness, load_family, parse_family};
 pub use search::{Dimension, DimensionKind, Point, Sampler, Search, SearchSettings, Space};
+pub use values::{Draw, Drawn, Value};

@@ -4,7 +4,7 @@
 use nalgebra::{UnitQuaternion, Vector3};
 use workcell_scene::reader::Table;
 
-use super::{interval, missing, pick_target, targets, toml_point, within};
+use super::common::{interval, missing, pick_target, targets, toml_point, within};
 use crate::cell::{BaseCell, Target};
 
 /// An object approach: the obstacle starts `start_distance` from a point of the robot at its

@@ -2,7 +2,7 @@
 
 use workcell_scene::reader::Table;
 
-use super::{interval, person, pick_target, targets, toml_point, within};
+use super::common::{interval, person, pick_target, targets, toml_point, within};
 use crate::cell::{BaseCell, RobotCapsule, StandingFigure, Target};
 
 /// A hand reach: the person stands `distance` from the robot's base in the direction

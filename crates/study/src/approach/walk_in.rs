@@ -3,7 +3,7 @@
 
 use workcell_scene::reader::Table;
 
-use super::{interval, person, pick_target, targets, toml_point, within};
+use super::common::{interval, person, pick_target, targets, toml_point, within};
 use crate::cell::{BaseCell, StandingFigure, Target};
 
 /// A walk-in: the person starts `start_distance` from the robot's base in the direction
