@@ -81,19 +81,21 @@ def module_tree(src, root_file):
     return tree
 
 
+def block_end(code, brace):
+    """The index of the `}` that closes the `{` at index `brace`."""
+    depth, i = 0, brace
+    while i < len(code):
+        depth += code[i] == "{"
+        depth -= code[i] == "}"
+        if depth == 0:
+            break
+        i += 1
+    return i
+
+
 def inline_modules(code):
     """The spans of `mod name { … }` blocks (a test module, say)."""
-    spans = []
-    for m in re.finditer(r"\bmod\s+\w+\s*\{", code):
-        depth, i = 0, m.end() - 1
-        while i < len(code):
-            depth += code[i] == "{"
-            depth -= code[i] == "}"
-            if depth == 0:
-                break
-            i += 1
-        spans.append((m.start(), i))
-    return spans
+    return [(m.start(), block_end(code, m.end() - 1)) for m in re.finditer(r"\bmod\s+\w+\s*\{", code)]
 
 
 def use_paths(code):
@@ -246,13 +248,7 @@ def long_functions(file, code):
         semicolon = code.find(";", m.end())
         if brace < 0 or (0 <= semicolon < brace):
             continue
-        depth, i = 0, brace
-        while i < len(code):
-            depth += code[i] == "{"
-            depth -= code[i] == "}"
-            if depth == 0:
-                break
-            i += 1
+        i = block_end(code, brace)
         start = code.count("\n", 0, m.start()) + 1
         length = code.count("\n", m.start(), i) + 1
         if length > FUNCTION_LIMIT:

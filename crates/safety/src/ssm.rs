@@ -1,7 +1,8 @@
 //! Speed and separation monitoring: the protective separation distance, speed scaling and
 //! the protective stop (docs/safety.md, "Speed and separation monitoring").
 
-/// The person's speed towards the robot that S_h assumes.
+/// The person's speed towards the robot that S_h assumes. The standard's figures are a
+/// scene's defaults (`[ssm]`, workcell-scene's `SsmSettings`), their one home.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HumanSpeed {
     /// Walking speed (m/s; ISO 13855: 1.6).
@@ -11,17 +12,6 @@ pub struct HumanSpeed {
     pub reach_range: f64,
     /// Also take the measured speed towards the robot, when it is larger (directed speed).
     pub measured: bool,
-}
-
-impl Default for HumanSpeed {
-    fn default() -> Self {
-        HumanSpeed {
-            walking: 1.6,
-            reaching: 2.0,
-            reach_range: 0.5,
-            measured: false,
-        }
-    }
 }
 
 impl HumanSpeed {

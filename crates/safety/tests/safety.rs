@@ -8,6 +8,20 @@ use workcell_safety::{
     StoppingTable, Supervisor, SupervisorSettings, TimeScaling, effective_mass,
     protective_distance, quasi_static_contact, region_of_part, speed_scale, transient_contact,
 };
+use workcell_scene::SsmSettings;
+
+/// The person's speeds a scene assumes unless told otherwise: ISO 13855's walking speed,
+/// the reaching hand's within its range (workcell-scene's `SsmSettings`, the one home of
+/// these defaults; the tests below hold them to the standard's numbers).
+fn standard_speed() -> HumanSpeed {
+    let s = SsmSettings::default();
+    HumanSpeed {
+        walking: s.walking_speed,
+        reaching: s.reaching_speed,
+        reach_range: s.reach_range,
+        measured: s.measured_speed,
+    }
+}
 
 fn nothing() -> SsmParameters {
     SsmParameters {
@@ -27,11 +41,21 @@ fn nothing() -> SsmParameters {
 }
 
 #[test]
+fn a_scene_assumes_the_standards_human_speeds_by_default() {
+    // ISO 13855: a walking body at 1.6 m/s, a hand or arm at 2.0 m/s; the reach within
+    // which the hand's speed is assumed, 0.5 m (docs/safety.md, "Speed and separation
+    // monitoring").
+    let s = standard_speed();
+    assert_eq!((s.walking, s.reaching, s.reach_range), (1.6, 2.0, 0.5));
+    assert!(!s.measured, "directed speed is opt-in");
+}
+
+#[test]
 fn each_term_of_the_protective_distance_alone() {
     let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
     // S_h = v_h (T_r + T_s): walking 1.6 m/s, 0.1 + 0.3 s.
     let p = SsmParameters {
-        human_speed: HumanSpeed::default(),
+        human_speed: standard_speed(),
         reaction_time: 0.1,
         stopping_time: 0.3,
         ..nothing()
@@ -48,7 +72,7 @@ fn each_term_of_the_protective_distance_alone() {
     let directed = SsmParameters {
         human_speed: HumanSpeed {
             measured: true,
-            ..HumanSpeed::default()
+            ..standard_speed()
         },
         ..p
     };
@@ -300,7 +324,7 @@ fn stopping_figures_are_interpolated_in_speed() {
 fn supervisor() -> Supervisor {
     Supervisor::new(SupervisorSettings {
         parameters: SsmParameters {
-            human_speed: HumanSpeed::default(),
+            human_speed: standard_speed(),
             reaction_time: 0.1,
             ..nothing()
         },

@@ -1,83 +1,10 @@
-//! What `workcell check` says of a valid scene beyond its summary: the controller in one
-//! line, and the settings that will not work as meant.
+//! What `workcell check` warns of in a valid scene: the settings that will not work as
+//! meant.
 
-use crate::types::{Camera, ControllerSettings, InnerLoop, RedundancyStrategy, Scene, TaskSpace};
+use crate::reader::rounded;
+use crate::types::{Camera, Scene};
 
 impl Scene {
-    /// One line on the controller: its kind and the settings that matter most.
-    pub fn describe_controller(&self) -> String {
-        let scene = self;
-        match &scene.controller {
-            ControllerSettings::RedundancyResolution(r) => {
-                let strategy = match &r.strategy {
-                    RedundancyStrategy::Tracking => "tracking".to_string(),
-                    RedundancyStrategy::GradientProjection { gain } => {
-                        format!("gradient_projection (K0 {gain})")
-                    }
-                    RedundancyStrategy::MaciejewskiKlein(t) => format!(
-                        "maciejewski_klein (d_m {} m, inner {} m, v_o {} m/s)",
-                        t.threshold, t.inner, t.speed
-                    ),
-                    RedundancyStrategy::TaskTransition(t) => format!(
-                        "task_transition (d_m {} m, inner {} m, v_o {} m/s)",
-                        t.threshold, t.inner, t.speed
-                    ),
-                    RedundancyStrategy::ParallelSystem(p) => format!(
-                        "parallel_system (elbow {}, d_o {} m, d_c {} m, v_max {} m/s)",
-                        p.elbow_joint, p.influence, p.close, p.max_speed
-                    ),
-                };
-                let inner = match &r.inner_loop {
-                    InnerLoop::ComputedTorque { .. } => "computed torque",
-                    InnerLoop::JointImpedance { .. } => "joint impedance",
-                };
-                let task = match r.task {
-                    TaskSpace::Position => "position",
-                    TaskSpace::Planar => "planar",
-                    TaskSpace::Pose => "pose",
-                };
-                format!(
-                    "redundancy_resolution: {strategy}; {task} task, K {} 1/s; {inner}",
-                    r.task_gain,
-                )
-            }
-            ControllerSettings::CartesianImpedance(c) => {
-                let avoidance = &c.avoidance;
-                let repulsion = if avoidance.enabled {
-                    format!(
-                        "repulsion {:?} up to {} N ({}), stop after {} s without perception",
-                        avoidance.strategy,
-                        avoidance.max_force,
-                        if avoidance.whole_arm {
-                            "whole arm"
-                        } else {
-                            "EE only"
-                        },
-                        rounded(scene.stale_after(c.stale_after))
-                    )
-                } else {
-                    "no avoidance".to_string()
-                };
-                format!(
-                    "cartesian_impedance: K {:?} N/m, {:?} N·m/rad, damping ratio {}; {repulsion}",
-                    c.stiffness, c.rotational_stiffness, c.damping_ratio
-                )
-            }
-            ControllerSettings::JointImpedance {
-                stiffness, damping, ..
-            } => format!(
-                "joint_impedance: K {stiffness:?} N·m/rad, {}",
-                if damping.is_some() {
-                    "damping as given"
-                } else {
-                    "critically damped"
-                }
-            ),
-            ControllerSettings::None => "none (no torque)".to_string(),
-            ControllerSettings::GravityCompensation => "gravity_compensation".to_string(),
-        }
-    }
-
     /// What a valid scene sets that will not work as meant: a `stale_after` below the age the
     /// perception camera's newest frame reaches between two frames (the arm then stops and
     /// resumes with every frame).
@@ -94,11 +21,6 @@ impl Scene {
         warnings.extend(learning_warning(scene));
         warnings
     }
-}
-
-/// `x` without the last bits of rounding noise (0.433, not 0.43300000000000005).
-fn rounded(x: f64) -> f64 {
-    (x * 1e9).round() / 1e9
 }
 
 /// A learned background takes whatever stands in view while it learns for the static cell:

@@ -197,6 +197,11 @@ fn number_problem(v: f64) -> Option<String> {
 
 pub(crate) use workcell_model::shown_number as shown;
 
+/// `x` without the last bits of rounding noise (0.433, not 0.43300000000000005).
+pub(crate) fn rounded(x: f64) -> f64 {
+    (x * 1e9).round() / 1e9
+}
+
 /// A raw value with its position.
 /// A raw TOML value and its place in the text.
 pub type SpannedValue<'r, 'i> = (&'r DeValue<'i>, Range<usize>);

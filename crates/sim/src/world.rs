@@ -255,132 +255,14 @@ impl Simulation {
         world.integration_parameters.max_ccd_substeps = 0;
 
         // Robot bodies at q = 0; the initial posture is set through the multibody below.
-        let zero = DVector::zeros(model.dof());
-        let mut data = workcell_model::Data::new(model);
-        model.forward_kinematics(&mut data, &zero);
-        let mut links = Vec::with_capacity(model.body_count());
-        for (i, body) in model.bodies().iter().enumerate() {
-            let builder = if i == 0 {
-                RigidBodyBuilder::fixed()
-            } else {
-                let inertia = &body.inertia;
-                let mass_properties = MassProperties::with_inertia_matrix(
-                    convert::point(&inertia.com),
-                    inertia.mass,
-                    convert::matrix(&inertia.inertia_com),
-                );
-                RigidBodyBuilder::dynamic()
-                    .additional_mass_properties(mass_properties)
-                    .can_sleep(false)
-            };
-            let handle = world.bodies.insert(
-                builder
-                    .pose(convert::pose(data.body_pose(BodyId(i))))
-                    .user_data(encode(ObjectId::Robot(BodyId(i)))),
-            );
-            links.push(handle);
-        }
+        let links = robot_bodies(&mut world, model);
         // Robot body pairs that may not touch are kept apart by collision groups (one group
         // per body, filtering out its excluded partners); a robot of more bodies than there
         // are groups falls back to a contact-filter hook.
         let excluded = excluded_pairs(model);
         let groups = robot_groups(model.body_count(), &excluded);
-        // With `robot.collision = "convex"`, each box, cylinder and mesh is its convex hull
-        // and the capsules fitted to it step aside (a hull that cannot be built, from points
-        // all in one plane, keeps its capsules).
-        let mut hulls = Vec::new();
-        let mut capsule_in_use = vec![true; model.capsules().len()];
-        if scene.robot.collision == RobotCollision::Convex {
-            for hull in model.collision_hulls() {
-                let points: Vec<_> = hull.points.iter().map(convert::point).collect();
-                let Some(shape) = ConvexPolyhedron::from_convex_hull(&points) else {
-                    continue;
-                };
-                for k in hull.capsules.clone() {
-                    capsule_in_use[k] = false;
-                }
-                hulls.push(RobotHull {
-                    body: hull.body,
-                    capsule: hull.capsules.start,
-                    shape,
-                });
-            }
-        }
-        let robot_colliders = model
-            .capsules()
-            .iter()
-            .zip(&capsule_in_use)
-            .filter(|(_, used)| **used)
-            .map(|(capsule, _)| {
-                let (shape, offset) = capsule_shape(capsule);
-                (capsule.body, shape_collider(&shape, &offset))
-            })
-            .chain(hulls.iter().map(|hull| {
-                (
-                    hull.body,
-                    ColliderBuilder::new(SharedShape::new(hull.shape.clone())),
-                )
-            }))
-            .collect::<Vec<_>>();
-        for (body, builder) in robot_colliders {
-            let mut builder = builder.user_data(encode(ObjectId::Robot(body)));
-            builder = match &groups {
-                Some(groups) => builder.collision_groups(groups[body.0]),
-                None => builder.active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS),
-            };
-            if body.0 == 0 {
-                // The fixed base still reports touching scripted objects (not the floor).
-                builder = builder.active_collision_types(
-                    ActiveCollisionTypes::default() | ActiveCollisionTypes::KINEMATIC_FIXED,
-                );
-            }
-            world
-                .colliders
-                .insert_with_parent(builder, links[body.0], &mut world.bodies);
-        }
-
-        // One multibody joint per movable joint. Joint frames put the engine's x axis on the
-        // model's joint axis: frame 1 = joint origin · R in the parent, frame 2 = R in the
-        // child, so the relative pose is R · rot_x(q) · R⁻¹ = rot(axis, q) after the origin,
-        // exactly the model's joint transform, and the engine coordinate equals q.
-        let mut multibody = None;
-        for (i, body) in model.bodies().iter().enumerate().skip(1) {
-            let joint = body
-                .joint
-                .as_ref()
-                .expect("every body but the base has a joint");
-            let r = x_onto(&joint.axis);
-            let (locked, free_axis) = match joint.kind {
-                JointKind::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX),
-                _ => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX),
-            };
-            let origin = convert::pose(&body.joint_origin);
-            let mut builder = GenericJointBuilder::new(locked)
-                .local_frame1(origin * EnginePose::from_rotation(r))
-                .local_frame2(EnginePose::from_rotation(r))
-                .contacts_enabled(false);
-            if joint.lower.is_finite() && joint.upper.is_finite() {
-                builder = builder.limits(free_axis, [joint.lower, joint.upper]);
-            }
-            if let Some(mimic) = &body.mimic {
-                // A mimic joint is position-driven: a stiff motor holds it at its master's
-                // scaled position (targets set every step, see `drive_mimic_joints`).
-                builder = builder
-                    .motor_model(free_axis, MotorModel::AccelerationBased)
-                    .motor_position(free_axis, mimic.offset, MIMIC_STIFFNESS, MIMIC_DAMPING);
-            }
-            let parent = body.parent.expect("a jointed body has a parent");
-            world
-                .multibody_joints
-                .insert(links[parent.0], links[i], builder.build(), true)
-                .expect("a tree inserts without loops");
-            multibody = world
-                .multibody_joints
-                .rigid_body_link(links[i])
-                .map(|l| l.multibody);
-        }
-        let multibody = multibody.expect("the model has at least one joint");
-
+        let (hulls, capsule_in_use) = robot_colliders(&mut world, scene, &links, groups.as_deref());
+        let multibody = robot_joints(&mut world, model, &links);
         let excluded = excluded
             .into_iter()
             .map(|(a, b)| (links[a.0], links[b.0]))
@@ -1039,4 +921,153 @@ fn part_pose(
         EnginePose::from_parts(convert::point(&centre), rotation),
         rotation,
     )
+}
+
+/// The robot's bodies at q = 0, inserted into `world` in the model's order: the base fixed,
+/// every other body dynamic with its mass properties.
+fn robot_bodies(world: &mut PhysicsWorld, model: &Model) -> Vec<RigidBodyHandle> {
+    let zero = DVector::zeros(model.dof());
+    let mut data = workcell_model::Data::new(model);
+    model.forward_kinematics(&mut data, &zero);
+    let mut links = Vec::with_capacity(model.body_count());
+    for (i, body) in model.bodies().iter().enumerate() {
+        let builder = if i == 0 {
+            RigidBodyBuilder::fixed()
+        } else {
+            let inertia = &body.inertia;
+            let mass_properties = MassProperties::with_inertia_matrix(
+                convert::point(&inertia.com),
+                inertia.mass,
+                convert::matrix(&inertia.inertia_com),
+            );
+            RigidBodyBuilder::dynamic()
+                .additional_mass_properties(mass_properties)
+                .can_sleep(false)
+        };
+        let handle = world.bodies.insert(
+            builder
+                .pose(convert::pose(data.body_pose(BodyId(i))))
+                .user_data(encode(ObjectId::Robot(BodyId(i)))),
+        );
+        links.push(handle);
+    }
+    links
+}
+
+/// The robot's colliders on its bodies `links`: its capsules or, with `robot.collision =
+/// "convex"`, the convex hull of each box, cylinder and mesh in place of the capsules fitted
+/// to it (a hull that cannot be built, from points all in one plane, keeps its capsules).
+/// Bodies that may not touch are kept apart by `groups` (or a contact-filter hook without).
+/// The hulls, and per capsule whether it is in use.
+fn robot_colliders(
+    world: &mut PhysicsWorld,
+    scene: &Scene,
+    links: &[RigidBodyHandle],
+    groups: Option<&[InteractionGroups]>,
+) -> (Vec<RobotHull>, Vec<bool>) {
+    let model = &scene.robot.model;
+    // With `robot.collision = "convex"`, each box, cylinder and mesh is its convex hull
+    // and the capsules fitted to it step aside (a hull that cannot be built, from points
+    // all in one plane, keeps its capsules).
+    let mut hulls = Vec::new();
+    let mut capsule_in_use = vec![true; model.capsules().len()];
+    if scene.robot.collision == RobotCollision::Convex {
+        for hull in model.collision_hulls() {
+            let points: Vec<_> = hull.points.iter().map(convert::point).collect();
+            let Some(shape) = ConvexPolyhedron::from_convex_hull(&points) else {
+                continue;
+            };
+            for k in hull.capsules.clone() {
+                capsule_in_use[k] = false;
+            }
+            hulls.push(RobotHull {
+                body: hull.body,
+                capsule: hull.capsules.start,
+                shape,
+            });
+        }
+    }
+    let robot_colliders = model
+        .capsules()
+        .iter()
+        .zip(&capsule_in_use)
+        .filter(|(_, used)| **used)
+        .map(|(capsule, _)| {
+            let (shape, offset) = capsule_shape(capsule);
+            (capsule.body, shape_collider(&shape, &offset))
+        })
+        .chain(hulls.iter().map(|hull| {
+            (
+                hull.body,
+                ColliderBuilder::new(SharedShape::new(hull.shape.clone())),
+            )
+        }))
+        .collect::<Vec<_>>();
+    for (body, builder) in robot_colliders {
+        let mut builder = builder.user_data(encode(ObjectId::Robot(body)));
+        builder = match groups {
+            Some(groups) => builder.collision_groups(groups[body.0]),
+            None => builder.active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS),
+        };
+        if body.0 == 0 {
+            // The fixed base still reports touching scripted objects (not the floor).
+            builder = builder.active_collision_types(
+                ActiveCollisionTypes::default() | ActiveCollisionTypes::KINEMATIC_FIXED,
+            );
+        }
+        world
+            .colliders
+            .insert_with_parent(builder, links[body.0], &mut world.bodies);
+    }
+    (hulls, capsule_in_use)
+}
+
+/// One multibody joint per movable joint between the robot's bodies `links`; the
+/// multibody they form.
+fn robot_joints(
+    world: &mut PhysicsWorld,
+    model: &Model,
+    links: &[RigidBodyHandle],
+) -> MultibodyIndex {
+    // One multibody joint per movable joint. Joint frames put the engine's x axis on the
+    // model's joint axis: frame 1 = joint origin · R in the parent, frame 2 = R in the
+    // child, so the relative pose is R · rot_x(q) · R⁻¹ = rot(axis, q) after the origin,
+    // exactly the model's joint transform, and the engine coordinate equals q.
+    let mut multibody = None;
+    for (i, body) in model.bodies().iter().enumerate().skip(1) {
+        let joint = body
+            .joint
+            .as_ref()
+            .expect("every body but the base has a joint");
+        let r = x_onto(&joint.axis);
+        let (locked, free_axis) = match joint.kind {
+            JointKind::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX),
+            _ => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX),
+        };
+        let origin = convert::pose(&body.joint_origin);
+        let mut builder = GenericJointBuilder::new(locked)
+            .local_frame1(origin * EnginePose::from_rotation(r))
+            .local_frame2(EnginePose::from_rotation(r))
+            .contacts_enabled(false);
+        if joint.lower.is_finite() && joint.upper.is_finite() {
+            builder = builder.limits(free_axis, [joint.lower, joint.upper]);
+        }
+        if let Some(mimic) = &body.mimic {
+            // A mimic joint is position-driven: a stiff motor holds it at its master's
+            // scaled position (targets set every step, see `drive_mimic_joints`).
+            builder = builder
+                .motor_model(free_axis, MotorModel::AccelerationBased)
+                .motor_position(free_axis, mimic.offset, MIMIC_STIFFNESS, MIMIC_DAMPING);
+        }
+        let parent = body.parent.expect("a jointed body has a parent");
+        world
+            .multibody_joints
+            .insert(links[parent.0], links[i], builder.build(), true)
+            .expect("a tree inserts without loops");
+        multibody = world
+            .multibody_joints
+            .rigid_body_link(links[i])
+            .map(|l| l.multibody);
+    }
+    multibody.expect("the model has at least one joint")
 }

@@ -58,7 +58,12 @@ impl Assembly {
                 p.reaches.len()
             ));
         }
-        lines.push(format!("  controller: {}", scene.describe_controller()));
+        lines.push(format!(
+            "  controller: {}",
+            scene
+                .controller
+                .describe(scene.stale_after(scene.obstacle_use().stale_after))
+        ));
         lines.push(format!(
             "  obstacle estimates: {}",
             assembly.obstacles.describe(scene)

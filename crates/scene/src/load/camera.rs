@@ -39,121 +39,8 @@ fn camera(t: &Table<'_, '_>, index: usize, step: Option<f64>) -> Option<Camera> 
     let name = t
         .opt_str("name")
         .map_or_else(|| format!("camera{}", index + 1), |v| v.0.to_string());
-    let mut intrinsics = Intrinsics::KINECT_V2;
-    match t.choice(
-        "preset",
-        Some("kinect_v2"),
-        &[("kinect_v2", "kinect_v2"), ("custom", "custom")],
-    ) {
-        Some("custom") => {
-            let width = t.opt_u64("width");
-            let height = t.opt_u64("height");
-            let (fx, fy) = (t.positive("fx", None), t.positive("fy", None));
-            let (cx, cy) = (
-                t.f64("cx", "principal point x (pixels)"),
-                t.f64("cy", "principal point y (pixels)"),
-            );
-            for (key, value) in [("width", &width), ("height", &height)] {
-                if let Some((v, span)) = value
-                    && !(1..=65535).contains(v)
-                {
-                    t.error(
-                        span,
-                        format!("{key} must be between 1 and 65535 pixels (got {v})"),
-                    );
-                }
-            }
-            if width.is_none() || height.is_none() {
-                t.error(
-                    &t.span(),
-                    "a custom camera needs `width` and `height` (pixels)",
-                );
-            }
-            if let (Some((w, span)), Some((h, _))) = (&width, &height)
-                && w * h > Intrinsics::MAX_PIXELS
-            {
-                t.error(
-                    span,
-                    format!(
-                        "a {w} × {h} camera has {} pixels; a camera may have at most {} \
-                         (2048 × 2048): each pixel takes about 150 bytes per frame in flight",
-                        w * h,
-                        Intrinsics::MAX_PIXELS
-                    ),
-                );
-            }
-            intrinsics = Intrinsics {
-                width: width.map_or(0, |v| v.0 as u32),
-                height: height.map_or(0, |v| v.0 as u32),
-                fx: fx.unwrap_or(1.0),
-                fy: fy.unwrap_or(1.0),
-                cx: cx.unwrap_or(0.0),
-                cy: cy.unwrap_or(0.0),
-                distortion: [0.0; 3],
-            };
-        }
-        _ => {
-            // A preset may still have its focal length or centre overridden.
-            for (key, slot) in [("fx", &mut intrinsics.fx), ("fy", &mut intrinsics.fy)] {
-                if let Some(v) = t.positive(key, Some(*slot)) {
-                    *slot = v;
-                }
-            }
-            for (key, slot) in [("cx", &mut intrinsics.cx), ("cy", &mut intrinsics.cy)] {
-                *slot = t.f64_or(key, *slot);
-            }
-        }
-    }
-    if let Some((k, _)) = t.opt_fixed("distortion", 3) {
-        intrinsics.distortion = [k[0], k[1], k[2]];
-    }
-    let position = t.vec3("position", "camera position in the world (m)");
-    let look_at = t.opt_vec3("look_at");
-    let rpy = t.opt_vec3("rpy_deg");
-    // `look_at` turns the camera about the world's up unless told otherwise.
-    let up = t
-        .opt_vec3("up")
-        .map_or(Vector3::from(Camera::DEFAULT_UP), |v| v.0);
-    let pose = match (position, look_at, rpy) {
-        (Some(p), Some((target, span)), None) => {
-            let forward = target - p;
-            let right = forward.cross(&up);
-            if forward.norm() < 1e-9 || right.norm() < 1e-9 * forward.norm() {
-                t.error(
-                    &span,
-                    "`look_at` must differ from `position` and not lie along `up`",
-                );
-                None
-            } else {
-                let z = forward.normalize();
-                let x = right.normalize();
-                let y = z.cross(&x);
-                let rotation =
-                    Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[x, y, z]));
-                Some(Pose::from_parts(Translation3::from(p), rotation))
-            }
-        }
-        (Some(p), None, Some((rpy, _))) => Some(Pose::from_parts(
-            Translation3::from(p),
-            rotation_from_rpy_deg(&rpy),
-        )),
-        (Some(_), Some(_), Some((_, span))) => {
-            t.error(
-                &span,
-                "give either `look_at` (with optional `up`) or `rpy_deg`, not both",
-            );
-            None
-        }
-        // A `look_at` or `rpy_deg` in error has said so already.
-        (Some(_), None, None) if !t.contains("look_at") && !t.contains("rpy_deg") => {
-            t.error(
-                &t.span(),
-                "missing the camera orientation: `look_at = [x, y, z]` or `rpy_deg = [r, p, y]`",
-            );
-            None
-        }
-        _ => None,
-    };
+    let intrinsics = intrinsics(t);
+    let pose = camera_pose(t);
     let rate_hz = t.positive("rate_hz", Some(Camera::DEFAULT_RATE_HZ));
     if let (Some(rate), Some(step)) = (rate_hz, step)
         && rate * step > 1.0
@@ -225,6 +112,131 @@ fn camera(t: &Table<'_, '_>, index: usize, step: Option<f64>) -> Option<Camera> 
         noise,
         faults,
     })
+}
+
+/// The camera's intrinsics: a preset (the Kinect V2's, focal length and centre
+/// overridable) or `custom` ones, and the radial distortion.
+fn intrinsics(t: &Table<'_, '_>) -> Intrinsics {
+    let mut intrinsics = Intrinsics::KINECT_V2;
+    match t.choice(
+        "preset",
+        Some("kinect_v2"),
+        &[("kinect_v2", "kinect_v2"), ("custom", "custom")],
+    ) {
+        Some("custom") => {
+            let width = t.opt_u64("width");
+            let height = t.opt_u64("height");
+            let (fx, fy) = (t.positive("fx", None), t.positive("fy", None));
+            let (cx, cy) = (
+                t.f64("cx", "principal point x (pixels)"),
+                t.f64("cy", "principal point y (pixels)"),
+            );
+            for (key, value) in [("width", &width), ("height", &height)] {
+                if let Some((v, span)) = value
+                    && !(1..=65535).contains(v)
+                {
+                    t.error(
+                        span,
+                        format!("{key} must be between 1 and 65535 pixels (got {v})"),
+                    );
+                }
+            }
+            if width.is_none() || height.is_none() {
+                t.error(
+                    &t.span(),
+                    "a custom camera needs `width` and `height` (pixels)",
+                );
+            }
+            if let (Some((w, span)), Some((h, _))) = (&width, &height)
+                && w * h > Intrinsics::MAX_PIXELS
+            {
+                t.error(
+                    span,
+                    format!(
+                        "a {w} × {h} camera has {} pixels; a camera may have at most {} \
+                         (2048 × 2048): each pixel takes about 150 bytes per frame in flight",
+                        w * h,
+                        Intrinsics::MAX_PIXELS
+                    ),
+                );
+            }
+            intrinsics = Intrinsics {
+                width: width.map_or(0, |v| v.0 as u32),
+                height: height.map_or(0, |v| v.0 as u32),
+                fx: fx.unwrap_or(1.0),
+                fy: fy.unwrap_or(1.0),
+                cx: cx.unwrap_or(0.0),
+                cy: cy.unwrap_or(0.0),
+                distortion: [0.0; 3],
+            };
+        }
+        _ => {
+            // A preset may still have its focal length or centre overridden.
+            for (key, slot) in [("fx", &mut intrinsics.fx), ("fy", &mut intrinsics.fy)] {
+                if let Some(v) = t.positive(key, Some(*slot)) {
+                    *slot = v;
+                }
+            }
+            for (key, slot) in [("cx", &mut intrinsics.cx), ("cy", &mut intrinsics.cy)] {
+                *slot = t.f64_or(key, *slot);
+            }
+        }
+    }
+    if let Some((k, _)) = t.opt_fixed("distortion", 3) {
+        intrinsics.distortion = [k[0], k[1], k[2]];
+    }
+    intrinsics
+}
+
+/// The camera's pose: its `position` and either `look_at` (with `up`) or `rpy_deg`.
+fn camera_pose(t: &Table<'_, '_>) -> Option<Pose> {
+    let position = t.vec3("position", "camera position in the world (m)");
+    let look_at = t.opt_vec3("look_at");
+    let rpy = t.opt_vec3("rpy_deg");
+    // `look_at` turns the camera about the world's up unless told otherwise.
+    let up = t
+        .opt_vec3("up")
+        .map_or(Vector3::from(Camera::DEFAULT_UP), |v| v.0);
+    match (position, look_at, rpy) {
+        (Some(p), Some((target, span)), None) => {
+            let forward = target - p;
+            let right = forward.cross(&up);
+            if forward.norm() < 1e-9 || right.norm() < 1e-9 * forward.norm() {
+                t.error(
+                    &span,
+                    "`look_at` must differ from `position` and not lie along `up`",
+                );
+                None
+            } else {
+                let z = forward.normalize();
+                let x = right.normalize();
+                let y = z.cross(&x);
+                let rotation =
+                    Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[x, y, z]));
+                Some(Pose::from_parts(Translation3::from(p), rotation))
+            }
+        }
+        (Some(p), None, Some((rpy, _))) => Some(Pose::from_parts(
+            Translation3::from(p),
+            rotation_from_rpy_deg(&rpy),
+        )),
+        (Some(_), Some(_), Some((_, span))) => {
+            t.error(
+                &span,
+                "give either `look_at` (with optional `up`) or `rpy_deg`, not both",
+            );
+            None
+        }
+        // A `look_at` or `rpy_deg` in error has said so already.
+        (Some(_), None, None) if !t.contains("look_at") && !t.contains("rpy_deg") => {
+            t.error(
+                &t.span(),
+                "missing the camera orientation: `look_at = [x, y, z]` or `rpy_deg = [r, p, y]`",
+            );
+            None
+        }
+        _ => None,
+    }
 }
 
 /// `[[camera.fault]]`: what goes wrong with the camera, from when and for how long.

@@ -243,11 +243,6 @@ fn redundancy(
             ("stick", ObstacleSetting::Stick),
         ],
     );
-    #[derive(Clone, Copy)]
-    enum Inner {
-        ComputedTorque,
-        Impedance,
-    }
     let inner = t.choice(
         "inner_loop",
         Some(match d.inner_loop {
@@ -275,28 +270,7 @@ fn redundancy(
     let gradient = t.sub_table("gradient", "[controller.gradient]", |g| {
         g.non_negative("gain", RedundancyStrategy::DEFAULT_GRADIENT_GAIN)
     });
-    let transition = t.sub_table("transition", "[controller.transition]", |tr| {
-        let d = TransitionSettings::default();
-        let threshold = tr.positive("threshold", Some(d.threshold));
-        let inner = tr.positive("inner", Some(d.inner));
-        let speed = tr.positive("speed", Some(d.speed));
-        let max_gain = tr.positive("max_gain", Some(d.max_gain));
-        let (threshold, inner) = (threshold?, inner?);
-        if inner >= threshold {
-            let span = tr.raw("inner").map_or(tr.span(), |v| v.1);
-            tr.error(
-                &span,
-                format!("`inner` = {inner} must be below `threshold` = {threshold}"),
-            );
-            return None;
-        }
-        Some(TransitionSettings {
-            threshold,
-            inner,
-            speed: speed?,
-            max_gain: max_gain?,
-        })
-    });
+    let transition = t.sub_table("transition", "[controller.transition]", transition);
     let parallel = t.sub_table("parallel", "[controller.parallel]", |p| parallel(p, model));
     let (kind, task, task_gain, obstacles, inner) = (kind?, task?, task_gain?, obstacles?, inner?);
     if let (TaskSpace::Planar, Some(model)) = (task, model)
@@ -312,7 +286,85 @@ fn redundancy(
         );
         return None;
     }
-    let (kp, kd, stiffness, damping) = (kp?, kd?, stiffness?, damping?);
+    let inner_loop = inner_loop(t, inner, (kp?, kd?, stiffness?, damping?), dof.unwrap_or(1))?;
+    let (gradient, transition, parallel) = (gradient?, transition?, parallel?);
+    let transition = transition.unwrap_or_default();
+    let strategy = match kind {
+        Kind::Tracking => RedundancyStrategy::Tracking,
+        Kind::Gradient => RedundancyStrategy::GradientProjection {
+            gain: gradient.unwrap_or(RedundancyStrategy::DEFAULT_GRADIENT_GAIN),
+        },
+        Kind::MaciejewskiKlein => RedundancyStrategy::MaciejewskiKlein(transition),
+        Kind::TaskTransition => RedundancyStrategy::TaskTransition(transition),
+        Kind::Parallel => match parallel.or_else(|| model.and_then(ParallelSettings::defaults_for))
+        {
+            Some(p) => RedundancyStrategy::ParallelSystem(p),
+            None => return None,
+        },
+    };
+    Some(RedundancySettings {
+        strategy,
+        task,
+        task_gain,
+        obstacles,
+        inner_loop,
+        limit_margin: limit_margin?,
+        max_acceleration: max_acceleration?,
+        soft_min: soft_min?,
+        singular_threshold: singular_threshold?,
+        max_damping: max_damping?,
+        stale_after: stale_after?,
+        trajectory: trajectory?,
+    })
+}
+
+/// The inner loop `inner_loop` names.
+#[derive(Clone, Copy)]
+enum Inner {
+    ComputedTorque,
+    Impedance,
+}
+
+/// `kp`, `kd`, `stiffness` and `damping` per joint, each when given.
+type PerJointGains = (
+    Option<Vec<f64>>,
+    Option<Vec<f64>>,
+    Option<Vec<f64>>,
+    Option<Vec<f64>>,
+);
+
+/// `[controller.transition]`: the task transition's distances, speed and gain.
+fn transition(tr: &Table<'_, '_>) -> Option<TransitionSettings> {
+    let d = TransitionSettings::default();
+    let threshold = tr.positive("threshold", Some(d.threshold));
+    let inner = tr.positive("inner", Some(d.inner));
+    let speed = tr.positive("speed", Some(d.speed));
+    let max_gain = tr.positive("max_gain", Some(d.max_gain));
+    let (threshold, inner) = (threshold?, inner?);
+    if inner >= threshold {
+        let span = tr.raw("inner").map_or(tr.span(), |v| v.1);
+        tr.error(
+            &span,
+            format!("`inner` = {inner} must be below `threshold` = {threshold}"),
+        );
+        return None;
+    }
+    Some(TransitionSettings {
+        threshold,
+        inner,
+        speed: speed?,
+        max_gain: max_gain?,
+    })
+}
+
+/// The inner loop's gains, each only for the loop it belongs to: `kp` and `kd` per joint for
+/// computed torque, `stiffness` and `damping` for joint impedance (defaults for `n` joints).
+fn inner_loop(
+    t: &Table<'_, '_>,
+    inner: Inner,
+    (kp, kd, stiffness, damping): PerJointGains,
+    n: usize,
+) -> Option<InnerLoop> {
     // Gains of the other inner loop would be ignored: say so instead. (The strategy tables
     // are named after their strategies and may stay when `--set` switches strategy.)
     let misplaced = |key: &str, present: bool, applies: &str| {
@@ -347,8 +399,7 @@ fn redundancy(
     if wrong {
         return None;
     }
-    let n = dof.unwrap_or(1);
-    let inner_loop = match inner {
+    Some(match inner {
         Inner::ComputedTorque => InnerLoop::ComputedTorque {
             kp: kp.unwrap_or_else(|| vec![InnerLoop::DEFAULT_KP; n]),
             kd: kd.unwrap_or_else(|| vec![InnerLoop::DEFAULT_KD; n]),
@@ -357,35 +408,6 @@ fn redundancy(
             stiffness: stiffness.unwrap_or_else(|| vec![InnerLoop::DEFAULT_STIFFNESS; n]),
             damping,
         },
-    };
-    let (gradient, transition, parallel) = (gradient?, transition?, parallel?);
-    let transition = transition.unwrap_or_default();
-    let strategy = match kind {
-        Kind::Tracking => RedundancyStrategy::Tracking,
-        Kind::Gradient => RedundancyStrategy::GradientProjection {
-            gain: gradient.unwrap_or(RedundancyStrategy::DEFAULT_GRADIENT_GAIN),
-        },
-        Kind::MaciejewskiKlein => RedundancyStrategy::MaciejewskiKlein(transition),
-        Kind::TaskTransition => RedundancyStrategy::TaskTransition(transition),
-        Kind::Parallel => match parallel.or_else(|| model.and_then(ParallelSettings::defaults_for))
-        {
-            Some(p) => RedundancyStrategy::ParallelSystem(p),
-            None => return None,
-        },
-    };
-    Some(RedundancySettings {
-        strategy,
-        task,
-        task_gain,
-        obstacles,
-        inner_loop,
-        limit_margin: limit_margin?,
-        max_acceleration: max_acceleration?,
-        soft_min: soft_min?,
-        singular_threshold: singular_threshold?,
-        max_damping: max_damping?,
-        stale_after: stale_after?,
-        trajectory: trajectory?,
     })
 }
 

@@ -31,70 +31,7 @@ fn perception(
     declared: &[String],
 ) -> Option<PerceptionConfig> {
     let d = PerceptionConfig::default();
-    // A camera by name: its index, or `None` (reported) when there is none of that name.
-    let find = |name: &str, span: &std::ops::Range<usize>| -> Option<usize> {
-        match cameras.iter().position(|c| c.name == name) {
-            Some(i) => Some(i),
-            // That camera is in error: its own message says why.
-            None if declared.iter().any(|n| n == name) => None,
-            None => {
-                t.error(
-                    span,
-                    format!(
-                        "no camera named `{name}` (the cameras: {})",
-                        if declared.is_empty() {
-                            "none".to_string()
-                        } else {
-                            declared.join(", ")
-                        }
-                    ),
-                );
-                None
-            }
-        }
-    };
-    let one = t.opt_str("camera");
-    let several = t.opt_array("cameras");
-    let camera_list = match (one, several) {
-        (Some(_), Some((_, span))) => {
-            t.error(
-                &span,
-                "give `camera` (one) or `cameras` (a list), not both".to_string(),
-            );
-            None
-        }
-        (Some((name, span)), None) => find(name, &span).map(|i| vec![i]),
-        (None, Some((items, span))) => {
-            let mut list = Vec::new();
-            let mut ok = true;
-            for (value, item_span) in items {
-                match value {
-                    toml::de::DeValue::String(name) => match find(name.as_ref(), &item_span) {
-                        Some(i) if list.contains(&i) => {
-                            t.error(&item_span, format!("camera `{name}` is listed twice"));
-                            ok = false;
-                        }
-                        Some(i) => list.push(i),
-                        None => ok = false,
-                    },
-                    _ => {
-                        t.error(
-                            &item_span,
-                            "`cameras` lists camera names, e.g. [\"kinect_front\", \"kinect_back\"]",
-                        );
-                        ok = false;
-                    }
-                }
-            }
-            if ok && list.is_empty() {
-                t.error(&span, "`cameras` must name at least one camera".to_string());
-                ok = false;
-            }
-            ok.then_some(list)
-        }
-        // Every camera of the scene.
-        (None, None) => Some((0..cameras.len()).collect()),
-    };
+    let camera_list = camera_list(t, cameras, declared);
     let count = |key: &str, default: usize| -> Option<usize> {
         match t.opt_u64(key) {
             Some((0, span)) => {
@@ -197,6 +134,76 @@ fn perception(
         calibration_threshold: calibration_threshold?,
         stick: stick?,
     })
+}
+
+/// `camera` (one) or `cameras` (a list) by name as indices into the scene's `cameras`
+/// (every camera when neither is given); `declared` names every `[[camera]]` table, also
+/// those in error.
+fn camera_list(t: &Table<'_, '_>, cameras: &[Camera], declared: &[String]) -> Option<Vec<usize>> {
+    // A camera by name: its index, or `None` (reported) when there is none of that name.
+    let find = |name: &str, span: &std::ops::Range<usize>| -> Option<usize> {
+        match cameras.iter().position(|c| c.name == name) {
+            Some(i) => Some(i),
+            // That camera is in error: its own message says why.
+            None if declared.iter().any(|n| n == name) => None,
+            None => {
+                t.error(
+                    span,
+                    format!(
+                        "no camera named `{name}` (the cameras: {})",
+                        if declared.is_empty() {
+                            "none".to_string()
+                        } else {
+                            declared.join(", ")
+                        }
+                    ),
+                );
+                None
+            }
+        }
+    };
+    let one = t.opt_str("camera");
+    let several = t.opt_array("cameras");
+    match (one, several) {
+        (Some(_), Some((_, span))) => {
+            t.error(
+                &span,
+                "give `camera` (one) or `cameras` (a list), not both".to_string(),
+            );
+            None
+        }
+        (Some((name, span)), None) => find(name, &span).map(|i| vec![i]),
+        (None, Some((items, span))) => {
+            let mut list = Vec::new();
+            let mut ok = true;
+            for (value, item_span) in items {
+                match value {
+                    toml::de::DeValue::String(name) => match find(name.as_ref(), &item_span) {
+                        Some(i) if list.contains(&i) => {
+                            t.error(&item_span, format!("camera `{name}` is listed twice"));
+                            ok = false;
+                        }
+                        Some(i) => list.push(i),
+                        None => ok = false,
+                    },
+                    _ => {
+                        t.error(
+                            &item_span,
+                            "`cameras` lists camera names, e.g. [\"kinect_front\", \"kinect_back\"]",
+                        );
+                        ok = false;
+                    }
+                }
+            }
+            if ok && list.is_empty() {
+                t.error(&span, "`cameras` must name at least one camera".to_string());
+                ok = false;
+            }
+            ok.then_some(list)
+        }
+        // Every camera of the scene.
+        (None, None) => Some((0..cameras.len()).collect()),
+    }
 }
 
 /// `[perception.stick]`.

@@ -2,7 +2,7 @@
 //! encoder noise.
 
 use std::ops::Range;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use nalgebra::DVector;
 use workcell_model::{Model, TriangleMesh, VisualShape};
@@ -47,20 +47,7 @@ fn robot(t: &Table<'_, '_>, scene_path: &Path) -> Option<RobotSetup> {
             n.finish();
             e
         });
-    // Folders to look for `package://` meshes in, relative to the scene file.
-    let scene_dir = scene_path.parent().unwrap_or(Path::new("."));
-    let mut packages = Vec::new();
-    if let Some((items, _)) = t.opt_array("package_path") {
-        for (value, span) in items {
-            match value {
-                toml::de::DeValue::String(s) => packages.push(scene_dir.join(s.as_ref())),
-                _ => t.error(
-                    &span,
-                    "`package_path` lists folders as strings, e.g. [\"../descriptions\"]",
-                ),
-            }
-        }
-    }
+    let packages = package_path(t, scene_path);
     let collision = t.choice(
         "collision",
         Some(RobotCollision::Capsules),
@@ -166,6 +153,48 @@ fn robot(t: &Table<'_, '_>, scene_path: &Path) -> Option<RobotSetup> {
     }
     let collision = collision?;
     let seen_as = seen_as?;
+    let visual_meshes = visual_meshes(t, &model, model_ref, &model_span);
+    ok &= visual_meshes.is_some();
+    ok.then(|| RobotSetup {
+        model_ref: model_ref.to_string(),
+        model,
+        initial_q,
+        initial_qd,
+        joint_dynamics,
+        encoder_noise: noise.unwrap_or_default(),
+        collision,
+        seen_as,
+        visual_meshes: visual_meshes.unwrap_or_default(),
+    })
+}
+
+/// `package_path`: folders to look for `package://` meshes in, relative to the scene file.
+fn package_path(t: &Table<'_, '_>, scene_path: &Path) -> Vec<PathBuf> {
+    let scene_dir = scene_path.parent().unwrap_or(Path::new("."));
+    let mut packages = Vec::new();
+    if let Some((items, _)) = t.opt_array("package_path") {
+        for (value, span) in items {
+            match value {
+                toml::de::DeValue::String(s) => packages.push(scene_dir.join(s.as_ref())),
+                _ => t.error(
+                    &span,
+                    "`package_path` lists folders as strings, e.g. [\"../descriptions\"]",
+                ),
+            }
+        }
+    }
+    packages
+}
+
+/// The model's visual meshes, read once (the recording shows them, and the cameras see
+/// them with `seen_as = "meshes"`); `None` when one does not load (reported at `model`).
+fn visual_meshes(
+    t: &Table<'_, '_>,
+    model: &Model,
+    model_ref: &str,
+    model_span: &Range<usize>,
+) -> Option<Vec<VisualMesh>> {
+    let mut ok = true;
     let mut visual_meshes = Vec::new();
     for (k, visual) in model.visuals().iter().enumerate() {
         let VisualShape::Mesh { path, scale, .. } = &visual.shape else {
@@ -185,7 +214,7 @@ fn robot(t: &Table<'_, '_>, scene_path: &Path) -> Option<RobotSetup> {
             }
             Err(e) => {
                 t.error(
-                    &model_span,
+                    model_span,
                     format!(
                         "robot model \"{model_ref}\": link \"{}\": <visual> {e}",
                         visual.link
@@ -195,15 +224,5 @@ fn robot(t: &Table<'_, '_>, scene_path: &Path) -> Option<RobotSetup> {
             }
         }
     }
-    ok.then(|| RobotSetup {
-        model_ref: model_ref.to_string(),
-        model,
-        initial_q,
-        initial_qd,
-        joint_dynamics,
-        encoder_noise: noise.unwrap_or_default(),
-        collision,
-        seen_as,
-        visual_meshes,
-    })
+    ok.then_some(visual_meshes)
 }

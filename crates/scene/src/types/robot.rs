@@ -1,0 +1,117 @@
+//! `[robot]`: the model mounted at its base, its initial state, passive joint effects, encoder noise, and what stands for its links.
+
+use nalgebra::{DVector, UnitQuaternion, Vector3};
+use workcell_model::{Data, Model};
+
+/// The robot: its model mounted at the base pose, initial state and encoder noise.
+#[derive(Debug, Clone)]
+pub struct RobotSetup {
+    /// The `model` key as written (a robot name or a path).
+    pub model_ref: String,
+    /// The loaded model, mounted at the scene's base pose.
+    pub model: Model,
+    pub initial_q: DVector<f64>,
+    pub initial_qd: DVector<f64>,
+    /// Passive joint effects simulated by the physics engine.
+    pub joint_dynamics: JointDynamics,
+    pub encoder_noise: EncoderNoise,
+    /// What stands for the links' collision geometry in the physics engine and the
+    /// ground-truth distances.
+    pub collision: RobotCollision,
+    /// What the depth cameras see of the links.
+    pub seen_as: RobotSurface,
+    /// The model's visual meshes, read once when the scene loads: the recording shows them,
+    /// and the depth cameras see them with `seen_as = "meshes"`.
+    pub visual_meshes: Vec<VisualMesh>,
+}
+
+/// A visual mesh of the robot, read from its file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VisualMesh {
+    /// Its index in `Model::visuals`.
+    pub visual: usize,
+    pub body: workcell_model::BodyId,
+    /// Vertices in the body frame.
+    pub mesh: std::sync::Arc<workcell_model::TriangleMesh>,
+    /// RGBA in 0..1, when the URDF gives one.
+    pub rgba: Option<[f64; 4]>,
+}
+
+/// `[robot] seen_as`: the surface of the links the depth cameras render.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RobotSurface {
+    /// The collision capsules (the default).
+    #[default]
+    Capsules,
+    /// The links' visual meshes (a link without one is seen as its capsules).
+    Meshes,
+}
+
+/// `[robot] collision`: the shapes the physics engine and the ground-truth distances use for
+/// the links (perception, the controllers and the camera always use the capsules).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RobotCollision {
+    /// The covering capsules of every collision element (the default).
+    #[default]
+    Capsules,
+    /// The convex hull of each collision box, cylinder and mesh; capsules and spheres as
+    /// they are.
+    Convex,
+}
+
+impl RobotCollision {
+    /// The scene file's spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            RobotCollision::Capsules => "capsules",
+            RobotCollision::Convex => "convex",
+        }
+    }
+}
+
+/// Passive per-joint effects the simulated robot has and the controller's model does not
+/// (one entry per joint; all zero means an ideal arm).
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointDynamics {
+    /// Viscous damping (N·m·s/rad or N·s/m).
+    pub damping: DVector<f64>,
+    /// Coulomb friction: the largest torque (N·m or N) friction can exert.
+    pub friction: DVector<f64>,
+    /// Reflected rotor inertia added to the joint's diagonal of the mass matrix (kg·m²).
+    pub rotor_inertia: DVector<f64>,
+}
+
+impl RobotSetup {
+    /// The EE position and orientation at the initial posture (where a scripted EE
+    /// trajectory starts from).
+    pub fn ee_start(&self) -> (Vector3<f64>, UnitQuaternion<f64>) {
+        let mut data = Data::new(&self.model);
+        self.model.forward_kinematics(&mut data, &self.initial_q);
+        let ee = self.model.ee_pose(&data);
+        (
+            ee.translation.vector,
+            UnitQuaternion::from_rotation_matrix(&ee.rotation),
+        )
+    }
+}
+
+impl JointDynamics {
+    /// Reflected rotor inertia when the scene gives none (the URDF has no such value).
+    pub const DEFAULT_ROTOR_INERTIA: f64 = 0.0;
+
+    /// No damping, friction or rotor inertia on any of `n` joints.
+    pub fn ideal(n: usize) -> Self {
+        JointDynamics {
+            damping: DVector::zeros(n),
+            friction: DVector::zeros(n),
+            rotor_inertia: DVector::zeros(n),
+        }
+    }
+}
+
+/// Gaussian noise on the measured joint state (standard deviations; 0 = exact).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EncoderNoise {
+    pub position_std: f64,
+    pub velocity_std: f64,
+}
