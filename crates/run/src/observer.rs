@@ -15,6 +15,7 @@ use workcell_sensor::Frame;
 use workcell_sim::Simulation;
 
 use crate::metrics::PflEvent;
+use crate::stats::Stopwatch;
 
 /// Which of a run's recording events an observer takes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -213,5 +214,48 @@ impl Observer for Watched<'_> {
 
     fn stop_requested(&self) -> bool {
         self.recording.stop_requested() || self.progress.stop_requested()
+    }
+}
+
+/// The observer as the loop calls it for recording events: only for the events it takes
+/// (the caller asks [`Observer::interest`]), with the time its work takes.
+pub(crate) struct Observed<'o> {
+    pub observer: &'o mut dyn Observer,
+    pub time: Stopwatch,
+}
+
+impl Observed<'_> {
+    /// A reading, shown when the observer takes events.
+    pub fn reading(&mut self, time: f64, seen: Seen<'_>) -> Result<(), String> {
+        if !self.observer.interest().events {
+            return Ok(());
+        }
+        let observer = &mut *self.observer;
+        self.time.time(|| observer.reading(time, seen))
+    }
+
+    /// A depth image, already encoded.
+    pub fn depth_image(
+        &mut self,
+        camera: usize,
+        time: f64,
+        frame: &Frame,
+        png: Vec<u8>,
+    ) -> Result<(), String> {
+        let observer = &mut *self.observer;
+        self.time
+            .time(|| observer.depth_image(camera, time, frame, png))
+    }
+
+    /// A contact scored.
+    pub fn pfl(&mut self, event: &PflEvent) -> Result<(), String> {
+        let observer = &mut *self.observer;
+        self.time.time(|| observer.pfl(event))
+    }
+
+    /// The state after a tick's step.
+    pub fn state(&mut self, state: &TickState<'_>) -> Result<(), String> {
+        let observer = &mut *self.observer;
+        self.time.time(|| observer.state(state))
     }
 }

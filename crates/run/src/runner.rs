@@ -8,9 +8,9 @@ use workcell_scene::Scene;
 
 use crate::assembly::Assembly;
 use crate::error::RunError;
-use crate::frames::{self, FramePipeline, Observed};
+use crate::frames::{self, FramePipeline};
 use crate::metrics::Metrics;
-use crate::observer::Observer;
+use crate::observer::{Observed, Observer};
 use crate::sources::Feed;
 use crate::sources::ground_truth::GroundTruth;
 use crate::ssm::Supervision;

@@ -16,8 +16,8 @@ use workcell_scene::{Scene, Stream, stream_seed};
 use workcell_sim::Simulation;
 
 use crate::error::RunError;
-use crate::frames::{FramePipeline, Observed};
-use crate::observer::{Progress, TickState};
+use crate::frames::FramePipeline;
+use crate::observer::{Observed, Progress, TickState};
 use crate::sources::SimulationReader;
 use crate::sources::ground_truth::GroundTruth;
 use crate::ssm::{Supervision, phase_of};
@@ -243,8 +243,7 @@ impl<'s> Run<'s> {
         let interest = observed.observer.interest();
         if interest.events {
             for event in tally.pfl_onsets() {
-                let observer = &mut *observed.observer;
-                observed.time.time(|| observer.pfl(event))?;
+                observed.pfl(event)?;
             }
         }
         let Some(interval) = interest.state_every else {
@@ -259,7 +258,6 @@ impl<'s> Run<'s> {
             ee_error: tally.ee_error(),
             ssm: tally.ssm.as_ref().map(|s| s.state()),
         };
-        let observer = &mut *observed.observer;
-        observed.time.time(|| observer.state(&state))
+        observed.state(&state)
     }
 }

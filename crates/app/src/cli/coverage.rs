@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 use workcell_app::studies::plot::coverage_top_view;
-use workcell_run::coverage::{CoverageSettings, OVER_RUN_INTERVAL, measure};
+use workcell_run::coverage::{CoverageSettings, measure};
 
 #[derive(Debug, Args)]
 pub struct CoverageArgs {
@@ -45,98 +45,13 @@ pub fn run(args: &CoverageArgs) -> Result<(), String> {
     };
     let found = measure(&scene, &settings, args.over_run)
         .map_err(|e| format!("{}: {e}", args.scene.display()))?;
-    let bands: Vec<(f64, f64)> = {
-        let step = 0.5;
-        let n = (settings.height / step).ceil() as usize;
-        (0..n)
-            .map(|k| {
-                (
-                    k as f64 * step,
-                    ((k + 1) as f64 * step).min(settings.height),
-                )
-            })
-            .collect()
-    };
     if args.json {
-        let cameras: serde_json::Map<String, serde_json::Value> = found
-            .cameras
-            .iter()
-            .enumerate()
-            .map(|(c, name)| (name.clone(), found.seen_by_camera(c).into()))
-            .collect();
-        let by_height: Vec<serde_json::Value> = bands
-            .iter()
-            .map(|&(low, high)| {
-                serde_json::json!({ "from_m": low, "to_m": high, "unseen": found.unseen_between(low, high) })
-            })
-            .collect();
-        let json = serde_json::json!({
-            "scene": scene.name,
-            "radius_m": settings.radius,
-            "height_m": settings.height,
-            "spacing_m": settings.spacing,
-            "points": found.points.len(),
-            "inside_robot": found.inside_robot,
-            "seen_by_camera": cameras,
-            "seen": found.seen(),
-            "unseen": found.unseen(),
-            "unseen_by_height": by_height,
-            "over_run": found.over_run.as_ref().map(|o| serde_json::json!({
-                "postures": o.postures,
-                "interval_s": OVER_RUN_INTERVAL,
-                "unseen_sometimes": o.unseen_sometimes(),
-                "unseen_always": o.unseen_always(),
-            })),
-        });
-        say!("{}", serde_json::to_string_pretty(&json).expect("JSON"));
+        say!(
+            "{}",
+            serde_json::to_string_pretty(&found.to_json(&scene.name)).expect("JSON")
+        );
     } else {
-        say!(
-            "coverage of scene \"{}\": a cylinder of radius {} m and height {} m about the \
-             robot's base, grid {} m: {} points ({} inside the robot left out), the robot at \
-             its initial posture",
-            scene.name,
-            settings.radius,
-            settings.height,
-            settings.spacing,
-            found.points.len(),
-            found.inside_robot
-        );
-        for (c, name) in found.cameras.iter().enumerate() {
-            say!(
-                "  {:<28} {:>6.1} %",
-                format!("seen by {name}"),
-                100.0 * found.seen_by_camera(c)
-            );
-        }
-        say!(
-            "  {:<28} {:>6.1} %",
-            "seen by at least one",
-            100.0 * found.seen()
-        );
-        say!("  {:<28} {:>6.1} %", "seen by none", 100.0 * found.unseen());
-        for (low, high) in bands {
-            say!(
-                "    {:<26} {:>6.1} %",
-                format!("unseen at {low:.1}-{high:.1} m"),
-                100.0 * found.unseen_between(low, high)
-            );
-        }
-        if let Some(run) = &found.over_run {
-            say!(
-                "  over the run ({} postures, every {OVER_RUN_INTERVAL} s):",
-                run.postures
-            );
-            say!(
-                "    {:<26} {:>6.1} %",
-                "unseen at some time",
-                100.0 * run.unseen_sometimes()
-            );
-            say!(
-                "    {:<26} {:>6.1} %",
-                "unseen throughout",
-                100.0 * run.unseen_always()
-            );
-        }
+        super::print(&found.table(&scene.name));
     }
     if let Some(path) = &args.png {
         coverage_top_view(&found, &scene, path)?;

@@ -22,9 +22,9 @@ use workcell_sensor::DepthSensor;
 use workcell_sim::Simulation;
 
 use crate::error::RunError;
-use crate::observer::Observer;
+use crate::observer::{Observed, Observer};
 use crate::sources::{EstimateTick, Estimator, FrameReader, Reading};
-use crate::stats::{FrameStats, Stopwatch};
+use crate::stats::FrameStats;
 use darkroom::{Darkroom, Developed, Exposure};
 
 /// The scene's cameras as sensors, each with its own random streams.
@@ -260,7 +260,7 @@ impl<'scope, 'env> FramePipeline<'scope, 'env> {
             if let Some(sample) = reading.health() {
                 self.stats.health.entry(c).or_default().add(time, &sample);
             }
-            observer.reading(time, reading.as_ref())?;
+            observer.reading(time, reading.seen())?;
             channel.in_flight.push_back((exposure.due, reading));
         }
         if let (Some(interval), Some(png)) = (
@@ -271,36 +271,5 @@ impl<'scope, 'env> FramePipeline<'scope, 'env> {
             channel.next_depth = exposure.tick + interval;
         }
         Ok(())
-    }
-}
-
-/// The observer as the loop calls it for recording events: only for the events it takes,
-/// with the time its work takes.
-pub(crate) struct Observed<'o> {
-    pub observer: &'o mut dyn Observer,
-    pub time: Stopwatch,
-}
-
-impl Observed<'_> {
-    /// A reading, shown when the observer takes events.
-    fn reading(&mut self, time: f64, reading: &dyn Reading) -> Result<(), String> {
-        if !self.observer.interest().events {
-            return Ok(());
-        }
-        let observer = &mut *self.observer;
-        self.time.time(|| observer.reading(time, reading.seen()))
-    }
-
-    /// A depth image, already encoded.
-    fn depth_image(
-        &mut self,
-        camera: usize,
-        time: f64,
-        frame: &workcell_sensor::Frame,
-        png: Vec<u8>,
-    ) -> Result<(), String> {
-        let observer = &mut *self.observer;
-        self.time
-            .time(|| observer.depth_image(camera, time, frame, png))
     }
 }

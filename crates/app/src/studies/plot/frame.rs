@@ -39,6 +39,8 @@ pub(super) struct Frame<'t> {
     pub legend: Option<SeriesLabelPosition>,
     /// A thin line at y = 0 (contact, or failure).
     pub zero_line: bool,
+    /// The fine grid between the labelled lines (off for a map, where it hides the cells).
+    pub fine_grid: bool,
 }
 
 impl Frame<'_> {
@@ -57,6 +59,7 @@ impl Frame<'_> {
             whole_x: false,
             legend: Some(legend),
             zero_line: false,
+            fine_grid: true,
         }
     }
 }
@@ -88,6 +91,9 @@ pub(super) fn chart(
     mesh.x_desc(frame.x.0).y_desc(frame.y.0);
     if frame.whole_x {
         mesh.x_label_formatter(&whole);
+    }
+    if !frame.fine_grid {
+        mesh.light_line_style(WHITE);
     }
     mesh.draw().map_err(|e| fail(&e))?;
     if frame.zero_line {

@@ -73,6 +73,7 @@ pub fn coverage_top_view(coverage: &Coverage, scene: &Scene, path: &Path) -> Res
         whole_x: false,
         legend: None,
         zero_line: false,
+        fine_grid: false,
     };
     let fail = failed(path);
     chart(path, &frame, |chart| {

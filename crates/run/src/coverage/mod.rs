@@ -4,6 +4,8 @@
 //! obstacles where they start, the robot at its posture) stands between. People are left
 //! out: they come and go. So are points inside the robot, where no one can be.
 
+mod text;
+
 use nalgebra::Point3;
 use workcell_model::{Data, PosedCapsule};
 use workcell_perception::SelfFilter;
