@@ -30,6 +30,10 @@ pub fn read_text_input(path: &Path, limit: u64) -> Result<String, String> {
     Ok(text)
 }
 
+/// The largest magnitude of a length, mass or inertia in a robot description (a thousand
+/// kilometres, a thousand tonnes): beyond it arithmetic overflows far from the input.
+pub(crate) const MAX_MAGNITUDE: f64 = 1e6;
+
 /// A number as input messages show it: in exponent form when it is very large or very
 /// small, so that 1e300 is not written out in 301 digits.
 pub fn shown_number(v: f64) -> String {

@@ -57,7 +57,9 @@ pub use model::{
     Body, BodyId, Capsule, CapsuleFit, CollisionHull, FrameId, Joint, JointKind, LinkFrame, Mimic,
     Model, Pose, PosedCapsule, RigidInertia, Visual, VisualShape,
 };
-pub use urdf::{MAX_CAPSULES_PER_MESH, MINIMUM_LINK_MASS, MINIMUM_LINK_RADIUS};
+pub use urdf::{
+    MAX_CAPSULES_PER_MESH, MAX_MIMIC_MULTIPLIER, MINIMUM_LINK_MASS, MINIMUM_LINK_RADIUS,
+};
 
 impl Model {
     /// The largest URDF file read (bytes).

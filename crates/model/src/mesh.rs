@@ -17,21 +17,15 @@ pub struct TriangleMesh {
 impl TriangleMesh {
     /// The largest mesh file read (bytes).
     pub const MAX_FILE_BYTES: u64 = 256 << 20;
+    /// The largest coordinate of a vertex, scaled (m): a URDF's bound on lengths.
+    pub const MAX_COORDINATE: f64 = crate::input::MAX_MAGNITUDE;
 
     /// Reads the mesh file at `path` (its format from its contents and extension: `.stl`,
     /// binary or ASCII; `.obj`; `.dae`), every mesh in it merged, each vertex scaled by
     /// `scale` per axis.
     pub fn load(path: &Path, scale: &Vector3<f64>) -> Result<TriangleMesh, String> {
         // A regular file of bounded size only: never a device or a pipe.
-        let metadata = std::fs::metadata(path)
-            .map_err(|_| format!("mesh file {} does not exist", path.display()))?;
-        if !metadata.is_file() {
-            return Err(format!(
-                "mesh file {} is not a regular file",
-                path.display()
-            ));
-        }
-        let size = metadata.len();
+        let size = regular_file(path).map_err(|why| format!("mesh file {why}"))?;
         if size > TriangleMesh::MAX_FILE_BYTES {
             return Err(format!(
                 "mesh file {} is {size} bytes, more than the {} a mesh may have",
@@ -39,9 +33,7 @@ impl TriangleMesh {
                 TriangleMesh::MAX_FILE_BYTES
             ));
         }
-        let scene = mesh_loader::Loader::default()
-            .merge_meshes(true)
-            .load(path)
+        let scene = quietly(|| mesh_loader::Loader::default().merge_meshes(true).load(path))
             .map_err(|e| format!("mesh file {} cannot be read: {e}", path.display()))?;
         let mesh = mesh_loader::Mesh::merge(scene.meshes);
         let vertices: Vec<Point3<f64>> = mesh
@@ -63,6 +55,16 @@ impl TriangleMesh {
                 "mesh file {}: vertex {} is not finite",
                 path.display(),
                 k + 1
+            ));
+        }
+        let limit = TriangleMesh::MAX_COORDINATE;
+        if let Some(k) = (vertices.iter()).position(|v| v.coords.amax() > limit) {
+            return Err(format!(
+                "mesh file {}: vertex {} lies {} m from the origin (scaled); a coordinate may \
+                 be at most {limit:e} m",
+                path.display(),
+                k + 1,
+                crate::input::shown_number(vertices[k].coords.amax())
             ));
         }
         let triangles = mesh.faces;
@@ -139,6 +141,62 @@ impl TriangleMesh {
     }
 }
 
+/// `path` for mesh `filename` when it is a regular file, or what it is instead (`hint` added
+/// to a path that does not exist).
+fn found(path: &Path, filename: &str, hint: &str) -> Result<PathBuf, String> {
+    match regular_file(path) {
+        Ok(_) => Ok(path.to_path_buf()),
+        Err(why) if !path.exists() => Err(format!("mesh `{filename}`: {why}{hint}")),
+        Err(why) => Err(format!("mesh `{filename}`: {why}")),
+    }
+}
+
+/// The size of the regular file at `path`, or what it is instead: missing, a folder, or
+/// something that is not a file (a pipe, a device).
+fn regular_file(path: &Path) -> Result<u64, String> {
+    let shown = path.display();
+    match std::fs::metadata(path) {
+        Err(_) => Err(format!("{shown} does not exist")),
+        Ok(m) if m.is_dir() => Err(format!("{shown} is a folder, not a file")),
+        Ok(m) if !m.is_file() => Err(format!(
+            "{shown} is not a regular file (a pipe or a device?)"
+        )),
+        Ok(m) => Ok(m.len()),
+    }
+}
+
+/// Runs the mesh reader on a file, turning a panic inside it (a COLLADA file whose indices
+/// name vertices it does not have, say) into an error, and keeping its message off the
+/// terminal; other threads' panics are reported as ever.
+fn quietly<T>(read: impl FnOnce() -> std::io::Result<T>) -> Result<T, String> {
+    thread_local! {
+        static READING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+    }
+    static HOOK: std::sync::Once = std::sync::Once::new();
+    HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !READING.with(std::cell::Cell::get) {
+                previous(info);
+            }
+        }));
+    });
+    READING.with(|r| r.set(true));
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(read));
+    READING.with(|r| r.set(false));
+    match outcome {
+        Ok(result) => result.map_err(|e| e.to_string()),
+        Err(panic) => {
+            let why = panic
+                .downcast_ref::<String>()
+                .map(String::as_str)
+                .or_else(|| panic.downcast_ref::<&str>().copied())
+                .unwrap_or("the reader failed");
+            Err(format!("the file is malformed ({why})"))
+        }
+    }
+}
+
 /// Where a URDF's mesh `filename` is: a path relative to the URDF's folder `base`, an
 /// absolute path, a `file://` URI, or `package://<name>/<rest>`, looked for in each folder
 /// of `packages` (as a folder named `<name>` there, or the folder itself when it is named
@@ -151,32 +209,36 @@ pub fn resolve_mesh_path(
 ) -> Result<PathBuf, String> {
     if let Some(rest) = filename.strip_prefix("file://") {
         let path = PathBuf::from(rest);
-        return if path.is_file() {
-            Ok(path)
-        } else {
-            Err(format!(
-                "mesh `{filename}`: {} does not exist",
-                path.display()
-            ))
-        };
+        return found(&path, filename, "");
     }
     let Some(rest) = filename.strip_prefix("package://") else {
         let path = base.join(filename);
-        return if path.is_file() {
-            Ok(path)
-        } else {
-            Err(format!(
-                "mesh `{filename}`: {} does not exist (a relative path is read from the URDF's \
-                 folder)",
-                path.display()
-            ))
-        };
+        return found(
+            &path,
+            filename,
+            " (a relative path is read from the URDF's folder)",
+        );
     };
     let Some((name, inside)) = rest.split_once('/') else {
         return Err(format!(
             "mesh `{filename}`: a package path is package://<package>/<path>"
         ));
     };
+    // A package path stays inside its package.
+    let leaves = Path::new(inside).components().any(|c| {
+        matches!(
+            c,
+            std::path::Component::ParentDir
+                | std::path::Component::RootDir
+                | std::path::Component::Prefix(_)
+        )
+    });
+    if leaves || name.is_empty() || name == ".." || name == "." {
+        return Err(format!(
+            "mesh `{filename}`: a package path may not leave its package (no `..` or absolute \
+             path after package://<package>/)"
+        ));
+    }
     let mut tried = Vec::new();
     let ancestors = base.ancestors().map(Path::to_path_buf);
     for root in packages.iter().cloned().chain(ancestors) {
@@ -185,8 +247,8 @@ pub fn resolve_mesh_path(
             (root.file_name().is_some_and(|n| n == name)).then(|| root.join(inside)),
         ];
         for candidate in candidates.into_iter().flatten() {
-            if candidate.is_file() {
-                return Ok(candidate);
+            if candidate.exists() {
+                return found(&candidate, filename, "");
             }
             tried.push(candidate.display().to_string());
         }

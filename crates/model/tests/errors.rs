@@ -430,6 +430,29 @@ fn required_elements_and_unsupported_features() {
 }
 
 #[test]
+fn a_joint_moving_mass_without_inertia_about_its_axis_is_told_so() {
+    // A 1 kg link whose mass sits on the joint axis and whose inertia is 1e-300: the joint
+    // moves mass, but nothing about its axis (not "no <inertial>").
+    let text = GOOD.replacen(
+        "<origin xyz=\"0 0 0.15\"/>\n      <mass value=\"1.0\"/>\n      <inertia ixx=\"0.01\" ixy=\"0\" ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"0.001\"/>",
+        "<origin xyz=\"0 0 0\"/>\n      <mass value=\"1.0\"/>\n      <inertia ixx=\"1e-300\" ixy=\"0\" ixz=\"0\" iyy=\"1e-300\" iyz=\"0\" izz=\"1e-300\"/>",
+        1,
+    );
+    assert_ne!(text, GOOD);
+    let message = error_of(&text);
+    let line = line_of(&text, "<joint name=\"elbow\"");
+    assert_message(
+        &message,
+        &format!("cell/two_link.urdf:{line}:3: joint \"elbow\""),
+        &[
+            "moves 1 kg but almost no inertia about its axis",
+            "check the <inertia>",
+        ],
+    );
+    assert!(!message.contains("have no <inertial>"), "{message}");
+}
+
+#[test]
 fn a_link_without_mass_gets_the_documented_minimum_with_a_warning() {
     let extra = r#"  <link name="tool"/>
   <joint name="spin" type="continuous">

@@ -480,3 +480,109 @@ fn a_bent_mesh_is_covered_by_a_few_capsules_and_a_plain_one_by_one() {
     }
     assert_eq!(covering_capsules(&points, &triangles, 3).len(), 1);
 }
+
+#[test]
+fn a_collada_mesh_naming_vertices_it_lacks_is_an_error_not_a_panic() {
+    let dir = folder("collada_bad");
+    let path = dir.join("broken.dae");
+    collada(&path, &cube());
+    // The indices name vertex 77 of a 36-vertex source.
+    let text = std::fs::read_to_string(&path).unwrap();
+    let broken = text.replacen("<p>0 1 2 ", "<p>77 1 2 ", 1);
+    assert_ne!(text, broken);
+    std::fs::write(&path, broken).unwrap();
+    let message = TriangleMesh::load(&path, &Vector3::repeat(1.0)).expect_err("malformed");
+    assert!(
+        message.contains("broken.dae") && message.contains("malformed"),
+        "{message}"
+    );
+    // A URDF that uses it as a collision mesh says which link.
+    let urdf = dir.join("arm.urdf");
+    std::fs::write(&urdf, one_link_urdf("<mesh filename=\"broken.dae\"/>")).unwrap();
+    let message = Model::from_urdf_file(&urdf)
+        .expect_err("the mesh does not load")
+        .to_string();
+    assert!(
+        message.contains("link \"arm\"") && message.contains("broken.dae"),
+        "{message}"
+    );
+}
+
+#[test]
+fn mesh_coordinates_are_bounded_as_urdf_lengths_are() {
+    let dir = folder("huge");
+    let path = dir.join("huge.stl");
+    let huge: Vec<[[f32; 3]; 3]> = cube()
+        .iter()
+        .map(|t| t.map(|v| v.map(|x| x * 1e30)))
+        .collect();
+    binary_stl(&path, &huge);
+    let message = TriangleMesh::load(&path, &Vector3::repeat(1.0)).expect_err("too far");
+    assert!(
+        message.contains("huge.stl") && message.contains("at most 1e6 m"),
+        "{message}"
+    );
+    // A scale takes a mesh out of bounds too.
+    let unit = dir.join("unit.stl");
+    binary_stl(&unit, &cube());
+    assert!(TriangleMesh::load(&unit, &Vector3::repeat(1.0)).is_ok());
+    let message = TriangleMesh::load(&unit, &Vector3::repeat(1e7)).expect_err("scaled too far");
+    assert!(message.contains("at most 1e6 m"), "{message}");
+}
+
+#[test]
+fn a_package_path_may_not_leave_its_package() {
+    let dir = folder("escape");
+    let package = dir.join("pkg");
+    std::fs::create_dir_all(package.join("meshes")).unwrap();
+    binary_stl(&package.join("meshes/part.stl"), &cube());
+    binary_stl(&dir.join("secret.stl"), &cube());
+    let packages = [dir.clone()];
+    assert!(resolve_mesh_path("package://pkg/meshes/part.stl", &dir, &packages).is_ok());
+    for escape in [
+        "package://pkg/../secret.stl",
+        "package://pkg/meshes/../../secret.stl",
+        "package://../secret.stl",
+        "package://pkg//etc/passwd",
+    ] {
+        let message = resolve_mesh_path(escape, &dir, &packages).expect_err(escape);
+        assert!(
+            message.contains("may not leave its package"),
+            "{escape}: {message}"
+        );
+    }
+}
+
+#[test]
+fn a_mesh_path_that_is_a_folder_or_a_device_says_what_it_is() {
+    let dir = folder("kinds");
+    std::fs::create_dir_all(dir.join("meshes.stl")).unwrap();
+    let folder_message =
+        resolve_mesh_path("meshes.stl", &dir, &[]).expect_err("a folder is not a mesh");
+    assert!(folder_message.contains("is a folder"), "{folder_message}");
+    let device = resolve_mesh_path("file:///dev/null", &dir, &[]).expect_err("a device");
+    assert!(
+        device.contains("/dev/null") && device.contains("not a regular file"),
+        "{device}"
+    );
+    let missing = resolve_mesh_path("gone.stl", &dir, &[]).expect_err("missing");
+    assert!(missing.contains("does not exist"), "{missing}");
+}
+
+/// A one-joint arm whose moving link, `arm`, collides as `geometry`.
+fn one_link_urdf(geometry: &str) -> String {
+    format!(
+        r#"<robot name="one">
+  <link name="base"/>
+  <joint name="j1" type="revolute">
+    <parent link="base"/><child link="arm"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="10" velocity="1"/>
+  </joint>
+  <link name="arm">
+    <inertial><mass value="1.0"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><geometry>{geometry}</geometry></collision>
+  </link>
+</robot>
+"#
+    )
+}

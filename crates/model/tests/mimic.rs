@@ -267,3 +267,29 @@ fn bad_mimic_joints_are_refused_with_their_place() {
         "{message}"
     );
 }
+
+#[test]
+fn a_mimic_multiplier_or_offset_beyond_its_bound_is_refused_at_the_mimic() {
+    // 1e150 loaded and ran; 1e6 diverged with a message about another joint.
+    for (multiplier, offset) in [("1e150", "0"), ("1e6", "0"), ("-101", "0"), ("1", "1e7")] {
+        let text = GRIPPER.replace(
+            "<mimic joint=\"finger_left\" multiplier=\"-1\"/>",
+            &format!(
+                "<mimic joint=\"finger_left\" multiplier=\"{multiplier}\" offset=\"{offset}\"/>"
+            ),
+        );
+        let message = load_error(&text);
+        assert!(
+            message.starts_with("bad.urdf:69:5:")
+                && message.contains("joint \"finger_right\"")
+                && message.contains("at most 100 times as fast"),
+            "{multiplier}, {offset}: {message}"
+        );
+    }
+    // At the bound it loads.
+    let text = GRIPPER.replace(
+        "<mimic joint=\"finger_left\" multiplier=\"-1\"/>",
+        "<mimic joint=\"finger_left\" multiplier=\"-100\"/>",
+    );
+    Model::from_urdf_str(&text, "bad.urdf").expect("a multiplier of 100 loads");
+}

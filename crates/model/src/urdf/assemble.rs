@@ -8,6 +8,7 @@ use super::geometry::Geometry;
 use super::index::XmlIndex;
 use super::tree::Tree;
 use crate::error::ModelError;
+use crate::input::shown_number;
 use crate::model::{Body, BodyId, FrameId, LinkFrame, Model, Pose, RigidInertia};
 use crate::spatial::SpatialInertia;
 
@@ -110,15 +111,43 @@ pub(super) fn model(
     for i in 0..n {
         if mass[(i, i)].is_nan() || mass[(i, i)] <= 1e-12 {
             let name = &model.joint(i).name;
-            return Err(document.invalid(
-                index.joint_at(name),
-                format!("joint \"{name}\""),
+            let moved = carried_mass(&model, i);
+            let why = if moved > 0.0 {
+                format!(
+                    "moves {} kg but almost no inertia about its axis ({} kg·m² or kg, at most \
+                     1e-12), so the mass matrix would be singular: check the <inertia> of the \
+                     links it carries",
+                    shown_number(moved),
+                    shown_number(mass[(i, i)])
+                )
+            } else {
                 "moves no mass or inertia (the links it carries have no <inertial>), so the \
-                 mass matrix would be singular",
-            ));
+                 mass matrix would be singular"
+                    .to_string()
+            };
+            return Err(document.invalid(index.joint_at(name), format!("joint \"{name}\""), why));
         }
     }
     Ok(model)
+}
+
+/// The mass (kg) that joint `joint` of `model` moves: its body's and its descendants'.
+fn carried_mass(model: &Model, joint: usize) -> f64 {
+    let bodies = model.bodies();
+    let moved = |b: usize| {
+        let mut current = Some(BodyId(b));
+        while let Some(c) = current {
+            if bodies[c.0].dof == Some(joint) {
+                return true;
+            }
+            current = bodies[c.0].parent;
+        }
+        false
+    };
+    (0..bodies.len())
+        .filter(|&b| moved(b))
+        .map(|b| bodies[b].inertia.mass)
+        .sum()
 }
 
 /// A frame named `*_ee` if any; otherwise the last frame of the deepest chain, leaving out

@@ -8,6 +8,7 @@ use quick_xml::events::{BytesStart, Event};
 
 use super::document::{Document, line_column};
 use crate::error::ModelError;
+use crate::input::MAX_MAGNITUDE;
 
 /// Where each `<link>` and `<joint>` starts in the document, and what urdf-rs does not keep.
 pub(super) struct XmlIndex {
@@ -80,10 +81,6 @@ fn single_children(parent: &str) -> &'static [&'static str] {
 /// How deep elements may nest: a URDF needs five levels; far deeper is not a robot, and
 /// the XML readers recurse on it.
 const MAX_DEPTH: usize = 64;
-
-/// The largest magnitude of a length, mass or inertia in a URDF (a thousand kilometres,
-/// a thousand tonnes): beyond it arithmetic overflows far from the attribute.
-const MAX_MAGNITUDE: f64 = 1e6;
 
 /// The index being built, element by element.
 struct Indexer<'d, 'a> {

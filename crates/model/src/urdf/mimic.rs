@@ -9,7 +9,13 @@ use super::index::XmlIndex;
 use super::joints::Joints;
 use super::tree::Tree;
 use crate::error::ModelError;
+use crate::input::{MAX_MAGNITUDE, shown_number};
 use crate::model::{Body, BodyId, Mimic};
+
+/// The largest |multiplier| of a mimic joint: a gripper's fingers follow at ±1, a geared
+/// linkage at a few times its master; far beyond, the stiff motor that holds a mimic joint
+/// drives the arm unstable.
+pub const MAX_MIMIC_MULTIPLIER: f64 = 100.0;
 
 /// Per body whose joint mimics another: its master body, multiplier and offset.
 type MimicOf = Vec<Option<(usize, f64, f64)>>;
@@ -90,6 +96,19 @@ fn masters(
                 at,
                 &element,
                 "<mimic> multiplier and offset must be finite numbers",
+            ));
+        }
+        if multiplier.abs() > MAX_MIMIC_MULTIPLIER || offset.abs() > MAX_MAGNITUDE {
+            return Err(document.invalid(
+                at,
+                &element,
+                format!(
+                    "<mimic> multiplier {} and offset {}: a mimic joint follows its master at \
+                     most {MAX_MIMIC_MULTIPLIER} times as fast, from an offset of at most \
+                     {MAX_MAGNITUDE:e} (docs/robots.md, \"Mimic joints\")",
+                    shown_number(multiplier),
+                    shown_number(offset)
+                ),
             ));
         }
         mimic_of[i] = Some((master, multiplier, offset));

@@ -19,6 +19,7 @@ use crate::model::Model;
 
 pub use assemble::{MINIMUM_LINK_MASS, MINIMUM_LINK_RADIUS};
 pub use geometry::MAX_CAPSULES_PER_MESH;
+pub use mimic::MAX_MIMIC_MULTIPLIER;
 
 /// Builds a model from URDF text. `source` names the document in error messages and
 /// anchors relative mesh paths; `packages` are searched for `package://` meshes first.
