@@ -86,13 +86,32 @@ impl Model {
                 },
                 message,
             })?;
-        urdf::load(&text, path, packages)
+        urdf::load(&text, path, packages, &[])
     }
 
     /// Builds a model from URDF text; `source` names it in error messages and is the
     /// folder relative mesh paths start from.
     pub fn from_urdf_str(text: &str, source: impl AsRef<Path>) -> Result<Model, ModelError> {
-        urdf::load(text, source.as_ref(), &[])
+        urdf::load(text, source.as_ref(), &[], &[])
+    }
+
+    /// This robot with the joints named in `fixed` taken as fixed (a gripper's fingers
+    /// closed, say): its URDF read again from its file, with the same `package://` folders,
+    /// base pose and gravity. An error when the model was not read from a file.
+    pub fn with_joints_fixed(&self, fixed: &[String]) -> Result<Model, ModelError> {
+        let text = read_text_input(&self.source, Self::MAX_URDF_BYTES).map_err(|message| {
+            ModelError::Io {
+                location: Location {
+                    source: self.source.clone(),
+                    line: None,
+                    column: None,
+                },
+                message,
+            }
+        })?;
+        Ok(urdf::load(&text, &self.source, &self.packages, fixed)?
+            .with_base_pose(self.base_pose)
+            .with_gravity(self.gravity))
     }
 
     /// Loads one of the robots in `assets/robots/` by name (`iiwa14`, `planar3`, …) or a

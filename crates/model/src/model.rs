@@ -294,6 +294,8 @@ pub struct Model {
     /// What loading changed or left out, one message each (e.g. a link without mass given
     /// the documented minimum).
     pub(crate) warnings: Vec<String>,
+    /// The folders searched for its `package://` meshes when it was loaded.
+    pub(crate) packages: Vec<std::path::PathBuf>,
 }
 
 impl Model {
@@ -315,6 +317,16 @@ impl Model {
         (1..=self.dof)
             .filter(|&i| fingers[i])
             .map(|i| i - 1)
+            .collect()
+    }
+
+    /// The joints of a gripper's fingers: those of [`Model::finger_coordinates`] and the
+    /// mimic joints that follow them, by name.
+    pub fn finger_joints(&self) -> Vec<String> {
+        let fingers = finger_bodies(&self.bodies);
+        (1..self.bodies.len())
+            .filter(|&i| fingers[i])
+            .filter_map(|i| self.bodies[i].joint.as_ref().map(|j| j.name.clone()))
             .collect()
     }
 

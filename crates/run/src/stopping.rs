@@ -34,15 +34,13 @@ pub struct StopRow {
 
 /// The stop test of `scene`'s robot at its initial posture: for the three joints that move
 /// the EE most there, each at 33, 66 and 100 % of its speed limit, braked by the protective
-/// stop's [`ProtectiveBrake`] (every joint as hard as its effort limit allows) until all
-/// stand.
+/// stop's [`ProtectiveBrake`] (every joint as hard as its effort limit allows) until every
+/// joint of the arm stands (a gripper's fingers left out).
 pub fn stop_test(scene: &Scene) -> Result<Vec<StopRow>, String> {
-    let mut robot_only = scene.clone();
-    robot_only.obstacles.clear();
-    robot_only.people.clear();
-    let model = &scene.robot.model;
+    let robot_only = arm_alone(scene)?;
+    let model = &robot_only.robot.model;
     let n = model.dof();
-    let q0 = scene.robot.initial_q.clone();
+    let q0 = robot_only.robot.initial_q.clone();
     let mut data = Data::new(model);
     model.forward_kinematics(&mut data, &q0);
     let mut jacobian = Matrix6xX::zeros(n);
@@ -98,6 +96,43 @@ pub fn stop_test(scene: &Scene) -> Result<Vec<StopRow>, String> {
         }
     }
     Ok(rows)
+}
+
+/// The scene's robot alone in the cell, its gripper's fingers (if any) fixed where their
+/// joints' origins put them: the fingers are not the arm, and their slides, held by small
+/// effort limits beside the arm's brake, would keep the arm from standing.
+fn arm_alone(scene: &Scene) -> Result<Scene, String> {
+    let mut alone = scene.clone();
+    alone.obstacles.clear();
+    alone.people.clear();
+    let model = &scene.robot.model;
+    let fingers = model.finger_joints();
+    if fingers.is_empty() {
+        return Ok(alone);
+    }
+    let arm = model
+        .with_joints_fixed(&fingers)
+        .map_err(|e| format!("the arm without its fingers: {e}"))?;
+    let robot = &mut alone.robot;
+    // The arm's coordinates, by joint name, in the robot's.
+    let kept: Vec<usize> = arm
+        .joints()
+        .map(|j| {
+            model
+                .joint_index(&j.name)
+                .expect("the arm's joints are the robot's")
+        })
+        .collect();
+    let pick = |v: &DVector<f64>| DVector::from_iterator(kept.len(), kept.iter().map(|&i| v[i]));
+    robot.initial_q = pick(&robot.initial_q);
+    robot.initial_qd = pick(&robot.initial_qd);
+    let dynamics = &mut robot.joint_dynamics;
+    dynamics.damping = pick(&dynamics.damping);
+    dynamics.friction = pick(&dynamics.friction);
+    dynamics.rotor_inertia = pick(&dynamics.rotor_inertia);
+    robot.visual_meshes.clear();
+    robot.model = arm;
+    Ok(alone)
 }
 
 /// T_s and S_s from stop-test rows, in the EE's speed: each stop at the EE speed it began

@@ -34,7 +34,8 @@ fn scene_of(args: &StopTestArgs) -> Result<Scene, String> {
         "[scene]\nname = \"stop_test\"\nduration = 1.0\nfloor = false\n[robot]\nmodel = {:?}\n",
         args.target
     );
-    parse_scene(&text, Path::new(&args.target)).map_err(|e| e.to_string())
+    // The scene stands in the current folder, so a relative URDF path is read from there.
+    parse_scene(&text, Path::new("stop_test.toml")).map_err(|e| e.to_string())
 }
 
 pub fn run(args: &StopTestArgs) -> Result<(), String> {

@@ -89,6 +89,7 @@ pub(super) fn model(
         base_pose: Pose::identity(),
         gravity: Vector3::new(0.0, 0.0, -9.81),
         warnings,
+        packages: Vec::new(),
     };
     // A joint that moves no mass and no inertia makes M singular: refuse it here rather
     // than as a failed factorisation in a controller.

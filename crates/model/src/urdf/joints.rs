@@ -24,12 +24,13 @@ pub(super) struct Joints<'r> {
     pub parent_joint: Vec<Option<usize>>,
 }
 
-/// Checks every joint of `robot`.
+/// Checks every joint of `robot`; those named in `fixed` are taken as fixed.
 pub(super) fn joints<'r>(
     document: &Document<'_>,
     index: &XmlIndex,
     robot: &'r urdf_rs::Robot,
     links: &Links<'_>,
+    fixed: &[String],
 ) -> Result<Joints<'r>, ModelError> {
     let mut specs = Vec::with_capacity(robot.joints.len());
     let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
@@ -68,7 +69,8 @@ pub(super) fn joints<'r>(
         }
         parent_joint[child] = Some(specs.len());
         let has_limit = index.joints.get(&joint.name).is_some_and(|e| e.has_limit);
-        let kind = joint_kind(document, at, &element, joint, has_limit)?;
+        let kind = joint_kind(document, at, &element, joint, has_limit)?
+            .filter(|_| !fixed.contains(&joint.name));
         specs.push(JointSpec {
             urdf: joint,
             parent,

@@ -27,9 +27,10 @@ pub(super) fn mimic(
     robot: &urdf_rs::Robot,
     joints: &Joints<'_>,
     tree: &mut Tree,
+    fixed: &[String],
 ) -> Result<usize, ModelError> {
     for spec in &joints.specs {
-        if spec.kind.is_none() && spec.urdf.mimic.is_some() {
+        if spec.kind.is_none() && spec.urdf.mimic.is_some() && !fixed.contains(&spec.urdf.name) {
             let name = &spec.urdf.name;
             return Err(document.invalid(
                 index.joint_at(name),
