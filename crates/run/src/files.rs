@@ -28,12 +28,34 @@ pub fn create_file(path: &Path) -> Result<File, String> {
     File::create(path).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
-/// True when `a` and `b` name the same existing file.
+/// True when `a` and `b` name the same existing file: through a symbolic link, or a hard
+/// link (the same file under two names).
 pub fn same_file(a: &Path, b: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        match (std::fs::metadata(a), std::fs::metadata(b)) {
+            (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+            _ => false,
+        }
+    }
+    #[cfg(not(unix))]
     match (a.canonicalize(), b.canonicalize()) {
         (Ok(a), Ok(b)) => a == b,
         _ => false,
     }
+}
+
+/// Where a file is written before it is renamed to `path`: beside it, hidden, named for
+/// this process, so that `path` is whole whenever it exists and two writers never share one.
+pub fn writing_path(path: &Path) -> std::path::PathBuf {
+    static WRITERS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let writer = WRITERS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let name = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or("output");
+    path.with_file_name(format!(".{name}.{}-{writer}.writing", std::process::id()))
 }
 
 #[cfg(test)]
@@ -50,6 +72,10 @@ mod tests {
         assert!(error.contains("scene.toml is a file"), "{error}");
         assert!(same_file(&file, &dir.join(".").join("scene.toml")));
         assert!(!same_file(&file, &dir.join("absent.toml")));
+        // A hard link is the same file under another name.
+        let linked = dir.join("linked.json");
+        std::fs::hard_link(&file, &linked).unwrap();
+        assert!(same_file(&file, &linked));
         assert!(create_file(&dir.join("sub/m.json")).is_ok());
         std::fs::remove_dir_all(&dir).ok();
     }

@@ -780,3 +780,20 @@ pub(crate) fn raw_fixed(value: &DeValue<'_>, n: usize) -> Option<Vec<f64>> {
     let values: Option<Vec<f64>> = items.iter().map(|i| raw_number(i.get_ref())).collect();
     values.filter(|v| v.len() == n)
 }
+
+/// Why `name` cannot be a plain file name (it names output files), if it cannot: empty,
+/// with a path separator or a control character, starting with a dot, or over 128
+/// characters.
+pub fn file_name_problem(name: &str) -> Option<&'static str> {
+    if name.trim().is_empty() {
+        Some("is empty")
+    } else if name.contains(['/', '\\']) || name.chars().any(char::is_control) {
+        Some("holds a path separator or a control character")
+    } else if name.starts_with('.') {
+        Some("starts with a dot")
+    } else if name.chars().count() > 128 {
+        Some("is longer than 128 characters")
+    } else {
+        None
+    }
+}

@@ -116,6 +116,9 @@ impl Family {
     pub const MAX_FILE_BYTES: u64 = 1 << 20;
     /// Runs when the family does not say.
     pub const DEFAULT_RUNS: u64 = 100;
+    /// The most runs a family (or `--runs`) may ask for: a billion draws is more than any
+    /// sweep makes, and run indices stay far from overflow.
+    pub const MAX_RUNS: u64 = 1_000_000_000;
 
     /// The method called `name`.
     pub fn method(&self, name: &str) -> Option<&Method> {
@@ -196,13 +199,34 @@ struct Origins {
     approaches: Vec<Range<usize>>,
 }
 
+/// Whether `name` (the `key` of `table`) can be a plain file name, as it names `what`;
+/// when it cannot, an error at the key says why.
+fn plain_name(table: &Table<'_, '_>, key: &str, name: &str, what: &str) -> bool {
+    let Some(problem) = workcell_scene::reader::file_name_problem(name) else {
+        return true;
+    };
+    let span = table.raw(key).map_or(table.span(), |(_, span)| span);
+    table.error(
+        &span,
+        format!("`{key}` = {name:?} {problem}: it names {what}"),
+    );
+    false
+}
+
 fn build(root: &Table<'_, '_>, source: &Path) -> Option<Family> {
     let header = root.opt_table("family", "[family]");
     if header.is_none() && !root.contains("family") {
         root.error(&(0..0), "missing the [family] table (name, base)");
     }
     let header = header?;
-    let name = header.str("name", "the family's name");
+    let name = header.str("name", "the family's name").filter(|name| {
+        plain_name(
+            &header,
+            "name",
+            name,
+            "its sweep's files (out/sweeps/<name>/…)",
+        )
+    });
     let description = header
         .opt_str("description")
         .map_or(String::new(), |(d, _)| d.to_string());
@@ -212,6 +236,16 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Family> {
     let runs = match header.opt_u64("runs") {
         Some((0, span)) => {
             header.error(&span, "`runs` must be at least 1");
+            None
+        }
+        Some((runs, span)) if runs > Family::MAX_RUNS => {
+            header.error(
+                &span,
+                format!(
+                    "`runs` = {runs}: a family makes at most {} runs",
+                    Family::MAX_RUNS
+                ),
+            );
             None
         }
         Some((runs, _)) => Some(runs),
@@ -268,7 +302,10 @@ fn build(root: &Table<'_, '_>, source: &Path) -> Option<Family> {
         .collect();
     let mut methods = Vec::new();
     for table in root.tables("method", "[[method]]") {
-        let name = table.str("name", "the method's name").map(str::to_string);
+        let name = table
+            .str("name", "the method's name")
+            .filter(|name| plain_name(&table, "name", name, "files (falsify's folder, metrics)"))
+            .map(str::to_string);
         let mut spans = Vec::new();
         let mut settings = Vec::new();
         if let Some((items, _)) = table.opt_array("set") {

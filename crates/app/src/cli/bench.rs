@@ -12,10 +12,11 @@ pub struct BenchArgs {
     #[arg(default_value = "scenes/bench_workcell.toml")]
     pub scene: PathBuf,
     /// Frames timed per variant (the median is printed).
-    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, default_value_t = 30, allow_negative_numbers = true,
+          value_parser = clap::value_parser!(u32).range(1..=10_000))]
     pub frames: u32,
     /// Simulated seconds of each whole run.
-    #[arg(long, default_value_t = 2.0, value_parser = positive_seconds)]
+    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true, value_parser = positive_seconds)]
     pub seconds: f64,
 }
 

@@ -12,7 +12,8 @@ pub struct BenchSensorArgs {
     #[arg(default_value = "scenes/bench_workcell.toml")]
     pub scene: PathBuf,
     /// Frames timed per variant (the median is printed).
-    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, default_value_t = 30, allow_negative_numbers = true,
+          value_parser = clap::value_parser!(u32).range(1..=10_000))]
     pub frames: u32,
     /// Also write the noisy depth image as a 16-bit PNG (millimetres).
     #[arg(long)]

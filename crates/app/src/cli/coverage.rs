@@ -12,13 +12,13 @@ pub struct CoverageArgs {
     /// The scene file (TOML): its cameras, cell and robot posture.
     pub scene: PathBuf,
     /// Radius (m) of the cylinder about the robot's base.
-    #[arg(long, default_value_t = CoverageSettings::default().radius)]
+    #[arg(long, default_value_t = CoverageSettings::default().radius, allow_negative_numbers = true)]
     pub radius: f64,
     /// Height (m) of the cylinder above the floor.
-    #[arg(long, default_value_t = CoverageSettings::default().height)]
+    #[arg(long, default_value_t = CoverageSettings::default().height, allow_negative_numbers = true)]
     pub height: f64,
     /// Grid spacing (m).
-    #[arg(long, default_value_t = CoverageSettings::default().spacing)]
+    #[arg(long, default_value_t = CoverageSettings::default().spacing, allow_negative_numbers = true)]
     pub spacing: f64,
     /// Write a top view of the unseen region as a PNG.
     #[arg(long)]

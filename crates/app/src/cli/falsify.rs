@@ -15,7 +15,7 @@ pub struct FalsifyArgs {
     #[arg(long)]
     pub method: String,
     /// Runs the search may make.
-    #[arg(long, value_parser = clap::value_parser!(u64).range(2..=1_000_000))]
+    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u64).range(2..=1_000_000))]
     pub budget: u64,
     /// How points are proposed: `cross_entropy`, `random` or `halton`.
     #[arg(long, default_value = "cross_entropy", value_parser = parse_sampler)]
@@ -25,20 +25,20 @@ pub struct FalsifyArgs {
     #[arg(long, default_value = "random")]
     pub baseline: String,
     /// Points per batch (a cross-entropy generation).
-    #[arg(long, default_value_t = SearchSettings::DEFAULT_BATCH as u64,
+    #[arg(long, default_value_t = SearchSettings::DEFAULT_BATCH as u64, allow_negative_numbers = true,
           value_parser = clap::value_parser!(u64).range(2..=100_000))]
     pub batch: u64,
     /// The search's seed (the points; every run keeps draw 0's scene seed).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub seed: u64,
     /// Runs at a time (default: the machine's cores).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u64).range(1..=1024))]
     pub jobs: Option<u64>,
     /// The output folder (default `out/falsify/<family>_<method>`).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Counterexamples written as scene files.
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 3, allow_negative_numbers = true)]
     pub best: usize,
 }
 

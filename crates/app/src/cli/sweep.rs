@@ -14,24 +14,25 @@ pub struct SweepArgs {
     /// The family file (TOML, see docs/benchmarks.md).
     pub family: PathBuf,
     /// Draws 0..RUNS, instead of the family's `runs`.
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, allow_negative_numbers = true,
+          value_parser = clap::value_parser!(u64).range(1..=workcell_study::Family::MAX_RUNS))]
     pub runs: Option<u64>,
     /// The methods to run, by name, comma-separated (default: every method of the family).
     #[arg(long, value_delimiter = ',')]
     pub methods: Vec<String>,
     /// Runs at a time (default: the machine's cores).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u64).range(1..=1024))]
     pub jobs: Option<u64>,
     /// The folder for the table's parts (default `out/sweeps/<family name>`).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// This process's share, `i/n`: the draws whose index leaves i when divided by n
     /// (default: a Slurm job array's or a Kubernetes Indexed Job's task, else everything).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub shard: Option<String>,
     /// The shard count of a Kubernetes Indexed Job (its completions), when
     /// `JOB_COMPLETION_INDEX` gives the shard.
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u64).range(1..))]
     pub shard_count: Option<u64>,
     /// Continue a sweep: skip the rows the folder's parts already hold.
     #[arg(long)]
@@ -41,7 +42,7 @@ pub struct SweepArgs {
     pub metrics_json: bool,
     /// Write a part after this many rows (or 30 s after the last part, whichever comes
     /// first): a job killed mid-sweep loses at most the rows since.
-    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    #[arg(long, default_value_t = 64, allow_negative_numbers = true, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
     pub part_rows: u64,
 }
 

@@ -77,6 +77,11 @@ impl Shard {
         Ok(None)
     }
 
+    /// How many of the runs `0..runs` belong to this shard.
+    pub fn runs_of(&self, runs: u64) -> u64 {
+        runs / self.count + u64::from(self.index < runs % self.count)
+    }
+
     /// Whether run `run` belongs to this shard.
     pub fn owns(&self, run: u64) -> bool {
         run % self.count == self.index

@@ -74,24 +74,27 @@ pub fn sweep(family: &Family, request: &SweepRequest) -> Result<SweepDone, Strin
             done.len()
         ));
     }
-    let todo: Vec<(u64, &str)> = (0..request.runs)
-        .filter(|&run| shard.owns(run))
+    // The rows to run, drawn lazily (a billion draws are never all in memory at once).
+    let owned = (0..request.runs).filter(|&run| shard.owns(run));
+    let todo = owned
         .flat_map(|run| methods.iter().map(move |m| (run, m.as_str())))
-        .filter(|(run, m)| !done.contains(&(*run, m.to_string())))
-        .collect();
+        .filter(|(run, m)| !done.contains(&(*run, m.to_string())));
+    let draws = shard.runs_of(request.runs);
+    let already = (done.iter())
+        .filter(|(run, m)| *run < request.runs && shard.owns(*run) && methods.contains(m))
+        .count() as u64;
+    let to_run = draws * methods.len() as u64 - already;
     let (pool, jobs) = pool(request.jobs)?;
     eprintln!(
-        "sweep {}: shard {}/{}, {} draws x {} methods, {} rows to run ({} done), {jobs} at a time, into {}",
+        "sweep {}: shard {}/{}, {draws} draws x {} methods, {to_run} rows to run ({} done), {jobs} at a time, into {}",
         family.name,
         shard.index,
         shard.count,
-        (0..request.runs).filter(|&r| shard.owns(r)).count(),
         methods.len(),
-        todo.len(),
         done.len(),
         out.display()
     );
-    let bar = ProgressBar::new(todo.len() as u64);
+    let bar = ProgressBar::new(to_run);
     bar.set_style(
         ProgressStyle::with_template(
             "{bar:30} {pos}/{len} rows, {msg}, {elapsed} elapsed, ETA {eta}",
@@ -113,8 +116,8 @@ pub fn sweep(family: &Family, request: &SweepRequest) -> Result<SweepDone, Strin
     let outcome = std::thread::scope(|scope| -> Result<(), String> {
         scope.spawn(move || {
             pool.install(|| {
-                todo.par_iter()
-                    .for_each_with(sender, |sender, &(run, method)| {
+                todo.par_bridge()
+                    .for_each_with(sender, |sender, (run, method)| {
                         // The receiver only goes away on an error, after which rows are moot.
                         let _ = sender.send(run_row(family, run, method, metrics_to));
                     });
@@ -180,8 +183,13 @@ fn chosen_methods(family: &Family, names: &[String]) -> Result<Vec<String>, Stri
     if names.is_empty() {
         return Ok(family.methods.iter().map(|m| m.name.clone()).collect());
     }
-    for name in names {
+    for (k, name) in names.iter().enumerate() {
         method_named(family, name, "--methods")?;
+        if names[..k].contains(name) {
+            return Err(format!(
+                "--methods: \"{name}\" is given twice (each method runs once per draw)"
+            ));
+        }
     }
     Ok(names.to_vec())
 }

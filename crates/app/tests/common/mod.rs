@@ -88,3 +88,16 @@ pub fn rerun_min_distance(scene: &std::path::Path, metrics: &std::path::Path) ->
         .as_f64()
         .expect("a distance")
 }
+
+/// The number of messages of the `.rrd` file at `path`; panics when one does not decode.
+pub fn decode_rrd(path: &std::path::Path) -> usize {
+    use re_sdk::external::re_log_encoding::DecoderApp;
+    let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let decoder = DecoderApp::decode_eager(std::io::BufReader::new(file)).expect("an rrd file");
+    let mut count = 0;
+    for message in decoder {
+        message.unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        count += 1;
+    }
+    count
+}

@@ -293,7 +293,17 @@ pub fn coverage(scene: &Scene, settings: &CoverageSettings) -> Result<Coverage, 
     let capsules = capsules_at(scene, &scene.robot.initial_q);
     let all = grid(settings, centre);
     let inside_robot = all.iter().filter(|p| inside(&capsules, p)).count();
+    if all.is_empty() {
+        return Err(format!(
+            "a {} m grid has no point in a cylinder of radius {} m and height {} m: take a \
+             smaller --spacing",
+            settings.spacing, settings.radius, settings.height
+        ));
+    }
     let points: Vec<Point3<f64>> = all.into_iter().filter(|p| !inside(&capsules, p)).collect();
+    if points.is_empty() {
+        return Err("every grid point lies inside the robot: take a larger --radius".into());
+    }
     // Half a grid cell: a point on a surface is seen.
     let tolerance = settings.spacing / 2.0;
     let seen_by = seen_at(scene, &scene.robot.initial_q, &points, tolerance);

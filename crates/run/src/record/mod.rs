@@ -15,7 +15,7 @@ mod cell;
 mod convert;
 mod logs;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use re_sdk::{RecordingStream, RecordingStreamBuilder};
 use workcell_model::Model;
@@ -50,6 +50,8 @@ pub struct Recorder {
     avoidance: bool,
     /// The scene's `[record]` rates as the run's events.
     interest: Interest,
+    /// A file recording: where it is written, and the name it takes when finished.
+    file: Option<(PathBuf, PathBuf)>,
 }
 
 /// The events a recording of `scene` takes: the state every `record_every` ticks, depth
@@ -71,14 +73,18 @@ impl Recorder {
     pub fn start(scene: &Scene, layout: &Layout, sink: Sink<'_>) -> Result<Recorder, String> {
         let builder =
             RecordingStreamBuilder::new("workcell").with_blueprint(blueprint(scene, layout));
-        let stream = match sink {
+        // A file is written beside its name and renamed when finished: it is whole whenever
+        // it exists, and two runs writing one name leave one of their recordings, not a mix.
+        let (stream, file) = match sink {
             Sink::File(path) => {
                 crate::files::make_parent_dirs(path)?;
-                builder
-                    .save(path)
-                    .map_err(|e| format!("{}: {e}", path.display()))?
+                let writing = crate::files::writing_path(path);
+                let stream = builder
+                    .save(&writing)
+                    .map_err(|e| format!("{}: {e}", path.display()))?;
+                (stream, Some((writing, path.to_path_buf())))
             }
-            Sink::Viewer => builder.spawn().map_err(error)?,
+            Sink::Viewer => (builder.spawn().map_err(error)?, None),
         };
         stream
             .log_static("world", &rr::ViewCoordinates::RIGHT_HAND_Z_UP())
@@ -145,12 +151,19 @@ impl Recorder {
             cloud_stride: scene.record.cloud_stride as usize,
             avoidance: layout.forces,
             interest: interest(scene),
+            file,
         })
     }
 
-    /// Writes out everything logged so far.
+    /// Writes out everything logged so far; a file recording takes its name.
     pub fn finish(self) -> Result<(), String> {
-        self.stream.flush_blocking().map_err(error)
+        self.stream.flush_blocking().map_err(error)?;
+        drop(self.stream);
+        if let Some((writing, path)) = &self.file {
+            std::fs::rename(writing, path)
+                .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        }
+        Ok(())
     }
 }
 

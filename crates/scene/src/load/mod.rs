@@ -18,7 +18,7 @@ use std::path::Path;
 
 use workcell_model::read_text_input;
 
-use crate::reader::{Reader, SceneError, SceneErrors, Table, read_with};
+use crate::reader::{Reader, SceneError, SceneErrors, Table, file_name_problem, read_with};
 use crate::settings::Setting;
 use crate::types::Scene;
 
@@ -211,21 +211,6 @@ fn header(root: &Table<'_, '_>, source: &Path) -> Option<Header> {
         seed,
         floor,
     })
-}
-
-/// Why `name` cannot be a plain file name, if it cannot.
-fn file_name_problem(name: &str) -> Option<&'static str> {
-    if name.trim().is_empty() {
-        Some("is empty")
-    } else if name.contains(['/', '\\']) || name.chars().any(char::is_control) {
-        Some("holds a path separator or a control character")
-    } else if name.starts_with('.') {
-        Some("starts with a dot")
-    } else if name.chars().count() > 128 {
-        Some("is longer than 128 characters")
-    } else {
-        None
-    }
 }
 
 /// Reads every `[[kind]]` table: a required, unique `name` (shared between obstacles and
