@@ -96,7 +96,7 @@ pub fn decode_rrd(path: &std::path::Path) -> usize {
     let decoder = DecoderApp::decode_eager(std::io::BufReader::new(file)).expect("an rrd file");
     let mut count = 0;
     for message in decoder {
-        message.unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let _decoded = message.unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         count += 1;
     }
     count
