@@ -7,6 +7,7 @@
 pub mod bench;
 pub mod inspect;
 pub mod listing;
+pub mod signals;
 pub mod studies;
 
 use std::path::Path;

@@ -74,7 +74,7 @@ fn main() -> ExitCode {
         Command::StopTest(args) => done(cli::stop_test::run(&args)),
         Command::Sweep(args) => done(cli::sweep::run(&args)),
         Command::Report(args) => done(cli::report::run(&args)),
-        Command::Falsify(args) => done(cli::falsify::run(&args)),
+        Command::Falsify(args) => cli::falsify::run(&args),
         Command::Coverage(args) => done(cli::coverage::run(&args)),
     };
     match result {

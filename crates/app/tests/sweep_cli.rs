@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use common::workcell;
-use workcell_app::studies::{sweep, table};
+use workcell_app::studies::table;
 
 /// A short walk-in family: a worker from any direction, close and fast enough to meet the
 /// arm within the 1.5 s each run lasts.
@@ -150,7 +150,7 @@ fn a_sweep_killed_mid_run_resumes_to_the_rows_of_one_that_ran_through() {
     // SIGKILL as soon as two parts are on disk: no chance to finish or clean up.
     let stem = "short_walk_in.shard-0-of-1";
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(300);
-    while sweep::parts(&killed, stem).map_or(0, |p| p.len()) < 2 {
+    while table::parts(&killed, stem).map_or(0, |p| p.len()) < 2 {
         assert!(std::time::Instant::now() < deadline, "no parts written");
         assert!(child.try_wait().unwrap().is_none(), "the sweep ended first");
         std::thread::sleep(std::time::Duration::from_millis(5));

@@ -11,7 +11,7 @@
 //! `WORKCELL_FUZZ_CASES` says (a million by default):
 //!
 //! ```sh
-//! WORKCELL_FUZZ_CASES=1000000 cargo test --release -p workcell-app --test fuzz -- --ignored
+//! WORKCELL_FUZZ_CASES=1000000 cargo test --release -p workcell-run --test fuzz -- --ignored
 //! ```
 
 use std::panic::{AssertUnwindSafe, catch_unwind};

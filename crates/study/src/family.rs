@@ -638,6 +638,25 @@ fn report(
             .iter()
             .position(|q| setting.split_once('=').is_some_and(|(k, _)| k == q.key));
         let from_method = method.settings.iter().position(|s| s == setting);
+        // A method's setting that cannot go in because a quantity made a table of the base
+        // scene a plain value is the quantity's doing.
+        let key = setting.split_once('=').map_or(setting.as_str(), |(k, _)| k);
+        let replaced = from_method.and_then(|_| {
+            (family.quantities.iter()).position(|q| key.starts_with(&format!("{}.", q.key)))
+        });
+        if let Some(k) = replaced {
+            let span = origins.quantities[k].clone();
+            let message = format!(
+                "`{}` makes a value of what the base scene has as a table, so method \"{}\"'s \
+                 `{setting}` has no table to go into ({})",
+                family.quantities[k].key, method.name, error.message
+            );
+            if reported.insert((span.start, message.clone())) {
+                root.reader
+                    .error(&span, &format!("[[vary]] #{}", k + 1), message);
+            }
+            continue;
+        }
         let from_approach = family
             .approaches
             .iter()

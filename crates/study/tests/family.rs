@@ -581,3 +581,38 @@ fn the_two_camera_family_searches_the_distance_to_people() {
     let methods: Vec<&str> = family.methods.iter().map(|m| m.name.as_str()).collect();
     assert_eq!(methods, ["front_camera", "two_cameras"]);
 }
+
+#[test]
+fn a_quantity_that_makes_a_table_a_value_is_blamed_for_the_methods_setting_it_breaks() {
+    // The method's `ssm.enabled=true` was blamed, though the [[vary]] made `ssm` a value.
+    let message = walk_past_with(|text| {
+        text.replace(
+            "[[vary]]\nkey = \"person.worker.walk.speed\"\nuniform = [0.8, 2.0]",
+            "[[vary]]\nkey = \"ssm\"\nchoice = [1.0]",
+        )
+    })
+    .expect_err("the vary breaks the method");
+    assert!(
+        message.contains("changed.toml:14:7: [[vary]] #1: `ssm` makes a value")
+            && message.contains("has no table to go into"),
+        "{message}"
+    );
+    assert!(!message.contains("method \"supervised\": ssm"), "{message}");
+}
+
+#[test]
+fn family_and_method_names_are_refused_where_they_cannot_name_files() {
+    for (from, to, place) in [
+        ("name = \"walk_past\"", "name = \"../../x\"", ":7:8"),
+        ("name = \"supervised\"", "name = \"on/off\"", ":"),
+    ] {
+        let message = walk_past_with(|text| text.replacen(from, to, 1)).expect_err(to);
+        assert!(
+            message.contains(place) && message.contains("holds a path separator"),
+            "{to}: {message}"
+        );
+    }
+    let message = walk_past_with(|text| text.replace("runs = 100", "runs = 2000000000"))
+        .expect_err("too many runs");
+    assert!(message.contains("at most 1000000000 runs"), "{message}");
+}

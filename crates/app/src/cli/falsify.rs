@@ -4,8 +4,11 @@
 use std::path::PathBuf;
 
 use clap::Args;
+use workcell_app::signals::Signals;
 use workcell_app::studies::falsify::{FalsifyRequest, falsify};
 use workcell_study::{Sampler, SearchSettings, load_family};
+
+use super::Ending;
 
 #[derive(Debug, Args)]
 pub struct FalsifyArgs {
@@ -37,6 +40,10 @@ pub struct FalsifyArgs {
     /// The output folder (default `out/falsify/<family>_<method>`).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Continue the search the folder holds (after Ctrl-C, a kill or a crash), to the same
+    /// end as one that ran through.
+    #[arg(long)]
+    pub resume: bool,
     /// Counterexamples written as scene files.
     #[arg(long, default_value_t = 3, allow_negative_numbers = true)]
     pub best: usize,
@@ -47,7 +54,8 @@ fn parse_sampler(name: &str) -> Result<Sampler, String> {
         .ok_or_else(|| format!("`{name}` is not a sampler: cross_entropy, random or halton"))
 }
 
-pub fn run(args: &FalsifyArgs) -> Result<(), String> {
+pub fn run(args: &FalsifyArgs) -> Result<Ending, String> {
+    let signals = Signals::install("stopping once the runs under way are done")?;
     let family = load_family(&args.family).map_err(|e| e.to_string())?;
     let baseline = match args.baseline.as_str() {
         "none" => None,
@@ -65,11 +73,19 @@ pub fn run(args: &FalsifyArgs) -> Result<(), String> {
             jobs: args.jobs,
             out: args.out.clone(),
             best: args.best,
+            resume: args.resume,
         },
-    )?;
+        signals.interrupted(),
+    );
+    signals.finished();
+    let done = done?;
     for line in &done.summary {
         say!("{line}");
     }
     eprintln!("report written to {}", done.report.display());
-    Ok(())
+    Ok(if done.stopped {
+        Ending::Interrupted
+    } else {
+        Ending::Passed
+    })
 }

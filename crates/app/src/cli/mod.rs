@@ -18,8 +18,7 @@ pub const EXIT_CHECK_FAILED: u8 = 1;
 /// Exit code for bad input (files, arguments), as for clap's own usage errors.
 pub const EXIT_BAD_INPUT: u8 = 2;
 
-/// Exit code of a run stopped by Ctrl-C (128 + SIGINT, as shells report it).
-pub const EXIT_INTERRUPTED: u8 = 130;
+pub use workcell_app::signals::EXIT_INTERRUPTED;
 
 /// How a command ended, when its input was good.
 pub enum Ending {

@@ -2,8 +2,7 @@
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use clap::Args;
@@ -13,58 +12,20 @@ use workcell_run::observer::Progress;
 use workcell_run::output::{Outputs, RecordTo, run_into};
 use workcell_scene::Scene;
 
-use super::{EXIT_INTERRUPTED, Ending};
+use workcell_app::signals::Signals;
 
-/// Ctrl-C and SIGTERM (what `kill`, `timeout`, CI cancellation and container stops send),
-/// installed before any output is created. The first asks the run to stop after its tick,
-/// so that the recording and the metrics are complete; a second waits a bounded time for
-/// them to be written, then exits.
-struct Signals {
-    interrupted: Arc<AtomicBool>,
-    /// Set once the outputs are complete.
-    finished: Arc<AtomicBool>,
-}
-
-/// How long a second signal waits for the outputs to be finished before exiting.
-const FINISH_WAIT: Duration = Duration::from_secs(5);
-
-impl Signals {
-    fn install() -> Result<Signals, String> {
-        let interrupted = Arc::new(AtomicBool::new(false));
-        let finished = Arc::new(AtomicBool::new(false));
-        let (stop, done) = (interrupted.clone(), finished.clone());
-        ctrlc::set_handler(move || {
-            if !stop.swap(true, Ordering::SeqCst) {
-                eprintln!(
-                    "\ninterrupted: stopping after this tick (again: finish the outputs and exit)"
-                );
-                return;
-            }
-            eprintln!("\ninterrupted again: finishing the outputs, then exiting");
-            let waited = Instant::now();
-            while !done.load(Ordering::SeqCst) && waited.elapsed() < FINISH_WAIT {
-                std::thread::sleep(Duration::from_millis(20));
-            }
-            std::process::exit(EXIT_INTERRUPTED.into());
-        })
-        .map_err(|e| format!("cannot handle Ctrl-C and SIGTERM: {e}"))?;
-        Ok(Signals {
-            interrupted,
-            finished,
-        })
-    }
-}
+use super::Ending;
 
 /// Progress on the terminal (nothing when stderr is not one) and the stop request.
-struct Terminal {
+struct Terminal<'s> {
     bar: ProgressBar,
     step: f64,
     started: Instant,
-    interrupted: Arc<AtomicBool>,
+    signals: &'s Signals,
 }
 
-impl Terminal {
-    fn new(ticks: u64, step: f64, signals: &Signals) -> Terminal {
+impl<'s> Terminal<'s> {
+    fn new(ticks: u64, step: f64, signals: &'s Signals) -> Terminal<'s> {
         let bar = if std::io::stderr().is_terminal() {
             let bar = ProgressBar::with_draw_target(Some(ticks), ProgressDrawTarget::stderr());
             bar.set_style(
@@ -80,12 +41,12 @@ impl Terminal {
             bar,
             step,
             started: Instant::now(),
-            interrupted: signals.interrupted.clone(),
+            signals,
         }
     }
 }
 
-impl Observer for Terminal {
+impl Observer for Terminal<'_> {
     fn after_tick(&mut self, progress: &Progress<'_>) {
         let ticks_done = progress.ticks_done;
         if self.bar.is_hidden() || !ticks_done.is_multiple_of(16) {
@@ -102,7 +63,7 @@ impl Observer for Terminal {
     }
 
     fn stop_requested(&self) -> bool {
-        self.interrupted.load(Ordering::Relaxed)
+        self.signals.interrupted().load(Ordering::Relaxed)
     }
 }
 
@@ -136,7 +97,7 @@ pub struct RunArgs {
 
 /// Runs the scene: passed, a check failed, or stopped by Ctrl-C or SIGTERM.
 pub fn run(args: &RunArgs) -> Result<Ending, String> {
-    let signals = Signals::install()?;
+    let signals = Signals::install("stopping after this tick")?;
     let mut scene = super::load(&args.scene, &args.settings)?;
     if let Some(seed) = args.seed {
         scene.seed = seed;
@@ -172,7 +133,7 @@ pub fn run(args: &RunArgs) -> Result<Ending, String> {
         say!("{line}");
     });
     terminal.bar.finish_and_clear();
-    signals.finished.store(true, Ordering::SeqCst);
+    signals.finished();
     let metrics = result?;
     Ok(if !metrics.completed {
         Ending::Interrupted

@@ -3,6 +3,7 @@
 //! searches for the draw that breaks a method. Every PNG they draw is in [`plot`].
 
 pub mod falsify;
+pub mod manifest;
 pub mod plot;
 pub mod report;
 pub mod shard;

@@ -11,13 +11,13 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use arrow_array::RecordBatch;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use workcell_study::Family;
 
+use super::manifest::Manifest;
 use super::shard::Shard;
-use super::table::{Row, batch, read_batches, rows_of, write_table};
+use super::table::{Row, batch, next_part, parts, read_batches, rows_of, write_part};
 use super::{make_dirs, method_named, pool, run_draw};
 
 /// A sweep to run.
@@ -61,6 +61,9 @@ pub fn sweep(family: &Family, request: &SweepRequest) -> Result<SweepDone, Strin
     let methods = chosen_methods(family, &request.methods)?;
     let (shard, out) = (request.shard, &request.out);
     make_dirs([out.as_path()])?;
+    let mut settings = serde_json::Map::new();
+    settings.insert("shards".into(), shard.count.into());
+    claim(out, &Manifest::new("sweep", family, settings))?;
     if request.metrics_json {
         make_dirs([out.join("metrics").as_path()])?;
     }
@@ -106,7 +109,7 @@ pub fn sweep(family: &Family, request: &SweepRequest) -> Result<SweepDone, Strin
         family,
         out,
         stem: &stem,
-        next: parts(out, &stem)?.len(),
+        next: next_part(out, &stem)?,
         pending: Vec::new(),
         last: Instant::now(),
     };
@@ -150,13 +153,40 @@ pub fn sweep(family: &Family, request: &SweepRequest) -> Result<SweepDone, Strin
     })
 }
 
+/// Makes `dir` the folder of the study `manifest` describes: a new folder takes its manifest;
+/// one that has a manifest must hold the same study; one with tables but no manifest (an
+/// older workcell's) is refused.
+pub fn claim(dir: &Path, manifest: &Manifest) -> Result<(), String> {
+    match Manifest::read(dir)? {
+        Some(found) => match found.refuses(manifest, dir) {
+            Some(why) => Err(why),
+            None => Ok(()),
+        },
+        None => {
+            let tables = std::fs::read_dir(dir)
+                .map_err(|e| format!("cannot list {}: {e}", dir.display()))?
+                .filter_map(Result::ok)
+                .any(|e| e.path().extension().is_some_and(|x| x == "parquet"));
+            if tables {
+                return Err(format!(
+                    "{} holds tables but no {} (written by an older workcell, or by hand): give \
+                     another --out",
+                    dir.display(),
+                    super::manifest::FILE
+                ));
+            }
+            manifest.write(dir)
+        }
+    }
+}
+
 /// The rows waiting to be written as the sweep's next part.
 struct Parts<'a> {
     family: &'a Family,
     out: &'a Path,
     stem: &'a str,
     /// The next part's number.
-    next: usize,
+    next: u64,
     pending: Vec<Row>,
     last: Instant,
 }
@@ -216,43 +246,6 @@ fn run_row(family: &Family, run: u64, method: &str, metrics_to: Option<&Path>) -
         }
     }
     Row::of_run(&draw, method, &scene, &metrics)
-}
-
-/// The part files of `stem` in `dir`, in their order.
-pub fn parts(dir: &Path, stem: &str) -> Result<Vec<PathBuf>, String> {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return Ok(Vec::new());
-    };
-    let prefix = format!("{stem}.part-");
-    let mut found = Vec::new();
-    for entry in entries {
-        let path = entry
-            .map_err(|e| format!("cannot list {}: {e}", dir.display()))?
-            .path();
-        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
-        if let Some(number) = name
-            .strip_prefix(&prefix)
-            .and_then(|rest| rest.strip_suffix(".parquet"))
-            .and_then(|n| n.parse::<u64>().ok())
-        {
-            found.push((number, path));
-        }
-    }
-    found.sort();
-    Ok(found.into_iter().map(|(_, path)| path).collect())
-}
-
-/// Writes `batch` as part `number` of `stem` in `dir`: beside it first, then renamed, so that
-/// a part is whole whenever it exists.
-pub fn write_part(
-    dir: &Path,
-    stem: &str,
-    number: usize,
-    batch: &RecordBatch,
-) -> Result<PathBuf, String> {
-    let path = dir.join(format!("{stem}.part-{number:05}.parquet"));
-    write_table(&path, batch)?;
-    Ok(path)
 }
 
 /// The (run, method) rows the parts of `stem` in `dir` already hold.

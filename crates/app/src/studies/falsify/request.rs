@@ -24,6 +24,23 @@ pub struct FalsifyRequest {
     pub out: Option<PathBuf>,
     /// Counterexamples written as scene files.
     pub best: usize,
+    /// Continue the search the folder holds (else a folder that holds one is refused).
+    pub resume: bool,
+}
+
+impl FalsifyRequest {
+    /// What defines the search, for its folder's manifest: what a resumed search must share.
+    pub fn settings(&self) -> serde_json::Map<String, serde_json::Value> {
+        let mut settings = serde_json::Map::new();
+        settings.insert("method".into(), self.method.clone().into());
+        settings.insert("sampler".into(), self.sampler.as_str().into());
+        let baseline = self.baseline.map_or("none", |b| b.as_str());
+        settings.insert("baseline".into(), baseline.into());
+        settings.insert("budget".into(), self.budget.into());
+        settings.insert("batch".into(), self.batch.into());
+        settings.insert("seed".into(), self.seed.into());
+        settings
+    }
 }
 
 /// What a search found: per sampler one line, and where the report went.
@@ -31,4 +48,6 @@ pub struct FalsifyRequest {
 pub struct FalsifyDone {
     pub summary: Vec<String>,
     pub report: PathBuf,
+    /// A signal stopped the search before its budget was spent (`--resume` continues it).
+    pub stopped: bool,
 }

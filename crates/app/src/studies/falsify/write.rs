@@ -4,16 +4,14 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
-use arrow_array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt64Array};
-use arrow_schema::{DataType, Field, Schema};
 use workcell_study::{Family, Method, Robustness, Sampler, Space};
 
 use super::evaluate::Evaluation;
+use super::parts::table;
 use super::region::{failing_region, first_failure, running_best};
 use super::request::{FalsifyDone, FalsifyRequest};
-use crate::studies::table::{Row, batch, write_table};
+use crate::studies::table::write_table;
 use crate::studies::{plot, write_file};
 
 /// A finished search, to be written out.
@@ -27,6 +25,8 @@ pub(super) struct Searched<'a> {
     pub out: &'a Path,
     pub wall_s: f64,
     pub jobs: usize,
+    /// A signal stopped the search early.
+    pub stopped: bool,
 }
 
 impl Searched<'_> {
@@ -47,7 +47,11 @@ impl Searched<'_> {
         let (text, summary) = self.report(&exported);
         let report = out.join("falsify.md");
         write_file(&report, &text)?;
-        Ok(FalsifyDone { summary, report })
+        Ok(FalsifyDone {
+            summary,
+            report,
+            stopped: self.stopped,
+        })
     }
 
     /// `falsify.md`, and one summary line per sampler.
@@ -124,6 +128,16 @@ impl Searched<'_> {
                 );
             }
         }
+        if self.stopped {
+            let _ = write!(
+                text,
+                "\n**Stopped** after {} of {} runs: every finished batch is kept \
+                 (`evaluations.part-*.parquet`); `workcell falsify … --resume` continues the \
+                 search to the same end.\n",
+                self.evaluations.len(),
+                request.budget * self.samplers.len() as u64
+            );
+        }
         let _ = write!(
             text,
             "\n{} runs in {:.1} s on {} thread{}; table `evaluations.parquet`.\n",
@@ -182,54 +196,4 @@ impl Searched<'_> {
         }
         Ok(written)
     }
-}
-
-/// The table of `evaluations`: the search's columns (`sampler`, `evaluation`,
-/// `generation`, `robustness`), a sweep row's (docs/benchmarks.md, "Sweeps"), and the point
-/// (`point.<dimension>`).
-fn table(
-    family: &Family,
-    space: &Space,
-    evaluations: &[Evaluation],
-) -> Result<RecordBatch, String> {
-    let rows: Vec<Row> = evaluations.iter().map(|e| e.row.clone()).collect();
-    let rows_batch = batch(family, &rows)?;
-    let schema = rows_batch.schema();
-    let mut fields = vec![
-        Field::new("sampler", DataType::Utf8, false),
-        Field::new("evaluation", DataType::UInt64, false),
-        Field::new("generation", DataType::UInt64, false),
-        Field::new("robustness", DataType::Float64, true),
-    ];
-    let mut columns: Vec<ArrayRef> = vec![
-        Arc::new(StringArray::from_iter_values(
-            evaluations.iter().map(|e| e.sampler.as_str()),
-        )),
-        Arc::new(UInt64Array::from_iter_values(
-            evaluations.iter().map(|e| e.index),
-        )),
-        Arc::new(UInt64Array::from_iter_values(
-            evaluations.iter().map(|e| e.generation),
-        )),
-        Arc::new(Float64Array::from_iter(
-            evaluations.iter().map(|e| e.robustness),
-        )),
-    ];
-    for (field, column) in schema.fields().iter().zip(rows_batch.columns()) {
-        fields.push(field.as_ref().clone());
-        columns.push(column.clone());
-    }
-    for (d, dimension) in space.dimensions.iter().enumerate() {
-        fields.push(Field::new(
-            format!("point.{}", dimension.name),
-            DataType::Float64,
-            false,
-        ));
-        columns.push(Arc::new(Float64Array::from_iter_values(
-            evaluations.iter().map(|e| e.point[d]),
-        )));
-    }
-    let schema = Schema::new_with_metadata(fields, schema.metadata().clone());
-    RecordBatch::try_new(Arc::new(schema), columns)
-        .map_err(|e| format!("cannot build the evaluations table: {e}"))
 }

@@ -12,8 +12,9 @@ mod folder;
 mod parquet;
 mod row;
 
-pub use folder::{FamilyRows, read_sweep};
+pub use folder::{FamilyRows, next_part, parts, read_sweep, write_part};
 pub use parquet::{
-    FAMILY_FILE, FAMILY_NAME, Rows, batch, parameter_names, read_batches, rows_of, write_table,
+    FAMILY_FILE, FAMILY_HASH, FAMILY_NAME, Rows, batch, parameter_names, read_batches, rows_of,
+    write_table,
 };
 pub use row::{Row, distance_to_people, number, parameters};

@@ -17,10 +17,14 @@ use workcell_study::{Family, Value};
 
 use super::columns::{Cell, Figure, figures};
 use super::row::{Row, parameters};
+use crate::studies::manifest::family_hash;
 
 /// The table's metadata keys: the family file (absolute) and the family's name.
 pub const FAMILY_FILE: &str = "workcell.family_file";
 pub const FAMILY_NAME: &str = "workcell.family_name";
+/// The hash of the family file and its base scene the rows were drawn from
+/// ([`crate::studies::manifest::family_hash`]).
+pub const FAMILY_HASH: &str = "workcell.family_hash";
 
 /// The parameter columns of `family`'s draws, in order.
 pub fn parameter_names(family: &Family) -> Vec<String> {
@@ -108,6 +112,7 @@ pub fn batch(family: &Family, rows: &[Row]) -> Result<RecordBatch, String> {
     let metadata = [
         (FAMILY_FILE.to_string(), source.display().to_string()),
         (FAMILY_NAME.to_string(), family.name.clone()),
+        (FAMILY_HASH.to_string(), family_hash(family)),
     ];
     let schema = Schema::new_with_metadata(fields, metadata.into_iter().collect());
     RecordBatch::try_new(Arc::new(schema), columns)
@@ -150,6 +155,10 @@ pub struct Rows {
     /// The family file the sweep ran (absolute when written), and the family's name.
     pub family_file: PathBuf,
     pub family: String,
+    /// The family's hash when the rows were written (none in an older table).
+    pub family_hash: Option<String>,
+    /// A search's evaluations, not a sweep's rows.
+    pub searched: bool,
     pub rows: Vec<Row>,
 }
 
@@ -271,6 +280,8 @@ pub fn rows_of(batch: &RecordBatch) -> Result<Rows, String> {
     Ok(Rows {
         family_file,
         family,
+        family_hash: schema.metadata().get(FAMILY_HASH).cloned(),
+        searched: batch.column_by_name("sampler").is_some(),
         rows,
     })
 }
