@@ -19,6 +19,9 @@ impl TriangleMesh {
     pub const MAX_FILE_BYTES: u64 = 256 << 20;
     /// The largest coordinate of a vertex, scaled (m): a URDF's bound on lengths.
     pub const MAX_COORDINATE: f64 = crate::input::MAX_MAGNITUDE;
+    /// How deep the elements of an XML mesh (COLLADA) may nest: node hierarchies of real
+    /// files are tens of levels deep, and the COLLADA reader recurses on them.
+    pub const MAX_XML_DEPTH: usize = 256;
 
     /// Reads the mesh file at `path` (its format from its contents and extension: `.stl`,
     /// binary or ASCII; `.obj`; `.dae`), every mesh in it merged, each vertex scaled by
@@ -33,7 +36,18 @@ impl TriangleMesh {
                 TriangleMesh::MAX_FILE_BYTES
             ));
         }
-        let scene = quietly(|| mesh_loader::Loader::default().merge_meshes(true).load(path))
+        let bytes = std::fs::read(path)
+            .map_err(|e| format!("mesh file {} cannot be read: {e}", path.display()))?;
+        if let Some(depth) = xml_nesting_beyond(&bytes, TriangleMesh::MAX_XML_DEPTH) {
+            return Err(format!(
+                "mesh file {}: elements nest {depth} levels deep, more than the {} a mesh \
+                 may have",
+                path.display(),
+                TriangleMesh::MAX_XML_DEPTH
+            ));
+        }
+        let loader = mesh_loader::Loader::default().merge_meshes(true);
+        let scene = quietly(|| loader.load_from_slice(&bytes, path))
             .map_err(|e| format!("mesh file {} cannot be read: {e}", path.display()))?;
         let mesh = mesh_loader::Mesh::merge(scene.meshes);
         let vertices: Vec<Point3<f64>> = mesh
@@ -162,6 +176,33 @@ fn regular_file(path: &Path) -> Result<u64, String> {
             "{shown} is not a regular file (a pipe or a device?)"
         )),
         Ok(m) => Ok(m.len()),
+    }
+}
+
+/// When `bytes` is an XML document whose elements nest deeper than `limit`, the depth
+/// reached (`limit` + 1); `None` for anything else, a malformed document included (the mesh
+/// reader says what is wrong with it).
+fn xml_nesting_beyond(bytes: &[u8], limit: usize) -> Option<usize> {
+    let start = bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(bytes);
+    if start.iter().find(|b| !b.is_ascii_whitespace()) != Some(&b'<') {
+        return None;
+    }
+    let mut reader = quick_xml::Reader::from_reader(start);
+    let mut buffer = Vec::new();
+    let mut depth = 0usize;
+    loop {
+        match reader.read_event_into(&mut buffer) {
+            Ok(quick_xml::events::Event::Start(_)) => {
+                depth += 1;
+                if depth > limit {
+                    return Some(depth);
+                }
+            }
+            Ok(quick_xml::events::Event::End(_)) => depth = depth.saturating_sub(1),
+            Ok(quick_xml::events::Event::Eof) | Err(_) => return None,
+            Ok(_) => {}
+        }
+        buffer.clear();
     }
 }
 

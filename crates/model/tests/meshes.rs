@@ -509,6 +509,39 @@ fn a_collada_mesh_naming_vertices_it_lacks_is_an_error_not_a_panic() {
 }
 
 #[test]
+fn a_collada_node_hierarchy_may_be_deep_but_not_unbounded() {
+    let dir = folder("collada_deep");
+    let path = dir.join("plain.dae");
+    collada(&path, &cube());
+    let text = std::fs::read_to_string(&path).unwrap();
+    let nested = |levels: usize| {
+        let open: String = (0..levels).map(|k| format!("<node id=\"n{k}\">")).collect();
+        text.replacen(
+            "<node id=\"node\"><instance_geometry url=\"#shape\"/></node>",
+            &format!(
+                "{open}<instance_geometry url=\"#shape\"/>{}",
+                "</node>".repeat(levels)
+            ),
+            1,
+        )
+    };
+    // A chain of 200 nodes (a skeleton, say) reads as the plain file does.
+    let deep = dir.join("deep.dae");
+    std::fs::write(&deep, nested(200)).unwrap();
+    let plain = TriangleMesh::load(&path, &Vector3::repeat(1.0)).unwrap();
+    let read = TriangleMesh::load(&deep, &Vector3::repeat(1.0)).expect("200 levels are fine");
+    assert_eq!(read.triangles.len(), plain.triangles.len());
+    // A hundred thousand levels would exhaust the reader's stack: refused.
+    let abyss = dir.join("abyss.dae");
+    std::fs::write(&abyss, nested(100_000)).unwrap();
+    let message = TriangleMesh::load(&abyss, &Vector3::repeat(1.0)).expect_err("too deep");
+    assert!(
+        message.contains("abyss.dae") && message.contains("more than the 256"),
+        "{message}"
+    );
+}
+
+#[test]
 fn mesh_coordinates_are_bounded_as_urdf_lengths_are() {
     let dir = folder("huge");
     let path = dir.join("huge.stl");

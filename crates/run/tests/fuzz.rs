@@ -1,11 +1,14 @@
 //! A fuzz suite that keeps bad input a clear error: structure-aware mutations of every
-//! scene in `scenes/` and every URDF in `assets/robots/`, through the loaders `workcell
-//! check` and `workcell inspect` use. For every case:
+//! scene in `scenes/`, every URDF in `assets/robots/`, every family in `benchmarks/` and
+//! mesh files (COLLADA, OBJ, ASCII STL), through the loaders `workcell check`, `workcell
+//! inspect` and `workcell sweep` use. For every case:
 //!
 //! - nothing panics;
 //! - a refusal names a position inside the input (or the setting);
 //! - what loads assembles, runs a few ticks, and no check passes on a value that is not a
-//!   number; a model that loads has finite kinematics and dynamics.
+//!   number; a model that loads has finite kinematics and dynamics; a family that loads
+//!   builds the scenes of its first draws under every method; a mesh that loads has finite
+//!   vertices and triangles that name them.
 //!
 //! `cargo test` runs a fixed, seeded budget of cases. The long mode runs as many as
 //! `WORKCELL_FUZZ_CASES` says (a million by default):
@@ -17,13 +20,14 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 
-use nalgebra::{DMatrix, DVector, Matrix6xX};
+use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use workcell_model::{Data, Model};
+use workcell_model::{Data, Model, TriangleMesh};
 use workcell_run::{Assembly, run_assembled};
-use workcell_scene::{Scene, parse_scene_with};
+use workcell_scene::{Scene, SceneErrors, parse_scene_with};
+use workcell_study::parse_family;
 
 /// The seed of the suite's mutations.
 const SEED: u64 = 0x5eed_f022;
@@ -262,19 +266,7 @@ type Finding = String;
 /// problem, if there is one.
 fn scene_case(path: &Path, text: &str, settings: &[String], run: bool) -> (bool, Option<Finding>) {
     let mut scene: Scene = match parse_scene_with(text, path, settings) {
-        Err(errors) => {
-            if errors.0.is_empty() {
-                return (false, Some("refused without an error".into()));
-            }
-            let unplaced = errors.0.iter().find(|e| {
-                let placed = e.setting.is_some() || inside(text, e.line, e.column);
-                !placed || e.message.is_empty() || e.to_string().len() > 2000
-            });
-            return (
-                false,
-                unplaced.map(|e| format!("an error without a place in the input: {e}")),
-            );
-        }
+        Err(errors) => return (false, unplaced(&errors, text)),
         Ok(scene) => scene,
     };
     let assembly = match Assembly::new(&scene) {
@@ -333,6 +325,162 @@ fn urdf_case(text: &str) -> Option<Finding> {
     }
 }
 
+/// The first error of `errors` that does not name a place inside `text` (or a setting).
+fn unplaced(errors: &SceneErrors, text: &str) -> Option<Finding> {
+    if errors.0.is_empty() {
+        return Some("refused without an error".into());
+    }
+    errors
+        .0
+        .iter()
+        .find(|e| {
+            let placed = e.setting.is_some() || inside(text, e.line, e.column);
+            !placed || e.message.is_empty() || e.to_string().len() > 2000
+        })
+        .map(|e| format!("an error without a place in the input: {e}"))
+}
+
+/// Draws whose scenes a family that loads must build.
+const FAMILY_DRAWS: u64 = 3;
+
+/// Loads one mutated family file (at `path`, so its base scene resolves) as `workcell
+/// sweep` does; a family that loads must build its first draws' scenes under every method,
+/// and (when `assemble`) the first of them must assemble or be refused with a message.
+fn family_case(path: &Path, text: &str, assemble: bool) -> Option<Finding> {
+    let family = match parse_family(text, path) {
+        Err(errors) => return unplaced(&errors, text),
+        Ok(family) => family,
+    };
+    for method in &family.methods {
+        for run in 0..FAMILY_DRAWS {
+            let scene = match family.scene(run, method) {
+                Ok(scene) => scene,
+                Err(e) => {
+                    return Some(format!(
+                        "the family loaded but run {run} under {:?} does not build: {e}",
+                        method.name
+                    ));
+                }
+            };
+            if assemble && run == 0 {
+                if let Err(e) = Assembly::new(&scene)
+                    && e.is_empty()
+                {
+                    return Some("an assembly error without a message".into());
+                }
+            }
+        }
+    }
+    None
+}
+
+/// A small closed mesh (a tetrahedron and a box face) in each format the mesh reader
+/// takes, by file extension.
+fn mesh_templates() -> Vec<(&'static str, String)> {
+    let vertices = [
+        [0.0, 0.0, 0.0],
+        [0.1, 0.0, 0.0],
+        [0.0, 0.1, 0.0],
+        [0.0, 0.0, 0.1],
+        [0.1, 0.1, 0.1],
+    ];
+    let triangles: [[usize; 3]; 5] = [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3], [1, 4, 2]];
+    let number = |x: f64| format!("{x}");
+    let positions: Vec<String> = triangles
+        .iter()
+        .flat_map(|t| t.iter().flat_map(|&v| vertices[v].map(number)))
+        .collect();
+    let indices: Vec<String> = (0..3 * triangles.len()).map(|k| k.to_string()).collect();
+    let collada = format!(
+        r##"<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset><unit name="meter" meter="1"/><up_axis>Z_UP</up_axis></asset>
+  <library_geometries>
+    <geometry id="shape" name="shape">
+      <mesh>
+        <source id="shape-positions">
+          <float_array id="shape-positions-array" count="{count}">{positions}</float_array>
+          <technique_common>
+            <accessor source="#shape-positions-array" count="{corners}" stride="3">
+              <param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/>
+            </accessor>
+          </technique_common>
+        </source>
+        <vertices id="shape-vertices"><input semantic="POSITION" source="#shape-positions"/></vertices>
+        <triangles count="{faces}">
+          <input semantic="VERTEX" source="#shape-vertices" offset="0"/>
+          <p>{indices}</p>
+        </triangles>
+        <polylist count="1">
+          <input semantic="VERTEX" source="#shape-vertices" offset="0"/>
+          <vcount>3</vcount>
+          <p>0 1 2</p>
+        </polylist>
+      </mesh>
+    </geometry>
+  </library_geometries>
+  <library_visual_scenes>
+    <visual_scene id="scene">
+      <node id="node">
+        <matrix>1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1</matrix>
+        <instance_geometry url="#shape"/>
+      </node>
+    </visual_scene>
+  </library_visual_scenes>
+  <scene><instance_visual_scene url="#scene"/></scene>
+</COLLADA>
+"##,
+        count = positions.len(),
+        positions = positions.join(" "),
+        corners = 3 * triangles.len(),
+        faces = triangles.len(),
+        indices = indices.join(" "),
+    );
+    let mut obj = String::from("# a tetrahedron\no shape\n");
+    for v in &vertices {
+        obj += &format!("v {} {} {}\n", v[0], v[1], v[2]);
+    }
+    obj += "vn 0 0 1\nvt 0 0\n";
+    for t in &triangles {
+        obj += &format!("f {}/1/1 {}/1/1 {}/1/1\n", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    let mut stl = String::from("solid shape\n");
+    for t in &triangles {
+        stl += "  facet normal 0 0 1\n    outer loop\n";
+        for &v in t {
+            let [x, y, z] = vertices[v];
+            stl += &format!("      vertex {x} {y} {z}\n");
+        }
+        stl += "    endloop\n  endfacet\n";
+    }
+    stl += "endsolid shape\n";
+    vec![("dae", collada), ("obj", obj), ("stl", stl)]
+}
+
+/// Reads one mutated mesh file as a URDF's mesh is read: a refusal has a message, and a
+/// mesh that loads has finite vertices and triangles that name them.
+fn mesh_case(file: &Path, text: &str) -> Option<Finding> {
+    if std::fs::write(file, text).is_err() {
+        return Some(format!("cannot write {}", file.display()));
+    }
+    let outcome = TriangleMesh::load(file, &Vector3::new(1.0, 2.0, 0.5));
+    let _ = std::fs::remove_file(file);
+    match outcome {
+        Err(message) if message.is_empty() => Some("refused without a message".into()),
+        Err(_) => None,
+        Ok(mesh) => {
+            let finite = mesh
+                .vertices
+                .iter()
+                .all(|v| v.coords.iter().all(|x| x.is_finite()));
+            let named =
+                (mesh.triangles.iter().flatten()).all(|&i| (i as usize) < mesh.vertices.len());
+            (!finite || !named || mesh.triangles.is_empty())
+                .then(|| "a mesh with non-finite vertices or dangling triangles".to_string())
+        }
+    }
+}
+
 /// Runs `f`; a panic is a finding too.
 fn guarded<T>(f: impl FnOnce() -> (T, Option<Finding>), on_panic: T) -> (T, Option<Finding>) {
     catch_unwind(AssertUnwindSafe(f)).unwrap_or_else(|panic| {
@@ -361,10 +509,16 @@ const SETTINGS: &[&str] = &[
 struct Corpus {
     scenes: Vec<(PathBuf, String)>,
     urdfs: Vec<(PathBuf, String)>,
+    families: Vec<(PathBuf, String)>,
+    /// Mesh files by extension.
+    meshes: Vec<(&'static str, String)>,
+    /// A folder for the mutated mesh files.
+    scratch: PathBuf,
 }
 
-/// Case `case`: a mutated scene (run when `run`) and a mutated URDF; whether the scene
-/// loaded, and the findings with their inputs.
+/// Case `case`: a mutated scene (run when `run`), URDF, family (its first scene assembled
+/// when `run`) and mesh file; whether the scene loaded, and the findings with their
+/// inputs.
 fn case(corpus: &Corpus, donors: &[&str], case: u64, run: bool) -> (bool, Vec<String>) {
     let mut rng = ChaCha8Rng::seed_from_u64(SEED ^ case.wrapping_mul(0x9e37_79b9_7f4a_7c15));
     let mut findings = Vec::new();
@@ -391,6 +545,28 @@ fn case(corpus: &Corpus, donors: &[&str], case: u64, run: bool) -> (bool, Vec<St
     if let (_, Some(finding)) = guarded(|| ((), urdf_case(&mutated)), ()) {
         findings.push(format!("URDF case {case}: {finding}\n{mutated}"));
     }
+    let (path, family) = &corpus.families[pick(&mut rng, corpus.families.len())];
+    let mut mutated = family.clone();
+    for _ in 0..1 + pick(&mut rng, 3) {
+        mutated = mutate_scene(&mut rng, &mutated, donors);
+    }
+    if let (_, Some(finding)) = guarded(|| ((), family_case(path, &mutated, run)), ()) {
+        findings.push(format!(
+            "family case {case} ({}): {finding}\n{mutated}",
+            path.display()
+        ));
+    }
+    let (extension, mesh) = &corpus.meshes[pick(&mut rng, corpus.meshes.len())];
+    let mut mutated = mesh.clone();
+    for _ in 0..1 + pick(&mut rng, 3) {
+        mutated = mutate_urdf(&mut rng, &mutated);
+    }
+    let file = corpus.scratch.join(format!("case{case}.{extension}"));
+    if let (_, Some(finding)) = guarded(|| ((), mesh_case(&file, &mutated)), ()) {
+        findings.push(format!(
+            "mesh case {case} (.{extension}): {finding}\n{mutated}"
+        ));
+    }
     (loaded, findings)
 }
 
@@ -398,9 +574,14 @@ fn case(corpus: &Corpus, donors: &[&str], case: u64, run: bool) -> (bool, Vec<St
 /// do not depend on the order), the scenes of every `run_every`-th case run briefly;
 /// returns how many scenes loaded and the findings in case order.
 fn fuzz(cases: u64, run_every: u64) -> (u64, Vec<String>) {
+    let scratch = std::env::temp_dir().join(format!("workcell-fuzz-{}", std::process::id()));
+    std::fs::create_dir_all(&scratch).expect("a scratch folder");
     let corpus = Corpus {
         scenes: inputs("scenes", "toml"),
         urdfs: inputs("assets/robots", "urdf"),
+        families: inputs("benchmarks", "toml"),
+        meshes: mesh_templates(),
+        scratch,
     };
     let donors: Vec<&str> = corpus
         .scenes
@@ -412,6 +593,7 @@ fn fuzz(cases: u64, run_every: u64) -> (u64, Vec<String>) {
         .into_par_iter()
         .map(|c| case(&corpus, &donors, c, c % run_every == 0))
         .collect();
+    let _ = std::fs::remove_dir_all(&corpus.scratch);
     let loaded = results.iter().filter(|(l, _)| *l).count() as u64;
     (loaded, results.into_iter().flat_map(|(_, f)| f).collect())
 }
@@ -421,7 +603,8 @@ fn report(cases: u64, loaded: u64, findings: &[String]) {
         eprintln!("finding: {}", finding.lines().next().unwrap_or_default());
     }
     eprintln!(
-        "fuzz: {cases} scene and {cases} URDF cases, {loaded} scenes loaded, {} findings",
+        "fuzz: {cases} cases each of scenes, URDFs, families and meshes, {loaded} scenes \
+         loaded, {} findings",
         findings.len()
     );
     assert!(
@@ -433,7 +616,7 @@ fn report(cases: u64, loaded: u64, findings: &[String]) {
 }
 
 #[test]
-fn mutated_scenes_and_urdfs_are_refused_clearly_or_load_and_run() {
+fn mutated_inputs_are_refused_clearly_or_load_and_run() {
     // Panics are caught and reported as findings; their default message would only repeat
     // them.
     std::panic::set_hook(Box::new(|_| {}));
@@ -448,7 +631,7 @@ fn mutated_scenes_and_urdfs_are_refused_clearly_or_load_and_run() {
 
 #[test]
 #[ignore = "the long mode: WORKCELL_FUZZ_CASES cases (a million by default)"]
-fn many_mutated_scenes_and_urdfs() {
+fn many_mutated_inputs() {
     let cases = std::env::var("WORKCELL_FUZZ_CASES")
         .ok()
         .and_then(|v| v.parse().ok())

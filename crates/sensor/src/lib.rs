@@ -6,10 +6,12 @@
 //! incidence angle, the object hit and a shaded colour. [`DepthSensor::capture`] adds the
 //! time-of-flight effects (axial and lateral noise, cut-offs, flying pixels, edge filter,
 //! offset, dropout, frame drops, millimetre quantisation), seeded per frame and row so that
-//! results do not depend on the thread count. The crate knows nothing of the physics engine.
+//! results do not depend on the thread count. The crate knows nothing of the physics engine;
+//! of the geometry library it uses one thing, the tree of a large mesh's triangles.
 
 mod camera;
 mod draws;
+mod mesh_tree;
 mod render;
 mod sensor;
 mod shapes;

@@ -15,6 +15,7 @@ use rayon::prelude::*;
 use workcell_scene::{Intrinsics, ObjectId, PosedMesh, Snapshot};
 
 use crate::camera::{CameraModel, undistort};
+use crate::mesh_tree::{MeshTree, MeshView};
 use crate::shapes::{NEAR_CLIP, Prepared, ProjectedPolygon, RowCast, Silhouette, Triangle};
 use crate::vector_units::widest;
 
@@ -109,6 +110,12 @@ impl Frame {
     /// [`Frame::colour`] of every pixel, row-major.
     pub fn colour_image(&self) -> Vec<[u8; 3]> {
         (0..self.hit.len()).map(|i| self.colour(i)).collect()
+    }
+
+    /// How many primitives the frame was cast against: shapes' parts, mesh triangles, and
+    /// one per mesh cast through its tree (docs/sensor.md, "Meshes").
+    pub fn primitive_count(&self) -> usize {
+        self.rendered.len()
     }
 
     /// Angle (rad) between the surface normal and the reverse viewing ray at pixel `i`.
@@ -232,10 +239,36 @@ pub(crate) fn candidates(
             )
         }));
     }
-    // Meshes: each triangle that turns its outer side to the camera is a primitive of its
-    // own (docs/sensor.md, "Meshes"). In parallel only with threads to share it: collecting
-    // in parallel costs a copy.
-    let meshes = &snapshot.meshes;
+    // Meshes: a large one is a primitive cast through its tree; of the others, each
+    // triangle that turns its outer side to the camera is a primitive of its own
+    // (docs/sensor.md, "Meshes").
+    let mut meshes = Vec::with_capacity(snapshot.meshes.len());
+    for posed in &snapshot.meshes {
+        if let Some(record) = MeshTree::of(&posed.mesh) {
+            let view = MeshView::new(record, &posed.pose, &camera.pose);
+            let shape = Prepared::Mesh(view.clone());
+            let colour = posed.colour;
+            let Some(seen) = candidate(
+                camera,
+                margin,
+                shape,
+                posed.object,
+                colour,
+                posed.reflectivity,
+            ) else {
+                // Behind the camera, beyond its range or outside the image: so is every
+                // triangle.
+                continue;
+            };
+            let pixels = seen.columns.len() * seen.rows.len();
+            if view.tree_is_cheaper(pixels, camera.intrinsics.fy) {
+                out.push(seen);
+                continue;
+            }
+        }
+        meshes.push(posed);
+    }
+    // In parallel only with threads to share it: collecting in parallel costs a copy.
     if !(parallel && rayon::current_num_threads() > 1) {
         for posed in meshes {
             let corners = projected_vertices(camera, posed);
@@ -268,7 +301,7 @@ pub(crate) fn candidates(
                 list.extend(mesh_candidates(
                     camera,
                     margin,
-                    &meshes[m],
+                    meshes[m],
                     &corners[m],
                     triangles,
                 ))

@@ -9,6 +9,8 @@ use nalgebra::{Matrix3, Point3, Vector3};
 use workcell_model::Pose;
 use workcell_scene::{PosedShape, Shape};
 
+use crate::mesh_tree::MeshView;
+
 /// `r · d` for a ray d = (x, y, 1): every ray the renderer casts has z = 1.
 #[inline(always)]
 fn dot_ray(r: &Vector3<f64>, d: &Vector3<f64>) -> f64 {
@@ -25,7 +27,7 @@ pub(crate) const NEAR_CLIP: f64 = 1e-6;
 /// One ray-castable primitive in the camera frame. A box becomes the faces it turns towards
 /// the camera (a ray from outside enters through exactly one of them), so that each face
 /// can be cast on its own, with its own silhouette.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub(crate) enum Prepared {
     Sphere {
         centre: Vector3<f64>,
@@ -53,6 +55,8 @@ pub(crate) enum Prepared {
     },
     /// One triangle of a mesh, turned towards the camera.
     Triangle(Triangle),
+    /// A mesh too large for a primitive per triangle, cast through its tree.
+    Mesh(MeshView),
 }
 
 /// A mesh triangle in the camera frame, set up for the ray test of Möller and Trumbore from
@@ -329,6 +333,7 @@ impl Prepared {
                 origin,
                 Vector3::new(*radius, *radius, *half_length),
             ),
+            Prepared::Mesh(view) => view.bounds(),
         }
     }
 
@@ -359,7 +364,9 @@ impl Prepared {
             }
             Prepared::Face(face) => projected_polygon(&face.corners),
             Prepared::Triangle(triangle) => projected_polygon(&triangle.corners),
-            Prepared::Enclosing { .. } | Prepared::Cylinder { .. } => Silhouette::Rectangle,
+            Prepared::Enclosing { .. } | Prepared::Cylinder { .. } | Prepared::Mesh(_) => {
+                Silhouette::Rectangle
+            }
         }
     }
 
@@ -386,6 +393,7 @@ impl Prepared {
                 radius,
                 half_length,
             } => ray_cylinder(origin, &(to_local * d), *radius, *half_length),
+            Prepared::Mesh(view) => view.cast(d).map(|(t, _)| t),
         }
     }
 
@@ -421,7 +429,10 @@ impl Prepared {
                 Some(RowCast::Capsule(CapsuleRow::new(a, b, *radius, y)))
             }
             // Triangles are cast on their own (see `TriangleRow`).
-            Prepared::Enclosing { .. } | Prepared::Cylinder { .. } | Prepared::Triangle(_) => None,
+            Prepared::Enclosing { .. }
+            | Prepared::Cylinder { .. }
+            | Prepared::Triangle(_)
+            | Prepared::Mesh(_) => None,
         }
     }
 
@@ -479,6 +490,8 @@ impl Prepared {
             }
             // Every ray from inside a box meets it.
             Prepared::Enclosing { .. } => return self.normal(&Point3::from(*d)),
+            // A ray that misses a mesh sees it as facing the camera.
+            Prepared::Mesh(_) => return -d.try_normalize(EPS).unwrap_or(Vector3::z()),
         };
         (ray - core).try_normalize(EPS).unwrap_or(-Vector3::z())
     }
@@ -528,6 +541,14 @@ impl Prepared {
                     Vector3::new(local.x, local.y, 0.0)
                 };
                 to_local.transpose() * n
+            }
+            // The point lies on the ray through it from the optical centre: the normal of
+            // the triangle that ray meets.
+            Prepared::Mesh(view) => {
+                let ray = (p.z > 0.0).then(|| p.coords / p.z);
+                return ray
+                    .and_then(|d| view.cast(&d))
+                    .map_or(-Vector3::z(), |(_, n)| n);
             }
         };
         n.try_normalize(EPS).unwrap_or(-Vector3::z())

@@ -610,3 +610,101 @@ fn a_fine_mesh_renders_the_same_on_any_thread_count_and_close_to_its_sphere() {
     }
     assert!(compared > 10_000, "{compared} pixels compared");
 }
+
+/// `mesh` cut into pieces of at most `size` triangles, each with every vertex.
+fn pieces(mesh: &workcell_model::TriangleMesh, size: usize) -> Vec<workcell_model::TriangleMesh> {
+    mesh.triangles
+        .chunks(size)
+        .map(|chunk| workcell_model::TriangleMesh {
+            vertices: mesh.vertices.clone(),
+            triangles: chunk.to_vec(),
+        })
+        .collect()
+}
+
+fn posed_meshes(meshes: Vec<workcell_model::TriangleMesh>, pose: Pose) -> Snapshot {
+    Snapshot {
+        tick: 0,
+        shapes: vec![wall(6.0, 0.2)],
+        meshes: meshes
+            .into_iter()
+            .map(|mesh| workcell_scene::PosedMesh {
+                object: ObjectId::Obstacle(1),
+                mesh: std::sync::Arc::new(mesh),
+                pose,
+                colour: [0.8, 0.2, 0.2],
+                reflectivity: 0.8,
+            })
+            .collect(),
+    }
+}
+
+#[test]
+fn a_mesh_finer_than_its_pixels_is_cast_through_its_tree_to_the_same_frame() {
+    let cam = camera();
+    // 102 000 triangles, a fraction of a pixel each at 4 m: one primitive, cast through the
+    // mesh's tree. The same triangles in pieces of 30 000 are cast a triangle at a time.
+    let mesh = sphere_mesh(0.3, 160, 320);
+    assert!(mesh.triangles.len() > 100_000);
+    let far = Pose::translation(4.0, 0.2, -0.1);
+    let whole = posed_meshes(vec![mesh.clone()], far);
+    let split = posed_meshes(pieces(&mesh, 30_000), far);
+    let tree = render_ideal(&cam, &whole, false);
+    let triangles = render_ideal(&cam, &split, false);
+    assert!(tree.primitive_count() < 10, "{}", tree.primitive_count());
+    assert!(
+        triangles.primitive_count() > 1_000,
+        "{}",
+        triangles.primitive_count()
+    );
+    let (mut seen, mut differ) = (0, 0);
+    for i in 0..tree.depth.len() {
+        if tree.label(i) != triangles.label(i) {
+            // Only where a ray grazes an edge of the outline.
+            differ += 1;
+            continue;
+        }
+        if tree.label(i) != Some(ObjectId::Obstacle(1)) {
+            continue;
+        }
+        seen += 1;
+        let (a, b) = (tree.depth[i], triangles.depth[i]);
+        assert!(
+            (a - b).abs() <= 1e-5,
+            "pixel {i}: tree {a} m, triangles {b} m"
+        );
+        let (na, nb) = (tree.normal(i), triangles.normal(i));
+        let dot: f32 = (0..3).map(|k| na[k] * nb[k]).sum();
+        assert!(dot > 0.999_99, "pixel {i}: normals {na:?} and {nb:?}");
+        assert!((tree.incidence(i) - triangles.incidence(i)).abs() < 1e-4);
+    }
+    assert!(seen > 1_500, "{seen} pixels of the sphere");
+    assert!(differ <= seen / 100, "{differ} of {seen} pixels differ");
+
+    // The same frame, noisy too, on one thread or two.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    assert!(tree == pool.install(|| render_ideal(&cam, &whole, true)));
+    let mut one = sensor(NoiseSettings::default(), 9);
+    one.parallel = false;
+    let two = sensor(NoiseSettings::default(), 9);
+    let (a, b) = (
+        one.capture(&whole, 3).unwrap(),
+        pool.install(|| two.capture(&whole, 3).unwrap()),
+    );
+    assert!(a == b, "noisy frames differ between one and two threads");
+
+    // Close up, its triangles cover pixels: cast a triangle at a time again.
+    let near = render_ideal(
+        &cam,
+        &posed_meshes(vec![mesh], Pose::translation(0.9, 0.0, 0.0)),
+        false,
+    );
+    assert!(
+        near.primitive_count() > 10_000,
+        "{}",
+        near.primitive_count()
+    );
+}
