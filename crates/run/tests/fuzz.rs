@@ -362,12 +362,12 @@ fn family_case(path: &Path, text: &str, assemble: bool) -> Option<Finding> {
                     ));
                 }
             };
-            if assemble && run == 0 {
-                if let Err(e) = Assembly::new(&scene)
-                    && e.is_empty()
-                {
-                    return Some("an assembly error without a message".into());
-                }
+            if assemble
+                && run == 0
+                && let Err(e) = Assembly::new(&scene)
+                && e.is_empty()
+            {
+                return Some("an assembly error without a message".into());
             }
         }
     }

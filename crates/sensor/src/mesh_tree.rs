@@ -16,8 +16,6 @@ use parry3d_f64::query::{Ray, RayCullingMode};
 use parry3d_f64::shape::TriMesh;
 use workcell_model::{Pose, TriangleMesh};
 
-use crate::shapes::{Bounds, NEAR_CLIP};
-
 /// Meshes of more triangles than this may be cast through their tree; smaller ones are
 /// always cast a triangle at a time.
 pub(crate) const TREE_TRIANGLES: usize = 50_000;
@@ -126,30 +124,29 @@ impl MeshView {
         pixels as f64 * TREE_PIXEL_US < triangles_us && record.tree().is_some()
     }
 
-    /// The mesh's bounding box in the camera frame (around its own box).
-    pub(crate) fn bounds(&self) -> Bounds {
+    /// The mesh's bounding box in the camera frame (around its own box): its smallest and
+    /// largest corner.
+    pub(crate) fn bounds(&self) -> (Vector3<f64>, Vector3<f64>) {
         let record = &self.record;
         let centre = (record.low + record.high) / 2.0;
         let half = (record.high - record.low) / 2.0;
         let to_camera = self.to_mesh.transpose();
         let centre = to_camera * (centre - self.origin);
         let extent = to_camera.abs() * half;
-        Bounds {
-            min: centre - extent,
-            max: centre + extent,
-        }
+        (centre - extent, centre + extent)
     }
 
-    /// Where the ray t·d (camera frame) first meets a triangle that faces it, in front of the
-    /// near clipping plane: t and the triangle's unit normal in the camera frame.
-    pub(crate) fn cast(&self, d: &Vector3<f64>) -> Option<(f64, Vector3<f64>)> {
+    /// Where the ray t·d (camera frame) first meets a triangle that faces it at a depth of
+    /// at least `near` (the near clipping plane): t and the triangle's unit normal in the
+    /// camera frame.
+    pub(crate) fn cast(&self, d: &Vector3<f64>, near: f64) -> Option<(f64, Vector3<f64>)> {
         let direction = self.to_mesh * d;
         let hit = self.cast_from(&self.origin, &direction, 0.0)?;
-        if hit.0 * d.z >= NEAR_CLIP {
+        if hit.0 * d.z >= near {
             return Some(hit);
         }
         // Cut by the near clipping plane: the first triangle beyond it.
-        let start = NEAR_CLIP / d.z;
+        let start = near / d.z;
         self.cast_from(&(self.origin + direction * start), &direction, start)
     }
 

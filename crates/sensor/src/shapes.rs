@@ -333,7 +333,10 @@ impl Prepared {
                 origin,
                 Vector3::new(*radius, *radius, *half_length),
             ),
-            Prepared::Mesh(view) => view.bounds(),
+            Prepared::Mesh(view) => {
+                let (min, max) = view.bounds();
+                Bounds { min, max }
+            }
         }
     }
 
@@ -393,7 +396,7 @@ impl Prepared {
                 radius,
                 half_length,
             } => ray_cylinder(origin, &(to_local * d), *radius, *half_length),
-            Prepared::Mesh(view) => view.cast(d).map(|(t, _)| t),
+            Prepared::Mesh(view) => view.cast(d, NEAR_CLIP).map(|(t, _)| t),
         }
     }
 
@@ -547,7 +550,7 @@ impl Prepared {
             Prepared::Mesh(view) => {
                 let ray = (p.z > 0.0).then(|| p.coords / p.z);
                 return ray
-                    .and_then(|d| view.cast(&d))
+                    .and_then(|d| view.cast(&d, NEAR_CLIP))
                     .map_or(-Vector3::z(), |(_, n)| n);
             }
         };
