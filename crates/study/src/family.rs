@@ -680,10 +680,21 @@ fn report(
             &span,
             &context,
             format!(
-                "{setting}: {} (in {})",
+                "{}: {} (in {})",
+                shortened(setting),
                 error.message,
                 family.base.display()
             ),
         );
+    }
+}
+
+/// `setting` as an error shows it: its first 160 characters when it is longer (a generated
+/// path of waypoints, say).
+fn shortened(setting: &str) -> String {
+    const SHOWN: usize = 160;
+    match setting.char_indices().nth(SHOWN) {
+        Some((cut, _)) => format!("{}…", &setting[..cut]),
+        None => setting.to_string(),
     }
 }

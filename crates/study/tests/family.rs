@@ -570,6 +570,49 @@ fn approaches_that_name_what_the_base_scene_lacks_are_refused_at_the_key() {
 }
 
 #[test]
+fn approach_quantities_are_bounded_so_that_no_draw_makes_an_absurd_time() {
+    // A speed of 1e-300 m/s is positive, but the approach it makes would arrive after
+    // 1e299 s: refused at the key, with its bounds.
+    for (file, from, to, words) in [
+        (
+            "box_approach.toml",
+            "speed = [0.3, 0.8]",
+            "speed = [1e-300, 0.8]",
+            "`speed` is a number or [low, high] with low <= high, in [0.01, 100] (m/s)",
+        ),
+        (
+            "box_approach.toml",
+            "start_distance = [0.6, 1.0]",
+            "start_distance = [0.6, 1e300]",
+            "in (0, 100] (m)",
+        ),
+        (
+            "walk_in.toml",
+            "start = [0.0, 1.0]",
+            "start = [0.0, 1e200]",
+            "in [0, 1e5] (s)",
+        ),
+        (
+            "walk_in.toml",
+            "speed = [0.8, 2.0]",
+            "speed = [0.8, 1e9]",
+            "in [0.01, 100] (m/s)",
+        ),
+    ] {
+        let text = std::fs::read_to_string(benchmarks().join(file)).expect("it reads");
+        assert!(text.contains(from), "{file} has {from}");
+        let message = parse_family(&text.replace(from, to), &benchmarks().join("changed.toml"))
+            .expect_err("refused")
+            .to_string();
+        let line = text.lines().position(|l| l.starts_with(from)).unwrap() + 1;
+        assert!(
+            message.contains(&format!("changed.toml:{line}:")) && message.contains(words),
+            "{to}: {message}"
+        );
+    }
+}
+
+#[test]
 fn the_two_camera_family_searches_the_distance_to_people() {
     let family =
         load_family(benchmarks().join("walk_in_two_cameras.toml")).expect("the family loads");

@@ -18,6 +18,46 @@ pub(super) fn pick_target(unit: &mut dyn FnMut() -> f64, targets: &[Target]) -> 
     (target.name.clone(), target.at(unit()))
 }
 
+/// The bounds of an approach's quantities (docs/benchmarks.md, "Approaches"): lengths to
+/// 100 m, speeds from 1 cm/s to 100 m/s and times to 10⁵ s keep every time a draw makes
+/// within the bounds of a scene's numbers.
+pub(super) const MAX_LENGTH: f64 = 100.0;
+pub(super) const MIN_SPEED: f64 = 0.01;
+pub(super) const MAX_SPEED: f64 = 100.0;
+pub(super) const MAX_TIME: f64 = 1e5;
+
+/// A length of an approach: in (0, 100] m.
+pub(super) fn is_length(x: f64) -> bool {
+    x > 0.0 && x <= MAX_LENGTH
+}
+
+/// A length that may be zero: in [0, 100] m.
+pub(super) fn is_length_or_zero(x: f64) -> bool {
+    (0.0..=MAX_LENGTH).contains(&x)
+}
+
+/// A speed of an approach: in [0.01, 100] m/s.
+pub(super) fn is_speed(x: f64) -> bool {
+    (MIN_SPEED..=MAX_SPEED).contains(&x)
+}
+
+/// A duration of an approach: in (0, 10⁵] s.
+pub(super) fn is_duration(x: f64) -> bool {
+    x > 0.0 && x <= MAX_TIME
+}
+
+/// A time that may be zero: in [0, 10⁵] s.
+pub(super) fn is_time_or_zero(x: f64) -> bool {
+    (0.0..=MAX_TIME).contains(&x)
+}
+
+/// What [`is_length`] and the others ask for, in an error.
+pub(super) const LENGTH_NEED: &str = "in (0, 100] (m)";
+pub(super) const LENGTH_OR_ZERO_NEED: &str = "in [0, 100] (m)";
+pub(super) const SPEED_NEED: &str = "in [0.01, 100] (m/s)";
+pub(super) const DURATION_NEED: &str = "in (0, 1e5] (s)";
+pub(super) const TIME_OR_ZERO_NEED: &str = "in [0, 1e5] (s)";
+
 /// An interval key: a number, or [low, high] with low <= high, both meeting `ok`.
 pub(super) fn interval(
     table: &Table<'_, '_>,

@@ -4,7 +4,11 @@
 use nalgebra::{UnitQuaternion, Vector3};
 use workcell_scene::reader::Table;
 
-use super::common::{interval, missing, pick_target, targets, toml_point, within};
+use super::common::{
+    DURATION_NEED, LENGTH_NEED, LENGTH_OR_ZERO_NEED, SPEED_NEED, TIME_OR_ZERO_NEED, interval,
+    is_duration, is_length, is_length_or_zero, is_speed, is_time_or_zero, missing, pick_target,
+    targets, toml_point, within,
+};
 use crate::cell::{BaseCell, Target};
 
 /// An object approach: the obstacle starts `start_distance` from a point of the robot at its
@@ -237,8 +241,6 @@ pub(super) fn read(table: &Table<'_, '_>, base: Option<&BaseCell>) -> Option<Obj
         (None, _) => None,
     };
     let any = |_: f64| true;
-    let positive = |x: f64| x > 0.0;
-    let not_negative = |x: f64| x >= 0.0;
     let azimuth_deg = interval(
         table,
         "azimuth_deg",
@@ -257,29 +259,29 @@ pub(super) fn read(table: &Table<'_, '_>, base: Option<&BaseCell>) -> Option<Obj
         table,
         "start_distance",
         ObjectApproach::DEFAULT_START_DISTANCE,
-        &positive,
-        "> 0 (m)",
+        &is_length,
+        LENGTH_NEED,
     );
     let closest = interval(
         table,
         "closest",
         ObjectApproach::DEFAULT_CLOSEST,
-        &not_negative,
-        ">= 0 (m)",
+        &is_length_or_zero,
+        LENGTH_OR_ZERO_NEED,
     );
     let speed = interval(
         table,
         "speed",
         ObjectApproach::DEFAULT_SPEED,
-        &positive,
-        "> 0 (m/s)",
+        &is_speed,
+        SPEED_NEED,
     );
     let start = interval(
         table,
         "start",
         ObjectApproach::DEFAULT_START,
-        &not_negative,
-        ">= 0 (s)",
+        &is_time_or_zero,
+        TIME_OR_ZERO_NEED,
     );
     let bend = interval(
         table,
@@ -292,8 +294,8 @@ pub(super) fn read(table: &Table<'_, '_>, base: Option<&BaseCell>) -> Option<Obj
         table,
         "dwell",
         ObjectApproach::DEFAULT_DWELL,
-        &positive,
-        "> 0 (s)",
+        &is_duration,
+        DURATION_NEED,
     );
     let targets = targets(table, "target", base);
     table.finish();

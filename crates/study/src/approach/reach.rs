@@ -2,7 +2,10 @@
 
 use workcell_scene::reader::Table;
 
-use super::common::{interval, person, pick_target, targets, toml_point, within};
+use super::common::{
+    DURATION_NEED, LENGTH_NEED, interval, is_duration, is_length, person, pick_target, targets,
+    toml_point, within,
+};
 use crate::cell::{BaseCell, RobotCapsule, StandingFigure, Target};
 
 /// A hand reach: the person stands `distance` from the robot's base in the direction
@@ -199,27 +202,26 @@ pub(super) fn read(table: &Table<'_, '_>, base: Option<&BaseCell>) -> Option<Han
         &|_| true,
         "in degrees",
     );
-    let positive = |x: f64| x > 0.0;
     let distance = interval(
         table,
         "distance",
         HandReach::DEFAULT_DISTANCE,
-        &positive,
-        "> 0 (m)",
+        &is_length,
+        LENGTH_NEED,
     );
     let arrival = interval(
         table,
         "arrival",
         HandReach::DEFAULT_ARRIVAL,
-        &positive,
-        "> 0 (s)",
+        &is_duration,
+        DURATION_NEED,
     );
     let duration = interval(
         table,
         "duration",
         HandReach::DEFAULT_DURATION,
-        &positive,
-        "> 0 (s)",
+        &is_duration,
+        DURATION_NEED,
     );
     let clearance = table.checked_f64(
         "clearance",

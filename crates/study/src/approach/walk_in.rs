@@ -3,7 +3,10 @@
 
 use workcell_scene::reader::Table;
 
-use super::common::{interval, person, pick_target, targets, toml_point, within};
+use super::common::{
+    DURATION_NEED, LENGTH_NEED, SPEED_NEED, TIME_OR_ZERO_NEED, interval, is_duration, is_length,
+    is_speed, is_time_or_zero, person, pick_target, targets, toml_point, within,
+};
 use crate::cell::{BaseCell, StandingFigure, Target};
 
 /// A walk-in: the person starts `start_distance` from the robot's base in the direction
@@ -213,34 +216,27 @@ pub(super) fn read(table: &Table<'_, '_>, base: Option<&BaseCell>) -> Option<Wal
         &|_| true,
         "in degrees",
     );
-    let positive = |x: f64| x > 0.0;
     let start_distance = interval(
         table,
         "start_distance",
         WalkIn::DEFAULT_START_DISTANCE,
-        &positive,
-        "> 0 (m)",
+        &is_length,
+        LENGTH_NEED,
     );
     let closest = interval(
         table,
         "closest",
         WalkIn::DEFAULT_CLOSEST,
-        &positive,
-        "> 0 (m)",
+        &is_length,
+        LENGTH_NEED,
     );
-    let speed = interval(
-        table,
-        "speed",
-        WalkIn::DEFAULT_SPEED,
-        &positive,
-        "> 0 (m/s)",
-    );
+    let speed = interval(table, "speed", WalkIn::DEFAULT_SPEED, &is_speed, SPEED_NEED);
     let start = interval(
         table,
         "start",
         WalkIn::DEFAULT_START,
-        &|x| x >= 0.0,
-        ">= 0 (s)",
+        &is_time_or_zero,
+        TIME_OR_ZERO_NEED,
     );
     // A reach at arrival when `reach_target` is given.
     let reach = if table.contains("reach_target") {
@@ -249,15 +245,15 @@ pub(super) fn read(table: &Table<'_, '_>, base: Option<&BaseCell>) -> Option<Wal
             table,
             "reach_speed",
             WalkIn::DEFAULT_REACH_SPEED,
-            &positive,
-            "> 0 (m/s)",
+            &is_speed,
+            SPEED_NEED,
         );
         let hold = interval(
             table,
             "reach_hold",
             WalkIn::DEFAULT_REACH_HOLD,
-            &positive,
-            "> 0 (s)",
+            &is_duration,
+            DURATION_NEED,
         );
         let figure = person.as_ref().and_then(|(_, p)| p.map(StandingFigure::of));
         Some(match (base, targets, speed, hold) {
