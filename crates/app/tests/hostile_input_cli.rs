@@ -149,6 +149,36 @@ fn negative_numbers_are_values_refused_for_what_they_are() {
         assert!(!stderr.contains("'-- -"), "{args:?}: {stderr}");
         let option = args.iter().rev().nth(1).unwrap();
         assert!(stderr.contains(option), "{args:?}: {stderr}");
+        // What the option takes, not how a parser failed.
+        assert!(!stderr.contains("invalid digit"), "{args:?}: {stderr}");
+    }
+    for (args, takes) in [
+        (
+            vec!["report", sweep_dir, "--worst", "-1"],
+            "a whole number in 0..=10000",
+        ),
+        (
+            vec!["falsify", fam, "--method", "on", "--budget", "-5"],
+            "a whole number in 2..=1000000",
+        ),
+        (
+            vec![
+                "falsify", fam, "--method", "on", "--budget", "4", "--seed", "-1",
+            ],
+            "a whole number of at least 0",
+        ),
+        (
+            vec!["sweep", fam, "--runs", "2.5"],
+            "a whole number in 1..=1000000000",
+        ),
+        (
+            vec!["run", &walk, "--seed", "-1"],
+            "a whole number of at least 0",
+        ),
+    ] {
+        let (code, _, stderr) = workcell(&args);
+        assert_eq!(code, 2, "{args:?}: {stderr}");
+        assert!(stderr.contains(takes), "{args:?}: {stderr}");
     }
 }
 

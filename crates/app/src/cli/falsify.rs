@@ -8,7 +8,7 @@ use workcell_app::signals::Signals;
 use workcell_app::studies::falsify::{FalsifyRequest, falsify};
 use workcell_study::{Sampler, SearchSettings, load_family};
 
-use super::Ending;
+use super::{Ending, whole_number, whole_number_from};
 
 #[derive(Debug, Args)]
 pub struct FalsifyArgs {
@@ -18,7 +18,7 @@ pub struct FalsifyArgs {
     #[arg(long)]
     pub method: String,
     /// Runs the search may make.
-    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u64).range(2..=1_000_000))]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole_number(2u64, 1_000_000))]
     pub budget: u64,
     /// How points are proposed: `cross_entropy`, `random` or `halton`.
     #[arg(long, default_value = "cross_entropy", value_parser = parse_sampler)]
@@ -29,13 +29,13 @@ pub struct FalsifyArgs {
     pub baseline: String,
     /// Points per batch (a cross-entropy generation).
     #[arg(long, default_value_t = SearchSettings::DEFAULT_BATCH as u64, allow_negative_numbers = true,
-          value_parser = clap::value_parser!(u64).range(2..=100_000))]
+          value_parser = whole_number(2u64, 100_000))]
     pub batch: u64,
     /// The search's seed (the points; every run keeps draw 0's scene seed).
-    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = whole_number_from(0u64))]
     pub seed: u64,
     /// Runs at a time (default: the machine's cores).
-    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole_number(1u64, 1024))]
     pub jobs: Option<u64>,
     /// The output folder (default `out/falsify/<family>_<method>`).
     #[arg(long)]
@@ -45,7 +45,7 @@ pub struct FalsifyArgs {
     #[arg(long)]
     pub resume: bool,
     /// Counterexamples written as scene files.
-    #[arg(long, default_value_t = 3, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 3, allow_negative_numbers = true, value_parser = whole_number(0usize, 10_000))]
     pub best: usize,
 }
 

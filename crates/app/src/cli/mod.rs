@@ -31,6 +31,30 @@ pub enum Ending {
 
 pub use workcell_app::load_scene as load;
 
+/// A parser of a whole-number option that takes `min..=max`, and whose refusal of a
+/// negative number, a fraction or text says what the option takes (clap's own parser of
+/// unsigned numbers says "invalid digit found in string" for `-1`).
+pub fn whole_number<T>(min: T, max: T) -> impl Fn(&str) -> Result<T, String> + Clone + Send + Sync
+where
+    T: std::str::FromStr + PartialOrd + Copy + std::fmt::Display + Send + Sync + 'static,
+{
+    move |text| match text.trim().parse::<T>() {
+        Ok(n) if min <= n && n <= max => Ok(n),
+        _ => Err(format!("{text:?} is not a whole number in {min}..={max}")),
+    }
+}
+
+/// [`whole_number`] with no upper bound but the type's.
+pub fn whole_number_from<T>(min: T) -> impl Fn(&str) -> Result<T, String> + Clone + Send + Sync
+where
+    T: std::str::FromStr + PartialOrd + Copy + std::fmt::Display + Send + Sync + 'static,
+{
+    move |text| match text.trim().parse::<T>() {
+        Ok(n) if min <= n => Ok(n),
+        _ => Err(format!("{text:?} is not a whole number of at least {min}")),
+    }
+}
+
 /// Writes `text` to stdout as it is, ignoring a closed stdout (as `say!` does).
 pub fn print(text: &str) {
     use std::io::Write as _;

@@ -4,6 +4,7 @@
 
 use std::path::PathBuf;
 
+use super::whole_number;
 use clap::Args;
 use workcell_app::studies::report::{ReportRequest, report};
 
@@ -15,7 +16,7 @@ pub struct ReportArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// How many of the worst draws of each family and method to write out as scenes.
-    #[arg(long, default_value_t = 3, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 3, allow_negative_numbers = true, value_parser = whole_number(0usize, 10_000))]
     pub worst: usize,
 }
 

@@ -14,7 +14,7 @@ use workcell_scene::Scene;
 
 use workcell_app::signals::Signals;
 
-use super::Ending;
+use super::{Ending, whole_number_from};
 
 /// Progress on the terminal (nothing when stderr is not one) and the stop request.
 struct Terminal<'s> {
@@ -79,7 +79,7 @@ pub struct RunArgs {
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub settings: Vec<String>,
     /// Seed of every random stream, instead of the scene's.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole_number_from(0u64))]
     pub seed: Option<u64>,
     /// Run length in seconds, instead of the scene's (a whole number of steps).
     #[arg(long, allow_negative_numbers = true)]

@@ -4,6 +4,7 @@
 
 use std::path::PathBuf;
 
+use super::{whole_number, whole_number_from};
 use clap::Args;
 use workcell_app::studies::shard::Shard;
 use workcell_app::studies::sweep::{SweepRequest, sweep};
@@ -15,13 +16,13 @@ pub struct SweepArgs {
     pub family: PathBuf,
     /// Draws 0..RUNS, instead of the family's `runs`.
     #[arg(long, allow_negative_numbers = true,
-          value_parser = clap::value_parser!(u64).range(1..=workcell_study::Family::MAX_RUNS))]
+          value_parser = whole_number(1, workcell_study::Family::MAX_RUNS))]
     pub runs: Option<u64>,
     /// The methods to run, by name, comma-separated (default: every method of the family).
     #[arg(long, value_delimiter = ',')]
     pub methods: Vec<String>,
     /// Runs at a time (default: the machine's cores).
-    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole_number(1u64, 1024))]
     pub jobs: Option<u64>,
     /// The folder for the table's parts (default `out/sweeps/<family name>`).
     #[arg(long)]
@@ -32,7 +33,7 @@ pub struct SweepArgs {
     pub shard: Option<String>,
     /// The shard count of a Kubernetes Indexed Job (its completions), when
     /// `JOB_COMPLETION_INDEX` gives the shard.
-    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole_number_from(1u64))]
     pub shard_count: Option<u64>,
     /// Continue a sweep: skip the rows the folder's parts already hold.
     #[arg(long)]
@@ -42,7 +43,7 @@ pub struct SweepArgs {
     pub metrics_json: bool,
     /// Write a part after this many rows (or 30 s after the last part, whichever comes
     /// first): a job killed mid-sweep loses at most the rows since.
-    #[arg(long, default_value_t = 64, allow_negative_numbers = true, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    #[arg(long, default_value_t = 64, allow_negative_numbers = true, value_parser = whole_number(1u64, 1_000_000))]
     pub part_rows: u64,
 }
 
