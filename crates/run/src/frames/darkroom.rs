@@ -1,8 +1,9 @@
 //! A camera's darkroom: where one frame at a time is developed (the sensor model, then
-//! the frame's reader, then the PNG of a recorded depth image), on the spot or on a worker
-//! thread beside the loop, and handed back with its buffers.
+//! the frame's reader, then the PNG of a recorded depth image), on the spot or on the
+//! camera's worker thread beside the loop, and handed back with its buffers.
 
-use std::thread::{Scope, ScopedJoinHandle};
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
+use std::thread::Scope;
 use std::time::Instant;
 
 use nalgebra::DVector;
@@ -96,90 +97,155 @@ fn in_pool<T: Send>(work: impl FnOnce() -> T + Send) -> T {
     rayon::scope(|_| work())
 }
 
+/// One exposure for a camera's worker thread to develop.
+struct Job {
+    snapshot: Snapshot,
+    index: u64,
+    frame: Frame,
+    reader: Option<Box<dyn FrameReader>>,
+    q: DVector<f64>,
+    exposure: Exposure,
+}
+
+/// A camera's worker thread: made at the first frame developed beside the loop and kept
+/// for the run (a thread per frame cost a thread's creation each time), it waits for its
+/// next job without spinning.
+struct Worker {
+    jobs: SyncSender<Job>,
+    developed: Receiver<Developed>,
+}
+
+impl Worker {
+    /// A thread of `scope` that develops `sensor`'s frames as they come, until the darkroom
+    /// is dropped.
+    fn start<'scope>(scope: &'scope Scope<'scope, '_>, sensor: &'scope DepthSensor) -> Worker {
+        let (jobs, incoming) = sync_channel::<Job>(1);
+        let (finished, developed) = sync_channel(1);
+        scope.spawn(move || {
+            for job in incoming {
+                let Job {
+                    snapshot,
+                    index,
+                    frame,
+                    reader,
+                    q,
+                    exposure,
+                } = job;
+                let done =
+                    in_pool(|| develop(sensor, &snapshot, index, frame, reader, &q, exposure));
+                if finished.send(done).is_err() {
+                    break;
+                }
+            }
+        });
+        Worker { jobs, developed }
+    }
+}
+
 /// A camera's frame being developed, or the buffers waiting for its next exposure.
 // One per camera: the size of the idle state does not matter.
 #[allow(clippy::large_enum_variant)]
-pub(crate) enum Darkroom<'scope> {
+enum State {
     Idle {
         frame: Frame,
         reader: Option<Box<dyn FrameReader>>,
     },
-    /// On a worker thread, with the tick its output is due at.
-    Developing {
-        due: u64,
-        work: ScopedJoinHandle<'scope, Developed>,
-    },
+    /// On the worker thread, with the tick its output is due at.
+    Developing { due: u64 },
     /// Developed on the spot: its output was due at once.
     Developed(Box<Developed>),
     /// Only while a frame is handed from one state to the other.
     Empty,
 }
 
-impl<'scope> Darkroom<'scope> {
+/// Where a camera's frames are developed, one at a time.
+pub(crate) struct Darkroom {
+    state: State,
+    /// The camera's worker thread, once a frame has been developed beside the loop.
+    worker: Option<Worker>,
+}
+
+impl Darkroom {
     /// A darkroom whose frames `reader` reads (none: they are only counted and recorded).
     pub fn new(reader: Option<Box<dyn FrameReader>>) -> Self {
-        Darkroom::Idle {
-            frame: Frame::default(),
-            reader,
+        Darkroom {
+            state: State::Idle {
+                frame: Frame::default(),
+                reader,
+            },
+            worker: None,
         }
     }
 
     /// Starts developing frame `index` of `sensor` from `snapshot`, with the joints `q`
     /// measured at exposure. A frame whose output is due at once is developed on the spot,
-    /// as is every frame of a run inside rayon's pool; any other on a thread of `scope`.
-    /// Either way the sensor model spreads its rows over rayon's threads, which share the
-    /// cores with the loop. The darkroom must be idle.
-    pub fn expose<'env>(
+    /// as is every frame of a run inside rayon's pool; any other on the camera's worker
+    /// thread (a thread of `scope`, made for the first such frame). Either way the sensor
+    /// model spreads its rows over rayon's threads, which share the cores with the loop.
+    /// The darkroom must be idle; `sensor` must be the same at every exposure.
+    pub fn expose<'scope>(
         &mut self,
-        scope: &'scope Scope<'scope, 'env>,
+        scope: &'scope Scope<'scope, '_>,
         sensor: &'scope DepthSensor,
         snapshot: Snapshot,
         index: u64,
         q: &DVector<f64>,
         exposure: Exposure,
     ) {
-        let Darkroom::Idle { frame, reader } = std::mem::replace(self, Darkroom::Empty) else {
+        let State::Idle { frame, reader } = std::mem::replace(&mut self.state, State::Empty) else {
             panic!("a camera exposes again before its last frame was collected");
         };
         let due = exposure.due;
         // Inside rayon's pool (runs in parallel, say) a frame is developed on the spot too:
         // a pool thread waiting for a frame whose work waits in that same pool could wait
         // for ever, and the other runs keep the cores busy anyway.
-        *self = if due <= exposure.tick || rayon::current_thread_index().is_some() {
+        self.state = if due <= exposure.tick || rayon::current_thread_index().is_some() {
             let developed =
                 in_pool(|| develop(sensor, &snapshot, index, frame, reader, q, exposure));
-            Darkroom::Developed(Box::new(developed))
+            State::Developed(Box::new(developed))
         } else {
-            let q = q.clone();
-            let work = scope.spawn(move || {
-                in_pool(|| develop(sensor, &snapshot, index, frame, reader, &q, exposure))
-            });
-            Darkroom::Developing { due, work }
+            let worker = self
+                .worker
+                .get_or_insert_with(|| Worker::start(scope, sensor));
+            let job = Job {
+                snapshot,
+                index,
+                frame,
+                reader,
+                q: q.clone(),
+                exposure,
+            };
+            if worker.jobs.send(job).is_err() {
+                panic!("a camera's worker thread has stopped");
+            }
+            State::Developing { due }
         };
     }
 
     /// The frame in development, once it is finished, if one is in development and either
     /// `force` is set or its output is due at `tick`. `give_back` then returns the buffers.
     pub fn collect(&mut self, tick: u64, force: bool) -> Option<Developed> {
-        match self {
-            Darkroom::Developing { due, .. } if force || *due <= tick => {}
-            Darkroom::Developed(_) => {}
+        match self.state {
+            State::Developing { due } if force || due <= tick => {}
+            State::Developed(_) => {}
             _ => return None,
         }
-        match std::mem::replace(self, Darkroom::Empty) {
-            Darkroom::Developing { work, .. } => Some(
-                work.join()
-                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+        match std::mem::replace(&mut self.state, State::Empty) {
+            // A worker that panicked sends nothing; the scope raises its panic when it ends.
+            State::Developing { .. } => Some(
+                (self.worker.as_ref())
+                    .and_then(|worker| worker.developed.recv().ok())
+                    .unwrap_or_else(|| panic!("a camera's worker thread has stopped")),
             ),
-            Darkroom::Developed(developed) => Some(*developed),
+            State::Developed(developed) => Some(*developed),
             _ => unreachable!("matched above"),
         }
     }
 
     /// What the idle darkroom's reader wants to know of the simulation at exposure.
     pub fn truth_at_exposure(&self, sim: &Simulation) -> Option<f64> {
-        match self {
-            Darkroom::Idle {
+        match &self.state {
+            State::Idle {
                 reader: Some(reader),
                 ..
             } => reader.truth_at_exposure(sim),
@@ -189,7 +255,7 @@ impl<'scope> Darkroom<'scope> {
 
     /// Makes the darkroom idle again with the buffers of a collected frame.
     pub fn give_back(&mut self, frame: Frame, reader: Option<Box<dyn FrameReader>>) {
-        *self = Darkroom::Idle { frame, reader };
+        self.state = State::Idle { frame, reader };
     }
 }
 

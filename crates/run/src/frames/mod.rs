@@ -40,7 +40,7 @@ pub(crate) fn sensors(scene: &Scene) -> Vec<DepthSensor> {
 /// One camera of the pipeline.
 struct Channel<'scope> {
     sensor: &'scope DepthSensor,
-    darkroom: Darkroom<'scope>,
+    darkroom: Darkroom,
     /// Its place among the cameras whose frames are read (their newest readings), if
     /// they are read.
     read: Option<usize>,
