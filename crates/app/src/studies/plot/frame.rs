@@ -70,6 +70,7 @@ pub(super) fn failed(path: &Path) -> impl Fn(&dyn std::fmt::Display) -> String +
 }
 
 /// Draws a chart of `frame` to `path`: the axes, then what `draw` adds, then the legend.
+/// The chart is drawn into memory and written as a PNG.
 pub(super) fn chart(
     path: &Path,
     frame: &Frame<'_>,
@@ -77,42 +78,55 @@ pub(super) fn chart(
 ) -> Result<(), String> {
     register_font()?;
     let fail = failed(path);
-    let area = BitMapBackend::new(path, frame.size).into_drawing_area();
-    area.fill(&WHITE).map_err(|e| fail(&e))?;
-    let mut chart = ChartBuilder::on(&area)
-        .caption(frame.title, ("sans-serif", 24))
-        .margin(16)
-        .x_label_area_size(48)
-        .y_label_area_size(64)
-        .build_cartesian_2d(frame.x.1.clone(), frame.y.1.clone())
-        .map_err(|e| fail(&e))?;
-    let whole = |x: &f64| format!("{x:.0}");
-    let mut mesh = chart.configure_mesh();
-    mesh.x_desc(frame.x.0).y_desc(frame.y.0);
-    if frame.whole_x {
-        mesh.x_label_formatter(&whole);
-    }
-    if !frame.fine_grid {
-        mesh.light_line_style(WHITE);
-    }
-    mesh.draw().map_err(|e| fail(&e))?;
-    if frame.zero_line {
-        let (x0, x1) = (frame.x.1.start, frame.x.1.end);
-        chart
-            .draw_series(LineSeries::new([(x0, 0.0), (x1, 0.0)], BLACK.mix(0.4)))
+    let (width, height) = frame.size;
+    let mut pixels = vec![0u8; width as usize * height as usize * 3];
+    {
+        let area = BitMapBackend::with_buffer(&mut pixels, frame.size).into_drawing_area();
+        area.fill(&WHITE).map_err(|e| fail(&e))?;
+        let mut chart = ChartBuilder::on(&area)
+            .caption(frame.title, ("sans-serif", 24))
+            .margin(16)
+            .x_label_area_size(48)
+            .y_label_area_size(64)
+            .build_cartesian_2d(frame.x.1.clone(), frame.y.1.clone())
             .map_err(|e| fail(&e))?;
+        let whole = |x: &f64| format!("{x:.0}");
+        let mut mesh = chart.configure_mesh();
+        mesh.x_desc(frame.x.0).y_desc(frame.y.0);
+        if frame.whole_x {
+            mesh.x_label_formatter(&whole);
+        }
+        if !frame.fine_grid {
+            mesh.light_line_style(WHITE);
+        }
+        mesh.draw().map_err(|e| fail(&e))?;
+        if frame.zero_line {
+            let (x0, x1) = (frame.x.1.start, frame.x.1.end);
+            chart
+                .draw_series(LineSeries::new([(x0, 0.0), (x1, 0.0)], BLACK.mix(0.4)))
+                .map_err(|e| fail(&e))?;
+        }
+        draw(&mut chart)?;
+        if let Some(position) = &frame.legend {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .position(position.clone())
+                .draw()
+                .map_err(|e| fail(&e))?;
+        }
+        area.present().map_err(|e| fail(&e))?;
     }
-    draw(&mut chart)?;
-    if let Some(position) = &frame.legend {
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .position(position.clone())
-            .draw()
-            .map_err(|e| fail(&e))?;
-    }
-    area.present().map_err(|e| fail(&e))
+    image::save_buffer_with_format(
+        path,
+        &pixels,
+        width,
+        height,
+        image::ColorType::Rgb8,
+        image::ImageFormat::Png,
+    )
+    .map_err(|e| fail(&e))
 }
 
 /// A series' colour by its place.
