@@ -8,8 +8,6 @@ pub enum Stream {
     Camera(usize),
     /// The encoder noise on the measured joint state.
     Encoders,
-    /// One row of one frame, within a camera's stream.
-    FrameRow { frame: u64, row: u64 },
     /// Draw number `run` of a scenario family, under the family's seed: its scene's seed.
     Draw(u64),
     /// One varied quantity of a draw (its place in the family), under the draw's seed.
@@ -27,7 +25,6 @@ impl Stream {
         match self {
             Stream::Camera(index) => index as u64 + 1,
             Stream::Encoders => u64::MAX,
-            Stream::FrameRow { frame, row } => frame.wrapping_mul(0x1_0000) ^ row,
             // Apart from the others' numbers in their top bits (draws are under another
             // seed anyway).
             Stream::Draw(run) => run ^ (0xd7a0 << 48),

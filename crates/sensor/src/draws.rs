@@ -1,16 +1,18 @@
-//! Fast random draws for the noise model: a ChaCha8 stream whose 32-bit words become
-//! standard normals through a quantile table, and chances through integer thresholds.
+//! The noise model's random numbers: a counter-based stream (Philox4x32-10, see
+//! [`crate::philox`]) whose words are a function of the camera's seed, the frame, the
+//! pixel and what the draw is for (docs/sensor.md, "Random streams"). Every pixel's draws
+//! are thus the same whatever thread makes them, in whatever order, and a row's are made
+//! many pixels at a time.
 //!
-//! A frame needs several normals per pixel. The table turns each 16-bit half of a word into
-//! Φ⁻¹((k + ½) / 2¹⁶), the midpoint quantile of one of 2¹⁶ equally likely bins: the
-//! distribution is the standard normal resolved to 2⁻¹⁶ in probability, cut at ±4.32σ
-//! (its variance is 0.99998). That is several times cheaper than drawing each normal
-//! exactly, and it consumes a fixed number of words per draw, so streams stay aligned.
+//! A 32-bit word becomes a chance through an integer threshold, a uniform number through
+//! its top 24 bits, and standard normals through a quantile table: each 16-bit half of a
+//! word is Φ⁻¹((k + ½) / 2¹⁶), the midpoint quantile of one of 2¹⁶ equally likely bins, so
+//! the distribution is the standard normal resolved to 2⁻¹⁶ in probability, cut at ±4.32σ
+//! (its variance is 0.99998), several times cheaper than an exact normal.
 
 use std::sync::OnceLock;
 
-use rand::Rng;
-use rand_chacha::ChaCha8Rng;
+use crate::philox::{LANES, philox, philox_lanes};
 
 const LEVELS: usize = 1 << 16;
 
@@ -72,66 +74,110 @@ pub(crate) fn inverse_normal_cdf(p: f64) -> f64 {
     }
 }
 
-/// Draws from one seeded stream.
-pub(crate) struct Draws {
-    rng: ChaCha8Rng,
-    table: &'static [f32],
-    /// The unused half of the last word drawn for normals.
-    spare: Option<u16>,
+/// What a draw is for: the last word of its counter, so that the effects' draws are
+/// independent of each other.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub(crate) enum Draw {
+    /// Whether the whole frame is dropped (pixel 0 only).
+    FrameDrop = 0,
+    /// The two normals of a ray's lateral jitter.
+    Lateral = 1,
+    /// The normal of the axial noise.
+    Axial = 2,
+    /// Whether the pixel drops out.
+    Dropout = 3,
+    /// Whether a pixel at a depth edge returns a mixed depth, and where between the two.
+    FlyingChance = 4,
+    FlyingMix = 5,
 }
 
-impl Draws {
-    pub(crate) fn new(rng: ChaCha8Rng) -> Self {
-        Draws {
-            rng,
+/// Pixels whose words one call of [`philox_lanes`] gives: four words of each block.
+const PIXELS_PER_CALL: usize = 4 * LANES;
+
+/// A camera's noise stream. The pixels are taken 128 at a time: pixel i's word for draw d
+/// in frame f is word (i mod 128) div 32 of the Philox4x32-10 block of counter
+/// ((i div 128)·32 + i mod 32, f's low and high 32 bits, d), under the key the camera's
+/// seed gives. So 128 consecutive pixels from a multiple of 128 are the four words of 32
+/// blocks, word by word.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct NoiseStream {
+    key: [u32; 2],
+    table: &'static [f32],
+}
+
+impl NoiseStream {
+    /// The stream of a camera whose seed is `seed`.
+    pub(crate) fn new(seed: u64) -> Self {
+        NoiseStream {
+            key: [seed as u32, (seed >> 32) as u32],
             table: quantiles(),
-            spare: None,
         }
     }
 
-    /// A standard normal (see the module notes).
-    #[inline]
-    pub(crate) fn normal(&mut self) -> f64 {
-        let level = match self.spare.take() {
-            Some(level) => level,
-            None => {
-                let word = self.rng.next_u32();
-                self.spare = Some((word >> 16) as u16);
-                word as u16
-            }
-        };
-        self.table[level as usize] as f64
+    /// The counter words after the first: the frame and the draw.
+    #[inline(always)]
+    fn counter_tail(frame: u64, draw: Draw) -> [u32; 3] {
+        [frame as u32, (frame >> 32) as u32, draw as u32]
     }
 
-    /// Two standard normals from one word: the same as two calls of [`Draws::normal`] when
-    /// no half word is left over, without the bookkeeping.
-    #[inline]
-    pub(crate) fn normal_pair(&mut self) -> (f64, f64) {
-        debug_assert!(self.spare.is_none(), "a half word is left over");
-        let word = self.rng.next_u32();
+    /// Pixel `pixel`'s word for `draw` in frame `frame`.
+    #[inline(always)]
+    pub(crate) fn word(&self, frame: u64, draw: Draw, pixel: usize) -> u32 {
+        let [c1, c2, c3] = Self::counter_tail(frame, draw);
+        let counter = (pixel / PIXELS_PER_CALL * LANES + pixel % LANES) as u32;
+        philox([counter, c1, c2, c3], self.key)[pixel % PIXELS_PER_CALL / LANES]
+    }
+
+    /// The words for `draw` in frame `frame` of the pixels from `first` on: `out[j]` is
+    /// pixel `first + j`'s, as [`NoiseStream::word`] gives it.
+    #[inline(always)]
+    pub(crate) fn words(&self, frame: u64, draw: Draw, first: usize, out: &mut [u32]) {
+        let end = first + out.len();
+        let tail = Self::counter_tail(frame, draw);
+        let mut call = first / PIXELS_PER_CALL;
+        while call * PIXELS_PER_CALL < end {
+            let counters: [u32; LANES] = std::array::from_fn(|j| (call * LANES + j) as u32);
+            let blocks = philox_lanes(&counters, tail, self.key);
+            let covered = blocks.as_flattened();
+            let start = call * PIXELS_PER_CALL;
+            let (from, to) = (first.max(start), end.min(start + PIXELS_PER_CALL));
+            out[from - first..to - first].copy_from_slice(&covered[from - start..to - start]);
+            call += 1;
+        }
+    }
+
+    /// The standard normals of a word's low and high halves (see the module notes).
+    #[inline(always)]
+    pub(crate) fn normal_pair(&self, word: u32) -> (f64, f64) {
         (
             self.table[(word & 0xffff) as usize] as f64,
             self.table[(word >> 16) as usize] as f64,
         )
     }
 
-    /// True with probability `p` (to 2⁻³²).
-    #[inline]
-    pub(crate) fn chance(&mut self, p: f64) -> bool {
-        (self.rng.next_u32() as f64) < p * 4_294_967_296.0
+    /// The standard normal of a word's low half.
+    #[inline(always)]
+    pub(crate) fn normal(&self, word: u32) -> f64 {
+        self.table[(word & 0xffff) as usize] as f64
     }
+}
 
-    /// Uniform in [0, 1) (to 2⁻²⁴).
-    #[inline]
-    pub(crate) fn unit(&mut self) -> f32 {
-        (self.rng.next_u32() >> 8) as f32 * (1.0 / 16_777_216.0)
-    }
+/// Whether a word says yes to a chance `p` (to 2⁻³²).
+#[inline(always)]
+pub(crate) fn chance(word: u32, p: f64) -> bool {
+    (word as f64) < p * 4_294_967_296.0
+}
+
+/// A word as a uniform number in [0, 1) (to 2⁻²⁴).
+#[inline(always)]
+pub(crate) fn unit(word: u32) -> f32 {
+    (word >> 8) as f32 * (1.0 / 16_777_216.0)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::SeedableRng;
 
     #[test]
     fn the_inverse_cdf_matches_known_quantiles() {
@@ -151,13 +197,49 @@ mod tests {
     }
 
     #[test]
+    fn a_row_of_words_is_what_each_pixel_draws_alone() {
+        let stream = NoiseStream::new(0x0123_4567_89ab_cdef);
+        for (first, n) in [(0, 512), (3, 1), (5, 70), (1021, 3), (4096, 0)] {
+            let mut out = vec![0; n];
+            stream.words(9, Draw::Axial, first, &mut out);
+            for (j, &word) in out.iter().enumerate() {
+                assert_eq!(
+                    word,
+                    stream.word(9, Draw::Axial, first + j),
+                    "pixel {}",
+                    first + j
+                );
+            }
+        }
+    }
+
+    /// The sample correlation of `a` and `b`.
+    fn correlation(a: &[f64], b: &[f64]) -> f64 {
+        let n = a.len() as f64;
+        let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+        let cov: f64 = a.iter().zip(b).map(|(x, y)| (x - ma) * (y - mb)).sum();
+        let va: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
+        let vb: f64 = b.iter().map(|y| (y - mb).powi(2)).sum();
+        cov / (va * vb).sqrt()
+    }
+
+    #[test]
     fn table_normals_have_the_moments_of_the_standard_normal() {
-        let mut draws = Draws::new(ChaCha8Rng::seed_from_u64(7));
+        let stream = NoiseStream::new(7);
         let n = 400_000;
-        let samples: Vec<f64> = (0..n).map(|_| draws.normal()).collect();
-        let mean = samples.iter().sum::<f64>() / n as f64;
-        let var = samples.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
-        let beyond_two = samples.iter().filter(|x| x.abs() > 2.0).count() as f64 / n as f64;
+        let mut words = vec![0; n];
+        stream.words(0, Draw::Lateral, 0, &mut words);
+        let samples: Vec<f64> = words
+            .iter()
+            .flat_map(|&w| {
+                let (a, b) = stream.normal_pair(w);
+                [a, b]
+            })
+            .collect();
+        let m = samples.len() as f64;
+        let mean = samples.iter().sum::<f64>() / m;
+        let var = samples.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / m;
+        let beyond_two = samples.iter().filter(|x| x.abs() > 2.0).count() as f64 / m;
         assert!(mean.abs() < 0.005, "mean {mean}");
         assert!((var - 1.0).abs() < 0.01, "variance {var}");
         // P(|X| > 2) = 0.0455 for the standard normal.
@@ -165,9 +247,36 @@ mod tests {
             (beyond_two - 0.0455).abs() < 0.002,
             "P(|X| > 2) = {beyond_two}"
         );
-        let chances = (0..n).filter(|_| draws.chance(0.25)).count() as f64 / n as f64;
+        let chances = words.iter().filter(|&&w| chance(w, 0.25)).count() as f64 / n as f64;
         assert!((chances - 0.25).abs() < 0.003, "{chances}");
-        let units: Vec<f32> = (0..1000).map(|_| draws.unit()).collect();
-        assert!(units.iter().all(|u| (0.0..1.0).contains(u)));
+        assert!(words.iter().all(|&w| (0.0..1.0).contains(&unit(w))));
+    }
+
+    #[test]
+    fn neighbours_frames_and_effects_draw_independently() {
+        // 3σ of a correlation over n pairs is 3 / √n.
+        let (stream, n) = (NoiseStream::new(11), 100_000);
+        let normals = |frame: u64, draw: Draw, first: usize| -> Vec<f64> {
+            let mut words = vec![0; n];
+            stream.words(frame, draw, first, &mut words);
+            words.iter().map(|&w| stream.normal(w)).collect()
+        };
+        let here = normals(4, Draw::Axial, 0);
+        let limit = 3.0 / (n as f64).sqrt();
+        for (what, other) in [
+            ("the next pixel", normals(4, Draw::Axial, 1)),
+            ("the pixel a row of 512 on", normals(4, Draw::Axial, 512)),
+            ("the next frame", normals(5, Draw::Axial, 0)),
+            ("another effect", normals(4, Draw::Lateral, 0)),
+        ] {
+            let r = correlation(&here, &other);
+            assert!(r.abs() < limit, "correlation with {what}: {r}");
+        }
+        let other_camera = NoiseStream::new(12);
+        let mut words = vec![0; n];
+        other_camera.words(4, Draw::Axial, 0, &mut words);
+        let there: Vec<f64> = words.iter().map(|&w| stream.normal(w)).collect();
+        let r = correlation(&here, &there);
+        assert!(r.abs() < limit, "correlation with another camera: {r}");
     }
 }

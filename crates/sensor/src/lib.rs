@@ -12,6 +12,7 @@
 mod camera;
 mod draws;
 mod mesh_tree;
+mod philox;
 mod render;
 mod sensor;
 mod shapes;

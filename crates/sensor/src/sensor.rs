@@ -1,13 +1,11 @@
 //! The Kinect V2 as a sensor: the ideal frame plus the time-of-flight effects
 //! (docs/sensor.md, "Effects (`[camera.noise]`)"), each switchable, all seeded.
 
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use workcell_scene::{Camera, NoiseSettings, Snapshot, Stream, stream_seed};
 
 use crate::camera::CameraModel;
-use crate::draws::Draws;
+use crate::draws::{Draw, NoiseStream, chance, unit};
 use crate::render::{Frame, JITTER_PIXELS, JitterPass, jitter_limit, render_into, shape_of};
 use crate::vector_units::widest;
 
@@ -42,6 +40,10 @@ pub fn axial_sigma(z: f64, theta: f64) -> f64 {
 const FLYING_JUMP: f64 = 0.05;
 /// Chance that a pixel at such an edge returns a mixed depth.
 const FLYING_PROBABILITY: f64 = 0.5;
+
+/// Pixels whose draws are made together (a whole number of the stream's blocks side by
+/// side), on the stack.
+const DRAW_CHUNK: usize = 128;
 
 /// Runs `f(v, row, scratch)` on every row of a `w`-wide image, with rayon jobs of at least
 /// `jobs` rows (so `usize::MAX` keeps it on one core); `scratch` is a row-wide buffer each
@@ -89,13 +91,10 @@ impl DepthSensor {
         }
     }
 
-    /// The random stream for one row of one frame and pass: the same numbers whatever the
-    /// thread count or the order rows are processed in.
-    fn stream(&self, frame: u64, row: u64) -> Draws {
-        Draws::new(ChaCha8Rng::seed_from_u64(stream_seed(
-            self.seed,
-            Stream::FrameRow { frame, row },
-        )))
+    /// This camera's noise stream: every pixel's draws from its own counter, the same
+    /// whatever the thread count or the order pixels are processed in.
+    fn stream(&self) -> NoiseStream {
+        NoiseStream::new(self.seed)
     }
 
     /// Per pixel of `ideal` (a frame of this camera without noise, the cut-offs applied),
@@ -172,7 +171,10 @@ impl DepthSensor {
     /// frame left as it was) when the frame is dropped.
     pub fn capture_into(&self, snapshot: &Snapshot, frame: u64, out: &mut Frame) -> bool {
         let noise = &self.noise;
-        if noise.frame_drop > 0.0 && self.stream(frame, u64::MAX).chance(noise.frame_drop) {
+        let stream = self.stream();
+        if noise.frame_drop > 0.0
+            && chance(stream.word(frame, Draw::FrameDrop, 0), noise.frame_drop)
+        {
             return false;
         }
         let camera = &self.camera;
@@ -182,22 +184,25 @@ impl DepthSensor {
             // At most two pixels, the margin the culling allows for.
             let [limit_x, limit_y] = jitter_limit(camera);
             let lateral = noise.lateral_mm * 1e-3;
+            let w = camera.width();
             let jitter = |v: usize, depth: &[f64], offsets: &mut [[f64; 2]]| {
                 widest(
                     #[inline(always)]
                     || {
-                        let mut draws = self.stream(frame, v as u64);
-                        for (z, offset) in depth.iter().zip(offsets.iter_mut()) {
-                            *offset = if z.is_finite() {
-                                let sigma = lateral / z;
-                                let (nx, ny) = draws.normal_pair();
-                                [
+                        let mut words = [0u32; DRAW_CHUNK];
+                        let chunks = depth.chunks(DRAW_CHUNK).zip(offsets.chunks_mut(DRAW_CHUNK));
+                        for (c, (depth, offsets)) in chunks.enumerate() {
+                            let words = &mut words[..depth.len()];
+                            stream.words(frame, Draw::Lateral, v * w + c * DRAW_CHUNK, words);
+                            for ((z, offset), &word) in depth.iter().zip(offsets).zip(&*words) {
+                                // Nothing hit (an infinite depth): the ray stays put.
+                                let sigma = if z.is_finite() { lateral / z } else { 0.0 };
+                                let (nx, ny) = stream.normal_pair(word);
+                                *offset = [
                                     (nx * sigma).clamp(-limit_x, limit_x),
                                     (ny * sigma).clamp(-limit_y, limit_y),
-                                ]
-                            } else {
-                                [0.0; 2]
-                            };
+                                ];
+                            }
                         }
                     },
                 )
@@ -222,10 +227,11 @@ impl DepthSensor {
 
     /// Range, grazing and reflectivity cut-offs, axial noise, flying pixels, the edge
     /// filter, offset, dropout and quantisation, in the order the hardware produces them.
-    /// Each pass works row by row (in parallel when allowed) with one random stream per
-    /// row and pass; a pass that is switched off draws nothing.
+    /// Each pass works row by row (in parallel when allowed), each pixel with its own
+    /// draws; a pass that is switched off draws nothing.
     fn apply_effects(&self, f: &mut Frame, frame: u64) {
         let noise = self.noise;
+        let stream = self.stream();
         let (w, h) = (f.width, f.height);
         let jobs = if self.parallel { 1 } else { usize::MAX };
         let cos_grazing = noise.grazing_limit_deg.to_radians().cos() as f32;
@@ -244,7 +250,6 @@ impl DepthSensor {
             jobs,
             #[inline(always)]
             |v, row, sigma| {
-                let mut draws = self.stream(frame, (h + v) as u64);
                 let span = v * w..(v + 1) * w;
                 let (cos, hits) = (&cos_incidence[span.clone()], &hits[span]);
                 // σ of every pixel first (a loop without branches), then the draws.
@@ -253,20 +258,34 @@ impl DepthSensor {
                         *s = axial_sigma(z as f64, acos_unit(c as f64)) as f32;
                     }
                 }
-                for (u, ((z, &cos), &hit)) in row.iter_mut().zip(cos).zip(hits).enumerate() {
-                    let Some(k) = shape_of(hit) else {
-                        continue;
-                    };
-                    if cos < cos_grazing || !reflective[k] {
-                        *z = 0.0;
-                        continue;
-                    }
+                let (mut axial, mut dropout) = ([0u32; DRAW_CHUNK], [0u32; DRAW_CHUNK]);
+                let chunks = (row.chunks_mut(DRAW_CHUNK))
+                    .zip(cos.chunks(DRAW_CHUNK).zip(hits.chunks(DRAW_CHUNK)))
+                    .zip(sigma.chunks(DRAW_CHUNK));
+                for (c, ((row, (cos, hits)), sigma)) in chunks.enumerate() {
+                    let first = v * w + c * DRAW_CHUNK;
+                    let n = row.len();
                     if noise.axial {
-                        let zf = *z as f64;
-                        *z = (zf + draws.normal() * sigma[u] as f64) as f32;
+                        stream.words(frame, Draw::Axial, first, &mut axial[..n]);
                     }
-                    if noise.pixel_dropout > 0.0 && draws.chance(noise.pixel_dropout) {
-                        *z = -1.0;
+                    if noise.pixel_dropout > 0.0 {
+                        stream.words(frame, Draw::Dropout, first, &mut dropout[..n]);
+                    }
+                    for (u, ((z, &cos), &hit)) in row.iter_mut().zip(cos).zip(hits).enumerate() {
+                        let Some(k) = shape_of(hit) else {
+                            continue;
+                        };
+                        if cos < cos_grazing || !reflective[k] {
+                            *z = 0.0;
+                            continue;
+                        }
+                        if noise.axial {
+                            let zf = *z as f64;
+                            *z = (zf + stream.normal(axial[u]) * sigma[u] as f64) as f32;
+                        }
+                        if noise.pixel_dropout > 0.0 && chance(dropout[u], noise.pixel_dropout) {
+                            *z = -1.0;
+                        }
                     }
                 }
             },
@@ -306,19 +325,43 @@ impl DepthSensor {
                     jobs,
                     #[inline(always)]
                     |v, row, other| {
-                        let mut draws = self.stream(frame, (2 * h + v) as u64);
                         let here = &source[v * w..(v + 1) * w];
                         let above = &source[v.saturating_sub(1) * w..][..w];
                         let below = &source[(v + 1).min(h - 1) * w..][..w];
                         widest_neighbours(here, above, below, other);
                         let jump = FLYING_JUMP as f32;
-                        for (u, out) in row.iter_mut().enumerate() {
-                            let z = here[u];
-                            let n = other[u];
-                            // The pixel's footprint straddles both surfaces and returns a depth
-                            // between them.
-                            if z > 0.0 && (n - z).abs() > jump && draws.chance(FLYING_PROBABILITY) {
-                                *out = z + draws.unit() * (n - z);
+                        let (mut straddles, mut mixes) = ([0u32; DRAW_CHUNK], [0u32; DRAW_CHUNK]);
+                        let chunks = (row.chunks_mut(DRAW_CHUNK))
+                            .zip(here.chunks(DRAW_CHUNK).zip(other.chunks(DRAW_CHUNK)));
+                        for (c, (row, (here, other))) in chunks.enumerate() {
+                            let first = v * w + c * DRAW_CHUNK;
+                            let mut drawn = false;
+                            for (u, ((out, &z), &n)) in
+                                row.iter_mut().zip(here).zip(other).enumerate()
+                            {
+                                // The pixel's footprint straddles both surfaces and returns
+                                // a depth between them.
+                                if z > 0.0 && (n - z).abs() > jump {
+                                    if !drawn {
+                                        let n = here.len();
+                                        stream.words(
+                                            frame,
+                                            Draw::FlyingChance,
+                                            first,
+                                            &mut straddles[..n],
+                                        );
+                                        stream.words(
+                                            frame,
+                                            Draw::FlyingMix,
+                                            first,
+                                            &mut mixes[..n],
+                                        );
+                                        drawn = true;
+                                    }
+                                    if chance(straddles[u], FLYING_PROBABILITY) {
+                                        *out = z + unit(mixes[u]) * (n - z);
+                                    }
+                                }
                             }
                         }
                         if !noise.edge_filter {

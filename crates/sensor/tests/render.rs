@@ -259,6 +259,121 @@ fn axial_noise_has_the_documented_spread() {
 }
 
 #[test]
+fn lateral_noise_moves_each_ray_by_the_documented_spread() {
+    // On a plane turned about the vertical, a ray moved by δ (normalised image units)
+    // reads the depth ∂z/∂x·δx + ∂z/∂y·δy further on, with δ ~ N(0, (lateral / z)²) per
+    // axis. The gradient comes from the ideal frame's neighbours.
+    let lateral_mm = 1.5;
+    let noise = NoiseSettings {
+        lateral_mm,
+        ..quiet()
+    };
+    let cam = camera();
+    let (fx, fy) = (cam.intrinsics.fx, cam.intrinsics.fy);
+    for (x, angle) in [(1.5, 50f64.to_radians()), (2.0, -40f64.to_radians())] {
+        let s = snapshot(vec![wall(x, angle)]);
+        let ideal = render_ideal(&cam, &s, true);
+        let (mut measured, mut expected, mut count) = (0.0, 0.0, 0usize);
+        for frame in 0..4 {
+            let noisy = sensor(noise, 5).capture(&s, frame).unwrap();
+            for v in 112..312 {
+                for u in 156..356 {
+                    let z = |u: usize, v: usize| ideal.depth[ideal.index(u, v)] as f64;
+                    let dz_dx = (z(u + 1, v) - z(u - 1, v)) * fx / 2.0;
+                    let dz_dy = (z(u, v + 1) - z(u, v - 1)) * fy / 2.0;
+                    let sigma = lateral_mm * 1e-3 / z(u, v);
+                    let e = noisy.depth[ideal.index(u, v)] as f64 - z(u, v);
+                    measured += e * e;
+                    expected += (dz_dx * dz_dx + dz_dy * dz_dy) * sigma * sigma;
+                    count += 1;
+                }
+            }
+        }
+        let (measured, expected) = (
+            (measured / count as f64).sqrt(),
+            (expected / count as f64).sqrt(),
+        );
+        assert!(
+            (measured / expected - 1.0).abs() < 0.1,
+            "wall at {x} m, {angle} rad: σ {measured} vs {expected}"
+        );
+    }
+}
+
+#[test]
+fn dropout_strikes_the_documented_share_of_pixels_independently() {
+    let p = 0.05;
+    let noise = NoiseSettings {
+        pixel_dropout: p,
+        ..quiet()
+    };
+    let s = snapshot(vec![wall(2.0, 0.3)]);
+    let frame = sensor(noise, 9).capture(&s, 2).unwrap();
+    let (w, h) = (frame.width, frame.height);
+    let silent = |u: usize, v: usize| frame.depth[frame.index(u, v)] == 0.0;
+    let n = (w * h) as f64;
+    let share = frame.depth.iter().filter(|&&z| z == 0.0).count() as f64 / n;
+    // Three standard deviations of a binomial share.
+    let tolerance = 3.0 * (p * (1.0 - p) / n).sqrt();
+    assert!(
+        (share - p).abs() < tolerance,
+        "{share} of the pixels dropped, not {p}"
+    );
+    // Neighbours drop out together as often as chance says (p²).
+    let pairs = (0..h)
+        .flat_map(|v| (0..w - 1).map(move |u| (u, v)))
+        .filter(|&(u, v)| silent(u, v) && silent(u + 1, v))
+        .count() as f64
+        / (h * (w - 1)) as f64;
+    assert!(
+        (pairs / (p * p) - 1.0).abs() < 0.15,
+        "{pairs} of neighbour pairs, not {}",
+        p * p
+    );
+}
+
+#[test]
+fn flying_pixels_strike_half_the_pixels_at_a_depth_jump() {
+    let post = shape(
+        ObjectId::Obstacle(1),
+        Shape::Box {
+            half_extents: Vector3::new(0.1, 0.4, 0.4),
+        },
+        Pose::translation(1.5, 0.0, 0.0),
+    );
+    let s = snapshot(vec![post, wall(3.0, 0.0)]);
+    let ideal = render_ideal(&camera(), &s, true);
+    let (w, h) = (ideal.width, ideal.height);
+    let flying = NoiseSettings {
+        flying_pixels: true,
+        ..quiet()
+    };
+    let (mut edges, mut mixed) = (0usize, 0usize);
+    for frame in 0..8 {
+        let noisy = sensor(flying, 4).capture(&s, frame).unwrap();
+        for v in 1..h - 1 {
+            for u in 1..w - 1 {
+                let z = ideal.depth[ideal.index(u, v)];
+                let jumps = [(u - 1, v), (u + 1, v), (u, v - 1), (u, v + 1)]
+                    .iter()
+                    .any(|&(a, b)| (ideal.depth[ideal.index(a, b)] - z).abs() > 0.05);
+                if jumps {
+                    edges += 1;
+                    mixed += usize::from(noisy.depth[ideal.index(u, v)] != z);
+                }
+            }
+        }
+    }
+    let share = mixed as f64 / edges as f64;
+    let tolerance = 3.0 * (0.25 / edges as f64).sqrt();
+    assert!(edges > 1000, "{edges} edge pixels");
+    assert!(
+        (share - 0.5).abs() < tolerance,
+        "{share} of {edges} edge pixels mixed"
+    );
+}
+
+#[test]
 fn cut_offs_drop_far_grazing_and_dark_surfaces() {
     let s = snapshot(vec![wall(5.0, 0.0)]);
     let far = sensor(quiet(), 1).capture(&s, 0).unwrap();
