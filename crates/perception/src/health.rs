@@ -58,15 +58,29 @@ pub struct FrameHealth {
 /// The state kept between frames: the last frame's fingerprint.
 #[derive(Debug, Clone, Default)]
 pub struct HealthMonitor {
-    last: Option<u64>,
+    last: Option<[u64; LANES]>,
     repeated: usize,
 }
 
-/// A fingerprint of a depth image (FNV-1a over the bits of every value).
-fn fingerprint(depth: &[f32]) -> u64 {
-    depth.iter().fold(0xcbf2_9ce4_8422_2325, |h, z| {
-        (h ^ z.to_bits() as u64).wrapping_mul(0x0000_0100_0000_01b3)
-    })
+/// Independent hash chains of a fingerprint: the multiplies of one overlap the others'.
+const LANES: usize = 8;
+
+/// A fingerprint of a depth image: FNV-1a over the bits of its values, value i into chain
+/// i mod 8. A frame repeated bit for bit has the same fingerprint; any other, short of a
+/// hash collision, a different one.
+fn fingerprint(depth: &[f32]) -> [u64; LANES] {
+    const PRIME: u64 = 0x0000_0100_0000_01b3;
+    let mut chains = [0xcbf2_9ce4_8422_2325u64; LANES];
+    let mut values = depth.chunks_exact(LANES);
+    for chunk in &mut values {
+        for (h, z) in chains.iter_mut().zip(chunk) {
+            *h = (*h ^ z.to_bits() as u64).wrapping_mul(PRIME);
+        }
+    }
+    for (h, z) in chains.iter_mut().zip(values.remainder()) {
+        *h = (*h ^ z.to_bits() as u64).wrapping_mul(PRIME);
+    }
+    chains
 }
 
 impl HealthMonitor {

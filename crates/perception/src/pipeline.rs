@@ -453,9 +453,12 @@ impl Perception {
         let edge = s.self_filter.margin + ROBOT_EDGE;
         let robot_ball = bounding_ball(&self.capsules, edge);
         let mut counts = Counts::default();
-        for v in (0..frame.height).step_by(stride) {
-            for u in (0..frame.width).step_by(stride) {
+        let columns = self.image.columns;
+        for (row, v) in (0..frame.height).step_by(stride).enumerate() {
+            for (column, u) in (0..frame.width).step_by(stride).enumerate() {
                 let i = frame.index(u, v);
+                // The pixel's place among the sampled ones.
+                let k = row * columns + column;
                 let z = frame.depth[i];
                 counts.sampled += 1;
                 let background = self.background.pixel(i);
@@ -479,7 +482,7 @@ impl Perception {
                             (on_ray - on_axis).norm_squared() <= r * r
                         })
                     {
-                        self.image.set(u, v, PixelState::Robot, 0.0);
+                        self.image.set_at(k, PixelState::Robot, 0.0);
                         continue;
                     }
                     let (state, range) = match background {
@@ -493,7 +496,7 @@ impl Perception {
                         }
                         BackgroundPixel::Unknown => (PixelState::Blind, 0.0),
                     };
-                    self.image.set(u, v, state, range as f32);
+                    self.image.set_at(k, state, range as f32);
                     continue;
                 }
                 counts.valid += 1;
@@ -507,7 +510,7 @@ impl Perception {
                 if near_robot && s.self_filter.is_robot(&self.capsules, &p) {
                     counts.robot += 1;
                     self.robot_readings.push(p);
-                    self.image.set(u, v, PixelState::Robot, range);
+                    self.image.set_at(k, PixelState::Robot, range);
                     continue;
                 }
                 let comparison = self.background.compare(i, z);
@@ -515,17 +518,17 @@ impl Perception {
                 match comparison {
                     Comparison::Background => {
                         counts.background += 1;
-                        self.image.set(u, v, PixelState::Background, range);
+                        self.image.set_at(k, PixelState::Background, range);
                     }
                     Comparison::Behind => {
                         counts.background += 1;
                         counts.mismatched += 1;
-                        self.image.set(u, v, PixelState::Background, range);
+                        self.image.set_at(k, PixelState::Background, range);
                     }
                     Comparison::InFront | Comparison::NoBackground => {
                         self.cloud.points.push(p);
                         self.cloud.pixels.push(i);
-                        self.image.set(u, v, PixelState::Foreground, range);
+                        self.image.set_at(k, PixelState::Foreground, range);
                     }
                 }
             }

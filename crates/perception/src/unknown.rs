@@ -50,10 +50,19 @@ impl SampledImage {
         self.ranges.resize(n, 0.0);
     }
 
+    /// Sets pixel (u, v)'s state and range; (u, v) must be a sampled pixel.
     pub fn set(&mut self, u: usize, v: usize, state: PixelState, range: f32) {
-        let i = (v / self.stride) * self.columns + u / self.stride;
-        self.states[i] = state;
-        self.ranges[i] = range;
+        self.set_at(
+            (v / self.stride) * self.columns + u / self.stride,
+            state,
+            range,
+        );
+    }
+
+    /// Sets the state and range of the `k`-th sampled pixel (row-major).
+    pub fn set_at(&mut self, k: usize, state: PixelState, range: f32) {
+        self.states[k] = state;
+        self.ranges[k] = range;
     }
 }
 
@@ -136,9 +145,13 @@ pub fn unknown_zone(
     let to_centre = c.coords;
     let c2 = to_centre.norm_squared() - radius * radius;
     let mut zone = UnknownZone::default();
+    // Every sample is on the stride's grid: its place among the sampled pixels follows
+    // from the counts of steps, without a division per sample.
+    let (stride, columns) = (image.stride as i64, image.columns as i64);
     let mut v = start(v_lo);
     while v as f64 <= v_hi {
         let mut u = start(u_lo);
+        let mut i = (v / stride) * columns + u / stride;
         while u as f64 <= u_hi {
             let inside = (0..w).contains(&u) && (0..h).contains(&v);
             let ray = if inside {
@@ -157,7 +170,7 @@ pub fn unknown_zone(
                 // stand-in point goes there (not in the robot's own shadow, lest the arm
                 // flee it).
                 let unknown = if inside {
-                    let i = (v as usize / image.stride) * image.columns + u as usize / image.stride;
+                    let i = i as usize;
                     let range = image.ranges[i] as f64;
                     match image.states[i] {
                         // Unknown up to the static background, if one is known beyond the
@@ -190,6 +203,7 @@ pub fn unknown_zone(
                 }
             }
             u += step;
+            i += step / stride;
         }
         v += step;
     }
