@@ -387,6 +387,8 @@ thread_local! {
     /// The depth image before the flying pixels, kept between frames: a fresh copy each
     /// frame would map fresh pages.
     static SOURCE: std::cell::Cell<Vec<f32>> = std::cell::Cell::default();
+    /// The edge filter's row extremes, kept between frames for the same reason.
+    static EXTREMES: std::cell::Cell<(Vec<f32>, Vec<f32>)> = std::cell::Cell::default();
 }
 
 /// Per pixel of row `here`: the valid 4-neighbour (left, right, `above`, `below`, the first
@@ -458,8 +460,11 @@ fn round_to_millimetres(z: f64) -> f32 {
 /// `threshold`: the largest difference is the neighbourhood's maximum less the pixel or the
 /// pixel less its minimum, and both extremes are separable (rows of three, then columns).
 fn edge_filter(depth: &mut [f32], w: usize, h: usize, threshold: f32, jobs: usize) {
-    let mut low = vec![0.0f32; w * h];
-    let mut high = vec![0.0f32; w * h];
+    // Kept between frames, as the flying pixels' copy is.
+    let (mut low, mut high) = EXTREMES.take();
+    // Every value is written before it is read: only the length matters.
+    low.resize(w * h, 0.0);
+    high.resize(w * h, 0.0);
     let source: &[f32] = depth;
     low.par_chunks_mut(w)
         .zip(high.par_chunks_mut(w))
@@ -467,38 +472,75 @@ fn edge_filter(depth: &mut [f32], w: usize, h: usize, threshold: f32, jobs: usiz
         .with_min_len(jobs)
         .for_each(|(v, (low, high))| {
             let row = &source[v * w..(v + 1) * w];
-            for u in 0..w {
-                let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-                // The border repeats the pixel itself, which changes neither extreme.
-                for n in [row[u.saturating_sub(1)], row[u], row[(u + 1).min(w - 1)]] {
-                    let valid = n > 0.0;
-                    lo = if valid & (n < lo) { n } else { lo };
-                    hi = if valid & (n > hi) { n } else { hi };
-                }
-                (low[u], high[u]) = (lo, hi);
-            }
+            widest(
+                #[inline(always)]
+                || row_extremes(row, low, high),
+            );
         });
-    depth
-        .par_chunks_mut(w)
-        .enumerate()
-        .with_min_len(jobs)
-        .for_each(|(v, row)| {
-            let rows = v.saturating_sub(1)..(v + 2).min(h);
-            for (u, z) in row.iter_mut().enumerate() {
-                if *z <= 0.0 {
-                    continue;
-                }
-                let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-                for r in rows.clone() {
-                    let (l, g) = (low[r * w + u], high[r * w + u]);
-                    lo = if l < lo { l } else { lo };
-                    hi = if g > hi { g } else { hi };
-                }
-                if hi - *z > threshold || *z - lo > threshold {
-                    *z = 0.0;
-                }
-            }
-        });
+    {
+        let (low, high): (&[f32], &[f32]) = (&low, &high);
+        depth
+            .par_chunks_mut(w)
+            .enumerate()
+            .with_min_len(jobs)
+            .for_each(|(v, row)| {
+                // The border repeats the row itself, which changes neither extreme.
+                let (up, down) = (v.saturating_sub(1), (v + 1).min(h - 1));
+                let span = |r: usize| r * w..(r + 1) * w;
+                let (low_up, low_here, low_down) =
+                    (&low[span(up)], &low[span(v)], &low[span(down)]);
+                let (high_up, high_here, high_down) =
+                    (&high[span(up)], &high[span(v)], &high[span(down)]);
+                widest(
+                    #[inline(always)]
+                    || {
+                        let lows = low_up.iter().zip(low_here).zip(low_down);
+                        let highs = high_up.iter().zip(high_here).zip(high_down);
+                        for (z, (((&l0, &l1), &l2), ((&g0, &g1), &g2))) in
+                            row.iter_mut().zip(lows.zip(highs))
+                        {
+                            let lo = l0.min(l1).min(l2);
+                            let hi = g0.max(g1).max(g2);
+                            let edge = (*z > 0.0) & ((hi - *z > threshold) | (*z - lo > threshold));
+                            *z = if edge { 0.0 } else { *z };
+                        }
+                    },
+                );
+            });
+    }
+    EXTREMES.set((low, high));
+}
+
+/// Per pixel of `row`: the smallest and largest valid (positive) depth among it and its left
+/// and right neighbours (the border repeats the pixel itself); +∞ and −∞ where none is.
+#[inline(always)]
+fn row_extremes(row: &[f32], low: &mut [f32], high: &mut [f32]) {
+    #[inline(always)]
+    fn extremes(neighbours: [f32; 3]) -> (f32, f32) {
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        for n in neighbours {
+            let valid = n > 0.0;
+            lo = if valid & (n < lo) { n } else { lo };
+            hi = if valid & (n > hi) { n } else { hi };
+        }
+        (lo, hi)
+    }
+    let w = row.len();
+    if w < 3 {
+        for u in 0..w {
+            let neighbours = [row[u.saturating_sub(1)], row[u], row[(u + 1).min(w - 1)]];
+            (low[u], high[u]) = extremes(neighbours);
+        }
+        return;
+    }
+    // The interior as shifted slices, so that the loop vectorises.
+    let interior = (low[1..w - 1].iter_mut().zip(&mut high[1..w - 1]))
+        .zip(row[..w - 2].iter().zip(&row[1..w - 1]).zip(&row[2..]));
+    for ((lo, hi), ((&left, &here), &right)) in interior {
+        (*lo, *hi) = extremes([left, here, right]);
+    }
+    (low[0], high[0]) = extremes([row[0], row[0], row[1]]);
+    (low[w - 1], high[w - 1]) = extremes([row[w - 2], row[w - 1], row[w - 1]]);
 }
 
 #[cfg(test)]
