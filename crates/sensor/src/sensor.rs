@@ -154,7 +154,7 @@ impl DepthSensor {
                             return r.abs_diff(v).max(c.abs_diff(u)) <= jitter
                                 || (noise.edge_filter && ideal.label(j).is_some());
                         }
-                        noise.edge_filter && (n - z).abs() + s.hypot(spread[j]) > threshold
+                        noise.edge_filter && jumps_beyond((n - z).abs(), s, spread[j], threshold)
                     })
                 })
             })
@@ -429,6 +429,22 @@ fn widest_neighbours(here: &[f32], above: &[f32], below: &[f32], out: &mut [f32]
     );
 }
 
+/// Whether `jump + hypot(a, b) > threshold` (a, b ≥ 0), the same answer with the square
+/// root taken only when it is needed: the sum is never below `jump`, so a larger jump
+/// decides at once, and never above `jump + (a + b)` (the computed hypot is within an ulp
+/// of the exact one, which a + b bounds; the 1e-12 covers the roundings), so a sum that
+/// stays within the threshold decides too.
+#[inline]
+fn jumps_beyond(jump: f64, a: f64, b: f64, threshold: f64) -> bool {
+    if jump > threshold {
+        return true;
+    }
+    if jump + (a + b) * (1.0 + 1e-12) <= threshold {
+        return false;
+    }
+    jump + a.hypot(b) > threshold
+}
+
 /// A depth after the flying pixels (and the edge filter): `offset` added to a reading, no
 /// reading outside `[near, far]`, rounded to millimetres if `quantize`.
 #[inline(always)]
@@ -546,6 +562,25 @@ fn row_extremes(row: &[f32], low: &mut [f32], high: &mut [f32]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_jump_test_answers_as_the_formula_does_also_at_the_threshold() {
+        let values: [f64; 8] = [0.0, 1e-9, 1e-4, 3e-3, 0.01, 0.02, 0.049, 0.05];
+        for &jump in &values {
+            for &a in &values {
+                for &b in &values {
+                    let exact = jump + a.hypot(b);
+                    for threshold in [exact, exact.next_up(), exact.next_down(), jump, 0.05] {
+                        assert_eq!(
+                            jumps_beyond(jump, a, b, threshold),
+                            jump + a.hypot(b) > threshold,
+                            "{jump} + hypot({a}, {b}) against {threshold}"
+                        );
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn the_fast_arccosine_is_within_its_stated_error() {
