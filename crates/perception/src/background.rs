@@ -41,6 +41,11 @@ impl Default for BackgroundSettings {
     }
 }
 
+/// The tolerance (m) of `settings` around a background at depth `z`.
+fn tolerance_of(settings: &BackgroundSettings, z: f64) -> f64 {
+    settings.tolerance + settings.sigma_factor * axial_sigma(z, 0.0)
+}
+
 /// The static cell as the camera should see it, declared rather than learned.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct DeclaredBackground {
@@ -97,6 +102,9 @@ pub struct Background {
     /// The background in use: depth (m) per pixel, 0 where none, negative where the pixel
     /// never gave a reading while learning.
     depth: Vec<f32>,
+    /// Per pixel with a background surface, the tolerance around its depth
+    /// ([`Background::tolerance`]), kept with the depth.
+    tolerances: Vec<f64>,
     /// The declared background (0 where nothing declared), kept for the pixels learning
     /// leaves out.
     declared: Vec<f32>,
@@ -138,9 +146,10 @@ impl Background {
             vec![false; n]
         };
         let learning = settings.learn_frames > 0;
-        Background {
+        let mut background = Background {
             settings,
             depth: declared.clone(),
+            tolerances: vec![0.0; n],
             declared,
             marginal,
             nearest: if learning {
@@ -153,6 +162,15 @@ impl Background {
             frames_learned: 0,
             behind_frames: vec![0; n],
             behind_depth: vec![0.0; n],
+        };
+        background.update_tolerances();
+        background
+    }
+
+    /// Recomputes every pixel's tolerance from its depth.
+    fn update_tolerances(&mut self) {
+        for (t, &z) in self.tolerances.iter_mut().zip(&self.depth) {
+            *t = tolerance_of(&self.settings, z as f64);
         }
     }
 
@@ -205,6 +223,7 @@ impl Background {
                 self.depth[i] = -1.0;
             }
         }
+        self.update_tolerances();
         // The learning buffers are no longer needed.
         self.nearest = Vec::new();
         self.readings = Vec::new();
@@ -227,7 +246,7 @@ impl Background {
 
     /// The tolerance (m) around a background at depth `z`.
     pub fn tolerance(&self, z: f64) -> f64 {
-        self.settings.tolerance + self.settings.sigma_factor * axial_sigma(z, 0.0)
+        tolerance_of(&self.settings, z)
     }
 
     /// Takes in pixel `i`'s reading `z` after comparing it (`comparison`): a pixel that keeps
@@ -251,6 +270,7 @@ impl Background {
         }
         if self.behind_frames[i] >= needed {
             self.depth[i] = self.depth[i].max(self.behind_depth[i]);
+            self.tolerances[i] = self.tolerance(self.depth[i] as f64);
             self.behind_frames[i] = 0;
         }
     }
@@ -260,7 +280,8 @@ impl Background {
         let (BackgroundPixel::Surface(b) | BackgroundPixel::Marginal(b)) = self.pixel(i) else {
             return Comparison::NoBackground;
         };
-        let tolerance = self.tolerance(b as f64);
+        // The tolerance kept for this pixel's depth b.
+        let tolerance = self.tolerances[i];
         let gap = b as f64 - z as f64;
         if gap > tolerance {
             Comparison::InFront

@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use workcell_run::run_scene;
+use workcell_run::{Assembly, ObstacleSource, run_scene};
 use workcell_scene::Scene;
 use workcell_sensor::{CameraModel, DepthSensor, Frame, render_ideal_into};
 
@@ -134,20 +134,61 @@ pub fn bench(args: &BenchRequest, say: &mut dyn FnMut(String)) -> Result<(), Str
         side_by_side[1],
         side_by_side.iter().sum::<f64>()
     );
+    perception_alone(args, say)?;
     several_cameras(args, say)
 }
+
+/// Perception on its own, on one thread: the scene's first camera read for whole-arm
+/// distancing, fed `args.frames` noisy frames of the still cell (rendered beforehand), the
+/// median per frame. The figure the whole runs below give for perception is measured
+/// beside the sensor and the loop, which compete with it for the cores.
+fn perception_alone(args: &BenchRequest, say: &mut dyn FnMut(String)) -> Result<(), String> {
+    let (mut scene, sim) = cell_with_camera(&args.scene, &AVOIDING.map(String::from))?;
+    scene.perception.cameras = vec![0];
+    let assembly = Assembly::new(&scene)?;
+    let ObstacleSource::Perception { mut pipelines } = assembly.obstacles else {
+        return Err("the scene's camera is not read by perception".to_string());
+    };
+    let (camera, pipeline) = pipelines.first_mut().ok_or("no perception pipeline")?;
+    let sensor = DepthSensor::from_scene(&scene.cameras[*camera], scene.seed, 0);
+    let snapshot = sim.snapshot();
+    let frames: Vec<Frame> = (1..=u64::from(args.frames))
+        .filter_map(|index| sensor.capture(&snapshot, index))
+        .collect();
+    if frames.is_empty() {
+        return Err("every frame was dropped".to_string());
+    }
+    let q = &scene.robot.initial_q;
+    let mut next = 0usize;
+    let ms = pool(1)?.install(|| {
+        median_s(args.frames, || {
+            let frame = &frames[next % frames.len()];
+            let time = next as f64 / 30.0;
+            std::hint::black_box(pipeline.process(frame, q, time));
+            next += 1;
+        })
+    }) * 1e3;
+    tell!(
+        say,
+        "perception alone, 1 thread, whole arm ({} control points), median of {} (ms per frame): {ms:.2}",
+        pipeline.control_points().len(),
+        args.frames
+    );
+    Ok(())
+}
+
+/// What makes the benchmark's robot avoid what perception sees with its whole arm.
+const AVOIDING: [&str; 3] = [
+    "controller.kind=cartesian_impedance",
+    "controller.avoidance.strategy=distancing",
+    "controller.avoidance.whole_arm=true",
+];
 
 /// Whole runs with 1, 2 and 3 cameras, each read by perception for whole-arm distancing
 /// and fused: the scene's first camera, turned about the robot's base by 120° for each
 /// one added (docs/perception.md, "Several cameras").
 fn several_cameras(args: &BenchRequest, say: &mut dyn FnMut(String)) -> Result<(), String> {
-    let avoiding: Vec<String> = [
-        "controller.kind=cartesian_impedance",
-        "controller.avoidance.strategy=distancing",
-        "controller.avoidance.whole_arm=true",
-    ]
-    .map(String::from)
-    .to_vec();
+    let avoiding: Vec<String> = AVOIDING.map(String::from).to_vec();
     let base = crate::load_scene(&args.scene, &avoiding)?;
     let first = base
         .cameras
