@@ -256,6 +256,7 @@ impl Perception {
             .flat_map(|v| (0..camera.width()).map(move |u| (u, v)))
             .map(|(u, v)| camera.ray(u, v).norm())
             .collect();
+        let image = SampledImage::new(&camera, settings.stride.max(1));
         Perception {
             ray_lengths,
             settings,
@@ -271,7 +272,7 @@ impl Perception {
             robot_meshes: None,
             cloud: Cloud::default(),
             robot_readings: Vec::new(),
-            image: SampledImage::default(),
+            image,
             entries: Vec::new(),
             capsules: Vec::new(),
         }

@@ -27,7 +27,7 @@ pub enum PixelState {
 }
 
 /// The sampled states of one frame: every `stride`-th pixel of every `stride`-th row, with
-/// the range (m, along the ray) of each reading.
+/// the range (m, along the ray) of each reading. An image is always of one camera.
 #[derive(Debug, Clone, Default)]
 pub struct SampledImage {
     pub stride: usize,
@@ -35,14 +35,35 @@ pub struct SampledImage {
     pub rows: usize,
     pub states: Vec<PixelState>,
     pub ranges: Vec<f32>,
+    /// The unit ray (optical frame) of every sampled pixel, when the image was made for its
+    /// camera: each zone's footprint looks them up rather than normalising its rays again.
+    directions: Vec<Vector3<f64>>,
 }
 
 impl SampledImage {
-    /// Resets to a `width × height` image sampled every `stride` pixels.
+    /// An image of `camera` sampled every `stride` pixels, with its pixels' unit rays.
+    pub fn new(camera: &CameraModel, stride: usize) -> Self {
+        let (width, height) = (camera.width(), camera.height());
+        let mut image = SampledImage::default();
+        image.reset(width, height, stride);
+        image.directions = (0..height)
+            .step_by(stride)
+            .flat_map(|v| (0..width).step_by(stride).map(move |u| (u, v)))
+            .map(|(u, v)| camera.ray(u, v).normalize())
+            .collect();
+        image
+    }
+
+    /// Resets to a `width × height` image sampled every `stride` pixels (a different
+    /// sampling forgets the unit rays).
     pub fn reset(&mut self, width: usize, height: usize, stride: usize) {
+        let (columns, rows) = (width.div_ceil(stride), height.div_ceil(stride));
+        if (columns, rows, stride) != (self.columns, self.rows, self.stride) {
+            self.directions.clear();
+        }
         self.stride = stride;
-        self.columns = width.div_ceil(stride);
-        self.rows = height.div_ceil(stride);
+        self.columns = columns;
+        self.rows = rows;
         let n = self.columns * self.rows;
         self.states.clear();
         self.states.resize(n, PixelState::Blind);
@@ -154,13 +175,14 @@ pub fn unknown_zone(
         let mut i = (v / stride) * columns + u / stride;
         while u as f64 <= u_hi {
             let inside = (0..w).contains(&u) && (0..h).contains(&v);
-            let ray = if inside {
-                camera.ray(u as usize, v as usize)
+            let direction = if inside && !image.directions.is_empty() {
+                image.directions[i as usize]
+            } else if inside {
+                camera.ray(u as usize, v as usize).normalize()
             } else {
                 let (x, y) = undistort(k, u as f64, v as f64);
-                Vector3::new(x, y, 1.0)
+                Vector3::new(x, y, 1.0).normalize()
             };
-            let direction = ray.normalize();
             let b = direction.dot(&to_centre);
             let disc = b * b - c2;
             if disc >= 0.0 {
