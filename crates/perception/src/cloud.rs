@@ -36,8 +36,7 @@ impl Cloud {
                 let i = frame.index(u, v);
                 let z = frame.depth[i];
                 if z > 0.0 {
-                    self.points
-                        .push(camera.back_project(u as f64, v as f64, z as f64));
+                    self.points.push(camera.back_project_pixel(u, v, z as f64));
                     self.pixels.push(i);
                 }
             }

@@ -508,7 +508,7 @@ impl Perception {
                     continue;
                 }
                 counts.valid += 1;
-                let p = self.camera.back_project(u as f64, v as f64, z as f64);
+                let p = self.camera.back_project_pixel(u, v, z as f64);
                 let range = (z as f64 * length) as f32;
                 let near_robot = (0..3).all(|k| p[k] >= lo[k] && p[k] <= hi[k]);
                 if learning {

@@ -160,6 +160,14 @@ impl CameraModel {
         self.pose * self.back_project_camera(u, v, z)
     }
 
+    /// The world point seen at pixel (u, v) with depth z: [`CameraModel::back_project`] at
+    /// the pixel's position, from the table of pixel rays (the same point, without undoing
+    /// the distortion again).
+    pub fn back_project_pixel(&self, u: usize, v: usize, z: f64) -> Point3<f64> {
+        let [x, y] = self.rays[v * self.width() + u];
+        self.pose * Point3::new(x * z, y * z, z)
+    }
+
     /// Pixel columns whose rays can have normalised x within `[x_min, x_max]`.
     pub(crate) fn columns_covering(&self, x_min: f64, x_max: f64) -> std::ops::Range<usize> {
         if !self.column_centres.is_empty() {

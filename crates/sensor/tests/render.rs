@@ -536,6 +536,27 @@ fn projection_and_back_projection_are_inverse() {
 }
 
 #[test]
+fn a_pixel_back_projects_from_the_ray_table_to_the_same_point() {
+    let mut distorted = Intrinsics::KINECT_V2;
+    distorted.distortion = [0.0905474, -0.26819, 0.0950862];
+    for intrinsics in [Intrinsics::KINECT_V2, distorted] {
+        let cam = CameraModel::new(intrinsics, camera().pose, (0.5, 4.5));
+        for (u, v, z) in [
+            (0, 0, 0.7),
+            (13, 400, 1.9),
+            (255, 212, 2.5),
+            (511, 423, 4.4),
+        ] {
+            assert_eq!(
+                cam.back_project_pixel(u, v, z),
+                cam.back_project(u as f64, v as f64, z),
+                "pixel ({u}, {v})"
+            );
+        }
+    }
+}
+
+#[test]
 fn depth_images_are_written_as_16_bit_millimetre_pngs() {
     let frame = render_ideal(&camera(), &snapshot(vec![wall(2.0, 0.3)]), true);
     let png = frame.depth_png().unwrap();
