@@ -133,6 +133,32 @@ impl DepthSensor {
             })
             .collect();
         let threshold = noise.edge_threshold_m;
+        // Summaries of each pixel's neighbourhood (separable, so cheap): where they settle
+        // the answer, the neighbours need not be looked at one by one.
+        let silent: Vec<bool> = ideal.depth.iter().map(|&n| n <= 0.0).collect();
+        let silent_near = window(&silent, w, h, jitter, false, |a, b| a | b);
+        let summaries = noise.edge_filter.then(|| {
+            let labelled: Vec<bool> = (0..w * h)
+                .map(|j| silent[j] && ideal.label(j).is_some())
+                .collect();
+            let valid = |value: f32, or: f32| if value > 0.0 { value } else { or };
+            let deepest: Vec<f32> = ideal
+                .depth
+                .iter()
+                .map(|&n| valid(n, f32::NEG_INFINITY))
+                .collect();
+            let nearest: Vec<f32> = ideal
+                .depth
+                .iter()
+                .map(|&n| valid(n, f32::INFINITY))
+                .collect();
+            (
+                window(&labelled, w, h, reach, false, |a, b| a | b),
+                window(&deepest, w, h, reach, f32::NEG_INFINITY, f32::max),
+                window(&nearest, w, h, reach, f32::INFINITY, f32::min),
+                window(&spread, w, h, reach, 0.0, f64::max),
+            )
+        });
         (0..w * h)
             .map(|i| {
                 let z = ideal.depth[i] as f64;
@@ -143,18 +169,29 @@ impl DepthSensor {
                 if z + offset + s >= far || z + offset - s <= near {
                     return true;
                 }
+                // A neighbour without a reading within the jitter's reach.
+                if silent_near[i] {
+                    return true;
+                }
+                let Some((labelled, deepest, nearest, widest)) = &summaries else {
+                    // Without the edge filter nothing else can silence the pixel.
+                    return false;
+                };
+                if labelled[i] {
+                    return true;
+                }
+                // No neighbour jumps further than the extremes do, nor spreads wider.
+                let jump = (deepest[i] as f64 - z).max(z - nearest[i] as f64);
+                if jump + (s + widest[i]) * (1.0 + 1e-12) <= threshold {
+                    return false;
+                }
                 let (u, v) = (i % w, i / w);
                 (v.saturating_sub(reach)..(v + reach + 1).min(h)).any(|r| {
                     (u.saturating_sub(reach)..(u + reach + 1).min(w)).any(|c| {
                         let j = r * w + c;
                         let n = ideal.depth[j] as f64;
-                        if n <= 0.0 {
-                            // A ray moved onto it finds no reading; a surface cut off by
-                            // the range is still a depth to the edge filter.
-                            return r.abs_diff(v).max(c.abs_diff(u)) <= jitter
-                                || (noise.edge_filter && ideal.label(j).is_some());
-                        }
-                        noise.edge_filter && jumps_beyond((n - z).abs(), s, spread[j], threshold)
+                        // Silent neighbours are settled above.
+                        n > 0.0 && jumps_beyond((n - z).abs(), s, spread[j], threshold)
                     })
                 })
             })
@@ -427,6 +464,37 @@ fn widest_neighbours(here: &[f32], above: &[f32], below: &[f32], out: &mut [f32]
         here[w - 1],
         [here[w - 2], here[w - 1], above[w - 1], below[w - 1]],
     );
+}
+
+/// Per pixel of a `w × h` image of `values`: `combine` over the square of pixels within
+/// `radius` (clipped at the border), by rows and then by columns; `identity` combines to
+/// the other value unchanged.
+fn window<T: Copy>(
+    values: &[T],
+    w: usize,
+    h: usize,
+    radius: usize,
+    identity: T,
+    combine: impl Fn(T, T) -> T,
+) -> Vec<T> {
+    let mut across = vec![identity; w * h];
+    for v in 0..h {
+        for u in 0..w {
+            let row = &values[v * w..(v + 1) * w];
+            across[v * w + u] = row[u.saturating_sub(radius)..(u + radius + 1).min(w)]
+                .iter()
+                .fold(identity, |acc, &x| combine(acc, x));
+        }
+    }
+    let mut out = vec![identity; w * h];
+    for v in 0..h {
+        for r in v.saturating_sub(radius)..(v + radius + 1).min(h) {
+            for u in 0..w {
+                out[v * w + u] = combine(out[v * w + u], across[r * w + u]);
+            }
+        }
+    }
+    out
 }
 
 /// Whether `jump + hypot(a, b) > threshold` (a, b ≥ 0), the same answer with the square

@@ -489,6 +489,95 @@ fn the_pixels_noise_may_silence_are_foretold_from_the_ideal_frame() {
     assert!(ideal.depth[post_face] > 0.0 && !foretold[post_face]);
 }
 
+/// [`DepthSensor::may_fall_silent`] as its documentation reads, pixel by pixel over each
+/// whole neighbourhood.
+fn silenced_by_definition(
+    sensor: &DepthSensor,
+    ideal: &workcell_sensor::Frame,
+    sigmas: f64,
+) -> Vec<bool> {
+    let (w, h) = (ideal.width, ideal.height);
+    let noise = &sensor.noise;
+    let (near, far) = sensor.camera.range;
+    let jitter = if noise.lateral_mm > 0.0 { 2 } else { 0 };
+    let reach = if noise.edge_filter {
+        1 + jitter + usize::from(noise.flying_pixels)
+    } else {
+        jitter
+    };
+    let spread = |i: usize| {
+        let z = ideal.depth[i] as f64;
+        if z > 0.0 && noise.axial {
+            sigmas * axial_sigma(z, ideal.incidence(i) as f64)
+        } else {
+            0.0
+        }
+    };
+    (0..w * h)
+        .map(|i| {
+            let z = ideal.depth[i] as f64;
+            if z <= 0.0 {
+                return false;
+            }
+            let s = spread(i);
+            if z + noise.offset_m + s >= far || z + noise.offset_m - s <= near {
+                return true;
+            }
+            let (u, v) = (i % w, i / w);
+            (v.saturating_sub(reach)..(v + reach + 1).min(h)).any(|r| {
+                (u.saturating_sub(reach)..(u + reach + 1).min(w)).any(|c| {
+                    let j = r * w + c;
+                    let n = ideal.depth[j] as f64;
+                    if n <= 0.0 {
+                        return r.abs_diff(v).max(c.abs_diff(u)) <= jitter
+                            || (noise.edge_filter && ideal.label(j).is_some());
+                    }
+                    noise.edge_filter && (n - z).abs() + s.hypot(spread(j)) > noise.edge_threshold_m
+                })
+            })
+        })
+        .collect()
+}
+
+#[test]
+fn the_silenced_pixels_are_those_the_definition_gives() {
+    // Edges, the range limit, a grazing floor and a post: every case of the definition.
+    let floor = shape(
+        ObjectId::Floor,
+        Shape::Box {
+            half_extents: Vector3::new(20.0, 20.0, 0.05),
+        },
+        Pose::translation(0.0, 0.0, -1.55),
+    );
+    let post = shape(
+        ObjectId::Obstacle(1),
+        Shape::Box {
+            half_extents: Vector3::new(0.1, 0.2, 0.6),
+        },
+        Pose::translation(1.5, 0.0, -0.9),
+    );
+    let s = snapshot(vec![floor, post, wall(4.47, 0.0)]);
+    for (edge_filter, lateral_mm, flying_pixels) in
+        [(true, 1.6, true), (true, 0.0, false), (false, 1.6, false)]
+    {
+        let noise = NoiseSettings {
+            edge_filter,
+            lateral_mm,
+            flying_pixels,
+            ..NoiseSettings::default()
+        };
+        let ideal = sensor(noise.without_noise(), 0).capture(&s, 0).unwrap();
+        let noisy = sensor(noise, 5);
+        for sigmas in [1.0, 4.0] {
+            assert_eq!(
+                noisy.may_fall_silent(&ideal, sigmas),
+                silenced_by_definition(&noisy, &ideal, sigmas),
+                "edge filter {edge_filter}, lateral {lateral_mm}, flying {flying_pixels}, {sigmas} σ"
+            );
+        }
+    }
+}
+
 #[test]
 fn frames_depend_on_the_seed_and_not_on_threads() {
     let s = snapshot(vec![
