@@ -1,6 +1,8 @@
 //! The pinhole camera with radial distortion: projection, back-projection and the per-pixel
 //! ray table the renderer casts.
 
+use std::sync::{Arc, Mutex};
+
 use nalgebra::{Point3, Vector3};
 use workcell_model::Pose;
 use workcell_scene::{Camera, Intrinsics};
@@ -14,6 +16,13 @@ pub struct CameraModel {
     pub pose: Pose,
     /// Valid depth range (m).
     pub range: (f64, f64),
+    /// The pixels' rays, shared by every camera model of the same intrinsics.
+    table: Arc<RayTable>,
+}
+
+/// What a camera's pixel rays are, a function of its intrinsics alone.
+#[derive(Debug)]
+struct RayTable {
     /// For every pixel centre (row-major), the undistorted normalised coordinates (x, y):
     /// the ray through the pixel is t · (x, y, 1), and t is the depth of the point it reaches.
     rays: Vec<[f64; 2]>,
@@ -32,14 +41,36 @@ pub struct CameraModel {
     rows_monotone: bool,
 }
 
-impl CameraModel {
-    /// A camera with the given intrinsics at `pose` (the optical frame in the world).
-    pub fn new(intrinsics: Intrinsics, pose: Pose, range: (f64, f64)) -> Self {
+/// Ray tables made so far, newest last: a run builds several camera models of each camera,
+/// and a sweep's runs the same ones again.
+static RAY_TABLES: Mutex<Vec<(Intrinsics, Arc<RayTable>)>> = Mutex::new(Vec::new());
+/// Ray tables kept at most (a few megabytes each).
+const RAY_TABLES_KEPT: usize = 8;
+
+impl RayTable {
+    /// The table of `intrinsics`: made once, then shared.
+    fn of(intrinsics: &Intrinsics) -> Arc<RayTable> {
+        // A table is only ever added whole, so a poisoned lock still holds sound ones.
+        let mut kept = RAY_TABLES
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        if let Some((_, table)) = kept.iter().find(|(k, _)| k == intrinsics) {
+            return table.clone();
+        }
+        let table = Arc::new(RayTable::new(intrinsics));
+        if kept.len() >= RAY_TABLES_KEPT {
+            kept.remove(0);
+        }
+        kept.push((*intrinsics, table.clone()));
+        table
+    }
+
+    fn new(intrinsics: &Intrinsics) -> Self {
         let (w, h) = (intrinsics.width as usize, intrinsics.height as usize);
         let mut rays = Vec::with_capacity(w * h);
         for v in 0..h {
             for u in 0..w {
-                let (x, y) = undistort(&intrinsics, u as f64, v as f64);
+                let (x, y) = undistort(intrinsics, u as f64, v as f64);
                 rays.push([x, y]);
             }
         }
@@ -71,10 +102,7 @@ impl CameraModel {
             .iter()
             .map(|[x, y]| 1.0 / (x * x + y * y + 1.0).sqrt())
             .collect();
-        CameraModel {
-            intrinsics,
-            pose,
-            range,
+        RayTable {
             rays,
             inverse_ray_lengths,
             column_x,
@@ -83,6 +111,18 @@ impl CameraModel {
             row_centres,
             columns_monotone,
             rows_monotone,
+        }
+    }
+}
+
+impl CameraModel {
+    /// A camera with the given intrinsics at `pose` (the optical frame in the world).
+    pub fn new(intrinsics: Intrinsics, pose: Pose, range: (f64, f64)) -> Self {
+        CameraModel {
+            intrinsics,
+            pose,
+            range,
+            table: RayTable::of(&intrinsics),
         }
     }
 
@@ -109,24 +149,24 @@ impl CameraModel {
 
     /// The ray of pixel (u, v) in the optical frame, scaled so that its z is 1.
     pub fn ray(&self, u: usize, v: usize) -> Vector3<f64> {
-        let [x, y] = self.rays[v * self.width() + u];
+        let [x, y] = self.table.rays[v * self.width() + u];
         Vector3::new(x, y, 1.0)
     }
 
     /// x and y of every pixel's ray, row-major (z is 1).
     pub(crate) fn rays(&self) -> &[[f64; 2]] {
-        &self.rays
+        &self.table.rays
     }
 
     /// 1 / |ray| of every pixel of row `v`.
     pub(crate) fn inverse_ray_lengths(&self, v: usize) -> &[f64] {
         let w = self.width();
-        &self.inverse_ray_lengths[v * w..(v + 1) * w]
+        &self.table.inverse_ray_lengths[v * w..(v + 1) * w]
     }
 
     /// 1 / |ray(u, v)|.
     pub(crate) fn inverse_ray_length(&self, u: usize, v: usize) -> f64 {
-        self.inverse_ray_lengths[v * self.width() + u]
+        self.table.inverse_ray_lengths[v * self.width() + u]
     }
 
     /// Image position (u, v) and depth of a world point; `None` behind the camera.
@@ -164,28 +204,28 @@ impl CameraModel {
     /// the pixel's position, from the table of pixel rays (the same point, without undoing
     /// the distortion again).
     pub fn back_project_pixel(&self, u: usize, v: usize, z: f64) -> Point3<f64> {
-        let [x, y] = self.rays[v * self.width() + u];
+        let [x, y] = self.table.rays[v * self.width() + u];
         self.pose * Point3::new(x * z, y * z, z)
     }
 
     /// Pixel columns whose rays can have normalised x within `[x_min, x_max]`.
     pub(crate) fn columns_covering(&self, x_min: f64, x_max: f64) -> std::ops::Range<usize> {
-        if !self.column_centres.is_empty() {
+        if !self.table.column_centres.is_empty() {
             // Column u looks along x = (u − cx) / fx.
             let k = &self.intrinsics;
             return pixels_near(k.cx + k.fx * x_min, k.cx + k.fx * x_max, self.width());
         }
-        if self.columns_monotone {
-            monotone_covering(&self.column_x, x_min, x_max)
+        if self.table.columns_monotone {
+            monotone_covering(&self.table.column_x, x_min, x_max)
         } else {
-            covering(&self.column_x, x_min, x_max)
+            covering(&self.table.column_x, x_min, x_max)
         }
     }
 
     /// Without distortion: the columns whose rays have x at least a whole pixel inside
     /// `[x_min, x_max]` (empty with distortion).
     pub(crate) fn columns_within(&self, x_min: f64, x_max: f64) -> std::ops::Range<usize> {
-        if self.column_centres.is_empty() {
+        if self.table.column_centres.is_empty() {
             return 0..0;
         }
         let k = &self.intrinsics;
@@ -208,7 +248,7 @@ impl CameraModel {
         [x_min, x_max]: [f64; 2],
         [y_min, y_max]: [f64; 2],
     ) -> Option<(std::ops::Range<usize>, std::ops::Range<usize>)> {
-        if self.column_centres.is_empty() {
+        if self.table.column_centres.is_empty() {
             return None;
         }
         const SLACK: f64 = 1e-3;
@@ -231,25 +271,26 @@ impl CameraModel {
 
     /// Smallest and largest normalised y of the rays in row `v`.
     pub(crate) fn row_extent(&self, v: usize) -> (f64, f64) {
-        self.row_y[v]
+        self.table.row_y[v]
     }
 
     /// Without distortion: the normalised x of every column and y of every row.
     pub(crate) fn separable_rays(&self) -> Option<(&[f64], &[f64])> {
-        (!self.column_centres.is_empty()).then_some((&self.column_centres, &self.row_centres))
+        (!self.table.column_centres.is_empty())
+            .then_some((&self.table.column_centres, &self.table.row_centres))
     }
 
     /// Pixel rows whose rays can have normalised y within `[y_min, y_max]`.
     pub(crate) fn rows_covering(&self, y_min: f64, y_max: f64) -> std::ops::Range<usize> {
-        if !self.row_centres.is_empty() {
+        if !self.table.row_centres.is_empty() {
             // Row v looks along y = (v − cy) / fy.
             let k = &self.intrinsics;
             return pixels_near(k.cy + k.fy * y_min, k.cy + k.fy * y_max, self.height());
         }
-        if self.rows_monotone {
-            monotone_covering(&self.row_y, y_min, y_max)
+        if self.table.rows_monotone {
+            monotone_covering(&self.table.row_y, y_min, y_max)
         } else {
-            covering(&self.row_y, y_min, y_max)
+            covering(&self.table.row_y, y_min, y_max)
         }
     }
 }
