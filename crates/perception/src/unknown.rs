@@ -71,15 +71,6 @@ impl SampledImage {
         self.ranges.resize(n, 0.0);
     }
 
-    /// Sets pixel (u, v)'s state and range; (u, v) must be a sampled pixel.
-    pub fn set(&mut self, u: usize, v: usize, state: PixelState, range: f32) {
-        self.set_at(
-            (v / self.stride) * self.columns + u / self.stride,
-            state,
-            range,
-        );
-    }
-
     /// Sets the state and range of the `k`-th sampled pixel (row-major).
     pub fn set_at(&mut self, k: usize, state: PixelState, range: f32) {
         self.states[k] = state;

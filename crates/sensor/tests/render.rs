@@ -431,11 +431,9 @@ fn flying_pixels_appear_at_edges_and_the_edge_filter_removes_them() {
     assert_eq!(frame.depth.iter().filter(|z| mixed(z)).count(), 0);
 }
 
-#[test]
-fn the_pixels_noise_may_silence_are_foretold_from_the_ideal_frame() {
-    // A floor 1.5 m below the camera running out to the range limit at a grazing angle, a
-    // post in front of a wall just inside the range (4.47 m): the readings the noise drops
-    // are at the wall, on the far floor and along the post's outline.
+/// A floor 1.5 m below the camera running out to the range limit at a grazing angle, and a
+/// post in front of a wall just inside the range (4.47 m).
+fn floor_post_and_far_wall() -> Snapshot {
     let floor = shape(
         ObjectId::Floor,
         Shape::Box {
@@ -450,7 +448,15 @@ fn the_pixels_noise_may_silence_are_foretold_from_the_ideal_frame() {
         },
         Pose::translation(1.5, 0.0, -0.9),
     );
-    let s = snapshot(vec![floor, post, wall(4.47, 0.0)]);
+    snapshot(vec![floor, post, wall(4.47, 0.0)])
+}
+
+#[test]
+fn the_pixels_noise_may_silence_are_foretold_from_the_ideal_frame() {
+    // A floor 1.5 m below the camera running out to the range limit at a grazing angle, a
+    // post in front of a wall just inside the range (4.47 m): the readings the noise drops
+    // are at the wall, on the far floor and along the post's outline.
+    let s = floor_post_and_far_wall();
     let noise = NoiseSettings {
         edge_filter: true,
         ..NoiseSettings::default()
@@ -542,21 +548,7 @@ fn silenced_by_definition(
 #[test]
 fn the_silenced_pixels_are_those_the_definition_gives() {
     // Edges, the range limit, a grazing floor and a post: every case of the definition.
-    let floor = shape(
-        ObjectId::Floor,
-        Shape::Box {
-            half_extents: Vector3::new(20.0, 20.0, 0.05),
-        },
-        Pose::translation(0.0, 0.0, -1.55),
-    );
-    let post = shape(
-        ObjectId::Obstacle(1),
-        Shape::Box {
-            half_extents: Vector3::new(0.1, 0.2, 0.6),
-        },
-        Pose::translation(1.5, 0.0, -0.9),
-    );
-    let s = snapshot(vec![floor, post, wall(4.47, 0.0)]);
+    let s = floor_post_and_far_wall();
     for (edge_filter, lateral_mm, flying_pixels) in
         [(true, 1.6, true), (true, 0.0, false), (false, 1.6, false)]
     {
