@@ -200,8 +200,6 @@ pub struct Perception {
     image: SampledImage,
     entries: Vec<Point3<f64>>,
     capsules: Vec<PosedCapsule>,
-    /// |ray| of every pixel of the believed camera (row-major), to turn depth into range.
-    ray_lengths: Vec<f64>,
 }
 
 /// The EE, or the ends and middle of every collision capsule (and the EE).
@@ -252,13 +250,8 @@ impl Perception {
             declared,
             settings.background,
         );
-        let ray_lengths = (0..camera.height())
-            .flat_map(|v| (0..camera.width()).map(move |u| (u, v)))
-            .map(|(u, v)| camera.ray(u, v).norm())
-            .collect();
         let image = SampledImage::new(&camera, settings.stride.max(1));
         Perception {
-            ray_lengths,
             settings,
             model: model.clone(),
             data: Data::new(model),
@@ -470,7 +463,7 @@ impl Perception {
                 let z = frame.depth[i];
                 counts.sampled += 1;
                 let background = self.background.pixel(i);
-                let length = self.ray_lengths[i];
+                let length = self.camera.ray_length(u, v);
                 if let BackgroundPixel::Surface(_) | BackgroundPixel::Marginal(_) = background {
                     counts.known += 1;
                 }

@@ -28,6 +28,8 @@ struct RayTable {
     rays: Vec<[f64; 2]>,
     /// 1 / |(x, y, 1)| of every pixel ray.
     inverse_ray_lengths: Vec<f64>,
+    /// |(x, y, 1)| of every pixel ray: a depth times it is the range along the ray.
+    ray_lengths: Vec<f64>,
     /// Smallest and largest x of the rays in each column, and y in each row (for culling).
     column_x: Vec<(f64, f64)>,
     row_y: Vec<(f64, f64)>,
@@ -102,9 +104,14 @@ impl RayTable {
             .iter()
             .map(|[x, y]| 1.0 / (x * x + y * y + 1.0).sqrt())
             .collect();
+        let ray_lengths = rays
+            .iter()
+            .map(|&[x, y]| Vector3::new(x, y, 1.0).norm())
+            .collect();
         RayTable {
             rays,
             inverse_ray_lengths,
+            ray_lengths,
             column_x,
             row_y,
             column_centres,
@@ -162,6 +169,11 @@ impl CameraModel {
     pub(crate) fn inverse_ray_lengths(&self, v: usize) -> &[f64] {
         let w = self.width();
         &self.table.inverse_ray_lengths[v * w..(v + 1) * w]
+    }
+
+    /// |ray(u, v)|: a depth times it is the range along the ray.
+    pub fn ray_length(&self, u: usize, v: usize) -> f64 {
+        self.table.ray_lengths[v * self.width() + u]
     }
 
     /// 1 / |ray(u, v)|.
