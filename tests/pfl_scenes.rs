@@ -7,9 +7,14 @@ use common::*;
 
 #[test]
 fn a_hand_reaching_an_arm_that_does_not_avoid_is_scored_at_each_touch() {
+    // The worker as a kinematic figure: the engine's rigid contact, which knocks the arm
+    // away for a rebound (people with mass are in tests/people.rs of workcell-sim).
     let slow = run_with(
         "s002_hand_approach.toml",
-        &["controller.avoidance.enabled=false"],
+        &[
+            "controller.avoidance.enabled=false",
+            "person.worker.body=\"kinematic\"",
+        ],
     );
     let touches = slow
         .contacts
@@ -62,6 +67,7 @@ fn a_hand_reaching_an_arm_that_does_not_avoid_is_scored_at_each_touch() {
         &[
             "controller.avoidance.enabled=false",
             "person.worker.reach.0.duration=0.08",
+            "person.worker.body=\"kinematic\"",
         ],
     );
     let (first_slow, first_fast) = (&slow.pfl[0], &fast.pfl[0]);

@@ -116,11 +116,11 @@ impl Reflex {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum PersonBody {
     /// Each part goes where the script puts it, whatever it meets (infinite mass).
-    #[default]
     Kinematic,
     /// Each part a body of its body region's effective mass (ISO/TS 15066), pulled along
     /// the script by a force-limited spring-damper and touching the robot through the
     /// region's spring constant: a held arm stops it.
+    #[default]
     Dynamic,
 }
 

@@ -113,13 +113,14 @@ pub(crate) fn pull(
     let (c2, u2) = centre_axis(next);
     let script_velocity = (c2 - c1) / dt;
     let script_acceleration = ((c2 - c1) - (c1 - c0)) / (dt * dt);
-    let ahead = script_acceleration.cap_magnitude(MAX_PULL_ACCELERATION) * dynamics.mass;
     let feedback = (w * w * (c1 - state.centre) + 2.0 * w * (script_velocity - state.velocity))
         * dynamics.mass;
     let force = if touching {
-        ahead + feedback.cap_magnitude(dynamics.force_limit)
+        script_acceleration.cap_magnitude(MAX_PULL_ACCELERATION) * dynamics.mass
+            + feedback.cap_magnitude(dynamics.force_limit)
     } else {
-        (ahead + feedback).cap_magnitude(MAX_PULL_ACCELERATION * dynamics.mass)
+        script_acceleration * dynamics.mass
+            + feedback.cap_magnitude(MAX_PULL_ACCELERATION * dynamics.mass)
     };
     // The axis is steered towards the script's; a spin about the axis itself is damped
     // too (a part of a body does not spin freely).

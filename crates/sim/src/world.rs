@@ -7,7 +7,7 @@ use rapier3d_f64::math::{Pose as EnginePose, Rotation as EngineRotation, Vector 
 use rapier3d_f64::prelude::*;
 use workcell_model::{BodyId, Capsule, JointKind, Model, Pose, PosedCapsule};
 use workcell_scene::{
-    BodyPart, ObjectId, PART_NAMES, PersonBody, PosedMesh, PosedShape, RobotCollision,
+    BodyPart, ObjectId, PART_NAMES, Person, PersonBody, PosedMesh, PosedShape, RobotCollision,
     RobotSurface, Scene, Shape, Snapshot, VisualMesh,
 };
 
@@ -65,6 +65,19 @@ const MIMIC_DAMPING: f64 = 2.0 * 2.0 * std::f64::consts::PI * 60.0;
 
 /// Coulomb friction coefficient of every collider.
 const SURFACE_FRICTION: f64 = 0.5;
+
+/// `person`'s parts one `step` before the run, continued back from its first step at the
+/// script's starting speed (a script holds still before time 0), so that a figure of mass
+/// set off at that speed is not pulled to it a second time.
+fn script_before_start(person: &Person, step: f64) -> [BodyPart; 13] {
+    let (start, later) = (person.parts_at(0.0), person.parts_at(step));
+    let mut before = start;
+    for ((part, s), l) in before.iter_mut().zip(&start).zip(&later) {
+        part.a = s.a - (l.a - s.a);
+        part.b = s.b - (l.b - s.b);
+    }
+    before
+}
 
 /// A scripted rigid object (obstacle) in the engine.
 struct ObjectBody {
@@ -318,7 +331,7 @@ impl Simulation {
                 .map(|p| p.parts_at(-scene.step))
                 .collect(),
             scripted: (scene.people.iter())
-                .map(|p| [p.parts_at(-scene.step), p.parts_at(0.0)])
+                .map(|p| [script_before_start(p, scene.step), p.parts_at(0.0)])
                 .collect(),
             compliant: Vec::new(),
             reflexes: vec![(None, false); scene.people.len()],

@@ -137,6 +137,7 @@ after = "back_and_forth"
 name = "visitor"
 position = [1.5, 0.5]
 heading_deg = 180.0
+body = "kinematic"
 [person.walk]
 waypoints = [[1.0, 0.5]]
 speed = 0.8
@@ -213,6 +214,31 @@ fn scripted_objects_follow_their_scripts_exactly() {
             sim.scene().obstacles[0].motion.pose_at(0.0)
         );
     }
+}
+
+#[test]
+fn a_person_with_mass_touching_nothing_keeps_to_the_script() {
+    // The same visitor as a body of mass: pulled along its walk and reach.
+    let objects = OBJECTS.replace("body = \"kinematic\"", "body = \"dynamic\"");
+    let mut sim = Simulation::new(&scene("planar3", &[1.0, 0.5, 0.0], &objects));
+    let tau = DVector::zeros(3);
+    let person = sim.scene().people[0].clone();
+    let mut worst: f64 = 0.0;
+    for _ in 0..3000 {
+        sim.step(&tau).unwrap();
+        let script = person.parts_at(sim.time());
+        for (engine, part) in sim.person_parts()[0].iter().zip(&script) {
+            let centre = |p: &workcell_scene::BodyPart| nalgebra::center(&p.a, &p.b);
+            worst = worst.max((centre(engine) - centre(part)).norm());
+        }
+        assert!(sim.contacts().is_empty(), "the visitor touches nothing");
+    }
+    // Exactly where its script has it at every velocity jump (setting off, stopping), the
+    // pull's feedback catches up the integration's lag within millimetres.
+    assert!(
+        worst < 3e-3,
+        "the figure keeps within {worst} m of its script"
+    );
 }
 
 #[test]

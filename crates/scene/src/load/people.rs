@@ -27,7 +27,7 @@ pub(super) fn person(t: &Table<'_, '_>, name: &str) -> Option<Person> {
     };
     let body = t.choice(
         "body",
-        Some(PersonBody::Kinematic),
+        Some(PersonBody::Dynamic),
         &[
             ("kinematic", PersonBody::Kinematic),
             ("dynamic", PersonBody::Dynamic),

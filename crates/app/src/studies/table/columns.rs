@@ -139,6 +139,7 @@ pub(super) fn figures() -> Vec<Figure> {
         figure!(min_person_distance_m: Option<f64>, true),
         figure!(contacts: u64),
         figure!(first_contact_s: Option<f64>),
+        figure!(fixture_depth_m: Option<f64>, true),
         figure!(pfl_failures: u64),
         figure!(robot_contacts: Option<u64>, true),
         figure!(ssm_violation_s: Option<f64>),

@@ -262,6 +262,7 @@ pub fn rows_of(batch: &RecordBatch) -> Result<Rows, String> {
             let mut row = Row::blank(run.unwrap_or(0), &method, seed.unwrap_or(0), parameters);
             // A table from before a count column does not tell it.
             row.robot_contacts = None;
+            row.fixture_depth_m = None;
             row
         })
         .collect();

@@ -29,6 +29,9 @@ pub struct Row {
     pub min_person_distance_m: Option<f64>,
     pub contacts: u64,
     pub first_contact_s: Option<f64>,
+    /// The deepest the robot went into the floor or a static obstacle (a fixture; m, 0
+    /// without such a contact; `None` in a table from before the column).
+    pub fixture_depth_m: Option<f64>,
     /// Contacts with people over their body region's PFL limits.
     pub pfl_failures: u64,
     /// Contacts with people the robot moved into (PFL's `person_initiated` false; `None`
@@ -72,6 +75,23 @@ pub fn distance_to_people(scene: &Scene, metrics: &Metrics) -> Option<f64> {
         .reduce(f64::min)
 }
 
+/// The deepest contact of the robot with the floor or a static obstacle (m; 0 without one).
+pub fn fixture_depth(scene: &Scene, metrics: &Metrics) -> f64 {
+    let is_fixture = |name: &str| {
+        name == "floor"
+            || scene
+                .obstacles
+                .iter()
+                .any(|o| o.is_static && o.name == name)
+    };
+    metrics
+        .contacts
+        .iter()
+        .filter(|c| is_fixture(&c.object))
+        .map(|c| c.depth_m)
+        .fold(0.0, f64::max)
+}
+
 impl Row {
     /// The row of a run of `scene` that ended with `metrics`.
     pub fn of_run(draw: &Draw, method: &str, scene: &Scene, metrics: &Metrics) -> Row {
@@ -88,6 +108,7 @@ impl Row {
             min_person_distance_m: distance_to_people(scene, metrics),
             contacts: metrics.contacts.len() as u64,
             first_contact_s: metrics.contacts.iter().map(|c| c.time_s).reduce(f64::min),
+            fixture_depth_m: Some(fixture_depth(scene, metrics)),
             pfl_failures: metrics.pfl.iter().filter(|e| !e.passed).count() as u64,
             robot_contacts: Some(metrics.pfl.iter().filter(|e| !e.person_initiated).count() as u64),
             ssm_violation_s: ssm.map(|s| s.violation_s),
@@ -131,6 +152,7 @@ impl Row {
             min_person_distance_m: None,
             contacts: 0,
             first_contact_s: None,
+            fixture_depth_m: Some(0.0),
             pfl_failures: 0,
             robot_contacts: Some(0),
             ssm_violation_s: None,
