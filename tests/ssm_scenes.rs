@@ -86,7 +86,7 @@ fn a_worker_walking_in_slows_and_stops_the_arm_which_resumes_and_finishes_later(
         (s.reaction_time_s, s.intrusion_m, s.sensing_uncertainty_m),
         (0.001, 0.0, 0.0)
     );
-    assert_eq!(s.stopping_from, "scene");
+    assert_eq!(s.stopping_from, "stop_test");
     // The twin keeps its pace, on time, and moves towards the worker inside S_p.
     let off = run_with("s018_walk_in.toml", &["ssm.enabled=false"]);
     let s = ssm(&off);
@@ -106,15 +106,13 @@ fn a_worker_present_the_whole_time_slows_the_arm_without_a_stop() {
     let s = ssm(&on);
     assert_eq!((s.violation_s, s.stops, s.stopped_s), (0.0, 0, 0.0));
     assert!(s.min_margin_m.unwrap() > 0.0, "{s:?}");
-    assert!(s.mean_speed_scale < 0.8, "{s:?}");
+    assert!(s.mean_speed_scale < 0.85, "{s:?}");
     let done = s.task_completed_s.expect("the loop ends");
-    assert!(done > 7.0, "done at {done} s");
+    assert!(done > 6.5, "done at {done} s");
+    // The twin passes the worker inside S_p at full speed.
     let off = run_with("s018_person_present.toml", &["ssm.enabled=false"]);
     let s = ssm(&off);
-    assert!(
-        s.min_margin_m.unwrap() < 0.0 && s.violation_s > 0.1,
-        "{s:?}"
-    );
+    assert!(s.min_margin_m.unwrap() < -0.3, "{s:?}");
     assert_eq!(s.task_completed_s, Some(5.0));
 }
 

@@ -20,9 +20,15 @@ fn the_iiwa14_stops_each_tested_joint_in_each_category_and_faster_joints_go_furt
         env!("CARGO_MANIFEST_DIR"),
         "/../../scenes/s002_hand_approach.toml"
     );
-    let all = stop_rows(&[scene]);
+    let every = stop_rows(&[scene]);
     // Three joints at three speeds in three categories, at the scene's payload (none) and
-    // at 33, 66 and 100 % of the iiwa14's rated 14 kg.
+    // at 33, 66 and 100 % of the iiwa14's rated 14 kg; then the extension rows.
+    let at_posture = &every[0]["posture"];
+    let all: Vec<_> = every
+        .iter()
+        .filter(|r| &r["posture"] == at_posture)
+        .cloned()
+        .collect();
     assert_eq!(all.len(), 4 * 27, "{}", all.len());
     let rows: Vec<_> = all
         .iter()
@@ -132,6 +138,75 @@ fn a_controlled_stop_takes_the_reaction_time_plus_v_over_a_and_travels_according
 }
 
 #[test]
+fn each_tested_joint_is_stopped_at_a_third_two_thirds_and_all_of_its_extension() {
+    // The iiwa14 upright: the joints beyond each tested joint turned to reach farthest from
+    // its axis, then the elbow bent.
+    let rows = stop_rows(&["iiwa14"]);
+    // After the 27 stops at each of the four payloads.
+    let extended: Vec<_> = rows[4 * 27..].iter().collect();
+    let joints: Vec<&str> = {
+        let mut j: Vec<&str> = extended
+            .iter()
+            .map(|r| r["joint"].as_str().unwrap())
+            .collect();
+        j.dedup();
+        j
+    };
+    assert!(joints.len() >= 2, "{joints:?}");
+    for joint in joints {
+        let of = |category: u64| -> Vec<&serde_json::Value> {
+            (extended.iter().copied())
+                .filter(|r| r["joint"] == joint && r["category"] == category)
+                .collect()
+        };
+        let shares: Vec<f64> = of(2)
+            .iter()
+            .map(|r| r["extension"].as_f64().unwrap())
+            .collect();
+        // At least two shares, rising to the full extension; each stop at full speed.
+        assert!(shares.len() >= 2, "{joint}: {shares:?}");
+        assert!(
+            shares.windows(2).all(|w| w[0] < w[1]),
+            "{joint}: {shares:?}"
+        );
+        assert!(
+            (shares.last().unwrap() - 1.0).abs() < 0.01,
+            "{joint}: {shares:?}"
+        );
+        for category in 0..3 {
+            let stops = of(category);
+            assert!(stops.iter().all(|r| r["speed_fraction"] == 1.0));
+            // The same joint travel takes the EE further the farther it reaches.
+            let travel: Vec<f64> = stops
+                .iter()
+                .map(|r| r["ee_travel_m"].as_f64().unwrap())
+                .collect();
+            if category > 0 {
+                assert!(
+                    travel.windows(2).all(|w| w[0] < w[1]),
+                    "{joint}: {travel:?}"
+                );
+            }
+        }
+        // The brakes of a power cut stop the base turning later the more it carries out.
+        if joint == "iiwa_joint_1" {
+            let times: Vec<f64> = of(0)
+                .iter()
+                .map(|r| r["stopping_time_s"].as_f64().unwrap())
+                .collect();
+            assert!(times.windows(2).all(|w| w[0] <= w[1]), "{times:?}");
+        }
+    }
+    // The table shows each posture the rows after it stop from.
+    let (code, table, _) = workcell(&["stop-test", "iiwa14"]);
+    assert_eq!(code, 0);
+    assert!(
+        table.contains("  at q = [0.0, 0.0, 0.0, -2.094,"),
+        "{table}"
+    );
+}
+
+#[test]
 fn a_braking_key_out_of_range_is_an_error_naming_it() {
     let scene = concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -190,10 +265,9 @@ fn a_grippers_fingers_are_left_out_of_the_stop_test() {
         assert_eq!(code, 0, "{stderr}");
         let json: serde_json::Value = serde_json::from_str(&stdout).expect("one JSON object");
         let rows = json["rows"].as_array().unwrap();
-        assert_eq!(
-            rows.len(),
-            4 * 27,
-            "{args:?}: and at the Panda's rated 3 kg"
+        assert!(
+            rows.len() > 4 * 27,
+            "{args:?}: and at the Panda's rated 3 kg, then the extensions"
         );
         for row in rows {
             assert!(!row["joint"].as_str().unwrap().contains("finger"), "{row}");

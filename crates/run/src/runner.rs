@@ -47,10 +47,8 @@ pub fn run_assembled(
         ssm,
         ..
     } = assembly;
-    let supervision = ssm.as_ref().filter(|plan| plan.enabled).map(|plan| {
-        let profile = crate::stopping::stop_profile(&scene.robot.braking);
-        Supervision::new(&scene.robot.model, scene.step, plan, profile)
-    });
+    let supervision = (ssm.as_ref().filter(|plan| plan.enabled))
+        .map(|plan| Supervision::new(&scene.robot.model, scene.step, plan));
     let (every_tick, readers, estimator) = match obstacles.into_feed(scene) {
         Feed::None => (None, Vec::new(), None),
         Feed::EveryTick(source) => (Some(source), Vec::new(), None),

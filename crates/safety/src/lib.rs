@@ -28,4 +28,6 @@ pub use ssm::{
     protective_distance, speed_scale,
 };
 pub use stopping::{MeasuredStop, StoppingTable};
-pub use supervisor::{Separation, Stopping, Supervisor, SupervisorSettings, Verdict};
+pub use supervisor::{
+    BrakeEstimate, Separation, Stopping, Supervisor, SupervisorSettings, Verdict,
+};

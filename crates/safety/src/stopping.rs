@@ -12,10 +12,14 @@ pub struct MeasuredStop {
 
 /// T_s and S_s at any speed, interpolated linearly between measured stops (sorted by speed),
 /// from a standstill (no time, no distance) below the slowest, and growing beyond the fastest
-/// as a constant deceleration would: time in proportion to the speed, distance to its square.
+/// as a constant deceleration would: time in proportion to the speed, distance to its
+/// square; but the time no longer than the longest stop the arm can make, when that is known
+/// ([`StoppingTable::with_longest`]), and the distance then in proportion to the speed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StoppingTable {
     stops: Vec<MeasuredStop>,
+    /// The longest any stop of the arm takes (s; infinite when not known).
+    longest: f64,
 }
 
 impl StoppingTable {
@@ -31,7 +35,24 @@ impl StoppingTable {
             return None;
         }
         stops.sort_by(|a, b| a.speed.total_cmp(&b.speed));
-        Some(StoppingTable { stops })
+        Some(StoppingTable {
+            stops,
+            longest: f64::INFINITY,
+        })
+    }
+
+    /// The table with the longest stop the arm can make (s): a point moves faster than the
+    /// fastest measured stop only because more joints move or a longer lever turns, not
+    /// because a joint goes faster than its limit, so with each joint's ramp bounded the stop
+    /// is (at least as long as the longest measured, which is kept).
+    pub fn with_longest(mut self, longest: f64) -> Self {
+        let measured = self.stops.iter().map(|s| s.time).fold(0.0, f64::max);
+        self.longest = if longest.is_nan() {
+            f64::INFINITY
+        } else {
+            longest.max(measured)
+        };
+        self
     }
 
     /// (T_s, S_s) from `speed` (clamped at 0).
@@ -48,7 +69,10 @@ impl StoppingTable {
                 return (last.time, last.distance);
             }
             let r = v / last.speed;
-            return (last.time * r, last.distance * r * r);
+            // The travel grows with the speed and with the time the stop takes.
+            let time = (last.time * r).min(self.longest);
+            let stretch = if last.time > 0.0 { time / last.time } else { r };
+            return (time, last.distance * r * stretch);
         }
         let upper = self.stops.partition_point(|s| s.speed <= v);
         let below = if upper == 0 {

@@ -28,15 +28,38 @@ impl Stopping {
     }
 }
 
+/// What the arm's controlled stop takes from its present joint speeds: the reaction, then
+/// the ramp that brings every joint to a standstill together (s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BrakeEstimate {
+    pub reaction_time: f64,
+    pub ramp_time: f64,
+}
+
+impl BrakeEstimate {
+    /// The stop's time (s).
+    pub fn time(&self) -> f64 {
+        self.reaction_time + self.ramp_time
+    }
+
+    /// How far a point moving at `speed` (m/s) goes in the stop (m): at its speed through
+    /// the reaction, then slowing evenly along its path.
+    pub fn distance(&self, speed: f64) -> f64 {
+        speed * (self.reaction_time + self.ramp_time / 2.0)
+    }
+}
+
 /// One robot point and one obstacle point of a tick: their separation S (m), the robot
-/// point's speed (m/s) and its part towards the obstacle (negative when moving away), and,
-/// when measured, the obstacle's speed towards the robot (m/s).
+/// point's speed (m/s) and its part towards the obstacle (negative when moving away), when
+/// measured, the obstacle's speed towards the robot (m/s), and, when known, what the arm's
+/// stop from its present joint speeds takes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Separation {
     pub distance: f64,
     pub robot_speed: f64,
     pub robot_speed_towards: f64,
     pub human_speed: Option<f64>,
+    pub brake: Option<BrakeEstimate>,
 }
 
 impl Separation {
@@ -46,6 +69,7 @@ impl Separation {
         robot_speed: 0.0,
         robot_speed_towards: 0.0,
         human_speed: None,
+        brake: None,
     };
 }
 
@@ -73,7 +97,7 @@ impl SupervisorSettings {
     pub fn terms(&self, s: &Separation) -> SeparationTerms {
         let speed = s.robot_speed.max(0.0);
         let towards = s.robot_speed_towards.max(0.0);
-        let (time, distance) = self.stopping.at(speed);
+        let (time, distance) = self.stopping_at(speed, s.brake);
         let share = if speed > 0.0 {
             (towards / speed).min(1.0)
         } else {
@@ -87,9 +111,25 @@ impl SupervisorSettings {
         protective_distance(&parameters, s.distance, s.human_speed, towards)
     }
 
-    /// T_s (s) for a robot point moving at `speed` (m/s).
-    pub fn stopping_time(&self, speed: f64) -> f64 {
-        self.stopping.at(speed.max(0.0)).0
+    /// T_s (s) and S_s (m; `None` for v_r T_s / 2) for a robot point moving at `speed`
+    /// (m/s): measured figures at that speed, but no less than what `brake` says the stop
+    /// from the arm's present joint speeds takes (a point's speed alone does not tell how
+    /// fast the joints behind it turn); given figures as given.
+    pub fn stopping_at(&self, speed: f64, brake: Option<BrakeEstimate>) -> (f64, Option<f64>) {
+        let speed = speed.max(0.0);
+        let (time, distance) = self.stopping.at(speed);
+        match (&self.stopping, brake) {
+            (Stopping::Measured(_), Some(b)) => (
+                time.max(b.time()),
+                distance.map(|d| d.max(b.distance(speed))),
+            ),
+            _ => (time, distance),
+        }
+    }
+
+    /// T_s (s) for a robot point moving at `speed` (m/s), as [`Self::stopping_at`].
+    pub fn stopping_time(&self, speed: f64, brake: Option<BrakeEstimate>) -> f64 {
+        self.stopping_at(speed, brake).0
     }
 }
 

@@ -4,8 +4,8 @@
 use nalgebra::{DMatrix, DVector, Matrix3xX, Vector3};
 use workcell_model::{Data, Model};
 use workcell_safety::{
-    BodyRegion, HumanSpeed, MeasuredStop, ProtectiveStop, Separation, SsmParameters, Stopping,
-    StoppingTable, Supervisor, SupervisorSettings, TimeScaling, effective_mass,
+    BodyRegion, BrakeEstimate, HumanSpeed, MeasuredStop, ProtectiveStop, Separation, SsmParameters,
+    Stopping, StoppingTable, Supervisor, SupervisorSettings, TimeScaling, effective_mass,
     protective_distance, quasi_static_contact, region_of_part, speed_scale, transient_contact,
 };
 use workcell_scene::SsmSettings;
@@ -314,6 +314,22 @@ fn stopping_figures_are_interpolated_in_speed() {
         assert!(now.0 >= last.0 && now.1 >= last.1);
         last = now;
     }
+    // With each joint's ramp bounded, a faster point stops no later than the longest
+    // stop: at twice the fastest speed in the same 0.032 s (a bound under the measured
+    // time is raised to it), twice as far; a looser bound is reached at 2.5 times.
+    let bounded = table.clone().with_longest(0.02);
+    let (t, d) = bounded.at(2.968);
+    assert!(
+        (t - 0.032).abs() < 1e-12 && (d - 2.0 * 0.0382).abs() < 1e-12,
+        "{t} {d}"
+    );
+    let looser = table.clone().with_longest(0.08);
+    assert!(close(looser.at(2.968), table.at(2.968)));
+    let (t, d) = looser.at(4.0 * 1.484);
+    assert!(
+        (t - 0.08).abs() < 1e-12 && (d - 4.0 * 2.5 * 0.0382).abs() < 1e-12,
+        "{t} {d}"
+    );
     assert_eq!(StoppingTable::new(Vec::new()), None);
     assert_eq!(StoppingTable::new(vec![stop(1.0, f64::NAN, 0.1)]), None);
     assert_eq!(StoppingTable::new(vec![stop(1.0, 0.1, -0.1)]), None);
@@ -351,6 +367,7 @@ fn the_supervisor_takes_t_s_and_s_s_from_the_stop_test_at_the_robot_speed() {
         robot_speed: 0.5,
         robot_speed_towards: towards,
         human_speed: None,
+        brake: None,
     };
     // Straight at the person at 0.5 m/s: T_s 0.01 s, S_s 2.5 mm; S_h = 1.6 (0.1 + 0.01),
     // S_r = 0.5 · 0.1.
@@ -369,7 +386,30 @@ fn the_supervisor_takes_t_s_and_s_s_from_the_stop_test_at_the_robot_speed() {
     // Moving away: no robot terms, but the person still comes on while the robot stops.
     let away = s.terms(&moving(-0.5));
     assert!((away.total - 1.6 * 0.11).abs() < 1e-12, "{away:?}");
-    assert_eq!(s.stopping_time(0.5), 0.01);
+    assert_eq!(s.stopping_time(0.5, None), 0.01);
+    // Joints behind the point turning fast: the brake needs 0.03 s to react and 0.2 s to
+    // ramp them down, longer than the table's stop at the point's speed; T_s is the brake's
+    // 0.23 s and the point goes 0.5 (0.03 + 0.1) before it stands.
+    let brake = BrakeEstimate {
+        reaction_time: 0.03,
+        ramp_time: 0.2,
+    };
+    let braked = s.terms(&Separation {
+        brake: Some(brake),
+        ..moving(0.5)
+    });
+    assert!((braked.human - 1.6 * 0.33).abs() < 1e-12, "{braked:?}");
+    assert!(
+        (braked.robot_stopping - 0.5 * 0.13).abs() < 1e-12,
+        "{braked:?}"
+    );
+    assert!((s.stopping_time(0.5, Some(brake)) - 0.23).abs() < 1e-12);
+    // A brake quicker than the table's stop leaves the table's figures.
+    let quick = BrakeEstimate {
+        reaction_time: 0.0,
+        ramp_time: 0.001,
+    };
+    assert_eq!(s.stopping_at(0.5, Some(quick)), s.stopping_at(0.5, None));
     // Given figures: a linear deceleration when S_s is not given.
     let given = Stopping::Given {
         time: 0.3,
@@ -383,6 +423,7 @@ fn the_supervisor_slows_stops_and_resumes_with_a_phase_that_never_runs_backwards
     let mut s = supervisor();
     let dt = 0.001;
     let still = |distance: f64| Separation {
+        brake: None,
         distance,
         robot_speed: 0.0,
         robot_speed_towards: 0.0,
@@ -448,6 +489,7 @@ fn a_margin_that_is_not_a_number_or_a_blind_supervisor_stops_and_nothing_in_sigh
     let nan = s.update(
         0.001,
         &[Separation {
+            brake: None,
             distance: f64::NAN,
             robot_speed: 0.0,
             robot_speed_towards: 0.0,

@@ -38,6 +38,14 @@ fn scene_of(args: &StopTestArgs) -> Result<Scene, String> {
     parse_scene(&text, Path::new("stop_test.toml")).map_err(|e| e.to_string())
 }
 
+/// A posture to the nearest 0.001 rad, for reading.
+fn rounded(posture: &[f64]) -> Vec<f64> {
+    posture
+        .iter()
+        .map(|x| (x * 1000.0).round() / 1000.0)
+        .collect()
+}
+
 pub fn run(args: &StopTestArgs) -> Result<(), String> {
     let scene = scene_of(args)?;
     let rows = annex_b_stop_test(&scene)?;
@@ -51,6 +59,8 @@ pub fn run(args: &StopTestArgs) -> Result<(), String> {
         return Ok(());
     }
     let b = &scene.robot.braking;
+    let scene_posture = scene.robot.initial_q.as_slice();
+    let mut last_posture: Option<&Vec<f64>> = None;
     say!(
         "stop test of {} at q = {:?}: reaction {:.3} s, brakes engage in {:.3} s (docs/safety.md, \"Braking\")",
         scene.robot.model.name,
@@ -59,9 +69,10 @@ pub fn run(args: &StopTestArgs) -> Result<(), String> {
         b.brake_engagement
     );
     say!(
-        "{:<16} {:>8} {:>4} {:>7} {:>10} {:>9} {:>10} {:>12} {:>11}",
+        "{:<16} {:>8} {:>6} {:>4} {:>7} {:>10} {:>9} {:>10} {:>12} {:>11}",
         "joint",
         "load (kg)",
+        "ext.",
         "cat.",
         "speed",
         "at (/s)",
@@ -71,10 +82,19 @@ pub fn run(args: &StopTestArgs) -> Result<(), String> {
         "EE (m)"
     );
     for r in &rows {
+        // Each change of posture is announced (the first is the scene's, in the title).
+        if last_posture.is_some_and(|p| p != &r.posture)
+            || (last_posture.is_none() && r.posture.as_slice() != scene_posture)
+        {
+            say!("  at q = {:?}", rounded(&r.posture));
+        }
+        last_posture = Some(&r.posture);
         say!(
-            "{:<16} {:>8.2} {:>4} {:>6.0}% {:>10.3} {:>9.3} {:>10} {:>12.2} {:>11.4}",
+            "{:<16} {:>8.2} {:>6} {:>4} {:>6.0}% {:>10.3} {:>9.3} {:>10} {:>12.2} {:>11.4}",
             r.joint,
             r.payload_kg,
+            r.extension
+                .map_or("-".to_string(), |e| format!("{:.0}%", e * 100.0)),
             r.category,
             r.speed_fraction * 100.0,
             r.speed,

@@ -2,11 +2,13 @@
 //! cameras, T_s and S_s from the stop test or the scene, C from the camera's detection
 //! capability, Z_d and Z_r) and what the supervisor does with them.
 
+use nalgebra::DVector;
+use workcell_control::StopProfile;
 use workcell_model::Data;
-use workcell_safety::{HumanSpeed, SsmParameters, Stopping, SupervisorSettings};
+use workcell_safety::{BrakeEstimate, HumanSpeed, SsmParameters, Stopping, SupervisorSettings};
 use workcell_scene::{Scene, SsmSettings};
 
-use crate::stopping::{stop_test, stopping_table};
+use crate::stopping::{longest_controlled_stop, stop_profile, stop_test, stopping_table};
 
 /// Where the supervisor's T_s and S_s come from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -41,6 +43,9 @@ pub struct SsmPlan {
     pub stale_after: Option<f64>,
     /// When the reference trajectory ends (s of its own time), if there is one.
     pub task_end: Option<f64>,
+    /// How the protective stop brakes, and each joint's speed limit.
+    pub profile: StopProfile,
+    velocity_limits: Vec<f64>,
 }
 
 impl SsmPlan {
@@ -77,8 +82,9 @@ impl SsmPlan {
                 StoppingSource::Scene,
             ),
             None => {
+                let longest = longest_controlled_stop(&scene.robot.model, &scene.robot.braking);
                 let table = stop_test(scene).and_then(|rows| {
-                    stopping_table(&rows).ok_or_else(|| "it gave no figures".to_string())
+                    stopping_table(&rows, longest).ok_or_else(|| "it gave no figures".to_string())
                 });
                 match table {
                     Ok(table) => (Stopping::Measured(table), StoppingSource::StopTest),
@@ -132,7 +138,23 @@ impl SsmPlan {
             stopping_from,
             stale_after: (!cameras.is_empty()).then_some(stale_after),
             task_end,
+            profile: stop_profile(&scene.robot.braking),
+            velocity_limits: scene
+                .robot
+                .model
+                .joints()
+                .map(|j| j.velocity_limit)
+                .collect(),
         }))
+    }
+
+    /// What the protective stop takes from joint speeds `qd`: its reaction, and the ramp of
+    /// the slowest joint (each speed taken at most at its limit).
+    pub fn brake_estimate(&self, qd: &DVector<f64>) -> BrakeEstimate {
+        BrakeEstimate {
+            reaction_time: self.profile.reaction_time,
+            ramp_time: (self.profile).ramp_time_within(qd, self.velocity_limits.iter().copied()),
+        }
     }
 
     /// One line for summaries.

@@ -4,7 +4,7 @@
 
 use nalgebra::{DVector, Vector3};
 use workcell_control::{
-    ControlOutput, ObstacleEstimate, ObstacleKind, ProtectiveBrake, ReferencePhase, StopProfile,
+    ControlOutput, ObstacleEstimate, ObstacleKind, ProtectiveBrake, ReferencePhase,
 };
 use workcell_model::{Data, Model};
 use workcell_safety::{Separation, Supervisor, Verdict};
@@ -28,17 +28,19 @@ pub(crate) struct Supervision {
     supervisor: Supervisor,
     stale_after: Option<f64>,
     brake: ProtectiveBrake,
+    plan: SsmPlan,
     data: Data,
     separations: Vec<Separation>,
 }
 
 impl Supervision {
-    /// The supervision of `plan`, its protective stop braking as `profile` says.
-    pub fn new(model: &Model, step: f64, plan: &SsmPlan, profile: StopProfile) -> Self {
+    /// The supervision of `plan`, its protective stop braking as the plan's profile says.
+    pub fn new(model: &Model, step: f64, plan: &SsmPlan) -> Self {
         Supervision {
             supervisor: Supervisor::new(plan.settings.clone()),
             stale_after: plan.stale_after,
-            brake: ProtectiveBrake::new(model, step, profile),
+            brake: ProtectiveBrake::new(model, step, plan.profile.clone()),
+            plan: plan.clone(),
             data: Data::new(model),
             separations: Vec::new(),
         }
@@ -69,6 +71,7 @@ impl Supervision {
         if blind {
             self.separations.push(Separation::BLIND);
         } else if let Some(estimate) = estimate {
+            let brake = Some(self.plan.brake_estimate(qd));
             model.forward_kinematics(&mut self.data, q);
             for p in estimate
                 .points
@@ -83,6 +86,7 @@ impl Supervision {
                     robot_speed: v.norm(),
                     robot_speed_towards: speed_towards(&v, &towards),
                     human_speed: measured.then(|| speed_towards(&p.obstacle_velocity, &-towards)),
+                    brake,
                 });
             }
         }

@@ -114,6 +114,7 @@ impl SsmTally {
         self.pushed_ticks += u64::from(pushed && !self.people.is_empty());
         let mut violated = false;
         let mut posed = false;
+        let brake = Some(self.plan.brake_estimate(sim.qd()));
         for pair in &sim.distances().pairs {
             let ObjectId::Person { person, .. } = pair.object else {
                 continue;
@@ -138,9 +139,10 @@ impl SsmTally {
                 robot_speed: v.norm(),
                 robot_speed_towards: robot_speed,
                 human_speed: None,
+                brake,
             });
             if stop_begins {
-                allowance = allowance.max(self.plan.settings.stopping_time(v.norm()));
+                allowance = allowance.max(self.plan.settings.stopping_time(v.norm(), brake));
             }
             let margin = pair.distance - terms.total;
             let braking = match (self.stopped_since, self.braking_allowance) {

@@ -12,6 +12,8 @@ use workcell_sim::Simulation;
 
 use crate::shared::Kept;
 
+mod extension;
+
 /// The fractions of each joint's speed limit tested.
 const SPEEDS: [f64; 3] = [0.33, 0.66, 1.0];
 /// The longest a stop may take before the test gives up (s).
@@ -48,6 +50,12 @@ pub struct StopRow {
     pub category: u8,
     /// The payload carried (kg).
     pub payload_kg: f64,
+    /// How far the EE stands from the joint's axis, as a share of the farthest the joints
+    /// beyond it can put it (Annex B's extension; `None` for a prismatic joint or one with
+    /// no rotational joint beyond it).
+    pub extension: Option<f64>,
+    /// The posture the stop began at (rad or m per joint of the arm).
+    pub posture: Vec<f64>,
     pub speed_fraction: f64,
     /// The joint's speed when the stop was commanded (rad/s or m/s), and the EE's (m/s).
     pub speed: f64,
@@ -92,11 +100,15 @@ pub fn stop_test(scene: &Scene) -> Result<Vec<StopRow>, String> {
 const PAYLOADS: [f64; 3] = [0.33, 0.66, 1.0];
 
 /// [`stop_test`] at the scene's payload, then, for a robot whose rated payload is known, at
-/// 33, 66 and 100 % of it (ISO 10218-1 Annex B), each carried where the scene's payload is.
+/// 33, 66 and 100 % of it (ISO 10218-1 Annex B), each carried where the scene's payload is;
+/// then each tested joint at full speed with the arm at 33, 66 and 100 % of its extension
+/// (the scene's payload).
 pub fn annex_b_stop_test(scene: &Scene) -> Result<Vec<StopRow>, String> {
     let mut rows = stop_test(scene)?;
+    let extended = extension_stops(&arm_alone(scene)?)?;
     let payload = scene.robot.payload;
     let Some(rated) = payload.rated else {
+        rows.extend(extended);
         return Ok(rows);
     };
     for fraction in PAYLOADS {
@@ -107,6 +119,7 @@ pub fn annex_b_stop_test(scene: &Scene) -> Result<Vec<StopRow>, String> {
             (scene.robot.unloaded_model.clone()).with_payload(mass, &payload.offset);
         rows.extend(stop_test(&loaded)?);
     }
+    rows.extend(extended);
     Ok(rows)
 }
 
@@ -132,73 +145,159 @@ static STOP_TESTS: Kept<StopTestInputs, Result<Vec<StopRow>, String>> = Kept::ne
 
 /// The stop test of `robot_only`, the arm alone in its cell.
 fn stops_of(robot_only: &Scene) -> Result<Vec<StopRow>, String> {
-    let model = &robot_only.robot.model;
-    let n = model.dof();
-    let q0 = robot_only.robot.initial_q.clone();
+    let q0 = &robot_only.robot.initial_q;
+    let mut rows = Vec::new();
+    for j in tested_joints(&robot_only.robot.model, q0) {
+        rows.extend(stops_at(robot_only, q0, j, &SPEEDS)?);
+    }
+    Ok(rows)
+}
+
+/// The three joints that move the EE of `model` most at posture `q`, in joint order.
+fn tested_joints(model: &Model, q: &DVector<f64>) -> Vec<usize> {
     let mut data = Data::new(model);
-    model.forward_kinematics(&mut data, &q0);
-    let mut jacobian = Matrix6xX::zeros(n);
+    model.forward_kinematics(&mut data, q);
+    let mut jacobian = Matrix6xX::zeros(model.dof());
     model.ee_jacobian(&data, &mut jacobian);
     let lever = |j: usize| jacobian.fixed_view::<3, 1>(0, j).norm();
-    let mut joints: Vec<usize> = (0..n).collect();
+    let mut joints: Vec<usize> = (0..model.dof()).collect();
     joints.sort_by(|&a, &b| lever(b).total_cmp(&lever(a)));
     joints.truncate(3);
     joints.sort_unstable();
+    joints
+}
+
+/// The stops of joint `j` of `robot_only`'s arm from posture `q0`, at each of `speeds`
+/// (fractions of its limit), in the three categories.
+fn stops_at(
+    robot_only: &Scene,
+    q0: &DVector<f64>,
+    j: usize,
+    speeds: &[f64],
+) -> Result<Vec<StopRow>, String> {
+    let model = &robot_only.robot.model;
+    let n = model.dof();
+    let mut data = Data::new(model);
+    let extension = extension::farthest(model, &mut data, q0, j)
+        .map(|(_, far)| extension::axis_distance(model, &mut data, q0, j) / far);
+    model.forward_kinematics(&mut data, q0);
+    let mut jacobian = Matrix6xX::zeros(n);
+    model.ee_jacobian(&data, &mut jacobian);
+    let lever = jacobian.fixed_view::<3, 1>(0, j).norm();
     let start_ee = model.ee_pose(&data).translation.vector;
     let braking = &robot_only.robot.braking;
+    let joint = model.joint(j);
+    if !joint.velocity_limit.is_finite() {
+        return Err(format!(
+            "joint {} of {} has no velocity limit to test at",
+            joint.name, model.name
+        ));
+    }
     let mut rows = Vec::new();
-    for &j in &joints {
-        let joint = model.joint(j);
-        if !joint.velocity_limit.is_finite() {
-            return Err(format!(
-                "joint {} of {} has no velocity limit to test at",
-                joint.name, model.name
-            ));
-        }
-        for fraction in SPEEDS {
-            let speed = fraction * joint.velocity_limit;
-            let mut qd = DVector::zeros(n);
-            qd[j] = speed;
-            // Categories 1 and 2 make the same controlled stop: it is simulated once.
-            let stop = |uncontrolled: bool| -> Result<_, String> {
-                let mut sim = Simulation::new(robot_only);
-                sim.set_state(&q0, &qd);
-                let stopped_at = if uncontrolled {
-                    uncontrolled_stop(&mut sim, braking)?
-                } else {
-                    controlled_stop(&mut sim, braking)?
-                };
-                Ok((stopped_at, sim.q().clone()))
+    for &fraction in speeds {
+        let speed = fraction * joint.velocity_limit;
+        let mut qd = DVector::zeros(n);
+        qd[j] = speed;
+        // Categories 1 and 2 make the same controlled stop: it is simulated once.
+        let stop = |uncontrolled: bool| -> Result<_, String> {
+            let mut sim = Simulation::new(robot_only);
+            sim.set_state(q0, &qd);
+            let stopped_at = if uncontrolled {
+                uncontrolled_stop(&mut sim, braking)?
+            } else {
+                controlled_stop(&mut sim, braking)?
             };
-            let (uncontrolled, controlled) = (stop(true)?, stop(false)?);
-            for category in StopCategory::ALL {
-                let (stopped_at, q_end) = match category {
-                    StopCategory::Zero => &uncontrolled,
-                    _ => &controlled,
-                };
-                // A category-1 stop then engages the brakes, the drives holding meanwhile.
-                let stopped_at = match category {
-                    StopCategory::One => stopped_at.map(|t| t + braking.brake_engagement),
-                    _ => *stopped_at,
-                };
-                model.forward_kinematics(&mut data, q_end);
-                let travel = (q_end[j] - q0[j]).abs();
-                rows.push(StopRow {
-                    joint: joint.name.clone(),
-                    category: category.number(),
-                    payload_kg: robot_only.robot.payload.mass,
-                    speed_fraction: fraction,
-                    speed,
-                    ee_speed_m_s: lever(j) * speed,
-                    stopping_time_s: stopped_at,
-                    stopping_angle: if joint.kind.is_rotational() {
-                        travel.to_degrees()
-                    } else {
-                        travel
-                    },
-                    ee_travel_m: (model.ee_pose(&data).translation.vector - start_ee).norm(),
-                });
+            Ok((stopped_at, sim.q().clone()))
+        };
+        let (uncontrolled, controlled) = (stop(true)?, stop(false)?);
+        for category in StopCategory::ALL {
+            let (stopped_at, q_end) = match category {
+                StopCategory::Zero => &uncontrolled,
+                _ => &controlled,
+            };
+            // A category-1 stop then engages the brakes, the drives holding meanwhile.
+            let stopped_at = match category {
+                StopCategory::One => stopped_at.map(|t| t + braking.brake_engagement),
+                _ => *stopped_at,
+            };
+            model.forward_kinematics(&mut data, q_end);
+            let travel = (q_end[j] - q0[j]).abs();
+            rows.push(StopRow {
+                joint: joint.name.clone(),
+                category: category.number(),
+                payload_kg: robot_only.robot.payload.mass,
+                extension,
+                posture: q0.as_slice().to_vec(),
+                speed_fraction: fraction,
+                speed,
+                ee_speed_m_s: lever * speed,
+                stopping_time_s: stopped_at,
+                stopping_angle: if joint.kind.is_rotational() {
+                    travel.to_degrees()
+                } else {
+                    travel
+                },
+                ee_travel_m: (model.ee_pose(&data).translation.vector - start_ee).norm(),
+            });
+        }
+    }
+    Ok(rows)
+}
+
+/// The fractions of the arm's extension the Annex B stop test brakes at.
+const EXTENSIONS: [f64; 3] = [0.33, 0.66, 1.0];
+/// How far a posture of the extension test keeps from the floor (m).
+const FLOOR_CLEARANCE: f64 = 0.02;
+
+/// Whether the arm of `robot_only` at rest at `q` touches nothing (itself, the floor) and
+/// keeps [`FLOOR_CLEARANCE`] from the floor.
+fn clear_at(robot_only: &Scene, q: &DVector<f64>) -> Result<bool, String> {
+    let mut sim = Simulation::new(robot_only);
+    sim.set_state(q, &DVector::zeros(q.len()));
+    if (sim.distances().minimum()).is_some_and(|d| d.distance < FLOOR_CLEARANCE) {
+        return Ok(false);
+    }
+    let model = &robot_only.robot.model;
+    let mut hold = DVector::zeros(q.len());
+    model.gravity_torques(&mut Data::new(model), q, &mut hold);
+    sim.step(&hold).map_err(|e| e.to_string())?;
+    Ok(sim.contacts().is_empty())
+}
+
+/// The stops at full speed of each tested joint of `robot_only`'s arm (those of
+/// [`stop_test`]) with the arm at 33, 66 and 100 % of its extension for that joint: the
+/// joints beyond it turned to put the EE farthest from its axis, then the elbow bent
+/// ([`extension::at_share`]; a share the elbow cannot reach comes as near as it can, a
+/// posture touching itself or the floor is passed over). A prismatic joint and one whose
+/// extension no joint beyond it changes have no such rows.
+fn extension_stops(robot_only: &Scene) -> Result<Vec<StopRow>, String> {
+    let model = &robot_only.robot.model;
+    let q0 = &robot_only.robot.initial_q;
+    let mut data = Data::new(model);
+    let mut rows = Vec::new();
+    for j in tested_joints(model, q0) {
+        let Some((far_q, far_d)) = extension::farthest(model, &mut data, q0, j) else {
+            continue;
+        };
+        if far_d < 1e-6 {
+            continue;
+        }
+        let mut done: Vec<DVector<f64>> = Vec::new();
+        for share in EXTENSIONS {
+            let candidates = extension::at_share(model, &mut data, (&far_q, far_d), j, share);
+            let mut chosen = None;
+            for (posture, _) in candidates {
+                if clear_at(robot_only, &posture)? {
+                    chosen = Some(posture);
+                    break;
+                }
             }
+            // A share the elbow cannot reach gives the posture of a nearer share again.
+            let Some(posture) = chosen.filter(|p| !done.contains(p)) else {
+                continue;
+            };
+            rows.extend(stops_at(robot_only, &posture, j, &[1.0])?);
+            done.push(posture);
         }
     }
     Ok(rows)
@@ -324,8 +423,9 @@ fn arm_alone(scene: &Scene) -> Result<Scene, String> {
 /// T_s and S_s from stop-test rows, in the EE's speed: each stop at the EE speed it began
 /// with, its time and EE travel, made monotone (no faster stop is shorter or quicker than a
 /// slower one) so that interpolation stays on the safe side. A stop that never ended counts
-/// as the test's give-up time. `None` without rows.
-pub fn stopping_table(rows: &[StopRow]) -> Option<StoppingTable> {
+/// as the test's give-up time. Beyond the fastest stop the time is held to `longest`
+/// ([`longest_controlled_stop`]). `None` without rows.
+pub fn stopping_table(rows: &[StopRow], longest: f64) -> Option<StoppingTable> {
     let mut stops: Vec<MeasuredStop> = rows
         .iter()
         .filter(|r| r.category == StopCategory::Two.number())
@@ -343,5 +443,16 @@ pub fn stopping_table(rows: &[StopRow]) -> Option<StoppingTable> {
         s.time = time;
         s.distance = distance;
     }
-    StoppingTable::new(stops)
+    StoppingTable::new(stops).map(|t| t.with_longest(longest))
+}
+
+/// The longest controlled stop `braking` makes of `model`'s arm (s): the reaction time, then
+/// the slowest joint's ramp from its speed limit (the protective brake ramps every joint
+/// down together, in the time its slowest one needs). A joint without a finite speed limit
+/// gives no bound (infinite).
+pub fn longest_controlled_stop(model: &Model, braking: &Braking) -> f64 {
+    let ramp = (model.joints().zip(braking.deceleration.iter()))
+        .map(|(joint, a)| joint.velocity_limit / a)
+        .fold(0.0, f64::max);
+    braking.reaction_time + ramp
 }
