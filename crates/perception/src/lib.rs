@@ -10,7 +10,8 @@
 //! static cell out of the obstacles, [`unknown_zone`] measures what the camera cannot see of
 //! a zone (and the [`UnknownPolicy`] acts on it), a [`HealthMonitor`] watches for a blinded or
 //! frozen camera, and [`calibration_estimate`] checks the believed camera pose against the
-//! robot's own image. The [`StickDetector`] of Wang et al. (seed 000) finds a coloured
+//! robot's own image. [`CellOccupancy`] fuses every camera into a voxel grid of the whole
+//! monitored volume, with the hazard of where a person may be. The [`StickDetector`] of Wang et al. (seed 000) finds a coloured
 //! stick in the registered colour image and [`stick_to_skeleton`] measures it against the
 //! robot's skeleton.
 //!
@@ -24,6 +25,7 @@ mod distance;
 mod fusion;
 mod health;
 mod kalman;
+mod occupancy;
 mod pipeline;
 mod self_filter;
 mod stick;
@@ -46,6 +48,7 @@ pub use distance::{
     ContourRadius, DistanceEstimate, Occlusion, gray_area_distance, occlusion_distance,
 };
 pub use kalman::{ConstantVelocityKalman, KalmanSettings};
+pub use occupancy::{CellOccupancy, MonitoredVolume, OccupancySettings, OccupancyView, Voxel};
 pub use pipeline::{
     ControlPoint, DistanceMode, Perception, PerceptionOutput, PerceptionSettings, PerceptionStop,
     PointEstimate, UnknownPolicy, control_points,

@@ -291,6 +291,18 @@ impl Perception {
         &self.camera
     }
 
+    /// The last frame's sampled pixels as this pipeline classified them (for the cell's
+    /// occupancy, [`CellOccupancy`](crate::CellOccupancy)).
+    pub fn sampled_image(&self) -> &SampledImage {
+        &self.image
+    }
+
+    /// The last frame's foreground readings (world): what the self-filter and the
+    /// background left.
+    pub fn foreground(&self) -> &[Point3<f64>] {
+        &self.cloud.points
+    }
+
     /// Processes a frame exposed at `frame_time`, with the joint angles measured then.
     pub fn process(
         &mut self,

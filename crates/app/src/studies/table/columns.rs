@@ -141,6 +141,7 @@ pub(super) fn figures() -> Vec<Figure> {
         figure!(first_contact_s: Option<f64>),
         figure!(fixture_depth_m: Option<f64>, true),
         figure!(pfl_failures: u64),
+        figure!(pfl_max_speed_m_s: Option<f64>, true),
         figure!(robot_contacts: Option<u64>, true),
         figure!(ssm_violation_s: Option<f64>),
         figure!(ssm_min_margin_m: Option<f64>),

@@ -263,6 +263,7 @@ pub fn rows_of(batch: &RecordBatch) -> Result<Rows, String> {
             // A table from before a count column does not tell it.
             row.robot_contacts = None;
             row.fixture_depth_m = None;
+            row.pfl_max_speed_m_s = None;
             row
         })
         .collect();

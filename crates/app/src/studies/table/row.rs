@@ -34,6 +34,9 @@ pub struct Row {
     pub fixture_depth_m: Option<f64>,
     /// Contacts with people over their body region's PFL limits.
     pub pfl_failures: u64,
+    /// The fastest approach of a contact with a person (m/s; 0 without one; `None` in a
+    /// table from before the column).
+    pub pfl_max_speed_m_s: Option<f64>,
     /// Contacts with people the robot moved into (PFL's `person_initiated` false; `None`
     /// in a table from before the column).
     pub robot_contacts: Option<u64>,
@@ -110,6 +113,11 @@ impl Row {
             first_contact_s: metrics.contacts.iter().map(|c| c.time_s).reduce(f64::min),
             fixture_depth_m: Some(fixture_depth(scene, metrics)),
             pfl_failures: metrics.pfl.iter().filter(|e| !e.passed).count() as u64,
+            pfl_max_speed_m_s: Some(
+                (metrics.pfl.iter())
+                    .map(|e| e.relative_speed_m_s)
+                    .fold(0.0, f64::max),
+            ),
             robot_contacts: Some(metrics.pfl.iter().filter(|e| !e.person_initiated).count() as u64),
             ssm_violation_s: ssm.map(|s| s.violation_s),
             ssm_min_margin_m: ssm.and_then(|s| s.min_margin_m),
@@ -154,6 +162,7 @@ impl Row {
             first_contact_s: None,
             fixture_depth_m: Some(0.0),
             pfl_failures: 0,
+            pfl_max_speed_m_s: Some(0.0),
             robot_contacts: Some(0),
             ssm_violation_s: None,
             ssm_min_margin_m: None,
