@@ -383,30 +383,43 @@ impl CellOccupancy {
         self.time = Some(time);
     }
 
-    /// Grows the hazard by one voxel in every direction (diagonals included), the space
-    /// outside the volume's sides and top counting as hazard (a person may walk in), the
-    /// space below its floor not.
+    /// Grows the hazard by one voxel in every direction (diagonals included: one pass per
+    /// axis), the space outside the volume's sides and top counting as hazard (a person may
+    /// walk in), the space below its floor not.
     fn dilate(&mut self) {
         let [nx, ny, nz] = self.dims;
-        let strides = [1, nx, nx * ny];
-        for (axis, &n) in [nx, ny, nz].iter().enumerate() {
-            let stride = strides[axis];
-            // Beyond the lower end of z lies the floor.
-            let (outside_low, outside_high) = (axis != 2, true);
-            self.scratch.copy_from_slice(&self.hazard);
-            for (index, h) in self.hazard.iter_mut().enumerate() {
-                let at = (index / stride) % n;
-                let low = if at == 0 {
-                    outside_low
-                } else {
-                    self.scratch[index - stride]
-                };
-                let high = if at + 1 == n {
-                    outside_high
-                } else {
-                    self.scratch[index + stride]
-                };
-                *h = self.scratch[index] || low || high;
+        let (h, s) = (&mut self.hazard, &mut self.scratch);
+        // Along x, row by row.
+        s.copy_from_slice(h);
+        for (row, out) in s.chunks_exact(nx).zip(h.chunks_exact_mut(nx)) {
+            for i in 0..nx {
+                let low = i == 0 || row[i - 1];
+                let high = i + 1 == nx || row[i + 1];
+                out[i] = row[i] | low | high;
+            }
+        }
+        // Along y and z, a row (plane) against its neighbours: the outside of the sides
+        // and top is hazard, the floor's is not.
+        for (stride, n, outside_low) in [(nx, ny, true), (nx * ny, nz, false)] {
+            s.copy_from_slice(h);
+            let block = stride * n;
+            for (from, to) in s.chunks_exact(block).zip(h.chunks_exact_mut(block)) {
+                for at in 0..n {
+                    let here = at * stride..(at + 1) * stride;
+                    let out = &mut to[here.clone()];
+                    if at == 0 && outside_low || at + 1 == n {
+                        out.fill(true);
+                        continue;
+                    }
+                    if at > 0 {
+                        let below = &from[(at - 1) * stride..at * stride];
+                        out.iter_mut().zip(below).for_each(|(o, b)| *o |= *b);
+                    }
+                    if at + 1 < n {
+                        let above = &from[(at + 1) * stride..(at + 2) * stride];
+                        out.iter_mut().zip(above).for_each(|(o, a)| *o |= *a);
+                    }
+                }
             }
         }
     }

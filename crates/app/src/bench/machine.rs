@@ -174,6 +174,63 @@ fn perception_alone(args: &BenchRequest, say: &mut dyn FnMut(String)) -> Result<
         pipeline.control_points().len(),
         args.frames
     );
+    cell_occupancy(&scene, pipeline, &frames, args.frames, say)
+}
+
+/// The cell's occupancy from the frames `frames` of `pipeline`'s camera, on one thread: a
+/// 4 × 4 × 2.5 m volume about the robot's base in voxels of 5 cm (320 000), the median
+/// update per frame (the pipeline's classification of the frame before it not counted).
+fn cell_occupancy(
+    scene: &workcell_scene::Scene,
+    pipeline: &mut workcell_perception::Perception,
+    frames: &[Frame],
+    rounds: u32,
+    say: &mut dyn FnMut(String),
+) -> Result<(), String> {
+    use workcell_perception::{CellOccupancy, MonitoredVolume, OccupancySettings, OccupancyView};
+    let base = scene.robot.model.base_pose.translation.vector;
+    let volume = MonitoredVolume::new(
+        nalgebra::Point3::new(base.x - 2.0, base.y - 2.0, 0.0),
+        nalgebra::Point3::new(base.x + 2.0, base.y + 2.0, 2.5),
+        0.05,
+    )?;
+    let model = &scene.robot.model;
+    let q = &scene.robot.initial_q;
+    let mut data = workcell_model::Data::new(model);
+    model.forward_kinematics(&mut data, q);
+    let mut capsules = Vec::new();
+    model.posed_capsules(&data, &mut capsules);
+    let mut occupancy = CellOccupancy::new(
+        volume,
+        vec![pipeline.camera().clone()],
+        OccupancySettings::default(),
+    );
+    // Each frame classified by the pipeline first; only the occupancy's update is timed.
+    let mut updates: Vec<f64> = pool(1)?.install(|| {
+        (0..rounds as usize)
+            .map(|next| {
+                let time = next as f64 / 30.0;
+                pipeline.process(&frames[next % frames.len()], q, time);
+                let view = OccupancyView {
+                    camera: 0,
+                    image: pipeline.sampled_image(),
+                    foreground: pipeline.foreground(),
+                };
+                let start = std::time::Instant::now();
+                occupancy.update(time, &[view], &capsules, 0.03);
+                std::hint::black_box(occupancy.hazard());
+                start.elapsed().as_secs_f64() * 1e3
+            })
+            .collect()
+    });
+    updates.sort_by(f64::total_cmp);
+    let ms = updates[updates.len() / 2];
+    let [unknown, _, _, free, occupied] = occupancy.counts();
+    tell!(
+        say,
+        "the cell's occupancy alone, 1 thread, {} voxels of 5 cm ({unknown} unknown, {free} free, {occupied} occupied), median of {rounds} (ms per frame): {ms:.2}",
+        volume.len()
+    );
     Ok(())
 }
 
