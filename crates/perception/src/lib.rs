@@ -29,6 +29,7 @@ mod occupancy;
 mod pipeline;
 mod self_filter;
 mod stick;
+mod tracks;
 mod unknown;
 mod zone;
 
@@ -58,4 +59,5 @@ pub use stick::{
     Bone, HsvBand, Stick, StickDetector, hsv, skeleton, skeleton_into, stick_to_bones,
     stick_to_skeleton,
 };
+pub use tracks::{Track, TrackClass, Tracker, TrackerSettings, VoxelCluster, clusters};
 pub use zone::{Nearest, SupervisedZone};

@@ -5,7 +5,7 @@
 use nalgebra::Point3;
 use workcell_perception::{
     CellOccupancy, MonitoredVolume, OccupancySettings, OccupancyView, Perception,
-    PerceptionSettings, SelfFilter, Voxel,
+    PerceptionSettings, SelfFilter, TrackClass, Tracker, TrackerSettings, Voxel, clusters,
 };
 use workcell_scene::{Scene, parse_scene};
 use workcell_sensor::DepthSensor;
@@ -268,4 +268,121 @@ fn a_volume_that_makes_no_sense_is_refused_with_why() {
     let index = volume.index_of(&p(0.51, -0.49, 1.02)).unwrap();
     assert!((volume.centre(index) - p(0.525, -0.475, 1.025)).norm() < 1e-12);
     assert_eq!(volume.index_of(&p(1.0, 0.0, 0.5)), None);
+}
+
+/// The two cameras of the cell, its walls, and a worker walking past the arm at 1.6 m/s.
+const WALK: &str = r#"
+[scene]
+name = "walk"
+duration = 2.0
+floor = true
+[robot]
+model = "iiwa14"
+q = [0.0, 0.6, 0.0, -1.2, 0.0, 0.9, 0.0]
+[[camera]]
+name = "front"
+preset = "kinect_v2"
+position = [2.2, 0.0, 1.6]
+look_at = [0.3, 0.0, 0.5]
+up = [0.0, 0.0, 1.0]
+[[camera]]
+name = "back"
+preset = "kinect_v2"
+position = [-1.4, 0.0, 1.6]
+look_at = [0.5, 0.0, 0.6]
+up = [0.0, 0.0, 1.0]
+[[obstacle]]
+name = "west wall"
+shape = "box"
+half_extents = [0.05, 3.0, 1.5]
+position = [-1.9, 0.0, 1.5]
+static = true
+[[obstacle]]
+name = "east wall"
+shape = "box"
+half_extents = [0.05, 3.0, 1.5]
+position = [2.7, 0.0, 1.5]
+static = true
+[[person]]
+name = "worker"
+position = [1.7, -0.9]
+[person.walk]
+waypoints = [[-0.9, -0.9]]
+speed = 1.6
+"#;
+
+#[test]
+fn a_worker_walking_at_1_6_m_s_is_tracked_as_a_person_at_that_speed() {
+    let scene = parse_scene(WALK, std::path::Path::new("walk.toml")).expect("valid");
+    let model = &scene.robot.model;
+    let mut sim = Simulation::new(&scene);
+    let sensors: Vec<DepthSensor> = (0..2)
+        .map(|c| {
+            let mut sensor = DepthSensor::from_scene(&scene.cameras[c], 7, c);
+            sensor.noise = sensor.noise.without_noise();
+            sensor
+        })
+        .collect();
+    let mut pipelines: Vec<Perception> = sensors
+        .iter()
+        .map(|sensor| {
+            let background = sensor
+                .capture(&workcell_sim::static_snapshot(&scene), 0)
+                .expect("a frame");
+            let declared: Vec<f32> = (background.depth.iter())
+                .map(|&z| if z > 0.0 { z } else { -1.0 })
+                .collect();
+            Perception::with_background(
+                model,
+                sensor.camera.clone(),
+                PerceptionSettings::default(),
+                declared,
+            )
+        })
+        .collect();
+    let cell = cell();
+    let mut occupancy = CellOccupancy::new(
+        cell.volume,
+        sensors.iter().map(|s| s.camera.clone()).collect(),
+        OccupancySettings::default(),
+    );
+    let mut tracker = Tracker::new(TrackerSettings::default());
+    let mut data = workcell_model::Data::new(model);
+    let mut hold = nalgebra::DVector::zeros(model.dof());
+    let mut velocities = Vec::new();
+    for frame in 0..36u64 {
+        while sim.time() < frame as f64 / 30.0 - 1e-9 {
+            model.gravity_torques(&mut data, sim.q(), &mut hold);
+            sim.step(&hold).unwrap();
+        }
+        let time = sim.time();
+        let snapshot = sim.snapshot();
+        for (sensor, pipeline) in sensors.iter().zip(&mut pipelines) {
+            let image = sensor.capture(&snapshot, frame).expect("a frame");
+            pipeline.process(&image, sim.q(), time);
+        }
+        let views: Vec<OccupancyView<'_>> = (pipelines.iter().enumerate())
+            .map(|(c, p)| OccupancyView {
+                camera: c,
+                image: p.sampled_image(),
+                foreground: p.foreground(),
+            })
+            .collect();
+        occupancy.update(time, &views, &cell.capsules, SelfFilter::default().margin);
+        tracker.update(time, &clusters(&occupancy, 4));
+        if frame >= 15 {
+            let person = (tracker.tracks())
+                .find(|t| t.class == TrackClass::Person)
+                .expect("the worker is a person");
+            velocities.push(person.velocity);
+        }
+    }
+    // From half a second on, the walk's velocity within 10 % over the floor (the centroid
+    // of what the cameras see of a walking figure also bobs up and down with its gait).
+    assert_eq!(velocities.len(), 21);
+    for v in &velocities {
+        let error = (v.xy() - nalgebra::Vector2::new(-1.6, 0.0)).norm();
+        assert!(error <= 0.16, "{v:?}: {error} m/s off");
+        assert!(v.z.abs() < 0.3, "{v:?}");
+    }
 }
