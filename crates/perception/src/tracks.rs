@@ -81,7 +81,7 @@ pub fn clusters(occupancy: &CellOccupancy, min_voxels: usize) -> Vec<VoxelCluste
             });
         }
     }
-    out.sort_by(|a, b| b.voxels.cmp(&a.voxels));
+    out.sort_by_key(|c| std::cmp::Reverse(c.voxels));
     out
 }
 
