@@ -80,3 +80,28 @@ fn a_hand_reaching_an_arm_that_does_not_avoid_is_scored_at_each_touch() {
     let avoiding = run("s002_hand_approach.toml");
     assert!(avoiding.pfl.is_empty());
 }
+
+#[test]
+fn a_worker_of_mass_walking_into_the_stopped_arm_is_not_the_robots_quasi_static_contact() {
+    // The worker of s018_walk_in walks on through the arm's base: the supervisor has stopped
+    // the arm, and the legs (75 kg each) hit it at walking speed. The impacts are the
+    // person's own; the forces just after them, while the legs spring back, are not
+    // sustained ones, and each part is held to its own region's limit.
+    let m = run_with(
+        "s018_walk_in.toml",
+        &["person.worker.walk.waypoints=[[0.35, 0.0], [2.8, 1.2]]"],
+    );
+    assert!(m.pfl.len() > 3, "{}", m.pfl.len());
+    assert!(
+        m.pfl
+            .iter()
+            .any(|e| !e.transient_passed && e.person_initiated),
+        "the legs hit over the transient limit"
+    );
+    for e in &m.pfl {
+        assert!(e.passed, "{e:?}");
+        if let Some(f) = e.sustained_force_n {
+            assert!(f <= e.quasi_static_limit_n, "{e:?}");
+        }
+    }
+}

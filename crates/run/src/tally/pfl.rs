@@ -3,7 +3,7 @@
 //! contact force against the region's quasi-static limit (docs/safety.md, "Power and force
 //! limiting").
 
-use std::collections::{BTreeMap, VecDeque};
+use std::collections::{BTreeMap, BTreeSet, VecDeque};
 
 use nalgebra::{DMatrix, DVector, Matrix3xX, Matrix6xX, Point3, Vector3};
 use workcell_model::{BodyId, Data, Model};
@@ -81,13 +81,16 @@ impl JointState {
 /// does not drive the contact: the person runs into it.
 const ROBOT_STILL: f64 = 0.01;
 
-/// A person part moving into the robot faster than this (m/s) drives the contact itself.
-const PERSON_PUSHING: f64 = 0.01;
+/// A person part moving along the contact normal faster than this (m/s) is not at rest
+/// against the robot: moving in, it drives the contact itself; moving out, it springs back
+/// from an impact.
+const PERSON_MOVING: f64 = 0.01;
 
-/// A contact with a person that goes on: its event, region, and the forces of the last
-/// window.
+/// A contact with a person that goes on: its event, the part scored and its region, and
+/// the forces of the last window.
 struct Touch {
     event: usize,
+    part: usize,
     region: BodyRegion,
     forces: VecDeque<f64>,
 }
@@ -116,30 +119,40 @@ impl PflAssessment {
     }
 
     /// Takes in the contact forces of the step at `now`: per robot body and person
-    /// touching, the force summed over the person's parts, averaged over [`FORCE_WINDOW`];
+    /// touching, the force on the part the touch was scored for (each part against its own
+    /// region's limit; forces on other parts are not added to it), averaged over [`FORCE_WINDOW`];
     /// once a touch has lasted a window, its largest average is its sustained force, held
-    /// to the region's quasi-static limit. A scripted person does not yield: while one of
-    /// its parts moves into the robot the force is the script's push, not the robot's, and
-    /// the window starts again.
+    /// to the region's quasi-static limit. A quasi-static contact is one at rest: while the
+    /// part moves along the normal (a scripted person pushing on, which does not yield, or a
+    /// person of mass springing back from an impact) the force is a push or an impact's, not
+    /// a sustained one, and the window starts again.
     pub fn forces(&mut self, scene: &Scene, sim: &Simulation, now: f64) {
-        // Per (body, person): the summed force, and whether the person pushes.
+        // Per (body, person): the force on the part scored (each part against its own
+        // region's limit), and whether the part moves along the normal; a touch whose part has let go
+        // while another part of the person still touches the body goes on unmeasured.
         let mut forces: BTreeMap<(BodyId, usize), (f64, bool)> = BTreeMap::new();
+        let mut touching: BTreeSet<(BodyId, usize)> = BTreeSet::new();
         for contact in sim.contacts() {
             if let ObjectId::Person { person, part } = contact.other {
+                let key = (contact.body, person);
+                touching.insert(key);
+                if self.touching.get(&key).is_none_or(|t| t.part != part) {
+                    continue;
+                }
                 let touch = part_contact(scene, sim, (person, part), contact, now);
-                let pushing = touch.part_velocity.dot(&touch.normal) > PERSON_PUSHING;
-                let entry = forces.entry((contact.body, person)).or_insert((0.0, false));
+                let moving = touch.part_velocity.dot(&touch.normal).abs() > PERSON_MOVING;
+                let entry = forces.entry(key).or_insert((0.0, false));
                 entry.0 += contact.force;
-                entry.1 |= pushing;
+                entry.1 |= moving;
             }
         }
-        self.touching.retain(|key, _| forces.contains_key(key));
+        self.touching.retain(|key, _| touching.contains(key));
         let window = ((FORCE_WINDOW / scene.step).round() as usize).max(1);
-        for (key, (force, pushing)) in forces {
+        for (key, (force, moving)) in forces {
             let Some(touch) = self.touching.get_mut(&key) else {
                 continue;
             };
-            if pushing {
+            if moving {
                 touch.forces.clear();
                 continue;
             }
@@ -211,6 +224,7 @@ impl PflAssessment {
             (contact.body, person),
             Touch {
                 event: self.events.len(),
+                part,
                 region,
                 forces: VecDeque::new(),
             },
