@@ -31,6 +31,8 @@ pub enum ObstacleKind {
     Person,
     /// An object that is not a person (a box, a fixture, a tool).
     Object,
+    /// Space no camera sees where a person may be (the cell's occupancy).
+    Unseen,
 }
 
 /// What perception last told the controller.
@@ -42,4 +44,8 @@ pub struct ObstacleEstimate {
     pub points: Vec<ControlPointEstimate>,
     /// Perception's own request to stop the arm (it cannot trust or see enough), if any.
     pub stop: Option<SafeStopReason>,
+    /// From the whole cell's occupancy, when it is kept: per robot capsule its nearest
+    /// voxel where a person may be. For the speed and separation supervisor; the
+    /// controllers act on `points`.
+    pub cell: Vec<ControlPointEstimate>,
 }

@@ -173,6 +173,7 @@ fn avoiding(sim: &Simulation) -> (CartesianImpedance, Point3<f64>, ObstacleEstim
             kind: ObstacleKind::Unknown,
         }],
         stop: None,
+        cell: Vec::new(),
     };
     (controller, home, estimate)
 }

@@ -142,6 +142,7 @@ fn a_silent_camera_source_stops_the_arm_where_it_is() {
         frame_time: 0.0,
         points: Vec::new(),
         stop: None,
+        cell: Vec::new(),
     };
     let mut moving = 0.0;
     run(&mut sim, &mut controller, 201, Some(&estimate), |c, out| {

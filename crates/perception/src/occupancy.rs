@@ -166,6 +166,9 @@ struct ViewTable {
 
 const NOT_IN_VIEW: u32 = u32::MAX;
 
+/// The edge of the blocks the nearest-hazard search skips through (voxels).
+pub const BLOCK: usize = 8;
+
 impl ViewTable {
     fn new(volume: &MonitoredVolume, camera: &CameraModel, image: &SampledImage) -> Self {
         let (stride, columns, rows) = (image.stride.max(1), image.columns, image.rows);
@@ -239,6 +242,8 @@ pub struct CellOccupancy {
     voxels: Vec<Voxel>,
     hazard: Vec<bool>,
     scratch: Vec<bool>,
+    /// Per block of [`BLOCK`]³ voxels, whether it holds hazard.
+    block_hazard: Vec<bool>,
     /// The hazard's spread (m) owed to the elapsed time, not yet a whole voxel.
     spread: f64,
     /// When the last frame was taken in (s); `None` before the first.
@@ -253,7 +258,7 @@ impl CellOccupancy {
         settings: OccupancySettings,
     ) -> Self {
         let n = volume.len();
-        CellOccupancy {
+        let mut occupancy = CellOccupancy {
             dims: volume.dims(),
             volume,
             settings,
@@ -262,9 +267,12 @@ impl CellOccupancy {
             voxels: vec![Voxel::Unknown; n],
             hazard: vec![true; n],
             scratch: vec![false; n],
+            block_hazard: Vec::new(),
             spread: 0.0,
             time: None,
-        }
+        };
+        occupancy.index_blocks();
+        occupancy
     }
 
     pub fn volume(&self) -> &MonitoredVolume {
@@ -321,6 +329,7 @@ impl CellOccupancy {
         }
         self.take_out_robot(capsules, robot_margin);
         self.update_hazard(time);
+        self.index_blocks();
     }
 
     /// Marks the voxels whose centres lie in the inflated capsules as the robot.
@@ -426,21 +435,72 @@ impl CellOccupancy {
 
     /// The nearest hazard voxel's centre to the capsule `a`–`b` of `radius` (m), and its
     /// distance from the capsule's surface (m; negative inside), or `None` without hazard.
+    /// Blocks of [`BLOCK`]³ voxels are searched nearest first, and a block that cannot hold
+    /// a nearer voxel than the best found is passed over.
     pub fn nearest_hazard(
         &self,
         a: &Point3<f64>,
         b: &Point3<f64>,
         radius: f64,
     ) -> Option<(f64, Point3<f64>)> {
+        let volume = &self.volume;
+        let [nx, ny, nz] = self.dims;
+        let blocks = [nx, ny, nz].map(|n| n.div_ceil(BLOCK));
+        let edge = BLOCK as f64 * volume.voxel;
+        let block_radius = 0.5 * 3f64.sqrt() * edge;
+        let mut order: Vec<(f64, [usize; 3])> = Vec::new();
+        for (bk, bj, bi) in (0..blocks[2])
+            .flat_map(|k| (0..blocks[1]).flat_map(move |j| (0..blocks[0]).map(move |i| (k, j, i))))
+        {
+            if !self.block_hazard[(bk * blocks[1] + bj) * blocks[0] + bi] {
+                continue;
+            }
+            let centre = Point3::new(
+                volume.min.x + (bi as f64 + 0.5) * edge,
+                volume.min.y + (bj as f64 + 0.5) * edge,
+                volume.min.z + (bk as f64 + 0.5) * edge,
+            );
+            let d = (centre - closest_on_segment(&centre, a, b)).norm() - block_radius;
+            order.push((d.max(0.0), [bi, bj, bk]));
+        }
+        order.sort_by(|x, y| x.0.total_cmp(&y.0));
         let mut best: Option<(f64, Point3<f64>)> = None;
-        for (index, _) in self.hazard.iter().enumerate().filter(|(_, h)| **h) {
-            let p = self.volume.centre(index);
-            let d2 = (p - closest_on_segment(&p, a, b)).norm_squared();
-            if best.is_none_or(|(d, _)| d2 < d) {
-                best = Some((d2, p));
+        for (bound, [bi, bj, bk]) in order {
+            if best.is_some_and(|(d2, _)| bound * bound > d2) {
+                break;
+            }
+            for k in bk * BLOCK..((bk + 1) * BLOCK).min(nz) {
+                for j in bj * BLOCK..((bj + 1) * BLOCK).min(ny) {
+                    for i in bi * BLOCK..((bi + 1) * BLOCK).min(nx) {
+                        let index = volume.index([i, j, k]);
+                        if !self.hazard[index] {
+                            continue;
+                        }
+                        let p = volume.centre(index);
+                        let d2 = (p - closest_on_segment(&p, a, b)).norm_squared();
+                        if best.is_none_or(|(d, _)| d2 < d) {
+                            best = Some((d2, p));
+                        }
+                    }
+                }
             }
         }
         best.map(|(d2, p)| (d2.sqrt() - radius, p))
+    }
+
+    /// Marks the blocks holding hazard.
+    fn index_blocks(&mut self) {
+        let [nx, ny, nz] = self.dims;
+        let blocks = [nx, ny, nz].map(|n| n.div_ceil(BLOCK));
+        self.block_hazard.clear();
+        self.block_hazard.resize(blocks.iter().product(), false);
+        for (index, &h) in self.hazard.iter().enumerate() {
+            if h {
+                let (i, j, k) = (index % nx, (index / nx) % ny, index / (nx * ny));
+                let block = ((k / BLOCK) * blocks[1] + j / BLOCK) * blocks[0] + i / BLOCK;
+                self.block_hazard[block] = true;
+            }
+        }
     }
 
     /// How many voxels are in each state: unknown, robot, static, free, occupied.

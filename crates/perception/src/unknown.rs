@@ -71,6 +71,18 @@ impl SampledImage {
         self.ranges.resize(n, 0.0);
     }
 
+    /// The states and ranges alone, without the pixels' unit rays (a copy to hand on).
+    pub fn without_rays(&self) -> SampledImage {
+        SampledImage {
+            stride: self.stride,
+            columns: self.columns,
+            rows: self.rows,
+            states: self.states.clone(),
+            ranges: self.ranges.clone(),
+            directions: Vec::new(),
+        }
+    }
+
     /// Sets the state and range of the `k`-th sampled pixel (row-major).
     pub fn set_at(&mut self, k: usize, state: PixelState, range: f32) {
         self.states[k] = state;

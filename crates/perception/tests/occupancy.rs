@@ -251,6 +251,29 @@ fn the_hazard_keeps_hidden_space_near_a_reading_and_lets_space_seen_free_stay_fr
 }
 
 #[test]
+fn the_nearest_hazard_to_a_capsule_is_the_nearest_of_all_hazard_voxels() {
+    let cell = cell();
+    let occupancy = cell.occupancy(&[0], 0.0, None);
+    let volume = *occupancy.volume();
+    for c in &cell.capsules {
+        let (distance, voxel) = occupancy.nearest_hazard(&c.a, &c.b, c.radius).unwrap();
+        let brute = (0..volume.len())
+            .filter(|&i| occupancy.hazard()[i])
+            .map(|i| {
+                let p = volume.centre(i);
+                (p - workcell_model::closest_on_segment(&p, &c.a, &c.b)).norm() - c.radius
+            })
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            (distance - brute).abs() < 1e-12,
+            "{distance} against {brute}"
+        );
+        let d = (voxel - workcell_model::closest_on_segment(&voxel, &c.a, &c.b)).norm();
+        assert!((d - c.radius - distance).abs() < 1e-12);
+    }
+}
+
+#[test]
 fn a_volume_that_makes_no_sense_is_refused_with_why() {
     let p = Point3::new;
     let too_small = MonitoredVolume::new(p(0.0, 0.0, 0.0), p(1.0, 1.0, 1.0), 0.0);

@@ -240,5 +240,6 @@ fn estimate_of(
             PerceptionStop::UnknownZone => SafeStopReason::UnknownZone,
             PerceptionStop::Calibration => SafeStopReason::Calibration,
         }),
+        cell: Vec::new(),
     }
 }

@@ -3,7 +3,8 @@
 
 use crate::reader::Table;
 use crate::types::{
-    BackgroundSource, CalibrationSetting, Camera, PerceptionConfig, StickConfig, UnknownSetting,
+    BackgroundSource, CalibrationSetting, Camera, CellVolume, PerceptionConfig, StickConfig,
+    UnknownSetting,
 };
 
 /// `[perception]` (every key at its default when absent); `declared` names every
@@ -107,6 +108,7 @@ fn perception(
     let stick = t
         .sub_table("stick", "[perception.stick]", stick_config)
         .map(|s| s.unwrap_or(d.stick));
+    let cell = t.sub_table("cell", "[perception.cell]", cell_volume);
     Some(PerceptionConfig {
         cameras: camera_list?,
         stride: stride?,
@@ -133,6 +135,41 @@ fn perception(
         calibration_check: calibration_check?,
         calibration_threshold: calibration_threshold?,
         stick: stick?,
+        cell: cell?,
+    })
+}
+
+/// `[perception.cell]`: the monitored volume's corners (both or neither) and voxel edge.
+fn cell_volume(t: &Table<'_, '_>) -> Option<CellVolume> {
+    let d = CellVolume::default();
+    let (lo, hi) = CellVolume::VOXEL_RANGE;
+    let voxel = t.in_range("voxel", Some(d.voxel), lo, hi);
+    let corner = |key: &str| match t.opt_fixed(key, 3) {
+        Some((v, _)) => Some(Some([v[0], v[1], v[2]])),
+        None if t.contains(key) => None,
+        None => Some(None),
+    };
+    let (min, max) = (corner("min"), corner("max"));
+    let (min, max) = (min?, max?);
+    match (min, max) {
+        (Some(a), Some(b)) if (0..3).any(|k| b[k] <= a[k]) => {
+            let span = t.raw("max").map_or(t.span(), |v| v.1);
+            t.error(&span, "`max` must lie above `min` on every axis");
+            return None;
+        }
+        (Some(_), None) | (None, Some(_)) => {
+            t.error(
+                &t.span(),
+                "give both `min` and `max`, or neither (a volume about the robot's base)",
+            );
+            return None;
+        }
+        _ => {}
+    }
+    Some(CellVolume {
+        min,
+        max,
+        voxel: voxel?,
     })
 }
 

@@ -1,7 +1,7 @@
 //! `[ssm]`: speed and separation monitoring.
 
 use crate::reader::Table;
-use crate::types::SsmSettings;
+use crate::types::{SsmSettings, SsmSource};
 
 /// `[ssm]` (every key at its default when absent); `None` after an error.
 pub(super) fn section(root: &Table<'_, '_>) -> Option<SsmSettings> {
@@ -40,6 +40,11 @@ pub(super) fn section(root: &Table<'_, '_>) -> Option<SsmSettings> {
     let hysteresis = t.non_negative("hysteresis", d.hysteresis);
     let hold = t.non_negative("hold", d.hold);
     let violation_speed = t.non_negative("violation_speed", d.violation_speed);
+    let source = t.choice(
+        "source",
+        Some(d.source),
+        &[("zones", SsmSource::Zones), ("cell", SsmSource::Cell)],
+    );
     t.finish();
     if let (Some(Some(_)), Some(None)) = (stopping_distance, stopping_time) {
         let span = t.raw("stopping_distance").map_or(t.span(), |v| v.1);
@@ -67,5 +72,6 @@ pub(super) fn section(root: &Table<'_, '_>) -> Option<SsmSettings> {
         hysteresis: hysteresis?,
         hold: hold?,
         violation_speed: violation_speed?,
+        source: source?,
     })
 }

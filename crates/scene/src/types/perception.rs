@@ -41,6 +41,48 @@ pub struct PerceptionConfig {
     pub calibration_threshold: f64,
     /// The stick detector of Wang et al. (seed 000; `[perception.stick]`).
     pub stick: StickConfig,
+    /// The cell's occupancy over a monitored volume (`[perception.cell]`), when given.
+    pub cell: Option<CellVolume>,
+}
+
+/// `[perception.cell]`: the monitored volume of the cell's occupancy (docs/perception.md,
+/// "Cell occupancy"): its corners (m, world; `None`: about the robot's base, see
+/// [`CellVolume::around`]) and its voxel edge (m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellVolume {
+    pub min: Option<[f64; 3]>,
+    pub max: Option<[f64; 3]>,
+    pub voxel: f64,
+}
+
+impl CellVolume {
+    pub const DEFAULT_VOXEL: f64 = 0.05;
+    /// The voxel edges allowed (m).
+    pub const VOXEL_RANGE: (f64, f64) = (0.02, 0.1);
+    /// The default volume reaches this far (m) from the base on either side, and this high.
+    pub const DEFAULT_HALF_WIDTH: f64 = 2.0;
+    pub const DEFAULT_HEIGHT: f64 = 2.5;
+
+    /// The corners, the missing ones about a robot base at `base` (x, y): the floor up to
+    /// [`CellVolume::DEFAULT_HEIGHT`], [`CellVolume::DEFAULT_HALF_WIDTH`] to either side.
+    pub fn around(&self, base: [f64; 2]) -> ([f64; 3], [f64; 3]) {
+        let w = Self::DEFAULT_HALF_WIDTH;
+        (
+            self.min.unwrap_or([base[0] - w, base[1] - w, 0.0]),
+            self.max
+                .unwrap_or([base[0] + w, base[1] + w, Self::DEFAULT_HEIGHT]),
+        )
+    }
+}
+
+impl Default for CellVolume {
+    fn default() -> Self {
+        CellVolume {
+            min: None,
+            max: None,
+            voxel: Self::DEFAULT_VOXEL,
+        }
+    }
 }
 
 /// `[perception.stick]`: the colour band (OpenCV HSV scales) and the endpoint search.
@@ -102,6 +144,7 @@ impl Default for PerceptionConfig {
             calibration_check: CalibrationSetting::Start,
             calibration_threshold: 0.01,
             stick: StickConfig::default(),
+            cell: None,
         }
     }
 }

@@ -39,6 +39,20 @@ pub struct SsmSettings {
     /// A robot point moving towards a person faster than this (m/s) while S < S_p is a
     /// violation.
     pub violation_speed: f64,
+    /// Where the supervisor's separations come from with cameras.
+    pub source: SsmSource,
+}
+
+/// `[ssm] source`: what the supervisor measures S from when perception reads cameras
+/// (docs/safety.md, "The supervisor").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SsmSource {
+    /// The controller's zones: the nearest point each control point's zone holds.
+    #[default]
+    Zones,
+    /// The whole cell: per robot capsule, the nearest voxel of the cell's occupancy where a
+    /// person may be (occupied, or unknown and reachable).
+    Cell,
 }
 
 impl SsmSettings {
@@ -66,6 +80,7 @@ impl Default for SsmSettings {
             hysteresis: 0.05,
             hold: 0.5,
             violation_speed: 0.01,
+            source: SsmSource::Zones,
         }
     }
 }
