@@ -128,7 +128,9 @@ impl<'s> Run<'s> {
             self.protective_stop(verdict);
         }
         if let Some(ssm) = &mut tally.ssm {
-            ssm.verdict(time, self.scene.step, verdict);
+            let unseen =
+                (self.supervised.as_ref()).is_some_and(|s| s.supervision.limited_by_unseen());
+            ssm.verdict(time, self.scene.step, verdict, unseen);
             ssm.judge(self.model, &self.sim);
         }
         tally.control(&self.output);

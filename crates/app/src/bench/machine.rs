@@ -146,7 +146,7 @@ fn perception_alone(args: &BenchRequest, say: &mut dyn FnMut(String)) -> Result<
     let (mut scene, sim) = cell_with_camera(&args.scene, &AVOIDING.map(String::from))?;
     scene.perception.cameras = vec![0];
     let assembly = Assembly::new(&scene)?;
-    let ObstacleSource::Perception { mut pipelines } = assembly.obstacles else {
+    let ObstacleSource::Perception { mut pipelines, .. } = assembly.obstacles else {
         return Err("the scene's camera is not read by perception".to_string());
     };
     let (camera, pipeline) = pipelines.first_mut().ok_or("no perception pipeline")?;

@@ -93,7 +93,7 @@ impl Assembly {
             stale_after,
             ee_reference.end_time(),
         )?;
-        let obstacles = obstacles::obstacle_source(scene);
+        let obstacles = obstacles::obstacle_source(scene)?;
         let layout = Layout {
             signals: matches!(
                 scene.controller,

@@ -4,17 +4,18 @@
 
 use workcell_model::Pose;
 use workcell_perception::{
-    DeclaredBackground, FusionSettings, Perception, RobotMeshes, StickDetector,
+    DeclaredBackground, FusionSettings, MonitoredVolume, Perception, RobotMeshes, StickDetector,
 };
 use workcell_scene::{
     BackgroundSource, CalibrationSetting, EstimateSource, Intrinsics, NoiseSettings, RobotSurface,
-    Scene, Snapshot, UnknownSetting,
+    Scene, Snapshot, SsmSource, UnknownSetting,
 };
 use workcell_sensor::{CameraModel, DepthSensor};
 use workcell_sim::static_snapshot;
 
 use super::parameters::{perception_settings, stick_detector};
 use crate::shared::Kept;
+use crate::sources::cell::{CellEstimator, monitored_volume};
 use crate::sources::ground_truth::GroundTruth;
 use crate::sources::perception::{Fusion, PerceptionReader};
 use crate::sources::stick::StickReader;
@@ -30,6 +31,9 @@ pub enum ObstacleSource {
     /// (their estimates fused).
     Perception {
         pipelines: Vec<(usize, Box<Perception>)>,
+        /// The cell's occupancy over this volume, for the supervisor (`[ssm] source =
+        /// "cell"`, or a `[perception.cell]` given).
+        cell: Option<MonitoredVolume>,
     },
     /// The stick detector of Wang et al. on a camera's colour image; a frame that misses
     /// the stick keeps the last detection for `hold` seconds.
@@ -47,7 +51,9 @@ impl ObstacleSource {
     pub fn cameras(&self) -> Vec<usize> {
         match self {
             ObstacleSource::None | ObstacleSource::GroundTruth => Vec::new(),
-            ObstacleSource::Perception { pipelines } => pipelines.iter().map(|(c, _)| *c).collect(),
+            ObstacleSource::Perception { pipelines, .. } => {
+                pipelines.iter().map(|(c, _)| *c).collect()
+            }
             ObstacleSource::Stick { camera, .. } => vec![*camera],
         }
     }
@@ -64,7 +70,7 @@ impl ObstacleSource {
         match self {
             ObstacleSource::None => "none".to_string(),
             ObstacleSource::GroundTruth => "ground truth (the simulation's geometry)".to_string(),
-            ObstacleSource::Perception { pipelines } => {
+            ObstacleSource::Perception { pipelines, .. } => {
                 let points = pipelines[0].1.control_points().len();
                 let cameras: Vec<String> = pipelines.iter().map(|(c, _)| camera(c)).collect();
                 let p = &scene.perception;
@@ -112,18 +118,26 @@ impl ObstacleSource {
         match self {
             ObstacleSource::None => Feed::None,
             ObstacleSource::GroundTruth => Feed::EveryTick(Box::new(GroundTruth::default())),
-            ObstacleSource::Perception { pipelines } => {
-                let estimator: Box<dyn crate::sources::Estimator> = if pipelines.len() > 1 {
+            ObstacleSource::Perception { pipelines, cell } => {
+                let mut estimator: Box<dyn crate::sources::Estimator> = if pipelines.len() > 1 {
                     Box::new(fusion(scene, &pipelines[0].1))
                 } else {
                     Box::new(Newest)
                 };
+                if let Some(volume) = cell {
+                    let cameras = pipelines.iter().map(|(_, p)| p.camera().clone()).collect();
+                    estimator = Box::new(CellEstimator::new(scene, volume, cameras, estimator));
+                }
                 let readers = pipelines
                     .into_iter()
                     .map(|(camera, pipeline)| {
                         let name = &scene.cameras[camera].name;
-                        let reader: Box<dyn FrameReader> =
-                            Box::new(PerceptionReader::new(pipeline, name));
+                        let reader = PerceptionReader::new(pipeline, name);
+                        let reader: Box<dyn FrameReader> = if cell.is_some() {
+                            Box::new(reader.keeping_cell())
+                        } else {
+                            Box::new(reader)
+                        };
                         (camera, reader)
                     })
                     .collect();
@@ -161,14 +175,14 @@ fn fusion(scene: &Scene, first: &Perception) -> Fusion {
 }
 
 /// The source `scene`'s controller reads, built: `None` when it reads cameras the scene
-/// does not have.
-pub(crate) fn obstacle_source(scene: &Scene) -> ObstacleSource {
-    match scene.obstacle_use().source {
+/// does not have; an error when the cell's monitored volume cannot be made.
+pub(crate) fn obstacle_source(scene: &Scene) -> Result<ObstacleSource, String> {
+    Ok(match scene.obstacle_use().source {
         EstimateSource::None => ObstacleSource::None,
         EstimateSource::GroundTruth => ObstacleSource::GroundTruth,
-        EstimateSource::Perception { whole_arm } => perception_source(scene, whole_arm),
+        EstimateSource::Perception { whole_arm } => perception_source(scene, whole_arm)?,
         EstimateSource::Stick => stick_source(scene),
-    }
+    })
 }
 
 /// The cameras whose frames `scene`'s obstacle source reads (without building it).
@@ -195,12 +209,16 @@ fn believed_model(scene: &Scene, index: usize) -> CameraModel {
 }
 
 /// The depth pipeline of `[perception]` on each of its cameras (none without a camera);
-/// with several, each reports for the fusion.
-fn perception_source(scene: &Scene, whole_arm: bool) -> ObstacleSource {
+/// with several, each reports for the fusion; and the cell's occupancy over them when the
+/// supervisor measures from the whole cell or the scene declares a monitored volume.
+fn perception_source(scene: &Scene, whole_arm: bool) -> Result<ObstacleSource, String> {
     let cameras = &scene.perception.cameras;
     if cameras.is_empty() {
-        return ObstacleSource::None;
+        return Ok(ObstacleSource::None);
     }
+    let cell = (scene.ssm.source == SsmSource::Cell || scene.perception.cell.is_some())
+        .then(|| monitored_volume(scene))
+        .transpose()?;
     // The cameras see the meshes: the calibration check compares with them (their trees
     // built once for every camera).
     let robot_meshes = (scene.robot.seen_as == RobotSurface::Meshes).then(|| {
@@ -234,7 +252,7 @@ fn perception_source(scene: &Scene, whole_arm: bool) -> ObstacleSource {
             (camera, Box::new(pipeline))
         })
         .collect();
-    ObstacleSource::Perception { pipelines }
+    Ok(ObstacleSource::Perception { pipelines, cell })
 }
 
 /// The declared background of camera `index`: the static cell (the floor and the `static`

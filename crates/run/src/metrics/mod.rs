@@ -125,6 +125,9 @@ pub struct SsmMetrics {
     /// Protective stops engaged, and the time spent in them (s).
     pub stops: u64,
     pub stopped_s: f64,
+    /// Of that, the time the margin came from space no camera sees (the cell's occupancy:
+    /// a person may be there).
+    pub stopped_unseen_s: f64,
     /// The mean rate of the reference trajectory (1 without the supervisor).
     pub mean_speed_scale: f64,
     /// When the reference trajectory ends (its own time, s) and when the run got there

@@ -6,6 +6,7 @@
 //! reading once it is due (the depth pipeline fuses several cameras there). The frame
 //! pipeline only schedules the cameras: it knows no source.
 
+pub(crate) mod cell;
 pub(crate) mod ground_truth;
 pub(crate) mod perception;
 pub(crate) mod stick;

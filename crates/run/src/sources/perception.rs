@@ -6,12 +6,12 @@
 use std::any::Any;
 use std::sync::Arc;
 
-use nalgebra::DVector;
+use nalgebra::{DVector, Point3};
 use workcell_control::{ControlPointEstimate, ObstacleEstimate, ObstacleKind, SafeStopReason};
 use workcell_model::{Data, Model, PosedCapsule};
 use workcell_perception::{
     CameraView, ControlPoint, FusionSettings, Perception, PerceptionOutput, PerceptionStop,
-    PointEstimate, SelfFilter, fuse,
+    PointEstimate, SampledImage, SelfFilter, fuse,
 };
 use workcell_sensor::{CameraModel, Frame};
 use workcell_sim::Simulation;
@@ -29,6 +29,9 @@ pub(crate) struct PerceptionReader {
     /// reading, which also keeps its frame's depth image for the fusion; and its name, which
     /// its readings are recorded under.
     fused: Option<(Arc<CameraModel>, Arc<str>)>,
+    /// Each reading keeps its frame's sampled image and foreground for the cell's
+    /// occupancy.
+    keep_cell: bool,
 }
 
 impl PerceptionReader {
@@ -43,7 +46,14 @@ impl PerceptionReader {
             pipeline,
             ee_point,
             fused,
+            keep_cell: false,
         }
+    }
+
+    /// The reader, its readings keeping what the cell's occupancy needs.
+    pub fn keeping_cell(mut self) -> Self {
+        self.keep_cell = true;
+        self
     }
 }
 
@@ -71,8 +81,15 @@ impl FrameReader for PerceptionReader {
             .find(|p| p.control_point == self.ee_point && !p.unseen)
             .zip(truth)
             .map(|(ee, truth)| (ee.distance.direct - truth).abs());
+        let cell = self.keep_cell.then(|| {
+            (
+                self.pipeline.sampled_image().without_rays(),
+                self.pipeline.foreground().to_vec(),
+            )
+        });
         Box::new(Perceived {
             estimate: estimate_of(output.frame_time, &output.points, output.stop),
+            cell,
             view: self
                 .fused
                 .as_ref()
@@ -84,6 +101,16 @@ impl FrameReader for PerceptionReader {
 }
 
 impl Perceived {
+    /// The frame's sampled image and foreground for the cell's occupancy, when the reading
+    /// kept them and the camera can be trusted (not blinded, frozen or miscalibrated).
+    pub(super) fn cell(&self) -> Option<(&SampledImage, &[Point3<f64>])> {
+        if self.output.health.fault.is_some() || self.output.calibration_fault {
+            return None;
+        }
+        let (image, foreground) = self.cell.as_ref()?;
+        Some((image, foreground))
+    }
+
     /// The reading as the fusion of several cameras takes it, if it was made for one.
     fn view(&self) -> Option<CameraView<'_>> {
         let (camera, depth, _) = self.view.as_ref()?;
@@ -96,7 +123,7 @@ impl Perceived {
 }
 
 /// What perception made of one frame.
-struct Perceived {
+pub(super) struct Perceived {
     output: PerceptionOutput,
     /// The controller's view of it.
     estimate: ObstacleEstimate,
@@ -104,6 +131,8 @@ struct Perceived {
     /// For the fusion of several cameras: the believed camera, the frame's depth and the
     /// camera's name.
     view: Option<(Arc<CameraModel>, Vec<f32>, Arc<str>)>,
+    /// For the cell's occupancy: the frame's sampled image and foreground readings.
+    cell: Option<(SampledImage, Vec<Point3<f64>>)>,
 }
 
 impl Reading for Perceived {

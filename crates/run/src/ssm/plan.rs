@@ -6,7 +6,7 @@ use nalgebra::DVector;
 use workcell_control::StopProfile;
 use workcell_model::Data;
 use workcell_safety::{BrakeEstimate, HumanSpeed, SsmParameters, Stopping, SupervisorSettings};
-use workcell_scene::{Scene, SsmSettings};
+use workcell_scene::{Scene, SsmSettings, SsmSource};
 
 use crate::stopping::{longest_controlled_stop, stop_profile, stop_test, stopping_table};
 
@@ -43,6 +43,8 @@ pub struct SsmPlan {
     pub stale_after: Option<f64>,
     /// When the reference trajectory ends (s of its own time), if there is one.
     pub task_end: Option<f64>,
+    /// Where the separations come from: the controller's zones or the whole cell.
+    pub source: SsmSource,
     /// How the protective stop brakes, and each joint's speed limit.
     pub profile: StopProfile,
     velocity_limits: Vec<f64>,
@@ -62,6 +64,13 @@ impl SsmPlan {
         let s: &SsmSettings = &scene.ssm;
         if !s.enabled && scene.people.is_empty() {
             return Ok(None);
+        }
+        if s.source == SsmSource::Cell && cameras.is_empty() {
+            return Err(
+                "[ssm] source = \"cell\" needs cameras read by perception (a controller \
+                 that avoids what perception sees, and [perception] cameras)"
+                    .to_string(),
+            );
         }
         let reaction_time = s.reaction_time.unwrap_or_else(|| {
             scene.step
@@ -138,6 +147,7 @@ impl SsmPlan {
             stopping_from,
             stale_after: (!cameras.is_empty()).then_some(stale_after),
             task_end,
+            source: s.source,
             profile: stop_profile(&scene.robot.braking),
             velocity_limits: scene
                 .robot

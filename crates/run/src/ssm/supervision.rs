@@ -8,6 +8,7 @@ use workcell_control::{
 };
 use workcell_model::{Data, Model};
 use workcell_safety::{Separation, Supervisor, Verdict};
+use workcell_scene::SsmSource;
 
 use super::SsmPlan;
 
@@ -31,6 +32,9 @@ pub(crate) struct Supervision {
     plan: SsmPlan,
     data: Data,
     separations: Vec<Separation>,
+    /// Per separation, whether it is from space no camera sees.
+    unseen: Vec<bool>,
+    limited_by_unseen: bool,
 }
 
 impl Supervision {
@@ -43,6 +47,8 @@ impl Supervision {
             plan: plan.clone(),
             data: Data::new(model),
             separations: Vec::new(),
+            unseen: Vec::new(),
+            limited_by_unseen: false,
         }
     }
 
@@ -60,6 +66,7 @@ impl Supervision {
         time: f64,
     ) -> Verdict {
         self.separations.clear();
+        self.unseen.clear();
         let measured = self.supervisor.settings.parameters.human_speed.measured;
         let blind = self.stale_after.is_some_and(|limit| {
             estimate.is_none_or(|e| {
@@ -73,11 +80,11 @@ impl Supervision {
         } else if let Some(estimate) = estimate {
             let brake = Some(self.plan.brake_estimate(qd));
             model.forward_kinematics(&mut self.data, q);
-            for p in estimate
-                .points
-                .iter()
-                .filter(|p| p.kind != ObstacleKind::Object)
-            {
+            let points = match self.plan.source {
+                SsmSource::Zones => &estimate.points,
+                SsmSource::Cell => &estimate.cell,
+            };
+            for p in points.iter().filter(|p| p.kind != ObstacleKind::Object) {
                 let point = self.data.body_pose(p.body) * p.offset;
                 let v = model.point_velocity(&self.data, p.body, &point, qd);
                 let towards = p.obstacle - point;
@@ -88,9 +95,22 @@ impl Supervision {
                     human_speed: measured.then(|| speed_towards(&p.obstacle_velocity, &-towards)),
                     brake,
                 });
+                self.unseen.push(p.kind == ObstacleKind::Unseen);
             }
         }
-        self.supervisor.update(time, &self.separations)
+        let verdict = self.supervisor.update(time, &self.separations);
+        // What sets the margin: unseen space, or something seen.
+        let settings = &self.supervisor.settings;
+        self.limited_by_unseen = (self.separations.iter().zip(&self.unseen))
+            .map(|(s, unseen)| (s.distance - settings.terms(s).total, *unseen))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .is_some_and(|(_, unseen)| unseen);
+        verdict
+    }
+
+    /// The last verdict's margin came from space no camera sees (the cell's occupancy).
+    pub fn limited_by_unseen(&self) -> bool {
+        self.limited_by_unseen
     }
 
     /// Acts on the controller's `output` for `verdict`: while the protective stop holds,

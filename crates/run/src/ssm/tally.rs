@@ -25,6 +25,8 @@ pub(crate) struct SsmTally {
     min_margin: Option<(f64, f64)>,
     min_moving_margin: Option<f64>,
     stopped_ticks: u64,
+    /// Ticks stopped with the margin set by space no camera sees.
+    stopped_unseen_ticks: u64,
     rate_sum: f64,
     ticks: u64,
     task_completed: Option<f64>,
@@ -54,6 +56,7 @@ impl SsmTally {
             min_margin: None,
             min_moving_margin: None,
             stopped_ticks: 0,
+            stopped_unseen_ticks: 0,
             rate_sum: 0.0,
             ticks: 0,
             task_completed: None,
@@ -65,14 +68,16 @@ impl SsmTally {
     }
 
     /// Takes in the supervisor's verdict of the tick that started at `time` (`None` when
-    /// the supervisor is off); the task is done once the reference's phase at the end of
-    /// the tick's step has reached its end.
-    pub fn verdict(&mut self, time: f64, step: f64, verdict: Option<Verdict>) {
+    /// the supervisor is off), and whether its margin came from space no camera sees; the
+    /// task is done once the reference's phase at the end of the tick's step has reached
+    /// its end.
+    pub fn verdict(&mut self, time: f64, step: f64, verdict: Option<Verdict>, unseen: bool) {
         self.ticks += 1;
         let (phase, rate, stopped) =
             verdict.map_or((time, 1.0, false), |v| (v.phase, v.rate, v.stopped));
         self.rate_sum += rate;
         self.stopped_ticks += u64::from(stopped);
+        self.stopped_unseen_ticks += u64::from(stopped && unseen);
         self.stopped_since = match (stopped, self.stopped_since) {
             (true, None) => Some(time),
             (true, since) => since,
@@ -200,6 +205,7 @@ impl SsmTally {
             min_moving_margin_m: self.min_moving_margin,
             stops,
             stopped_s: self.stopped_ticks as f64 * step,
+            stopped_unseen_s: self.stopped_unseen_ticks as f64 * step,
             mean_speed_scale: if self.ticks > 0 {
                 self.rate_sum / self.ticks as f64
             } else {
