@@ -15,9 +15,13 @@ pub struct HumanSpeed {
 }
 
 impl HumanSpeed {
-    /// The speed assumed at `separation` (m), given the speed measured towards the robot.
-    pub fn at(&self, separation: f64, measured: Option<f64>) -> f64 {
-        let standard = if separation <= self.reach_range {
+    /// The speed assumed at `separation` (m) over `horizon` (s, T_r + T_s), given the speed
+    /// measured towards the robot: the hand's speed as soon as a person walking at the
+    /// walking speed could come within the reach range in that time (the rule applied
+    /// ahead, not only once the person is within reach), else the walking speed.
+    pub fn at(&self, separation: f64, measured: Option<f64>, horizon: f64) -> f64 {
+        let closest = separation - self.walking * horizon.max(0.0);
+        let standard = if closest <= self.reach_range {
             self.reaching
         } else {
             self.walking
@@ -75,7 +79,8 @@ pub fn protective_distance(
     human_measured: Option<f64>,
     robot_speed: f64,
 ) -> SeparationTerms {
-    let v_h = p.human_speed.at(separation, human_measured).max(0.0);
+    let horizon = p.reaction_time + p.stopping_time;
+    let v_h = p.human_speed.at(separation, human_measured, horizon).max(0.0);
     let v_r = robot_speed.max(0.0);
     let human = v_h * (p.reaction_time + p.stopping_time);
     let robot_reaction = v_r * p.reaction_time;

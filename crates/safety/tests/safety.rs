@@ -65,9 +65,14 @@ fn each_term_of_the_protective_distance_alone() {
         close(far.human, 1.6 * 0.4) && close(far.total, 0.64),
         "{far:?}"
     );
-    // Within reach range the hand's 2.0 m/s.
+    // Within reach range the hand's 2.0 m/s; and ahead of it, as soon as a walk at
+    // 1.6 m/s could bring the person within reach during T_r + T_s (0.5 + 1.6 · 0.4 m).
     let near = protective_distance(&p, 0.4, None, 0.0);
     assert!(close(near.human, 2.0 * 0.4), "{near:?}");
+    let ahead = protective_distance(&p, 1.14, None, 0.0);
+    assert!(close(ahead.human, 2.0 * 0.4), "{ahead:?}");
+    let beyond = protective_distance(&p, 1.15, None, 0.0);
+    assert!(close(beyond.human, 1.6 * 0.4), "{beyond:?}");
     // Directed speed: a measured 2.5 m/s is larger and used; a measured 1 m/s is not.
     let directed = SsmParameters {
         human_speed: HumanSpeed {
@@ -398,7 +403,8 @@ fn the_supervisor_takes_t_s_and_s_s_from_the_stop_test_at_the_robot_speed() {
         brake: Some(brake),
         ..moving(0.5)
     });
-    assert!((braked.human - 1.6 * 0.33).abs() < 1e-12, "{braked:?}");
+    // In the 0.33 s a walk brings the person 1 m away within reach: the hand's 2 m/s.
+    assert!((braked.human - 2.0 * 0.33).abs() < 1e-12, "{braked:?}");
     assert!(
         (braked.robot_stopping - 0.5 * 0.13).abs() < 1e-12,
         "{braked:?}"
@@ -429,7 +435,8 @@ fn the_supervisor_slows_stops_and_resumes_with_a_phase_that_never_runs_backwards
         robot_speed_towards: 0.0,
         human_speed: None,
     };
-    // S_p for a robot standing: 1.6 m/s · 0.1 s, or 2.0 m/s · 0.1 s within reach (0.5 m).
+    // S_p for a robot standing: 1.6 m/s · 0.1 s, or 2.0 m/s · 0.1 s once a walk could bring
+    // the person within reach (0.5 m) in the 0.1 s.
     let mut last_phase = 0.0;
     let mut stopped_at = None;
     let mut resumed_at = None;
@@ -451,7 +458,8 @@ fn the_supervisor_slows_stops_and_resumes_with_a_phase_that_never_runs_backwards
         );
         assert!((0.0..=1.0).contains(&verdict.rate));
         last_phase = verdict.phase;
-        let margin = distance - if distance <= 0.5 { 0.2 } else { 0.16 };
+        // The hand's speed from where a walk could reach 0.5 m within T_r (0.1 s).
+        let margin = distance - if distance <= 0.5 + 1.6 * 0.1 { 0.2 } else { 0.16 };
         assert!((verdict.margin - margin).abs() < 1e-12, "at {t}");
         if k == 0 {
             assert_eq!(verdict.rate, 1.0);
