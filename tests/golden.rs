@@ -44,6 +44,7 @@ const SCENES: &[(&str, Option<f64>)] = &[
     ("s023_camera_covered.toml", Some(2.0)),
     ("s023_reach_under_the_arm.toml", Some(2.0)),
     ("s023_walk_in_from_behind.toml", Some(2.7)),
+    ("s024_cell_ssm_walk_in.toml", Some(2.5)),
 ];
 
 /// Golden runs of a scene with `--set` settings: the name of the golden file, the scene,
@@ -206,5 +207,6 @@ golden! {
     s023_camera_covered: "s023_camera_covered",
     s023_reach_under_the_arm: "s023_reach_under_the_arm",
     s023_walk_in_from_behind: "s023_walk_in_from_behind",
+    s024_cell_ssm_walk_in: "s024_cell_ssm_walk_in",
     s002_occluded_box_faults: "s002_occluded_box_faults",
 }

@@ -139,3 +139,37 @@ fn a_worker_with_mass_is_stopped_by_the_held_arm_and_presses_within_the_hands_li
         }
     }
 }
+
+#[test]
+fn the_supervisor_on_the_whole_cell_stops_for_what_no_camera_sees() {
+    // s024: two Kinects, the supervisor on the cell's occupancy. The arm is held at the
+    // start until both cameras have reported and the hold has passed, then works until the
+    // worker comes; the robot never moves into the worker.
+    let short = ["scene.duration=3.5"];
+    let two = run_with("s024_cell_ssm_walk_in.toml", &short);
+    let s = ssm(&two);
+    assert!(s.enabled && s.stops >= 1, "{s:?}");
+    assert!(s.mean_speed_scale > 0.05, "the arm works: {s:?}");
+    assert!(two.pfl.iter().all(|e| e.person_initiated), "{:?}", two.pfl);
+    // The overhead Kinect alone leaves the space behind and beside the robot unseen, joined
+    // to the cell's sides: a person may be coming there, and the arm stays stopped for it.
+    let overhead = run_with(
+        "s024_cell_ssm_walk_in.toml",
+        &["scene.duration=3.5", "perception.cameras=[\"overhead\"]"],
+    );
+    let o = ssm(&overhead);
+    assert!(o.stopped_unseen_s > 3.0, "{o:?}");
+    assert_eq!(o.mean_speed_scale, 0.0, "{o:?}");
+    // On the controllers' zones the same supervisor lets the arm move towards the worker
+    // inside S_p for longer than on the cell.
+    let zones = run_with(
+        "s024_cell_ssm_walk_in.toml",
+        &["scene.duration=3.5", "ssm.source=\"zones\""],
+    );
+    assert!(
+        ssm(&zones).violation_s > s.violation_s,
+        "{:?} {s:?}",
+        ssm(&zones)
+    );
+    assert_eq!(ssm(&zones).stopped_unseen_s, 0.0);
+}

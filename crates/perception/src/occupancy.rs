@@ -7,10 +7,11 @@
 //! the sensor's range, behind a reading from every camera that could see it, or along a ray
 //! that gave no reading where one was due. The robot's inflated capsules are taken out.
 //!
-//! Over frames, the grid keeps the *hazard*: where a person may be. It starts as every unknown
-//! or occupied voxel; each frame it is what is occupied now, and the unknown voxels a person
-//! in the hazard of the frame before (or outside the volume, through its sides and top) could
-//! have reached at the largest speed of a person. A person hidden behind the arm is kept,
+//! Over frames, the grid keeps the *hazard*: where a person may be. It starts as every
+//! occupied voxel and the unknown space joined to the volume's sides and top through unknown
+//! space; each frame it is what is occupied now, and the unknown voxels a person in the hazard
+//! of the frame before (or outside the volume, through its sides and top) could have reached
+//! at the largest speed of a person. A person hidden behind the arm is kept,
 //! while space seen free stays free until something could have walked into it.
 
 use nalgebra::Point3;
@@ -366,11 +367,7 @@ impl CellOccupancy {
     fn update_hazard(&mut self, time: f64) {
         let possible = |v: Voxel| matches!(v, Voxel::Unknown | Voxel::Occupied);
         match self.time {
-            None => {
-                for (h, &v) in self.hazard.iter_mut().zip(&self.voxels) {
-                    *h = possible(v);
-                }
-            }
+            None => self.first_hazard(),
             Some(before) => {
                 self.spread += self.settings.max_person_speed * (time - before).max(0.0);
                 // Where a person may have been, now that some of it is seen.
@@ -390,6 +387,51 @@ impl CellOccupancy {
             }
         }
         self.time = Some(time);
+    }
+
+    /// The hazard of the first frame: what is occupied, and the unknown space a person may
+    /// have come into from outside the volume (its sides and top) through unknown space. A
+    /// pocket of unknown space that seen or occupied voxels and the robot close off (the
+    /// robot's own shadow) holds nobody at the start: the cell is taken to be clear of hidden
+    /// people when the run begins, and a pocket becomes hazard only as a person could reach it.
+    fn first_hazard(&mut self) {
+        let [nx, ny, nz] = self.dims;
+        let volume = self.volume;
+        self.hazard.fill(false);
+        let mut queue: Vec<usize> = Vec::new();
+        for (index, &v) in self.voxels.iter().enumerate() {
+            if v == Voxel::Occupied {
+                self.hazard[index] = true;
+                continue;
+            }
+            let (i, j, k) = (index % nx, (index / nx) % ny, index / (nx * ny));
+            let on_border = i == 0 || j == 0 || i + 1 == nx || j + 1 == ny || k + 1 == nz;
+            if v == Voxel::Unknown && on_border {
+                self.hazard[index] = true;
+                queue.push(index);
+            }
+        }
+        while let Some(index) = queue.pop() {
+            let (i, j, k) = (index % nx, (index / nx) % ny, index / (nx * ny));
+            for (di, dj, dk) in [
+                (-1, 0, 0),
+                (1, 0, 0),
+                (0, -1, 0),
+                (0, 1, 0),
+                (0, 0, -1),
+                (0, 0, 1),
+            ] {
+                let (a, b, c) = (i as i64 + di, j as i64 + dj, k as i64 + dk);
+                if a < 0 || b < 0 || c < 0 || a >= nx as i64 || b >= ny as i64 || c >= nz as i64 {
+                    continue;
+                }
+                let n = volume.index([a as usize, b as usize, c as usize]);
+                if !self.hazard[n] && self.voxels[n] == Voxel::Unknown {
+                    self.hazard[n] = true;
+                    queue.push(n);
+                }
+            }
+        }
     }
 
     /// Grows the hazard by one voxel in every direction (diagonals included: one pass per

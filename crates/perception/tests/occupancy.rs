@@ -232,21 +232,46 @@ fn the_hazard_keeps_hidden_space_near_a_reading_and_lets_space_seen_free_stay_fr
     let occupancy = cell.occupancy(&[0], 1.0 / 30.0, Some(occupancy));
     assert_eq!(occupancy.voxels()[index], Voxel::Unknown);
     assert!(!occupancy.hazard()[index]);
-    // The hidden crate was hazard from the start, and stays so.
+    // A second later a person at 2 m/s could have reached anywhere in the shadow, and the
+    // crate hidden between two readings (screens a hand could be behind).
     let crate_at = occupancy
         .volume()
         .index_of(&Point3::new(0.6, 0.75, 0.325))
         .unwrap();
-    assert!(occupancy.hazard()[crate_at]);
-    // A second later a person at 2 m/s could have reached anywhere in the shadow.
     let mut occupancy = occupancy;
     for frame in 2..32 {
         occupancy = cell.occupancy(&[0], frame as f64 / 30.0, Some(occupancy));
     }
     assert!(occupancy.hazard()[index]);
+    assert!(occupancy.hazard()[crate_at]);
     // Seen free space never is hazard; every occupied voxel is.
     for (h, v) in occupancy.hazard().iter().zip(occupancy.voxels()) {
         assert!(!(*h && *v >= Voxel::Robot && *v <= Voxel::Free) && (*v != Voxel::Occupied || *h));
+    }
+}
+
+#[test]
+fn at_the_start_only_unknown_space_joined_to_the_sides_is_hazard() {
+    let cell = cell();
+    let occupancy = cell.occupancy(&[0], 0.0, None);
+    // Out of the front camera's image, along the volume's side: hazard.
+    let outside = occupancy
+        .volume()
+        .index_of(&Point3::new(1.9, 0.0, 1.9))
+        .unwrap();
+    assert!(occupancy.hazard()[outside]);
+    // The shadow of the ball, closed off by what the camera sees: nobody is hidden there
+    // when the run begins.
+    let shadow = occupancy
+        .volume()
+        .index_of(&Point3::from(BEHIND_BALL))
+        .unwrap();
+    assert_eq!(occupancy.voxels()[shadow], Voxel::Unknown);
+    assert!(!occupancy.hazard()[shadow]);
+    // Every occupied voxel is hazard; no seen voxel is.
+    for (h, v) in occupancy.hazard().iter().zip(occupancy.voxels()) {
+        assert!(*v != Voxel::Occupied || *h);
+        assert!(!*h || matches!(v, Voxel::Unknown | Voxel::Occupied));
     }
 }
 

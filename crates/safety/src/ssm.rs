@@ -80,7 +80,10 @@ pub fn protective_distance(
     robot_speed: f64,
 ) -> SeparationTerms {
     let horizon = p.reaction_time + p.stopping_time;
-    let v_h = p.human_speed.at(separation, human_measured, horizon).max(0.0);
+    let v_h = p
+        .human_speed
+        .at(separation, human_measured, horizon)
+        .max(0.0);
     let v_r = robot_speed.max(0.0);
     let human = v_h * (p.reaction_time + p.stopping_time);
     let robot_reaction = v_r * p.reaction_time;

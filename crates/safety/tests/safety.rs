@@ -459,7 +459,12 @@ fn the_supervisor_slows_stops_and_resumes_with_a_phase_that_never_runs_backwards
         assert!((0.0..=1.0).contains(&verdict.rate));
         last_phase = verdict.phase;
         // The hand's speed from where a walk could reach 0.5 m within T_r (0.1 s).
-        let margin = distance - if distance <= 0.5 + 1.6 * 0.1 { 0.2 } else { 0.16 };
+        let margin = distance
+            - if distance <= 0.5 + 1.6 * 0.1 {
+                0.2
+            } else {
+                0.16
+            };
         assert!((verdict.margin - margin).abs() < 1e-12, "at {t}");
         if k == 0 {
             assert_eq!(verdict.rate, 1.0);
