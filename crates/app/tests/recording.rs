@@ -333,3 +333,33 @@ fn fused_cameras_are_recorded_each_under_its_name_with_their_ages_and_the_unseen
     );
     assert_eq!(rows("/world/coverage/unseen"), 1, "the unseen region, once");
 }
+
+#[test]
+fn the_cells_occupancy_and_tracks_are_recorded_with_each_fused_frame() {
+    let scene = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/s024_cell_ssm_walk_in.toml"
+    );
+    let out = std::env::temp_dir().join(format!("workcell-cell-{}.rrd", std::process::id()));
+    let (code, stdout, stderr) = workcell(&[
+        "run",
+        scene,
+        "--duration",
+        "1.0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(code == 0 || code == 1, "{stdout}{stderr}");
+    let contents = read(&out);
+    std::fs::remove_file(&out).ok();
+    let rows = |entity: &str| contents.rows.get(entity).copied().unwrap_or(0);
+    // The occupancy after every change of a camera's newest reading (both cameras at
+    // 30 Hz, each reading due 33 ticks after its exposure), the unseen space at 5 Hz.
+    let occupied = rows("/world/cell/occupied");
+    assert!((25..=62).contains(&occupied), "{occupied}");
+    assert_eq!(rows("/world/cell/tracks"), occupied);
+    assert_eq!(rows("/world/cell/velocity"), occupied);
+    let unseen = rows("/world/cell/unseen");
+    assert!((4..=6).contains(&unseen), "{unseen}");
+    assert!(contents.blueprint_messages > 0);
+}

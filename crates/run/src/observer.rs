@@ -9,7 +9,7 @@
 
 use nalgebra::DVector;
 use workcell_control::ControlOutput;
-use workcell_perception::{PerceptionOutput, Stick};
+use workcell_perception::{CellOccupancy, PerceptionOutput, Stick, Track};
 use workcell_safety::Verdict;
 use workcell_sensor::Frame;
 use workcell_sim::Simulation;
@@ -135,6 +135,17 @@ pub trait Observer {
         Ok(())
     }
 
+    /// The cell's occupancy and tracks after the frames of `time` (docs/perception.md,
+    /// "Cell occupancy").
+    fn cell(
+        &mut self,
+        _time: f64,
+        _occupancy: &CellOccupancy,
+        _tracks: &[Track],
+    ) -> Result<(), String> {
+        Ok(())
+    }
+
     /// A contact with a person that began at the last step, scored.
     fn pfl(&mut self, _event: &PflEvent) -> Result<(), String> {
         Ok(())
@@ -201,6 +212,15 @@ impl Observer for Watched<'_> {
 
     fn fusion(&mut self, time: f64, fused_age: f64, ages: &[(&str, f64)]) -> Result<(), String> {
         self.recording.fusion(time, fused_age, ages)
+    }
+
+    fn cell(
+        &mut self,
+        time: f64,
+        occupancy: &CellOccupancy,
+        tracks: &[Track],
+    ) -> Result<(), String> {
+        self.recording.cell(time, occupancy, tracks)
     }
 
     fn pfl(&mut self, event: &PflEvent) -> Result<(), String> {

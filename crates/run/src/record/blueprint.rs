@@ -19,6 +19,20 @@ pub(super) fn blueprint(scene: &Scene, layout: &Layout) -> Blueprint {
                 .into()
         })
         .collect();
+    if !scene.cameras.is_empty() {
+        side.push(
+            Spatial3DView::new("what no camera sees")
+                .with_origin("world")
+                .with_contents([
+                    "+ /world/robot/**",
+                    "+ /world/floor/**",
+                    "+ /world/cameras/**",
+                    "+ /world/coverage/**",
+                    "+ /world/cell/unseen/**",
+                ])
+                .into(),
+        );
+    }
     side.push(
         TimeSeriesView::new("distance to obstacles and people (m)")
             .with_origin("plots/distance")
@@ -64,7 +78,16 @@ pub(super) fn blueprint(scene: &Scene, layout: &Layout) -> Blueprint {
     }
     Blueprint::new(
         Horizontal::new([
-            Spatial3DView::new("cell").with_origin("world").into(),
+            // The robot and the people first: the cameras' unseen region and the cell's
+            // unseen hazard, thousands of dots, are in a view of their own.
+            Spatial3DView::new("cell")
+                .with_origin("world")
+                .with_contents([
+                    "+ /world/**",
+                    "- /world/coverage/**",
+                    "- /world/cell/unseen/**",
+                ])
+                .into(),
             Vertical::new(side).into(),
         ])
         .with_column_shares([0.6, 0.4]),

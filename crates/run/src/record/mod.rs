@@ -7,18 +7,24 @@
 //! (pinhole) with `…/depth`, `world/cloud/<camera>` (decimated points coloured by
 //! ground-truth label), `world/closest`, and scalars under `plots/`: `distance/overall`,
 //! `distance/<link>`, `torque/<joint>`, `ee_error_m`; with avoidance also `world/repulsion`
-//! (the repulsive forces as arrows) and `plots/repulsive_force_n`. A blueprint lays out the
-//! 3-D cell, each camera's depth image and one plot view per group.
+//! (the repulsive forces as arrows) and `plots/repulsive_force_n`; with the cell's occupancy
+//! `world/cell/` (occupied voxels, unseen space, tracks). A blueprint lays out the 3-D cell
+//! (the robot and the people first: the cameras' unseen region, `world/coverage/unseen`, and
+//! the cell's unseen hazard, `world/cell/unseen`, are left out of it and have a view of
+//! their own), each camera's depth image and one plot view
+//! per group.
 
 mod blueprint;
 mod cell;
 mod convert;
 mod logs;
+mod occupancy;
 
 use std::path::{Path, PathBuf};
 
 use re_sdk::{RecordingStream, RecordingStreamBuilder};
 use workcell_model::Model;
+use workcell_perception::{CellOccupancy, Track};
 use workcell_scene::Scene;
 use workcell_sensor::{CameraModel, Frame};
 use workcell_sim::Simulation;
@@ -52,6 +58,8 @@ pub struct Recorder {
     interest: Interest,
     /// A file recording: where it is written, and the name it takes when finished.
     file: Option<(PathBuf, PathBuf)>,
+    /// When the cell's unseen space was last logged (s).
+    cell_unseen_at: Option<f64>,
 }
 
 /// The events a recording of `scene` takes: the state every `record_every` ticks, depth
@@ -152,6 +160,7 @@ impl Recorder {
             avoidance: layout.forces,
             interest: interest(scene),
             file,
+            cell_unseen_at: None,
         })
     }
 
@@ -207,6 +216,15 @@ impl Observer for Recorder {
 
     fn fusion(&mut self, time: f64, fused_age: f64, ages: &[(&str, f64)]) -> Result<(), String> {
         self.log_fusion_ages(time, fused_age, ages.iter().copied())
+    }
+
+    fn cell(
+        &mut self,
+        time: f64,
+        occupancy: &CellOccupancy,
+        tracks: &[Track],
+    ) -> Result<(), String> {
+        self.log_occupancy(time, occupancy, tracks)
     }
 
     fn pfl(&mut self, event: &PflEvent) -> Result<(), String> {

@@ -131,6 +131,10 @@ impl Estimator for CellEstimator {
             );
             self.separations()
         });
+        if observer.interest().events {
+            let tracks: Vec<Track> = self.tracker.tracks().copied().collect();
+            observer.cell(at.time, &self.occupancy, &tracks)?;
+        }
         if let Some(estimate) = out {
             estimate.cell = cell;
         }
