@@ -44,8 +44,8 @@ pub struct ObstacleEstimate {
     pub points: Vec<ControlPointEstimate>,
     /// Perception's own request to stop the arm (it cannot trust or see enough), if any.
     pub stop: Option<SafeStopReason>,
-    /// From the whole cell's occupancy, when it is kept: per robot capsule its nearest
-    /// voxel where a person may be. For the speed and separation supervisor; the
-    /// controllers act on `points`.
+    /// For the speed and separation supervisor (the controllers act on `points`): from the
+    /// whole cell's occupancy, when it is kept, per robot capsule its nearest voxel where a
+    /// person may be; from the ground truth, every robot body against every person part.
     pub cell: Vec<ControlPointEstimate>,
 }

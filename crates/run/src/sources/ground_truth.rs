@@ -12,7 +12,9 @@ use super::SimulationReader;
 
 /// The simulation's geometry as the obstacle estimate: for every obstacle part and person
 /// part, the nearest robot point (on its capsule's core segment) and the nearest point of
-/// the part; a person part's point carries the part's scripted velocity there.
+/// the part; a person part's point carries the part's scripted velocity there. For the
+/// supervisor (the estimate's `cell`), the nearest points of every robot body and every
+/// person part: a body moving towards a part it is not the nearest to still counts.
 #[derive(Default)]
 pub(crate) struct GroundTruth {
     /// Every person's parts one step before the estimate's time (kept between ticks).
@@ -21,7 +23,6 @@ pub(crate) struct GroundTruth {
 
 impl SimulationReader for GroundTruth {
     fn estimate(&mut self, sim: &Simulation, time: f64, estimate: &mut ObstacleEstimate) {
-        let capsules = sim.model().capsules();
         let scene = sim.scene();
         estimate.frame_time = time;
         estimate.points.clear();
@@ -39,7 +40,37 @@ impl SimulationReader for GroundTruth {
                 .iter()
                 .map(|figure| figure.parts_at(time - scene.step)),
         );
+        // For the supervisor, every robot body against every person part (the judge's pairs).
+        let mut per_body: BTreeMap<(ObjectId, usize, usize), &PairDistance> = BTreeMap::new();
+        for pair in &sim.distances().pairs {
+            if let ObjectId::Person { .. } = pair.object {
+                let entry = per_body
+                    .entry((pair.object, pair.part, pair.body.0))
+                    .or_insert(pair);
+                if pair.distance < entry.distance {
+                    *entry = pair;
+                }
+            }
+        }
+        estimate.cell.clear();
+        for pair in per_body.values() {
+            let point = self.point(sim, pair);
+            estimate.cell.push(point);
+        }
         for pair in nearest.values() {
+            let point = self.point(sim, pair);
+            estimate.points.push(point);
+        }
+    }
+}
+
+impl GroundTruth {
+    /// The estimate point of `pair`: the robot point on its capsule's core segment, the
+    /// part's nearest point with a person part's scripted velocity there.
+    fn point(&self, sim: &Simulation, pair: &PairDistance) -> ControlPointEstimate {
+        let capsules = sim.model().capsules();
+        let scene = sim.scene();
+        {
             let capsule = &capsules[pair.capsule];
             let local = sim.link_pose(pair.body).inverse() * pair.on_robot;
             let (kind, velocity) = match pair.object {
@@ -51,14 +82,14 @@ impl SimulationReader for GroundTruth {
                 }
                 _ => (ObstacleKind::Object, Vector3::zeros()),
             };
-            estimate.points.push(ControlPointEstimate {
+            ControlPointEstimate {
                 body: pair.body,
                 offset: closest_on_segment(&local, &capsule.a, &capsule.b),
                 obstacle: pair.on_object,
                 distance: pair.distance,
                 obstacle_velocity: velocity,
                 kind,
-            });
+            }
         }
     }
 }

@@ -80,9 +80,12 @@ impl Supervision {
         } else if let Some(estimate) = estimate {
             let brake = Some(self.plan.brake_estimate(qd));
             model.forward_kinematics(&mut self.data, q);
+            // The ground truth gives every robot body against every person part.
+            let truth = self.stale_after.is_none() && !estimate.cell.is_empty();
             let points = match self.plan.source {
-                SsmSource::Zones => &estimate.points,
                 SsmSource::Cell => &estimate.cell,
+                SsmSource::Zones if truth => &estimate.cell,
+                SsmSource::Zones => &estimate.points,
             };
             for p in points.iter().filter(|p| p.kind != ObstacleKind::Object) {
                 let point = self.data.body_pose(p.body) * p.offset;
