@@ -5,6 +5,8 @@
 mod common;
 
 use common::{scene_file, workcell};
+use std::path::Path;
+
 use nalgebra::{Point3, Vector3};
 use workcell_model::{Data, closest_between_segments};
 use workcell_run::coverage::{CoverageSettings, coverage};
@@ -235,4 +237,48 @@ fn over_a_run_the_unseen_points_are_those_of_the_postures_the_robot_took() {
     let (start, sometimes, always, _) = measure(&["controller.kind=none"]);
     assert!(sometimes > always + 0.003, "{sometimes} {always}");
     assert!(always <= start + 1e-9 && sometimes >= start - 0.002);
+}
+
+#[test]
+fn the_sp_envelope_along_the_task_is_seen_by_two_kinects_not_by_one() {
+    let scene =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/s024_cell_ssm_walk_in.toml");
+    let measure = |extra: &[&str]| {
+        let mut args = vec![
+            "coverage",
+            scene.to_str().unwrap(),
+            "--spacing",
+            "0.2",
+            "--set",
+            "scene.duration=1.0",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let (code, stdout, stderr) = workcell(&args);
+        assert_eq!(code, 0, "{stderr}");
+        let json: serde_json::Value = serde_json::from_str(&stdout).expect("JSON");
+        json["envelope"].clone()
+    };
+    let both = measure(&["--envelope"]);
+    let overhead = measure(&["--envelope", "--set", "perception.cameras=[\"overhead\"]"]);
+    // The scene's S_p for a walking person and its 0.5 s stop: about a metre.
+    let reach = both["distance_m"].as_f64().unwrap();
+    assert!((0.9..1.3).contains(&reach), "{reach}");
+    assert_eq!(both["postures"], 10);
+    let seen = |e: &serde_json::Value| e["seen"].as_f64().unwrap();
+    assert!(
+        seen(&both) > 0.95 && seen(&overhead) < 0.8,
+        "{both} {overhead}"
+    );
+    assert_eq!(both["seen_by_height"].as_array().unwrap().len(), 4);
+    // A reach given in metres; a larger one holds more points.
+    let given = measure(&["--envelope", "0.5"]);
+    assert_eq!(given["distance_m"], 0.5);
+    assert!(given["points"].as_u64() < both["points"].as_u64());
+    let (code, _, stderr) = workcell(&["coverage", scene.to_str().unwrap(), "--envelope", "far"]);
+    assert_eq!(code, 2);
+    assert!(
+        stderr.contains("--envelope takes a number of metres"),
+        "{stderr}"
+    );
 }

@@ -34,6 +34,11 @@ pub struct CoverageArgs {
     /// some posture leaves unseen, and which every one does.
     #[arg(long)]
     pub over_run: bool,
+    /// Also the S_p envelope: the space within this reach (m) of the robot along its task
+    /// (the scene is run), and the fraction of it some camera sees, per height band;
+    /// without a value the scene's S_p for a walking person and the longest stop.
+    #[arg(long, value_name = "METRES", num_args = 0..=1, default_missing_value = "auto")]
+    pub envelope: Option<String>,
 }
 
 pub fn run(args: &CoverageArgs) -> Result<(), String> {
@@ -43,7 +48,17 @@ pub fn run(args: &CoverageArgs) -> Result<(), String> {
         height: args.height,
         spacing: args.spacing,
     };
-    let found = measure(&scene, &settings, args.over_run)
+    let envelope = match args.envelope.as_deref() {
+        None => None,
+        Some("auto") => Some(
+            workcell_run::coverage::protective_envelope(&scene)
+                .map_err(|e| format!("{}: {e}", args.scene.display()))?,
+        ),
+        Some(text) => Some(text.parse::<f64>().map_err(|_| {
+            format!("--envelope takes a number of metres (or no value for the scene's S_p), not {text:?}")
+        })?),
+    };
+    let found = measure(&scene, &settings, args.over_run, envelope)
         .map_err(|e| format!("{}: {e}", args.scene.display()))?;
     if args.json {
         say!(

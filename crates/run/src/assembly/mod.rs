@@ -21,6 +21,7 @@ use crate::ssm::SsmPlan;
 use parameters::{impedance_gains, kinematic_control, reference_of, repulsion, safe_stop};
 
 pub use obstacles::ObstacleSource;
+pub(crate) use obstacles::cameras_read;
 
 /// A scene's run, assembled.
 pub struct Assembly {

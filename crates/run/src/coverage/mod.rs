@@ -81,6 +81,94 @@ pub struct Coverage {
     /// Over the postures of a run, if measured: per point, whether some posture left it
     /// unseen by every camera, and whether every posture did.
     pub over_run: Option<OverRun>,
+    /// The S_p envelope, if measured.
+    pub envelope: Option<Envelope>,
+}
+
+/// The S_p envelope: the grid points within `distance` of the robot at one of its
+/// postures along the task (the robot's surface; points inside it left out), where a
+/// person must be seen for speed and separation monitoring to work.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Envelope {
+    /// Its reach from the robot's surface (m), and the postures it was measured over.
+    pub distance: f64,
+    pub postures: usize,
+    /// Per grid point, whether it lies in the envelope.
+    pub inside: Vec<bool>,
+}
+
+impl Coverage {
+    /// The fraction of the envelope's points between heights `low` and `high` (all when
+    /// `None`) that some camera sees (at every posture, when measured over a run); `None`
+    /// without an envelope or without points there.
+    pub fn envelope_seen_between(&self, band: Option<(f64, f64)>) -> Option<f64> {
+        let envelope = self.envelope.as_ref()?;
+        let (mut inside, mut seen) = (0usize, 0usize);
+        for (k, p) in self.points.iter().enumerate() {
+            if !envelope.inside[k] || band.is_some_and(|(lo, hi)| p.z < lo || p.z >= hi) {
+                continue;
+            }
+            inside += 1;
+            let unseen = match &self.over_run {
+                Some(run) => run.unseen_sometimes[k],
+                None => self.seen_by[k] == 0,
+            };
+            seen += usize::from(!unseen);
+        }
+        (inside > 0).then(|| seen as f64 / inside as f64)
+    }
+
+    /// How many grid points the envelope holds.
+    pub fn envelope_points(&self) -> usize {
+        self.envelope
+            .as_ref()
+            .map_or(0, |e| e.inside.iter().filter(|i| **i).count())
+    }
+}
+
+/// The envelope of `distance` (m) about the robot at `postures` over `points`.
+fn envelope_of(
+    scene: &Scene,
+    points: &[Point3<f64>],
+    postures: &[nalgebra::DVector<f64>],
+    distance: f64,
+) -> Envelope {
+    let mut inside = vec![false; points.len()];
+    for q in postures {
+        let capsules = capsules_at(scene, q);
+        for (k, p) in points.iter().enumerate() {
+            if inside[k] {
+                continue;
+            }
+            inside[k] = capsules.iter().any(|c| {
+                let r = c.radius + distance;
+                (p - workcell_model::closest_on_segment(p, &c.a, &c.b)).norm_squared() <= r * r
+            });
+        }
+    }
+    Envelope {
+        distance,
+        postures: postures.len(),
+        inside,
+    }
+}
+
+/// The S_p a scene's cell must see about its robot (m): a person walking in at the
+/// scene's walking speed while the robot reacts and makes its longest controlled stop,
+/// v_h (T_r + T_s) + C + Z_d + Z_r with the terms of the scene's `[ssm]` (docs/perception.md,
+/// "Placing cameras").
+pub fn protective_envelope(scene: &Scene) -> Result<f64, String> {
+    let cameras = crate::assembly::cameras_read(scene);
+    let mut settled = scene.clone();
+    settled.ssm.enabled = true;
+    let plan = crate::ssm::SsmPlan::new(&settled, &cameras, 0.2, None)?
+        .ok_or("no speed and separation plan")?;
+    let p = &plan.settings.parameters;
+    let stop = crate::stopping::longest_controlled_stop(&scene.robot.model, &scene.robot.braking);
+    Ok(p.human_speed.walking * (p.reaction_time + stop)
+        + p.intrusion
+        + p.sensing_uncertainty
+        + p.robot_uncertainty)
 }
 
 /// Coverage over the robot's postures during a run.
@@ -315,6 +403,7 @@ pub fn coverage(scene: &Scene, settings: &CoverageSettings) -> Result<Coverage, 
         seen_by,
         inside_robot,
         over_run: None,
+        envelope: None,
     })
 }
 
@@ -362,13 +451,15 @@ impl Observer for Postures {
 }
 
 /// [`coverage`] of `scene`, and with `over_run` also over a run of it, at the robot's
-/// posture every [`OVER_RUN_INTERVAL`] seconds.
+/// posture every [`OVER_RUN_INTERVAL`] seconds; with `envelope`, the envelope of that reach
+/// (m) about the robot along the run (which it then makes).
 pub fn measure(
     scene: &Scene,
     settings: &CoverageSettings,
     over_run: bool,
+    envelope: Option<f64>,
 ) -> Result<Coverage, String> {
-    if !over_run {
+    if !over_run && envelope.is_none() {
         return coverage(scene, settings);
     }
     let mut postures = Postures {
@@ -376,5 +467,14 @@ pub fn measure(
         taken: Vec::new(),
     };
     run_observed(scene, &mut postures).map_err(|e| e.to_string())?;
-    coverage_over(scene, settings, &postures.taken)
+    let mut found = coverage_over(scene, settings, &postures.taken)?;
+    if let Some(distance) = envelope {
+        if !(distance.is_finite() && distance > 0.0) {
+            return Err(format!(
+                "--envelope must be a positive number of metres, not {distance}"
+            ));
+        }
+        found.envelope = Some(envelope_of(scene, &found.points, &postures.taken, distance));
+    }
+    Ok(found)
 }

@@ -69,6 +69,29 @@ impl Coverage {
                 100.0 * run.unseen_always()
             ));
         }
+        if let Some(envelope) = &self.envelope {
+            lines.push(format!(
+                "  S_p envelope (within {:.2} m of the robot over {} postures, {} points), \
+                 seen by some camera at every posture:",
+                envelope.distance,
+                envelope.postures,
+                self.envelope_points()
+            ));
+            let percent =
+                |f: Option<f64>| f.map_or("-".to_string(), |f| format!("{:.1} %", 100.0 * f));
+            lines.push(format!(
+                "    {:<26} {:>8}",
+                "in all",
+                percent(self.envelope_seen_between(None))
+            ));
+            for (low, high) in self.bands() {
+                lines.push(format!(
+                    "    {:<26} {:>8}",
+                    format!("at {low:.1}-{high:.1} m"),
+                    percent(self.envelope_seen_between(Some((low, high))))
+                ));
+            }
+        }
         lines.join("\n") + "\n"
     }
 
@@ -98,6 +121,16 @@ impl Coverage {
             "seen": self.seen(),
             "unseen": self.unseen(),
             "unseen_by_height": by_height,
+            "envelope": self.envelope.as_ref().map(|e| serde_json::json!({
+                "distance_m": e.distance,
+                "postures": e.postures,
+                "points": self.envelope_points(),
+                "seen": self.envelope_seen_between(None),
+                "seen_by_height": self.bands().into_iter().map(|(low, high)| serde_json::json!({
+                    "from_m": low, "to_m": high,
+                    "seen": self.envelope_seen_between(Some((low, high))),
+                })).collect::<Vec<_>>(),
+            })),
             "over_run": self.over_run.as_ref().map(|o| serde_json::json!({
                 "postures": o.postures,
                 "interval_s": OVER_RUN_INTERVAL,
