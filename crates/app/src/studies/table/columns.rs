@@ -147,6 +147,10 @@ pub(super) fn figures() -> Vec<Figure> {
         figure!(ssm_min_margin_m: Option<f64>),
         figure!(ssm_stops: Option<u64>),
         figure!(ssm_pushed_s: Option<f64>, true),
+        figure!(ssm_stopped_s: Option<f64>, true),
+        figure!(ssm_stopped_unseen_s: Option<f64>, true),
+        figure!(ssm_mean_speed_scale: Option<f64>, true),
+        figure!(task_completed_s: Option<f64>, true),
         figure!(safe_stop_s: f64),
         figure!(max_torque_ratio: f64),
         // Written for readers of the table; a row read back derives it.

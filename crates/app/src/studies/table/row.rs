@@ -46,6 +46,13 @@ pub struct Row {
     /// Time SSM left out because the robot was pushed (`None` without SSM, or in a table
     /// from before the column).
     pub ssm_pushed_s: Option<f64>,
+    /// Time in a protective stop, of it the time its margin came from unseen space, the
+    /// reference's mean rate, and when the task reached its end (s; `None` when it did not,
+    /// without SSM, or in a table from before the columns).
+    pub ssm_stopped_s: Option<f64>,
+    pub ssm_stopped_unseen_s: Option<f64>,
+    pub ssm_mean_speed_scale: Option<f64>,
+    pub task_completed_s: Option<f64>,
     pub safe_stop_s: f64,
     pub max_torque_ratio: f64,
 }
@@ -123,6 +130,10 @@ impl Row {
             ssm_min_margin_m: ssm.and_then(|s| s.min_margin_m),
             ssm_stops: ssm.map(|s| s.stops),
             ssm_pushed_s: ssm.map(|s| s.pushed_s),
+            ssm_stopped_s: ssm.map(|s| s.stopped_s),
+            ssm_stopped_unseen_s: ssm.map(|s| s.stopped_unseen_s),
+            ssm_mean_speed_scale: ssm.map(|s| s.mean_speed_scale),
+            task_completed_s: ssm.and_then(|s| s.task_completed_s),
             safe_stop_s: metrics.safe_stop_s,
             max_torque_ratio: metrics.max_torque_ratio,
             ..Row::blank(draw.run, method, draw.seed, parameters(draw))
@@ -168,6 +179,10 @@ impl Row {
             ssm_min_margin_m: None,
             ssm_stops: None,
             ssm_pushed_s: None,
+            ssm_stopped_s: None,
+            ssm_stopped_unseen_s: None,
+            ssm_mean_speed_scale: None,
+            task_completed_s: None,
             safe_stop_s: 0.0,
             max_torque_ratio: 0.0,
         }
