@@ -11,13 +11,12 @@ use workcell_scene::{Scene, parse_scene};
 use workcell_sensor::DepthSensor;
 use workcell_sim::Simulation;
 
-/// The iiwa14 between two Kinects on opposite sides; a ball in the open beside the arm; a
-/// small crate between two screens, each hiding it from one camera; a floor and two walls
-/// declared as background.
-const CELL: &str = r#"
+/// The iiwa14 between two Kinects on opposite sides, a floor and two walls declared as
+/// background.
+const ROOM: &str = r#"
 [scene]
 name = "occupancy"
-duration = 1.0
+duration = 2.0
 floor = true
 [robot]
 model = "iiwa14"
@@ -46,6 +45,11 @@ shape = "box"
 half_extents = [0.05, 3.0, 1.5]
 position = [2.7, 0.0, 1.5]
 static = true
+"#;
+
+/// In the room: a ball in the open beside the arm; a small crate between two screens, each
+/// hiding it from one camera.
+const CELL: &str = r#"
 [[obstacle]]
 name = "ball"
 shape = "sphere"
@@ -67,6 +71,11 @@ shape = "box"
 half_extents = [0.02, 0.25, 0.3]
 position = [0.25, 0.75, 0.45]
 "#;
+
+/// The room with `extra` in it.
+fn in_room(extra: &str) -> Scene {
+    parse_scene(&format!("{ROOM}{extra}"), std::path::Path::new("cell.toml")).expect("valid")
+}
 
 /// One camera's pipeline after the scene's first frame (noise off, the static cell declared).
 fn perceive(scene: &Scene, c: usize) -> Perception {
@@ -98,7 +107,7 @@ struct Cell {
 }
 
 fn cell() -> Cell {
-    let scene = parse_scene(CELL, std::path::Path::new("cell.toml")).expect("valid");
+    let scene = in_room(CELL);
     let pipelines = vec![perceive(&scene, 0), perceive(&scene, 1)];
     let model = &scene.robot.model;
     let mut data = workcell_model::Data::new(model);
@@ -318,39 +327,8 @@ fn a_volume_that_makes_no_sense_is_refused_with_why() {
     assert_eq!(volume.index_of(&p(1.0, 0.0, 0.5)), None);
 }
 
-/// The two cameras of the cell, its walls, and a worker walking past the arm at 1.6 m/s.
+/// In the room: a worker walking past the arm at 1.6 m/s.
 const WALK: &str = r#"
-[scene]
-name = "walk"
-duration = 2.0
-floor = true
-[robot]
-model = "iiwa14"
-q = [0.0, 0.6, 0.0, -1.2, 0.0, 0.9, 0.0]
-[[camera]]
-name = "front"
-preset = "kinect_v2"
-position = [2.2, 0.0, 1.6]
-look_at = [0.3, 0.0, 0.5]
-up = [0.0, 0.0, 1.0]
-[[camera]]
-name = "back"
-preset = "kinect_v2"
-position = [-1.4, 0.0, 1.6]
-look_at = [0.5, 0.0, 0.6]
-up = [0.0, 0.0, 1.0]
-[[obstacle]]
-name = "west wall"
-shape = "box"
-half_extents = [0.05, 3.0, 1.5]
-position = [-1.9, 0.0, 1.5]
-static = true
-[[obstacle]]
-name = "east wall"
-shape = "box"
-half_extents = [0.05, 3.0, 1.5]
-position = [2.7, 0.0, 1.5]
-static = true
 [[person]]
 name = "worker"
 position = [1.7, -0.9]
@@ -361,7 +339,7 @@ speed = 1.6
 
 #[test]
 fn a_worker_walking_at_1_6_m_s_is_tracked_as_a_person_at_that_speed() {
-    let scene = parse_scene(WALK, std::path::Path::new("walk.toml")).expect("valid");
+    let scene = in_room(WALK);
     let model = &scene.robot.model;
     let mut sim = Simulation::new(&scene);
     let sensors: Vec<DepthSensor> = (0..2)
