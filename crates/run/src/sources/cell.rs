@@ -50,10 +50,11 @@ impl CellEstimator {
 
     /// Per robot capsule, its nearest hazard voxel as the supervisor's estimate point: on
     /// the capsule's axis, the voxel's centre, the distance from the capsule's surface to
-    /// the voxel's nearest face (less half an edge), and, for an occupied voxel in a
-    /// track's box, the track's velocity.
+    /// the voxel's nearest corner (less half its diagonal: what the voxel holds may lie
+    /// anywhere in it), and, for an occupied voxel in a track's box, the track's velocity.
     fn separations(&self) -> Vec<ControlPointEstimate> {
         let half = self.occupancy.volume().voxel / 2.0;
+        let half_diagonal = half * 3f64.sqrt();
         let tracks: Vec<&Track> = self.tracker.tracks().collect();
         self.capsules
             .iter()
@@ -83,7 +84,7 @@ impl CellEstimator {
                     body: c.body,
                     offset: body_pose.inverse_transform_point(&on_axis),
                     obstacle: voxel,
-                    distance: distance - half,
+                    distance: distance - half_diagonal,
                     obstacle_velocity: track.map_or(Vector3::zeros(), |t| t.velocity),
                     kind,
                 })
