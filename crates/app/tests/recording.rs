@@ -156,15 +156,22 @@ fn stopped_by(name: &str, signals: &[&str]) {
     let output = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&output.stderr);
     let stdout = String::from_utf8_lossy(&output.stdout);
+    let json: Option<serde_json::Value> = std::fs::read_to_string(&metrics)
+        .ok()
+        .and_then(|text| serde_json::from_str(&text).ok());
+    // Every message decodes (read before the folder goes: a recording of a long run is
+    // hundreds of megabytes).
+    let contents = read(&out);
+    if let Some(folder) = scene.parent() {
+        std::fs::remove_dir_all(folder).ok();
+    }
     assert_eq!(status.code(), Some(130), "{signals:?}: {stdout}{stderr}");
     assert!(stderr.contains("interrupted"), "{stderr}");
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&metrics).unwrap()).unwrap();
+    let json = json.expect("the metrics were written");
     assert_eq!(json["completed"], false);
     let ticks = json["ticks"].as_u64().unwrap();
     assert!(ticks > 0 && ticks < 600_000, "{ticks}");
-    // Every message decodes, and the states recorded match the ticks that ran (50 Hz).
-    let contents = read(&out);
+    // The states recorded match the ticks that ran (50 Hz).
     let states = contents.rows["/plots/ee_error_m"] as u64;
     assert_eq!(states, ticks / 20, "{signals:?}: {ticks} ticks");
 }
