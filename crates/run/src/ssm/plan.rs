@@ -171,12 +171,17 @@ impl SsmPlan {
     pub fn describe(&self) -> String {
         let p = &self.settings.parameters;
         format!(
-            "{}: T_r {:.3} s, T_s and S_s from the {}, C {:.3} m, Z_d {:.3} m, Z_r {:.3} m, \
+            "{}{}: T_r {:.3} s, T_s and S_s from the {}, C {:.3} m, Z_d {:.3} m, Z_r {:.3} m, \
              person at {} / {} m/s{}",
             if self.enabled {
                 "slows and stops the robot"
             } else {
                 "measured only"
+            },
+            match (self.source, self.stale_after) {
+                (SsmSource::Cell, _) => ", S from the whole cell's occupancy",
+                (SsmSource::Zones, Some(_)) => ", S from the controller's zones",
+                (SsmSource::Zones, None) => "",
             },
             p.reaction_time,
             match self.stopping_from {
