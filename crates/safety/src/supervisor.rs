@@ -143,6 +143,8 @@ pub struct Verdict {
     pub rate: f64,
     /// The protective stop holds the robot.
     pub stopped: bool,
+    /// Which of the tick's separations set the margin (none without one).
+    pub limiting: Option<usize>,
 }
 
 /// Speed and separation monitoring over any controller: slows the reference as the margin
@@ -170,11 +172,14 @@ impl Supervisor {
     /// The verdict at `time` (s) for the tick's `separations`: the reference advances by
     /// the time since the last update at the rate the margin allows (none while stopped).
     pub fn update(&mut self, time: f64, separations: &[Separation]) -> Verdict {
-        let mut margin = f64::INFINITY;
-        for s in separations {
+        let (mut margin, mut limiting) = (f64::INFINITY, None);
+        for (i, s) in separations.iter().enumerate() {
             let m = s.distance - self.settings.terms(s).total;
             // A margin that is not a number is the worst of all.
-            margin = margin.min(if m.is_nan() { f64::NEG_INFINITY } else { m });
+            let m = if m.is_nan() { f64::NEG_INFINITY } else { m };
+            if m < margin || limiting.is_none() {
+                (margin, limiting) = (m.min(margin), Some(i));
+            }
         }
         let dt = self.last_time.map_or(0.0, |last| (time - last).max(0.0));
         self.last_time = Some(time);
@@ -190,6 +195,7 @@ impl Supervisor {
             phase: self.scaling.phase,
             rate: self.scaling.rate,
             stopped,
+            limiting,
         }
     }
 

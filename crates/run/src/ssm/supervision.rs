@@ -27,7 +27,6 @@ pub(super) fn speed_towards(velocity: &Vector3<f64>, direction: &Vector3<f64>) -
 /// protective stop's brake in place of the controller's torques.
 pub(crate) struct Supervision {
     supervisor: Supervisor,
-    stale_after: Option<f64>,
     brake: ProtectiveBrake,
     plan: SsmPlan,
     data: Data,
@@ -42,7 +41,6 @@ impl Supervision {
     pub fn new(model: &Model, step: f64, plan: &SsmPlan) -> Self {
         Supervision {
             supervisor: Supervisor::new(plan.settings.clone()),
-            stale_after: plan.stale_after,
             brake: ProtectiveBrake::new(model, step, plan.profile.clone()),
             plan: plan.clone(),
             data: Data::new(model),
@@ -68,7 +66,7 @@ impl Supervision {
         self.separations.clear();
         self.unseen.clear();
         let measured = self.supervisor.settings.parameters.human_speed.measured;
-        let blind = self.stale_after.is_some_and(|limit| {
+        let blind = self.plan.stale_after.is_some_and(|limit| {
             estimate.is_none_or(|e| {
                 // An age that is not a number is stale too.
                 let age = time - e.frame_time;
@@ -81,7 +79,7 @@ impl Supervision {
             let brake = Some(self.plan.brake_estimate(qd));
             model.forward_kinematics(&mut self.data, q);
             // The ground truth gives every robot body against every person part.
-            let truth = self.stale_after.is_none() && !estimate.cell.is_empty();
+            let truth = self.plan.stale_after.is_none() && !estimate.cell.is_empty();
             let points = match self.plan.source {
                 SsmSource::Cell => &estimate.cell,
                 SsmSource::Zones if truth => &estimate.cell,
@@ -102,12 +100,11 @@ impl Supervision {
             }
         }
         let verdict = self.supervisor.update(time, &self.separations);
-        // What sets the margin: unseen space, or something seen.
-        let settings = &self.supervisor.settings;
-        self.limited_by_unseen = (self.separations.iter().zip(&self.unseen))
-            .map(|(s, unseen)| (s.distance - settings.terms(s).total, *unseen))
-            .min_by(|a, b| a.0.total_cmp(&b.0))
-            .is_some_and(|(_, unseen)| unseen);
+        // What sets the margin: unseen space, or something seen (blind: neither).
+        self.limited_by_unseen = verdict
+            .limiting
+            .and_then(|i| self.unseen.get(i).copied())
+            .unwrap_or(false);
         verdict
     }
 
