@@ -18,6 +18,7 @@ use nalgebra::Point3;
 use workcell_model::{PosedCapsule, closest_on_segment};
 use workcell_sensor::CameraModel;
 
+use crate::SelfFilter;
 use crate::unknown::{PixelState, SampledImage};
 
 /// The box of the cell that is monitored, cut into cubes.
@@ -336,6 +337,7 @@ impl CellOccupancy {
     /// Marks the voxels whose centres lie in the inflated capsules as the robot.
     fn take_out_robot(&mut self, capsules: &[PosedCapsule], margin: f64) {
         let volume = self.volume;
+        let filter = SelfFilter { margin };
         for c in capsules {
             let r = c.radius + margin;
             let lo = Point3::new(c.a.x.min(c.b.x), c.a.y.min(c.b.y), c.a.z.min(c.b.z));
@@ -351,8 +353,7 @@ impl CellOccupancy {
                 for j in range(1) {
                     for i in range(0) {
                         let index = volume.index([i, j, k]);
-                        let p = volume.centre(index);
-                        if (p - closest_on_segment(&p, &c.a, &c.b)).norm_squared() <= r * r {
+                        if filter.is_robot(std::slice::from_ref(c), &volume.centre(index)) {
                             self.voxels[index] = Voxel::Robot;
                         }
                     }

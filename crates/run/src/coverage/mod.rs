@@ -134,16 +134,11 @@ fn envelope_of(
     distance: f64,
 ) -> Envelope {
     let mut inside = vec![false; points.len()];
+    let within = SelfFilter { margin: distance };
     for q in postures {
         let capsules = capsules_at(scene, q);
         for (k, p) in points.iter().enumerate() {
-            if inside[k] {
-                continue;
-            }
-            inside[k] = capsules.iter().any(|c| {
-                let r = c.radius + distance;
-                (p - workcell_model::closest_on_segment(p, &c.a, &c.b)).norm_squared() <= r * r
-            });
+            inside[k] = inside[k] || within.is_robot(&capsules, p);
         }
     }
     Envelope {
