@@ -9,7 +9,7 @@
 
 use nalgebra::DVector;
 use workcell_control::ControlOutput;
-use workcell_perception::{CellOccupancy, PerceptionOutput, Stick, Track};
+use workcell_perception::{CellOccupancy, PerceptionOutput, Stick, Tracker};
 use workcell_safety::Verdict;
 use workcell_sensor::Frame;
 use workcell_sim::Simulation;
@@ -141,7 +141,7 @@ pub trait Observer {
         &mut self,
         _time: f64,
         _occupancy: &CellOccupancy,
-        _tracks: &[Track],
+        _tracks: &Tracker,
     ) -> Result<(), String> {
         Ok(())
     }
@@ -218,7 +218,7 @@ impl Observer for Watched<'_> {
         &mut self,
         time: f64,
         occupancy: &CellOccupancy,
-        tracks: &[Track],
+        tracks: &Tracker,
     ) -> Result<(), String> {
         self.recording.cell(time, occupancy, tracks)
     }

@@ -24,7 +24,7 @@ use std::path::{Path, PathBuf};
 
 use re_sdk::{RecordingStream, RecordingStreamBuilder};
 use workcell_model::Model;
-use workcell_perception::{CellOccupancy, Track};
+use workcell_perception::{CellOccupancy, Tracker};
 use workcell_scene::Scene;
 use workcell_sensor::{CameraModel, Frame};
 use workcell_sim::Simulation;
@@ -222,7 +222,7 @@ impl Observer for Recorder {
         &mut self,
         time: f64,
         occupancy: &CellOccupancy,
-        tracks: &[Track],
+        tracks: &Tracker,
     ) -> Result<(), String> {
         self.log_occupancy(time, occupancy, tracks)
     }

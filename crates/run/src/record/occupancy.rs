@@ -3,7 +3,7 @@
 //! second voxel of each axis, a few times a second), and the tracks as labelled boxes with
 //! their velocity as arrows, under `world/cell/`.
 
-use workcell_perception::{CellOccupancy, Track, TrackClass, Voxel};
+use workcell_perception::{CellOccupancy, Track, TrackClass, Tracker, Voxel};
 
 use super::Recorder;
 use super::convert::{error, rr};
@@ -17,8 +17,9 @@ impl Recorder {
         &mut self,
         time: f64,
         occupancy: &CellOccupancy,
-        tracks: &[Track],
+        tracker: &Tracker,
     ) -> Result<(), String> {
+        let tracks: Vec<&Track> = tracker.tracks().collect();
         self.stream.set_duration_secs("sim_time", time);
         let volume = occupancy.volume();
         let half = (volume.voxel / 2.0) as f32;

@@ -133,8 +133,7 @@ impl Estimator for CellEstimator {
             self.separations()
         });
         if observer.interest().events {
-            let tracks: Vec<Track> = self.tracker.tracks().copied().collect();
-            observer.cell(at.time, &self.occupancy, &tracks)?;
+            observer.cell(at.time, &self.occupancy, &self.tracker)?;
         }
         if let Some(estimate) = out {
             estimate.cell = cell;

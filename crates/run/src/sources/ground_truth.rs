@@ -26,11 +26,22 @@ impl SimulationReader for GroundTruth {
         let scene = sim.scene();
         estimate.frame_time = time;
         estimate.points.clear();
+        // Per obstacle and person part the nearest pair; for the supervisor, also every
+        // robot body against every person part (the judge's pairs).
         let mut nearest: BTreeMap<(ObjectId, usize), &PairDistance> = BTreeMap::new();
+        let mut per_body: BTreeMap<(ObjectId, usize, usize), &PairDistance> = BTreeMap::new();
         for pair in &sim.distances().pairs {
-            let entry = nearest.entry((pair.object, pair.part)).or_insert(pair);
-            if pair.distance < entry.distance {
-                *entry = pair;
+            keep_nearest(
+                nearest.entry((pair.object, pair.part)).or_insert(pair),
+                pair,
+            );
+            if let ObjectId::Person { .. } = pair.object {
+                keep_nearest(
+                    per_body
+                        .entry((pair.object, pair.part, pair.body.0))
+                        .or_insert(pair),
+                    pair,
+                );
             }
         }
         self.earlier.clear();
@@ -40,18 +51,6 @@ impl SimulationReader for GroundTruth {
                 .iter()
                 .map(|figure| figure.parts_at(time - scene.step)),
         );
-        // For the supervisor, every robot body against every person part (the judge's pairs).
-        let mut per_body: BTreeMap<(ObjectId, usize, usize), &PairDistance> = BTreeMap::new();
-        for pair in &sim.distances().pairs {
-            if let ObjectId::Person { .. } = pair.object {
-                let entry = per_body
-                    .entry((pair.object, pair.part, pair.body.0))
-                    .or_insert(pair);
-                if pair.distance < entry.distance {
-                    *entry = pair;
-                }
-            }
-        }
         estimate.cell.clear();
         for pair in per_body.values() {
             let point = self.point(sim, pair);
@@ -64,32 +63,37 @@ impl SimulationReader for GroundTruth {
     }
 }
 
+/// Keeps `pair` in `entry` when it is nearer.
+fn keep_nearest<'a>(entry: &mut &'a PairDistance, pair: &'a PairDistance) {
+    if pair.distance < entry.distance {
+        *entry = pair;
+    }
+}
+
 impl GroundTruth {
     /// The estimate point of `pair`: the robot point on its capsule's core segment, the
     /// part's nearest point with a person part's scripted velocity there.
     fn point(&self, sim: &Simulation, pair: &PairDistance) -> ControlPointEstimate {
         let capsules = sim.model().capsules();
         let scene = sim.scene();
-        {
-            let capsule = &capsules[pair.capsule];
-            let local = sim.link_pose(pair.body).inverse() * pair.on_robot;
-            let (kind, velocity) = match pair.object {
-                ObjectId::Person { person, part } => {
-                    let now = &sim.person_parts()[person][part];
-                    let before = &self.earlier[person][part];
-                    let (_, velocity) = now.axis_point_motion(before, &pair.on_object, scene.step);
-                    (ObstacleKind::Person, velocity)
-                }
-                _ => (ObstacleKind::Object, Vector3::zeros()),
-            };
-            ControlPointEstimate {
-                body: pair.body,
-                offset: closest_on_segment(&local, &capsule.a, &capsule.b),
-                obstacle: pair.on_object,
-                distance: pair.distance,
-                obstacle_velocity: velocity,
-                kind,
+        let capsule = &capsules[pair.capsule];
+        let local = sim.link_pose(pair.body).inverse() * pair.on_robot;
+        let (kind, velocity) = match pair.object {
+            ObjectId::Person { person, part } => {
+                let now = &sim.person_parts()[person][part];
+                let before = &self.earlier[person][part];
+                let (_, velocity) = now.axis_point_motion(before, &pair.on_object, scene.step);
+                (ObstacleKind::Person, velocity)
             }
+            _ => (ObstacleKind::Object, Vector3::zeros()),
+        };
+        ControlPointEstimate {
+            body: pair.body,
+            offset: closest_on_segment(&local, &capsule.a, &capsule.b),
+            obstacle: pair.on_object,
+            distance: pair.distance,
+            obstacle_velocity: velocity,
+            kind,
         }
     }
 }
