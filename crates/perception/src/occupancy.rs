@@ -537,11 +537,14 @@ impl CellOccupancy {
         let blocks = [nx, ny, nz].map(|n| n.div_ceil(BLOCK));
         self.block_hazard.clear();
         self.block_hazard.resize(blocks.iter().product(), false);
-        for (index, &h) in self.hazard.iter().enumerate() {
-            if h {
-                let (i, j, k) = (index % nx, (index / nx) % ny, index / (nx * ny));
-                let block = ((k / BLOCK) * blocks[1] + j / BLOCK) * blocks[0] + i / BLOCK;
-                self.block_hazard[block] = true;
+        // Row by row: a row's voxels fall into the blocks of its (j, k), BLOCK at a time.
+        for (row, voxels) in self.hazard.chunks_exact(nx).enumerate() {
+            let (j, k) = (row % ny, row / ny);
+            let first = ((k / BLOCK) * blocks[1] + j / BLOCK) * blocks[0];
+            for (bi, run) in voxels.chunks(BLOCK).enumerate() {
+                if run.contains(&true) {
+                    self.block_hazard[first + bi] = true;
+                }
             }
         }
     }
