@@ -257,3 +257,18 @@ fn outputs_are_checked_before_the_run() {
         "the scene is intact"
     );
 }
+
+#[test]
+fn a_supervisor_on_the_whole_cell_without_cameras_is_refused_with_why() {
+    let scene = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/s018_walk_in.toml"
+    );
+    let (code, _, stderr) =
+        workcell(&["run", scene, "--no-record", "--set", "ssm.source=\"cell\""]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("s018_walk_in.toml") && stderr.contains("needs cameras read by perception"),
+        "{stderr}"
+    );
+}

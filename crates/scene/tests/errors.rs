@@ -609,3 +609,22 @@ fn robot_collision_is_capsules_or_convex() {
         &["`collision` = \"meshes\" is not one of: capsules, convex"],
     );
 }
+
+#[test]
+fn a_monitored_volume_and_an_ssm_source_that_make_no_sense_are_named() {
+    let cell = |body: &str| format!("{VALID}\n[perception.cell]\n{body}\n");
+    let text = cell("min = [0.0, 0.0, 0.0]\nmax = [1.0, -1.0, 2.0]");
+    assert_one(&text, "[1.0, -1.0", &["max", "must lie above `min`"]);
+    let text = cell("min = [0.0, 0.0, 0.0]");
+    let all = errors(&text);
+    assert!(
+        all.len() == 1 && all[0].contains("give both `min` and `max`"),
+        "{all:#?}"
+    );
+    let text = cell("voxel = 0.5");
+    assert_one(&text, "0.5\n", &["voxel"]);
+    let text = cell("size = 3.0");
+    assert_one(&text, "size", &["unknown key `size`"]);
+    let text = format!("{VALID}\n[ssm]\nsource = \"everywhere\"\n");
+    assert_one(&text, "\"everywhere\"", &["source", "zones", "cell"]);
+}
